@@ -1,0 +1,16 @@
+//! Geometry: planes, rigid and similarity transforms, pinhole intrinsics, robust plane
+//! fitting and Procrustes alignment. All in `f64` (`glam::DVec3`), metres unless named.
+
+mod camera;
+mod fit;
+mod plane;
+mod pose;
+mod procrustes;
+mod raster;
+
+pub use camera::Intrinsics;
+pub use fit::{RobustPlaneFit, RobustPlaneOptions, fit_plane_robust, fit_plane_weighted};
+pub use plane::{Line3, Plane, intersect_three_planes};
+pub use pose::{Pose, Sim3};
+pub use procrustes::weighted_procrustes;
+pub use raster::fill_polygon;

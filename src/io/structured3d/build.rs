@@ -1,0 +1,335 @@
+//! From the parsed files of a room to a [`RoomInput`] in the project's conventions.
+
+use std::path::{Path, PathBuf};
+
+use glam::{DVec2, DVec3};
+use image::{ImageBuffer, Luma, RgbImage};
+use rayon::prelude::*;
+
+use super::files::{Annotation3d, CameraPose, LayoutJson, parse_kind, s3d_cam_to_opencv};
+use super::{CAMERA_POSE_FILE, DEPTH_FILE, LAYOUT_FILE, RGB_FILES};
+use crate::geom::{Intrinsics, Plane, fill_polygon};
+use crate::model::{
+    DepthMap, NO_PLANE, PlaneLabels, RoomGroundTruth, RoomInput, RoomPlane, View,
+    ViewGroundTruth, ViewPlane,
+};
+use crate::{Error, Result};
+
+/// A uint16 depth image in millimetres (0 = no reading).
+pub type DepthMillimetres = ImageBuffer<Luma<u16>, Vec<u16>>;
+
+/// The files of one view folder, parsed but not yet interpreted.
+#[derive(Clone, Debug)]
+pub struct ViewFiles {
+    /// The view folder (`perspective/full/<position>`), used in error messages.
+    pub dir: PathBuf,
+    /// The position folder's name.
+    pub name: String,
+    /// `camera_pose.txt`.
+    pub camera_pose: CameraPose,
+    /// `layout.json`.
+    pub layout: LayoutJson,
+    /// The photo.
+    pub rgb: RgbImage,
+    /// The photo's file name (`rgb_rawlight.png` unless only another lighting exists).
+    pub rgb_name: String,
+    /// `depth.png`.
+    pub depth_mm: DepthMillimetres,
+}
+
+impl ViewFiles {
+    /// Reads and parses every file of a view folder.
+    pub fn read(dir: &Path) -> Result<ViewFiles> {
+        let pose_path = dir.join(CAMERA_POSE_FILE);
+        let pose_text = String::from_utf8(super::super::read_file(&pose_path)?)
+            .map_err(|_| Error::format(&pose_path, "not UTF-8 text"))?;
+        let camera_pose =
+            CameraPose::parse(&pose_text).map_err(|message| Error::format(&pose_path, message))?;
+        let layout: LayoutJson = super::super::read_json(&dir.join(LAYOUT_FILE))?;
+        let rgb_name = RGB_FILES
+            .iter()
+            .find(|name| dir.join(name).is_file())
+            .ok_or_else(|| {
+                Error::format(
+                    dir,
+                    format!("no photo: expected one of {}", RGB_FILES.join(", ")),
+                )
+            })?
+            .to_string();
+        let rgb_path = dir.join(&rgb_name);
+        let rgb = decode_image(&rgb_path)?.into_rgb8();
+        let depth_path = dir.join(DEPTH_FILE);
+        let depth_mm = match decode_image(&depth_path)? {
+            image::DynamicImage::ImageLuma16(depth) => depth,
+            other => {
+                return Err(Error::format(
+                    &depth_path,
+                    format!(
+                        "expected a 16-bit grayscale PNG of millimetres, found {:?}",
+                        other.color()
+                    ),
+                ));
+            }
+        };
+        Ok(ViewFiles {
+            dir: dir.to_path_buf(),
+            name: super::file_name(dir),
+            camera_pose,
+            layout,
+            rgb,
+            rgb_name,
+            depth_mm,
+        })
+    }
+}
+
+fn decode_image(path: &Path) -> Result<image::DynamicImage> {
+    let bytes = super::super::read_file(path)?;
+    image::load_from_memory(&bytes).map_err(|source| Error::Image {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// The planes of room `room_id` (through `semantics[].planeID`), world frame, metres.
+pub fn room_planes(
+    annotation: &Annotation3d,
+    annotation_path: &Path,
+    room_id: &str,
+) -> Result<Vec<RoomPlane>> {
+    let id: i64 = room_id.parse().map_err(|_| {
+        Error::format(
+            annotation_path,
+            format!("room folder name `{room_id}` is not a numeric room ID"),
+        )
+    })?;
+    let semantic = annotation
+        .semantics
+        .iter()
+        .find(|s| s.id == id)
+        .ok_or_else(|| {
+            Error::format(
+                annotation_path,
+                format!("no semantics entry with ID {id} (the room folder's name)"),
+            )
+        })?;
+    semantic
+        .plane_ids
+        .iter()
+        .map(|&plane_id| {
+            let record = annotation
+                .planes
+                .iter()
+                .find(|p| p.id == plane_id)
+                .ok_or_else(|| {
+                    Error::format(
+                        annotation_path,
+                        format!("room {id} lists plane {plane_id}, which is not in planes[]"),
+                    )
+                })?;
+            let what = format!("plane {plane_id}");
+            let kind = parse_kind(&record.kind, annotation_path, &what)?;
+            let plane = Plane::new(DVec3::from_array(record.normal), record.offset / 1000.0)
+                .map_err(|e| Error::format(annotation_path, format!("{what}: {e}")))?;
+            Ok(RoomPlane {
+                id: plane_id,
+                kind,
+                plane,
+            })
+        })
+        .collect()
+}
+
+/// Builds a room from its parsed files: the room's world planes from the annotation,
+/// and per view the intrinsics, `world_from_cam`, planes, labels, plane depth and depth.
+pub fn build_room(
+    name: &str,
+    annotation: &Annotation3d,
+    annotation_path: &Path,
+    room_id: &str,
+    views: Vec<ViewFiles>,
+) -> Result<RoomInput> {
+    if views.is_empty() {
+        return Err(Error::Invalid(format!("room {name}: no views")));
+    }
+    let planes = room_planes(annotation, annotation_path, room_id)?;
+    let views = views
+        .into_iter()
+        .map(build_view)
+        .collect::<Result<Vec<_>>>()?;
+    Ok(RoomInput {
+        name: name.to_string(),
+        source: None,
+        views,
+        ground_truth: Some(RoomGroundTruth {
+            planes,
+            world_up: DVec3::Z,
+        }),
+    })
+}
+
+fn build_view(files: ViewFiles) -> Result<View> {
+    let (width, height) = files.rgb.dimensions();
+    let rgb_path = files.dir.join(&files.rgb_name);
+    if width == 0 || height == 0 {
+        return Err(Error::format(&rgb_path, "the photo is empty"));
+    }
+    if files.depth_mm.dimensions() != (width, height) {
+        let (dw, dh) = files.depth_mm.dimensions();
+        return Err(Error::format(
+            files.dir.join(DEPTH_FILE),
+            format!(
+                "is {dw}×{dh} but {} is {width}×{height}; they must match",
+                files.rgb_name
+            ),
+        ));
+    }
+    let pose_path = files.dir.join(CAMERA_POSE_FILE);
+    let intrinsics = files
+        .camera_pose
+        .intrinsics(width, height)
+        .map_err(|e| Error::format(&pose_path, e.to_string()))?;
+    let world_from_cam = files.camera_pose.world_from_cam();
+    let layout_path = files.dir.join(LAYOUT_FILE);
+    let planes = view_planes(&files.layout, &layout_path)?;
+    let (labels, plane_depth) = render_plane_labels_and_depth(&intrinsics, &planes);
+    let depth = DepthMap::new(
+        width,
+        height,
+        files
+            .depth_mm
+            .as_raw()
+            .iter()
+            .map(|&mm| mm as f32 / 1000.0)
+            .collect(),
+    )?;
+    Ok(View {
+        name: files.name,
+        image: files.rgb,
+        intrinsics: Some(intrinsics),
+        ground_truth: Some(ViewGroundTruth {
+            world_from_cam,
+            planes,
+            labels,
+            plane_depth,
+            depth: Some(depth),
+        }),
+    })
+}
+
+/// The planes of a `layout.json`, converted to OpenCV axes and metres, with their
+/// polygons as pixel coordinates. Fails on an unknown type, a zero normal or a polygon
+/// index out of range, naming the file and the plane.
+pub fn view_planes(layout: &LayoutJson, layout_path: &Path) -> Result<Vec<ViewPlane>> {
+    for (i, junction) in layout.junctions.iter().enumerate() {
+        if !(junction.coordinate[0].is_finite() && junction.coordinate[1].is_finite()) {
+            return Err(Error::format(
+                layout_path,
+                format!("junction {i} has a non-finite coordinate"),
+            ));
+        }
+    }
+    layout
+        .planes
+        .iter()
+        .enumerate()
+        .map(|(index, record)| {
+            let what = format!(
+                "plane {index} (ID {})",
+                record.id.map_or("null".into(), |id| id.to_string())
+            );
+            let kind = parse_kind(&record.kind, layout_path, &what)?;
+            let plane_cam = Plane::new(
+                s3d_cam_to_opencv(DVec3::from_array(record.normal)),
+                record.offset / 1000.0,
+            )
+            .map_err(|e| Error::format(layout_path, format!("{what}: {e}")))?;
+            let polygons = |mask: &[Vec<usize>], mask_name: &str| -> Result<Vec<Vec<DVec2>>> {
+                mask.iter()
+                    .enumerate()
+                    .map(|(p, polygon)| {
+                        polygon
+                            .iter()
+                            .map(|&j| {
+                                layout
+                                    .junctions
+                                    .get(j)
+                                    .map(|junction| DVec2::from_array(junction.coordinate))
+                                    .ok_or_else(|| {
+                                        Error::format(
+                                            layout_path,
+                                            format!(
+                                                "{what}: {mask_name} polygon {p} refers to junction {j}, but there are only {} junctions",
+                                                layout.junctions.len()
+                                            ),
+                                        )
+                                    })
+                            })
+                            .collect()
+                    })
+                    .collect()
+            };
+            Ok(ViewPlane {
+                id: record.id,
+                kind,
+                plane_cam,
+                visible_polygons_px: polygons(&record.visible_mask, "visible_mask")?,
+                amodal_polygons_px: polygons(&record.amodal_mask, "amodal_mask")?,
+            })
+        })
+        .collect()
+}
+
+/// Z-depth in the plane's unit at which the ray through continuous pixel `(u, v)` meets
+/// `plane_cam` (camera frame), if it meets it in front of the camera.
+pub fn plane_depth_at(intrinsics: &Intrinsics, plane_cam: &Plane, u: f64, v: f64) -> Option<f64> {
+    // Inverse depth = −(n/d) · K⁻¹[u, v, 1].
+    let ray = intrinsics.ray(u, v);
+    let depth = -plane_cam.offset / plane_cam.normal.dot(ray);
+    (depth.is_finite() && depth > 0.0).then_some(depth)
+}
+
+/// Rasterises the visible polygons into per-pixel labels (where polygons overlap, the
+/// nearer plane wins) and re-renders the occlusion-free plane depth of every labelled
+/// pixel (metres, 0 where unlabelled).
+pub fn render_plane_labels_and_depth(
+    intrinsics: &Intrinsics,
+    planes: &[ViewPlane],
+) -> (PlaneLabels, DepthMap) {
+    let (width, height) = (intrinsics.width, intrinsics.height);
+    let mut labels = PlaneLabels::empty(width, height);
+    let mut depth = vec![f32::INFINITY; width as usize * height as usize];
+    for (index, plane) in planes.iter().enumerate() {
+        if index >= NO_PLANE as usize {
+            break;
+        }
+        for polygon in &plane.visible_polygons_px {
+            fill_polygon(width, height, polygon, |column, row| {
+                let Some(z) = plane_depth_at(
+                    intrinsics,
+                    &plane.plane_cam,
+                    column as f64 + 0.5,
+                    row as f64 + 0.5,
+                ) else {
+                    return;
+                };
+                let i = row as usize * width as usize + column as usize;
+                if (z as f32) < depth[i] {
+                    depth[i] = z as f32;
+                    labels.labels[i] = index as u16;
+                }
+            });
+        }
+    }
+    depth
+        .par_iter_mut()
+        .for_each(|d| *d = if d.is_finite() { *d } else { 0.0 });
+    (
+        labels,
+        DepthMap {
+            width,
+            height,
+            depth_m: depth,
+        },
+    )
+}

@@ -1,0 +1,21 @@
+//! # roomlayout
+//!
+//! Reconstructs a room's layout — floor, ceiling and walls as 3D planes, the lines where
+//! they meet, their junctions and adjacency — from a few unposed photos, after the
+//! Plane-DUSt3R pipeline (ICLR 2025).
+//!
+//! The core is GUI-free: [`geom`] (planes, poses, intrinsics, robust fits, Procrustes),
+//! [`model`] (the data that flows between stages), [`io`] (dataset readers and writers),
+//! [`synth`] (procedural rooms with exact ground truth). Conventions: camera frames use
+//! OpenCV axes (x right, y down, z forward); a transform is named for what it maps
+//! (`world_from_cam` takes camera coordinates to world coordinates); planes are
+//! `n·x + d = 0` with `|n| = 1` and `n` pointing into the room; lengths are metres unless
+//! a name says otherwise; pixel centres sit at `+0.5`.
+
+pub mod error;
+pub mod geom;
+pub mod io;
+pub mod model;
+pub mod synth;
+
+pub use error::{Error, Result};

@@ -1,0 +1,153 @@
+use std::path::PathBuf;
+
+use glam::{DVec2, DVec3};
+use image::RgbImage;
+use serde::{Deserialize, Serialize};
+
+use super::{DepthMap, PlaneLabels};
+use crate::geom::{Intrinsics, Plane, Pose};
+
+/// What a layout plane is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PlaneKind {
+    /// A vertical wall.
+    Wall,
+    /// The floor.
+    Floor,
+    /// The ceiling.
+    Ceiling,
+}
+
+impl PlaneKind {
+    /// The lower-case name used in files (`wall`, `floor`, `ceiling`).
+    pub fn name(self) -> &'static str {
+        match self {
+            PlaneKind::Wall => "wall",
+            PlaneKind::Floor => "floor",
+            PlaneKind::Ceiling => "ceiling",
+        }
+    }
+
+    /// Parses a file's plane type; `None` for anything else.
+    pub fn parse(name: &str) -> Option<PlaneKind> {
+        match name {
+            "wall" => Some(PlaneKind::Wall),
+            "floor" => Some(PlaneKind::Floor),
+            "ceiling" => Some(PlaneKind::Ceiling),
+            _ => None,
+        }
+    }
+}
+
+/// Whether a run's lengths are metres or an unknown common scale (as from a
+/// scale-free pointmap network). Thresholds that depend on it say so.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scale {
+    /// Lengths are metres.
+    Metric,
+    /// Lengths share one unknown scale.
+    Arbitrary,
+}
+
+/// The input of a reconstruction: a room's photos, and whatever is known about them.
+#[derive(Clone, Debug)]
+pub struct RoomInput {
+    /// A human-readable name (`scene_00001/485142` for a Structured3D room).
+    pub name: String,
+    /// Where it was read from, if from disk.
+    pub source: Option<PathBuf>,
+    /// The views, in a fixed order (the order of the files).
+    pub views: Vec<View>,
+    /// The room's annotated layout, when the dataset has one.
+    pub ground_truth: Option<RoomGroundTruth>,
+}
+
+/// One photo of a room.
+#[derive(Clone, Debug)]
+pub struct View {
+    /// The view's name within the room (Structured3D: the position folder, e.g. `0`).
+    pub name: String,
+    /// The photo, 8-bit RGB.
+    pub image: RgbImage,
+    /// Known intrinsics at the photo's resolution, if any.
+    pub intrinsics: Option<Intrinsics>,
+    /// Ground truth for this view, when the dataset has it.
+    pub ground_truth: Option<ViewGroundTruth>,
+}
+
+/// A view's annotated truth, in metres and OpenCV camera axes.
+#[derive(Clone, Debug)]
+pub struct ViewGroundTruth {
+    /// Camera to world (the dataset's world frame, metres).
+    pub world_from_cam: Pose,
+    /// The layout planes listed for this view, with their masks (camera frame).
+    pub planes: Vec<ViewPlane>,
+    /// Per pixel: index into `planes` of the visible layout plane (furniture ignored).
+    pub labels: PlaneLabels,
+    /// Occlusion-free layout depth re-rendered from `planes` and `labels`
+    /// (z-depth, metres; furniture ignored), as the paper's training labels.
+    pub plane_depth: DepthMap,
+    /// The sensor/renderer depth, furniture included, when the dataset has one.
+    pub depth: Option<DepthMap>,
+}
+
+/// A layout plane as one view sees it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ViewPlane {
+    /// The room-level plane id (Structured3D `planes[].ID`), if given.
+    pub id: Option<u32>,
+    /// Wall, floor or ceiling.
+    pub kind: PlaneKind,
+    /// The plane in this camera's frame (OpenCV axes, metres), normal into the room.
+    pub plane_cam: Plane,
+    /// Visible region as polygons of continuous pixel coordinates.
+    pub visible_polygons_px: Vec<Vec<DVec2>>,
+    /// Region ignoring occlusion, as polygons of continuous pixel coordinates.
+    pub amodal_polygons_px: Vec<Vec<DVec2>>,
+}
+
+/// A room's annotated layout in its world frame (metres).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RoomGroundTruth {
+    /// The room's planes.
+    pub planes: Vec<RoomPlane>,
+    /// Unit vector against gravity in the world frame (Structured3D: +z).
+    pub world_up: DVec3,
+}
+
+/// One plane of a room's annotated layout.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RoomPlane {
+    /// The plane id in the annotation.
+    pub id: u32,
+    /// Wall, floor or ceiling.
+    pub kind: PlaneKind,
+    /// The plane, world frame, metres, normal into the room.
+    pub plane: Plane,
+}
+
+impl RoomInput {
+    /// Ground-truth planes seen (with at least one labelled pixel) in at least one view,
+    /// as room plane ids, sorted. Empty without ground truth.
+    pub fn visible_plane_ids(&self) -> Vec<u32> {
+        let mut ids: Vec<u32> = self
+            .views
+            .iter()
+            .filter_map(|v| v.ground_truth.as_ref())
+            .flat_map(|gt| {
+                let counts = gt.labels.counts(gt.planes.len());
+                gt.planes
+                    .iter()
+                    .zip(counts)
+                    .filter(|(_, c)| *c > 0)
+                    .filter_map(|(p, _)| p.id)
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        ids.sort_unstable();
+        ids.dedup();
+        ids
+    }
+}

@@ -1,0 +1,34 @@
+#![allow(dead_code)]
+//! Helpers shared by the integration tests.
+
+use std::path::PathBuf;
+
+/// `../shared/fixtures` beside the repository (as CI lays it out), or `$ROOMLAYOUT_FIXTURES`.
+pub fn fixtures() -> PathBuf {
+    std::env::var_os("ROOMLAYOUT_FIXTURES")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures"))
+}
+
+/// The fixture room `scene_40000/2D_rendering/4000`.
+pub fn fixture_room() -> PathBuf {
+    fixtures().join("structured3d/scene_40000/2D_rendering/4000")
+}
+
+/// Copies a folder tree (to make a writable, breakable copy of a fixture).
+pub fn copy_tree(from: &std::path::Path, to: &std::path::Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for entry in std::fs::read_dir(from).unwrap() {
+        let entry = entry.unwrap();
+        let target = to.join(entry.file_name());
+        if entry.path().is_dir() {
+            copy_tree(&entry.path(), &target);
+        } else {
+            std::fs::copy(entry.path(), &target).unwrap();
+            let mut permissions = std::fs::metadata(&target).unwrap().permissions();
+            #[allow(clippy::permissions_set_readonly_false)]
+            permissions.set_readonly(false);
+            std::fs::set_permissions(&target, permissions).unwrap();
+        }
+    }
+}
