@@ -1,1 +1,205 @@
-fn main() {}
+//! The `roomlayout` command line.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, bail};
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use roomlayout::io::structured3d;
+use roomlayout::synth::{self, Shape, SynthOptions};
+
+/// Room layout from a few unposed photos (after Plane-DUSt3R): floor, ceiling, walls,
+/// their lines and junctions. Without a subcommand, opens the viewer.
+#[derive(Parser, Debug)]
+#[command(name = "roomlayout", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Open the desktop viewer/editor on PATH, or on the built-in demo room.
+    View {
+        /// An image folder, a Structured3D room or scene, a pairs.npz, a reference cache or a session.
+        path: Option<PathBuf>,
+    },
+    /// Reconstruct a room's layout and export it.
+    Run {
+        /// Arguments (see the README once implemented).
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
+    /// Evaluate on every room of a Structured3D-format dataset.
+    Eval {
+        /// Arguments (see the README once implemented).
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
+    /// Global alignment of a pairs.npz: cameras and fused pointmaps.
+    Align {
+        /// Arguments (see the README once implemented).
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
+    /// Render a view of a reconstruction to PNG without a display.
+    Render {
+        /// Arguments (see the README once implemented).
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
+    /// Generate synthetic rooms with exact ground truth in the Structured3D format.
+    Synth {
+        /// Output dataset root (scene_00000, scene_00001, … are written inside).
+        #[arg(long)]
+        out: PathBuf,
+        /// Number of scenes (one room each).
+        #[arg(long, default_value_t = 1)]
+        scenes: usize,
+        /// Seed: the same seed gives the same files.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Views per room: N or MIN..MAX.
+        #[arg(long, default_value = "2..5", value_parser = synth::parse_view_range)]
+        views: std::ops::RangeInclusive<usize>,
+        /// Image size WIDTHxHEIGHT.
+        #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+        size: (u32, u32),
+        /// Focal length in pixels (fx = fy).
+        #[arg(long, default_value_t = 762.0)]
+        focal: f64,
+        /// Footprints to draw from, comma-separated: rectangle,l,u,t,z,cross,stair.
+        #[arg(long, value_delimiter = ',', value_parser = parse_shape)]
+        shapes: Option<Vec<Shape>>,
+        /// Leave the rooms unfurnished.
+        #[arg(long)]
+        no_furniture: bool,
+    },
+    /// Print what a path holds: scenes, rooms, views, image sizes, planes by kind.
+    Info {
+        /// A Structured3D dataset root, scene or room folder.
+        path: PathBuf,
+    },
+}
+
+fn parse_size(text: &str) -> Result<(u32, u32), String> {
+    let (w, h) = text
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("`{text}`: expected WIDTHxHEIGHT, e.g. 1280x720"))?;
+    let parse = |s: &str| {
+        s.parse::<u32>()
+            .map_err(|_| format!("`{s}` is not a whole number"))
+    };
+    Ok((parse(w)?, parse(h)?))
+}
+
+fn parse_shape(text: &str) -> Result<Shape, String> {
+    Shape::ALL
+        .into_iter()
+        .find(|s| s.name() == text.to_lowercase())
+        .ok_or_else(|| {
+            let names: Vec<&str> = Shape::ALL.iter().map(|s| s.name()).collect();
+            format!("`{text}`: expected one of {}", names.join(", "))
+        })
+}
+
+fn not_implemented(command: &str, issue: u32) -> anyhow::Result<()> {
+    bail!("`roomlayout {command}` is not implemented yet (tracked in issue {issue})")
+}
+
+fn synth_command(
+    out: PathBuf,
+    scenes: usize,
+    seed: u64,
+    options: SynthOptions,
+) -> anyhow::Result<()> {
+    let bar = ProgressBar::new(scenes as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} synth [{bar:40}] {pos}/{len} scenes, {elapsed} elapsed, ETA {eta} {msg}",
+        )
+        .context("progress bar template")?
+        .progress_chars("=> "),
+    );
+    let started = std::time::Instant::now();
+    let mut views = 0;
+    for index in 0..scenes {
+        let scene = synth::generate_scene(seed, index, &options)
+            .with_context(|| format!("generating scene {index}"))?;
+        scene
+            .write(&out)
+            .with_context(|| format!("writing {}", out.join(&scene.scene_name).display()))?;
+        views += scene.views.len();
+        bar.set_message(format!(
+            "last: {} ({}, {} views)",
+            scene.scene_name,
+            scene.shape.name(),
+            scene.views.len()
+        ));
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    println!(
+        "wrote {scenes} scene(s), {views} view(s) to {} in {:.1} s",
+        out.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+fn info_command(path: PathBuf) -> anyhow::Result<()> {
+    let summary = structured3d::inspect(&path)?;
+    print!("{}", summary.report());
+    let failed = summary.failed().count();
+    if failed > 0 {
+        bail!(
+            "{failed} room(s) under {} could not be read (listed above)",
+            path.display()
+        );
+    }
+    Ok(())
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command.unwrap_or(Command::View { path: None }) {
+        Command::View { .. } => not_implemented("view", 5),
+        Command::Run { .. } => not_implemented("run", 3),
+        Command::Eval { .. } => not_implemented("eval", 3),
+        Command::Align { .. } => not_implemented("align", 4),
+        Command::Render { .. } => not_implemented("render", 6),
+        Command::Synth {
+            out,
+            scenes,
+            seed,
+            views,
+            size,
+            focal,
+            shapes,
+            no_furniture,
+        } => synth_command(
+            out,
+            scenes,
+            seed,
+            SynthOptions {
+                views,
+                width: size.0,
+                height: size.1,
+                focal_px: focal,
+                furniture: !no_furniture,
+                shapes: shapes.unwrap_or_else(|| Shape::ALL.to_vec()),
+            },
+        ),
+        Command::Info { path } => info_command(path),
+    }
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("error: {error:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -25,12 +25,19 @@ fn fixture_room_reads_with_three_views_and_six_planes() {
     assert_eq!(room.views.len(), 3);
     let gt = room.ground_truth.as_ref().unwrap();
     assert_eq!(gt.planes.len(), 6);
-    let walls = gt.planes.iter().filter(|p| p.kind == PlaneKind::Wall).count();
+    let walls = gt
+        .planes
+        .iter()
+        .filter(|p| p.kind == PlaneKind::Wall)
+        .count();
     assert_eq!(walls, 4);
     for view in &room.views {
         assert_eq!(view.image.dimensions(), (1280, 720));
         let k = view.intrinsics.unwrap();
-        assert!((k.fx - 762.0).abs() < 0.5 && (k.fy - 762.0).abs() < 0.5, "{k:?}");
+        assert!(
+            (k.fx - 762.0).abs() < 0.5 && (k.fy - 762.0).abs() < 0.5,
+            "{k:?}"
+        );
     }
     assert_eq!(room.visible_plane_ids().len(), 6);
 }
@@ -44,21 +51,30 @@ fn layout_planes_equal_annotation_planes_after_the_pose() {
         let view_gt = view.ground_truth.as_ref().unwrap();
         for plane in &view_gt.planes {
             let world = plane.plane_cam.transformed(&view_gt.world_from_cam);
-            let annotated = gt
-                .planes
-                .iter()
-                .find(|p| Some(p.id) == plane.id)
-                .unwrap();
+            let annotated = gt.planes.iter().find(|p| Some(p.id) == plane.id).unwrap();
             assert_eq!(annotated.kind, plane.kind);
-            assert!(world.angle_deg_to(&annotated.plane) < 0.01, "view {} plane {:?}", view.name, plane.id);
-            assert!((world.offset - annotated.plane.offset).abs() < 1e-3, "{world:?} vs {:?}", annotated.plane);
+            assert!(
+                world.angle_deg_to(&annotated.plane) < 0.01,
+                "view {} plane {:?}",
+                view.name,
+                plane.id
+            );
+            assert!(
+                (world.offset - annotated.plane.offset).abs() < 1e-3,
+                "{world:?} vs {:?}",
+                annotated.plane
+            );
         }
         // The camera is inside the room: positive distance to every plane.
         let eye = view_gt.world_from_cam.translation;
         assert!(gt.planes.iter().all(|p| p.plane.signed_distance(eye) > 0.0));
     }
     // Floor normal is +z in Structured3D's world.
-    let floor = gt.planes.iter().find(|p| p.kind == PlaneKind::Floor).unwrap();
+    let floor = gt
+        .planes
+        .iter()
+        .find(|p| p.kind == PlaneKind::Floor)
+        .unwrap();
     assert!((floor.plane.normal - DVec3::Z).length() < 1e-9);
 }
 
@@ -72,16 +88,26 @@ fn plane_depth_matches_depth_png_where_no_furniture_and_lands_on_the_plane() {
         let k = view.intrinsics.unwrap();
         let depth = view_gt.depth.as_ref().unwrap();
         let labelled = view_gt.plane_depth.valid_count();
-        assert!(labelled as f64 > 0.99 * (k.width * k.height) as f64, "view {}: {labelled}", view.name);
+        assert!(
+            labelled as f64 > 0.99 * (k.width * k.height) as f64,
+            "view {}: {labelled}",
+            view.name
+        );
         let (mut agree, mut total) = (0usize, 0usize);
         for row in (0..k.height).step_by(7) {
             for column in (0..k.width).step_by(7) {
-                let (Some(plane_z), Some(z)) = (view_gt.plane_depth.get(column, row), depth.get(column, row)) else {
+                let (Some(plane_z), Some(z)) =
+                    (view_gt.plane_depth.get(column, row), depth.get(column, row))
+                else {
                     continue;
                 };
                 total += 1;
                 // Furniture is only ever in front of the layout.
-                assert!(z <= plane_z + 0.002, "view {} ({column},{row}): {z} behind {plane_z}", view.name);
+                assert!(
+                    z <= plane_z + 0.002,
+                    "view {} ({column},{row}): {z} behind {plane_z}",
+                    view.name
+                );
                 if (z - plane_z).abs() < 0.002 {
                     agree += 1;
                 }
@@ -94,7 +120,11 @@ fn plane_depth_matches_depth_png_where_no_furniture_and_lands_on_the_plane() {
                 assert!(plane.signed_distance(point_world).abs() < 1e-3 * plane_z as f64);
             }
         }
-        assert!(agree as f64 > 0.3 * total as f64, "view {}: {agree}/{total}", view.name);
+        assert!(
+            agree as f64 > 0.3 * total as f64,
+            "view {}: {agree}/{total}",
+            view.name
+        );
     }
 }
 
@@ -105,9 +135,15 @@ fn info_summarises_the_fixture() {
     let room = &summary.rooms[0];
     assert!(room.error.is_none(), "{:?}", room.error);
     assert_eq!(room.views.len(), 3);
-    assert_eq!((room.planes.walls, room.planes.floors, room.planes.ceilings), (4, 1, 1));
+    assert_eq!(
+        (room.planes.walls, room.planes.floors, room.planes.ceilings),
+        (4, 1, 1)
+    );
     let report = summary.report();
-    assert!(report.contains("1 scene(s), 1 room(s), 3 view(s)"), "{report}");
+    assert!(
+        report.contains("1 scene(s), 1 room(s), 3 view(s)"),
+        "{report}"
+    );
     let (usable, skipped) = split_multiview(find_rooms(&common::fixture_room()).unwrap());
     assert_eq!((usable.len(), skipped.len()), (1, 0));
 }

@@ -47,7 +47,9 @@ pub fn fit_plane_weighted(points: &[DVec3], weights: &[f64]) -> Result<(Plane, f
     }
     scatter /= total;
     if scatter.iter().any(|v| !v.is_finite()) {
-        return Err(Error::Degenerate("plane fit: a point is NaN or infinite".into()));
+        return Err(Error::Degenerate(
+            "plane fit: a point is NaN or infinite".into(),
+        ));
     }
     let eigen = SymmetricEigen::new(scatter);
     let mut order = [0usize, 1, 2];
@@ -182,7 +184,8 @@ pub fn fit_plane_robust(
         } else {
             refined
         };
-        let change = (refined.normal - plane.normal).length() + (refined.offset - plane.offset).abs();
+        let change =
+            (refined.normal - plane.normal).length() + (refined.offset - plane.offset).abs();
         plane = refined;
         if change < 1e-10 {
             break;

@@ -219,15 +219,22 @@ mod tests {
         );
         let on_plane = plane.project_point(DVec3::new(0.2, 0.9, 3.0));
         let moved = plane.transformed(&dst_from_src);
-        assert!(moved.signed_distance(dst_from_src.transform_point(on_plane)).abs() < 1e-12);
-        let off = DVec3::new(1.0, 1.0, 1.0);
         assert!(
-            (moved.signed_distance(dst_from_src.transform_point(off))
-                - plane.signed_distance(off))
-            .abs()
+            moved
+                .signed_distance(dst_from_src.transform_point(on_plane))
+                .abs()
                 < 1e-12
         );
-        assert!((plane.scaled(2.0).signed_distance(off * 2.0) - 2.0 * plane.signed_distance(off)).abs() < 1e-12);
+        let off = DVec3::new(1.0, 1.0, 1.0);
+        assert!(
+            (moved.signed_distance(dst_from_src.transform_point(off)) - plane.signed_distance(off))
+                .abs()
+                < 1e-12
+        );
+        assert!(
+            (plane.scaled(2.0).signed_distance(off * 2.0) - 2.0 * plane.signed_distance(off)).abs()
+                < 1e-12
+        );
     }
 
     #[test]

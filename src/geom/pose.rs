@@ -104,7 +104,11 @@ impl Pose {
             )));
         }
         let last = rows[3];
-        if last[0].abs() > 1e-9 || last[1].abs() > 1e-9 || last[2].abs() > 1e-9 || (last[3] - 1.0).abs() > 1e-9 {
+        if last[0].abs() > 1e-9
+            || last[1].abs() > 1e-9
+            || last[2].abs() > 1e-9
+            || (last[3] - 1.0).abs() > 1e-9
+        {
             return Err(Error::Invalid(format!(
                 "pose matrix's last row must be [0, 0, 0, 1], found {last:?}"
             )));

@@ -24,7 +24,10 @@ pub fn weighted_procrustes(
     let valid = |i: usize| {
         weights[i].is_finite() && weights[i] > 0.0 && src[i].is_finite() && dst[i].is_finite()
     };
-    let total: f64 = (0..src.len()).filter(|&i| valid(i)).map(|i| weights[i]).sum();
+    let total: f64 = (0..src.len())
+        .filter(|&i| valid(i))
+        .map(|i| weights[i])
+        .sum();
     if total <= 0.0 {
         return Err(Error::Degenerate(
             "Procrustes: no point with a positive finite weight".into(),

@@ -1,1 +1,582 @@
-//! Procedural rooms with exact ground truth.
+//! Procedural rooms with exact ground truth, written in the Structured3D format.
+//!
+//! A room is a rectilinear footprint ([`Shape`]: rectangle, L, U, T, Z, cross, stair)
+//! extruded to a height of 2.4–3.4 m, rotated by a random yaw and shifted, furnished with
+//! boxes standing against the walls (and sometimes a table), decorated with doors, windows
+//! and pictures, lit by ceiling lamps, and photographed from 2–5 eye-height viewpoints
+//! that each see several planes and overlap each other. Everything is drawn from one
+//! seeded generator: the same `(seed, index)` gives the same scene, byte for byte.
+
+mod footprint;
+mod layout2d;
+mod scene;
+mod shade;
+mod views;
+
+use std::ops::RangeInclusive;
+use std::path::{Path, PathBuf};
+
+use glam::{DMat3, DVec2, DVec3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde_json::json;
+
+pub use footprint::Shape;
+pub use scene::RoomGeometry;
+
+use crate::geom::{Intrinsics, Pose};
+use crate::io::structured3d::{
+    Annotation3d, AnnotationPlane, CameraPose, Junction3d, Line3dRecord, Semantic, ViewFiles,
+    build_room, write_room,
+};
+use crate::model::{DepthMap, RoomInput};
+use crate::{Error, Result};
+use scene::{Decal, DecalKind, Furniture};
+
+/// What to generate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SynthOptions {
+    /// Number of views per room, drawn uniformly from this range (at least 1).
+    pub views: RangeInclusive<usize>,
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Focal length in pixels (fx = fy).
+    pub focal_px: f64,
+    /// Whether rooms are furnished.
+    pub furniture: bool,
+    /// Footprints drawn from (uniformly).
+    pub shapes: Vec<Shape>,
+}
+
+impl Default for SynthOptions {
+    fn default() -> Self {
+        SynthOptions {
+            views: 2..=5,
+            width: 1280,
+            height: 720,
+            focal_px: 762.0,
+            furniture: true,
+            shapes: Shape::ALL.to_vec(),
+        }
+    }
+}
+
+/// The generator's own truth for one view, from ray casting (independent of the
+/// `layout.json` masks that describe the same thing).
+#[derive(Clone, Debug)]
+pub struct SynthViewTruth {
+    /// Occlusion-free layout z-depth (furniture ignored), metres.
+    pub layout_depth: DepthMap,
+    /// The room plane id of the nearest layout face per pixel, row-major.
+    pub layout_plane_id: Vec<u32>,
+}
+
+/// One generated scene (one room), in the Structured3D file model.
+#[derive(Clone, Debug)]
+pub struct SynthScene {
+    /// `scene_XXXXX`.
+    pub scene_name: String,
+    /// The room id (folder name under `2D_rendering`).
+    pub room_id: String,
+    /// The footprint family.
+    pub shape: Shape,
+    /// The room in its footprint frame.
+    pub geometry: RoomGeometry,
+    /// Footprint frame to world (yaw about z and a shift), metres.
+    pub world_from_local: Pose,
+    /// `annotation_3d.json`.
+    pub annotation: Annotation3d,
+    /// The view folders' files.
+    pub views: Vec<ViewFiles>,
+    /// Per view, the ray-cast truth.
+    pub truth: Vec<SynthViewTruth>,
+}
+
+fn scene_rng(seed: u64, index: usize) -> ChaCha8Rng {
+    let mut rng_seed = [0u8; 32];
+    rng_seed[..8].copy_from_slice(&seed.to_le_bytes());
+    rng_seed[8..16].copy_from_slice(&(index as u64).to_le_bytes());
+    rng_seed[16..24].copy_from_slice(b"roomsynt");
+    ChaCha8Rng::from_seed(rng_seed)
+}
+
+const WALL_PAINTS: [[f64; 3]; 8] = [
+    [0.78, 0.74, 0.66],
+    [0.62, 0.7, 0.74],
+    [0.72, 0.66, 0.58],
+    [0.8, 0.8, 0.78],
+    [0.6, 0.68, 0.56],
+    [0.76, 0.62, 0.55],
+    [0.68, 0.68, 0.76],
+    [0.82, 0.77, 0.6],
+];
+
+const FURNITURE_COLOURS: [[f64; 3]; 8] = [
+    [0.35, 0.2, 0.1],
+    [0.15, 0.2, 0.35],
+    [0.6, 0.55, 0.45],
+    [0.25, 0.35, 0.2],
+    [0.5, 0.12, 0.1],
+    [0.12, 0.12, 0.12],
+    [0.7, 0.7, 0.65],
+    [0.45, 0.3, 0.2],
+];
+
+const ROOM_TYPES: [&str; 6] = [
+    "living room",
+    "bedroom",
+    "kitchen",
+    "study",
+    "dining room",
+    "office",
+];
+
+fn pick<T: Copy>(rng: &mut impl Rng, items: &[T]) -> T {
+    items[rng.random_range(0..items.len())]
+}
+
+/// Places furniture against walls (and sometimes a free-standing table), never
+/// overlapping each other or leaving the footprint.
+fn furnish(room: &mut RoomGeometry, rng: &mut impl Rng) {
+    let wanted = rng.random_range(2..=6);
+    let fits = |room: &RoomGeometry, min: DVec2, max: DVec2| {
+        let corners = [min, DVec2::new(max.x, min.y), max, DVec2::new(min.x, max.y)];
+        corners
+            .iter()
+            .all(|c| footprint::contains(&room.footprint, *c))
+            && footprint::contains(&room.footprint, (min + max) / 2.0)
+            && !room
+                .footprint
+                .iter()
+                .any(|v| v.x > min.x && v.x < max.x && v.y > min.y && v.y < max.y)
+            && room.furniture.iter().all(|b| {
+                max.x < b.min.x - 0.1
+                    || min.x > b.max.x + 0.1
+                    || max.y < b.min.y - 0.1
+                    || min.y > b.max.y + 0.1
+            })
+    };
+    for _ in 0..60 {
+        if room.furniture.len() >= wanted {
+            break;
+        }
+        let wall = room.walls[rng.random_range(0..room.walls.len())];
+        let length = wall.a.distance(wall.b);
+        if length < 1.2 {
+            continue;
+        }
+        let width = rng.random_range(0.5..(length - 0.3).min(2.2));
+        let depth = rng.random_range(0.35..1.0);
+        let height = rng.random_range(0.4..2.1f64).min(room.height_m - 0.5);
+        let start = rng.random_range(0.15..(length - width - 0.15).max(0.16));
+        let along = (wall.b - wall.a) / length;
+        let gap = 0.02;
+        let p0 = wall.a + along * start + wall.inward * gap;
+        let p1 = p0 + along * width + wall.inward * depth;
+        let (min, max) = (p0.min(p1), p0.max(p1));
+        if fits(room, min, max) {
+            room.furniture.push(Furniture {
+                min: DVec3::new(min.x, min.y, 0.0),
+                max: DVec3::new(max.x, max.y, height),
+                colour: DVec3::from_array(pick(rng, &FURNITURE_COLOURS)),
+            });
+        }
+    }
+    if rng.random_bool(0.5) {
+        let (lo, hi) = bounds(&room.footprint);
+        for _ in 0..20 {
+            let centre = DVec2::new(rng.random_range(lo.x..hi.x), rng.random_range(lo.y..hi.y));
+            let half = DVec2::new(rng.random_range(0.3..0.7), rng.random_range(0.3..0.5));
+            if footprint::distance_to_boundary(&room.footprint, centre) > 1.2
+                && fits(room, centre - half, centre + half)
+            {
+                room.furniture.push(Furniture {
+                    min: DVec3::new(centre.x - half.x, centre.y - half.y, 0.0),
+                    max: DVec3::new(
+                        centre.x + half.x,
+                        centre.y + half.y,
+                        rng.random_range(0.45..0.8),
+                    ),
+                    colour: DVec3::from_array(pick(rng, &FURNITURE_COLOURS)),
+                });
+                break;
+            }
+        }
+    }
+}
+
+fn bounds(points: &[DVec2]) -> (DVec2, DVec2) {
+    points.iter().fold(
+        (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    )
+}
+
+/// Doors, windows and pictures on walls, clear of each other.
+fn decorate(room: &mut RoomGeometry, rng: &mut impl Rng) {
+    let mut wanted = vec![DecalKind::Door, DecalKind::Window];
+    for _ in 0..rng.random_range(1..=3) {
+        wanted.push(DecalKind::Picture);
+    }
+    for kind in wanted {
+        for _ in 0..20 {
+            let wall = rng.random_range(0..room.walls.len());
+            let length = room.walls[wall].a.distance(room.walls[wall].b);
+            let (width, z0, z1) = match kind {
+                DecalKind::Door => (0.9, 0.0, 2.05),
+                DecalKind::Window => (
+                    rng.random_range(0.9..1.6),
+                    0.9,
+                    (room.height_m - 0.4).min(2.1),
+                ),
+                DecalKind::Picture => {
+                    let size = rng.random_range(0.4..0.9);
+                    let z0 = rng.random_range(1.2..1.5);
+                    (size * rng.random_range(1.0..1.5), z0, z0 + size)
+                }
+            };
+            if length < width + 0.4 {
+                continue;
+            }
+            let s0 = rng.random_range(0.2..length - width - 0.2);
+            let s1 = s0 + width;
+            let free = room
+                .decals
+                .iter()
+                .all(|d| d.wall != wall || s1 < d.along_m.0 - 0.15 || s0 > d.along_m.1 + 0.15);
+            if free {
+                let colour = match kind {
+                    DecalKind::Door => DVec3::new(0.42, 0.26, 0.14),
+                    DecalKind::Window => DVec3::ONE,
+                    DecalKind::Picture => DVec3::new(
+                        rng.random_range(0.2..0.9),
+                        rng.random_range(0.2..0.9),
+                        rng.random_range(0.2..0.9),
+                    ),
+                };
+                room.decals.push(Decal {
+                    wall,
+                    along_m: (s0, s1),
+                    height_m: (z0, z1),
+                    kind,
+                    colour,
+                });
+                break;
+            }
+        }
+    }
+}
+
+/// Ceiling lamps: one per 12 m² of footprint bounding box, at random interior points.
+fn light(room: &mut RoomGeometry, rng: &mut impl Rng) {
+    let (lo, hi) = bounds(&room.footprint);
+    let area = (hi - lo).x * (hi - lo).y;
+    let count = ((area / 12.0).ceil() as usize).clamp(1, 3);
+    for _ in 0..200 {
+        if room.lights.len() >= count {
+            break;
+        }
+        let p = DVec2::new(rng.random_range(lo.x..hi.x), rng.random_range(lo.y..hi.y));
+        if footprint::contains(&room.footprint, p)
+            && footprint::distance_to_boundary(&room.footprint, p) > 0.6
+        {
+            room.lights.push(DVec3::new(p.x, p.y, room.height_m - 0.25));
+        }
+    }
+}
+
+fn annotation(
+    room: &RoomGeometry,
+    world_from_local: &Pose,
+    room_id: i64,
+    room_type: &str,
+) -> (Annotation3d, Vec<(i64, DVec3)>) {
+    let n = room.footprint.len();
+    let mm = |p: DVec3| (world_from_local.transform_point(p) * 1000.0).to_array();
+    let corner = |i: usize, top: bool| {
+        let p = room.footprint[i % n];
+        DVec3::new(p.x, p.y, if top { room.height_m } else { 0.0 })
+    };
+    let mut junctions = Vec::with_capacity(2 * n);
+    let mut corners_local = Vec::with_capacity(2 * n);
+    for i in 0..n {
+        for top in [false, true] {
+            let id = (2 * i + top as usize) as u32;
+            junctions.push(Junction3d {
+                id,
+                coordinate: mm(corner(i, top)),
+            });
+            corners_local.push((id as i64, corner(i, top)));
+        }
+    }
+    // Lines: per corner i, the floor edge i→i+1, the ceiling edge i→i+1, the vertical at i.
+    let mut lines = Vec::with_capacity(3 * n);
+    let mut line_junctions = Vec::with_capacity(3 * n);
+    let mut line_planes: Vec<[usize; 2]> = Vec::with_capacity(3 * n);
+    for i in 0..n {
+        let edge = (corner(i + 1, false) - corner(i, false)).normalize();
+        let direction = world_from_local.transform_vector(edge).to_array();
+        lines.push(Line3dRecord {
+            id: (3 * i) as u32,
+            point: mm(corner(i, false)),
+            direction,
+        });
+        line_junctions.push([2 * i, 2 * ((i + 1) % n)]);
+        line_planes.push([0, 2 + i]);
+        lines.push(Line3dRecord {
+            id: (3 * i + 1) as u32,
+            point: mm(corner(i, true)),
+            direction,
+        });
+        line_junctions.push([2 * i + 1, 2 * ((i + 1) % n) + 1]);
+        line_planes.push([1, 2 + i]);
+        lines.push(Line3dRecord {
+            id: (3 * i + 2) as u32,
+            point: mm(corner(i, false)),
+            direction: world_from_local.transform_vector(DVec3::Z).to_array(),
+        });
+        line_junctions.push([2 * i, 2 * i + 1]);
+        line_planes.push([2 + (i + n - 1) % n, 2 + i]);
+    }
+    let planes: Vec<AnnotationPlane> = (0..room.face_count())
+        .map(|face| {
+            let plane = room.face_plane(face).transformed(world_from_local);
+            AnnotationPlane {
+                id: face as u32,
+                kind: match face {
+                    0 => "floor",
+                    1 => "ceiling",
+                    _ => "wall",
+                }
+                .into(),
+                normal: plane.normal.to_array(),
+                offset: plane.offset * 1000.0,
+            }
+        })
+        .collect();
+    let plane_ids: Vec<u32> = planes.iter().map(|p| p.id).collect();
+    let plane_line: Vec<Vec<u8>> = (0..planes.len())
+        .map(|p| line_planes.iter().map(|lp| lp.contains(&p) as u8).collect())
+        .collect();
+    let line_junction: Vec<Vec<u8>> = line_junctions
+        .iter()
+        .map(|lj| {
+            (0..junctions.len())
+                .map(|j| lj.contains(&j) as u8)
+                .collect()
+        })
+        .collect();
+    let annotation = Annotation3d {
+        junctions,
+        lines,
+        planes,
+        semantics: vec![Semantic {
+            id: room_id,
+            kind: room_type.into(),
+            plane_ids: plane_ids.clone(),
+        }],
+        plane_line_matrix: json!(plane_line),
+        line_junction_matrix: json!(line_junction),
+        cuboids: json!([]),
+        manhattan: json!([{ "ID": 0, "planeID": plane_ids }]),
+    };
+    (annotation, corners_local)
+}
+
+/// Generates scene `index` of the dataset with seed `seed`.
+pub fn generate_scene(seed: u64, index: usize, options: &SynthOptions) -> Result<SynthScene> {
+    let (&min_views, &max_views) = (options.views.start(), options.views.end());
+    if min_views == 0 || max_views < min_views {
+        return Err(Error::Invalid(format!(
+            "synth: views must be a range MIN..MAX with 1 ≤ MIN ≤ MAX, got {min_views}..{max_views}"
+        )));
+    }
+    if options.shapes.is_empty() {
+        return Err(Error::Invalid(
+            "synth: no footprint shapes to draw from".into(),
+        ));
+    }
+    let intrinsics = Intrinsics::centred(
+        options.width,
+        options.height,
+        options.focal_px,
+        options.focal_px,
+    )?;
+    if intrinsics.width < 64 || intrinsics.height < 36 {
+        return Err(Error::Invalid(format!(
+            "synth: images must be at least 64×36 pixels, got {}×{}",
+            intrinsics.width, intrinsics.height
+        )));
+    }
+    let mut rng = scene_rng(seed, index);
+    let scene_name = format!("scene_{index:05}");
+    for _attempt in 0..25 {
+        let shape = pick(&mut rng, &options.shapes);
+        let height_m = rng.random_range(2.4..3.4);
+        let mut room = RoomGeometry::new(footprint::footprint(shape, &mut rng)?, height_m);
+        room.wall_colour = DVec3::from_array(pick(&mut rng, &WALL_PAINTS)) * 0.7;
+        room.floor_colour = DVec3::new(0.42, 0.26, 0.13) * rng.random_range(0.7..1.3);
+        if options.furniture {
+            furnish(&mut room, &mut rng);
+        }
+        decorate(&mut room, &mut rng);
+        light(&mut room, &mut rng);
+        let view_count = rng.random_range(min_views..=max_views);
+        let Some(local_from_cams) = views::sample_views(&room, &intrinsics, view_count, &mut rng)
+        else {
+            continue;
+        };
+        let yaw = rng.random_range(0.0..std::f64::consts::TAU);
+        let world_from_local = Pose::new(
+            DMat3::from_rotation_z(yaw),
+            DVec3::new(
+                rng.random_range(-3.0..3.0),
+                rng.random_range(-3.0..3.0),
+                0.0,
+            ),
+        );
+        let room_id: i64 = rng.random_range(100_000..1_000_000);
+        let room_type = pick(&mut rng, &ROOM_TYPES);
+        let image_seed: u64 = rng.random();
+        return assemble_scene(
+            scene_name,
+            room_id,
+            room_type,
+            shape,
+            room,
+            world_from_local,
+            &local_from_cams,
+            &intrinsics,
+            image_seed,
+        );
+    }
+    Err(Error::Degenerate(format!(
+        "synth: scene {index} (seed {seed}): found no room admitting {min_views}..{max_views} overlapping views in 25 attempts"
+    )))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn assemble_scene(
+    scene_name: String,
+    room_id: i64,
+    room_type: &str,
+    shape: Shape,
+    room: RoomGeometry,
+    world_from_local: Pose,
+    local_from_cams: &[Pose],
+    intrinsics: &Intrinsics,
+    image_seed: u64,
+) -> Result<SynthScene> {
+    let (annotation, corners_local) = annotation(&room, &world_from_local, room_id, room_type);
+    let plane_ids: Vec<u32> = annotation.planes.iter().map(|p| p.id).collect();
+    let room_id_text = room_id.to_string();
+    let mut views = Vec::with_capacity(local_from_cams.len());
+    let mut truth = Vec::with_capacity(local_from_cams.len());
+    for (i, local_from_cam) in local_from_cams.iter().enumerate() {
+        let rendered =
+            shade::render_view(&room, local_from_cam, intrinsics, image_seed ^ i as u64)?;
+        let cam_from_local = local_from_cam.inverse();
+        let regions = layout2d::face_regions(&room, &cam_from_local, intrinsics);
+        let corners_cam: Vec<(i64, DVec3)> = corners_local
+            .iter()
+            .map(|(id, p)| (*id, cam_from_local.transform_point(*p)))
+            .collect();
+        let layout = layout2d::layout_json(&room, &regions, &plane_ids, &corners_cam, intrinsics);
+        let world_from_cam = world_from_local.compose(local_from_cam);
+        let name = i.to_string();
+        views.push(ViewFiles {
+            dir: PathBuf::from(&scene_name)
+                .join("2D_rendering")
+                .join(&room_id_text)
+                .join("perspective/full")
+                .join(&name),
+            name,
+            camera_pose: CameraPose::from_world_from_cam(&world_from_cam, intrinsics),
+            layout,
+            rgb: rendered.rgb,
+            rgb_name: "rgb_rawlight.png".into(),
+            depth_mm: rendered.depth_mm,
+        });
+        truth.push(SynthViewTruth {
+            layout_depth: DepthMap::new(
+                intrinsics.width,
+                intrinsics.height,
+                rendered.layout_depth_m,
+            )?,
+            layout_plane_id: rendered
+                .layout_face
+                .iter()
+                .map(|&f| plane_ids.get(f as usize).copied().unwrap_or(u32::MAX))
+                .collect(),
+        });
+    }
+    Ok(SynthScene {
+        scene_name,
+        room_id: room_id_text,
+        shape,
+        geometry: room,
+        world_from_local,
+        annotation,
+        views,
+        truth,
+    })
+}
+
+impl SynthScene {
+    /// The scene as the Structured3D reader would return it after writing, built in
+    /// memory from the same file contents.
+    pub fn to_room_input(&self) -> Result<RoomInput> {
+        build_room(
+            &format!("{}/{}", self.scene_name, self.room_id),
+            &self.annotation,
+            &PathBuf::from(&self.scene_name).join("annotation_3d.json"),
+            &self.room_id,
+            self.views.clone(),
+        )
+    }
+
+    /// Writes the scene under `root/scene_XXXXX/`.
+    pub fn write(&self, root: &Path) -> Result<()> {
+        write_room(
+            &root.join(&self.scene_name),
+            &self.annotation,
+            &self.room_id,
+            &self.views,
+        )
+    }
+}
+
+/// The built-in demo room: an L-shaped furnished room photographed from three views,
+/// generated in memory (no files needed).
+pub fn demo_room() -> Result<RoomInput> {
+    let options = SynthOptions {
+        views: 3..=3,
+        shapes: vec![Shape::L],
+        ..SynthOptions::default()
+    };
+    let mut room = generate_scene(2025, 0, &options)?.to_room_input()?;
+    room.name = "demo (synthetic L-shaped room)".into();
+    Ok(room)
+}
+
+/// Parses a view-count range: `N` or `MIN..MAX` (inclusive).
+pub fn parse_view_range(text: &str) -> std::result::Result<RangeInclusive<usize>, String> {
+    let parse = |s: &str| {
+        s.trim()
+            .parse::<usize>()
+            .map_err(|_| format!("`{s}` is not a whole number"))
+    };
+    let range = match text.split_once("..") {
+        Some((a, b)) => parse(a)?..=parse(b.trim_start_matches('='))?,
+        None => {
+            let n = parse(text)?;
+            n..=n
+        }
+    };
+    if *range.start() == 0 || range.end() < range.start() {
+        return Err(format!("`{text}`: expected MIN..MAX with 1 ≤ MIN ≤ MAX"));
+    }
+    Ok(range)
+}

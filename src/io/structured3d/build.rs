@@ -10,8 +10,8 @@ use super::files::{Annotation3d, CameraPose, LayoutJson, parse_kind, s3d_cam_to_
 use super::{CAMERA_POSE_FILE, DEPTH_FILE, LAYOUT_FILE, RGB_FILES};
 use crate::geom::{Intrinsics, Plane, fill_polygon};
 use crate::model::{
-    DepthMap, NO_PLANE, PlaneLabels, RoomGroundTruth, RoomInput, RoomPlane, View,
-    ViewGroundTruth, ViewPlane,
+    DepthMap, NO_PLANE, PlaneLabels, RoomGroundTruth, RoomInput, RoomPlane, View, ViewGroundTruth,
+    ViewPlane,
 };
 use crate::{Error, Result};
 

@@ -305,17 +305,44 @@ mod tests {
         // And back to the same line.
         let again = CameraPose::from_world_from_cam(&world_from_cam, &k);
         let reparsed = CameraPose::parse(&again.to_line()).unwrap();
-        assert!((reparsed.world_from_cam().translation - world_from_cam.translation).length() < 1e-12);
-        assert!(reparsed.world_from_cam().rotation_angle_deg_to(&world_from_cam) < 1e-6);
+        assert!(
+            (reparsed.world_from_cam().translation - world_from_cam.translation).length() < 1e-12
+        );
+        assert!(
+            reparsed
+                .world_from_cam()
+                .rotation_angle_deg_to(&world_from_cam)
+                < 1e-6
+        );
     }
 
     #[test]
     fn malformed_camera_pose_lines_are_explained() {
-        assert!(CameraPose::parse("1 2 3").unwrap_err().contains("expected 12 numbers"));
-        assert!(CameraPose::parse("1 2 3 0 1 0 0 0 1 0.7 0.4 x").unwrap_err().contains("`x`"));
-        assert!(CameraPose::parse("1 2 3 0 0 0 0 0 1 0.7 0.4 1").unwrap_err().contains("view direction"));
-        assert!(CameraPose::parse("1 2 3 0 0 1 0 0 1 0.7 0.4 1").unwrap_err().contains("parallel"));
-        assert!(CameraPose::parse("1 2 3 0 1 0 0 0 1 2.0 0.4 1").unwrap_err().contains("xfov"));
+        assert!(
+            CameraPose::parse("1 2 3")
+                .unwrap_err()
+                .contains("expected 12 numbers")
+        );
+        assert!(
+            CameraPose::parse("1 2 3 0 1 0 0 0 1 0.7 0.4 x")
+                .unwrap_err()
+                .contains("`x`")
+        );
+        assert!(
+            CameraPose::parse("1 2 3 0 0 0 0 0 1 0.7 0.4 1")
+                .unwrap_err()
+                .contains("view direction")
+        );
+        assert!(
+            CameraPose::parse("1 2 3 0 0 1 0 0 1 0.7 0.4 1")
+                .unwrap_err()
+                .contains("parallel")
+        );
+        assert!(
+            CameraPose::parse("1 2 3 0 1 0 0 0 1 2.0 0.4 1")
+                .unwrap_err()
+                .contains("xfov")
+        );
         assert!(CameraPose::parse("1 2 3 0 1 0 0 0 1 0.7 NaN 1").is_err());
     }
 }

@@ -88,7 +88,12 @@ fn summarize_view(dir: &Path) -> Result<ViewSummary> {
         .iter()
         .map(|name| dir.join(name))
         .find(|p| p.is_file())
-        .ok_or_else(|| Error::format(dir, format!("no photo: expected one of {}", RGB_FILES.join(", "))))?;
+        .ok_or_else(|| {
+            Error::format(
+                dir,
+                format!("no photo: expected one of {}", RGB_FILES.join(", ")),
+            )
+        })?;
     let dimensions = |path: &Path| {
         image::image_dimensions(path).map_err(|source| Error::Image {
             path: path.to_path_buf(),
@@ -133,7 +138,11 @@ fn summarize_room(location: &RoomLocation) -> Result<(KindCounts, Vec<ViewSummar
         planes.add(plane.kind);
     }
     for record in &annotation.planes {
-        parse_kind(&record.kind, &annotation_path, &format!("plane {}", record.id))?;
+        parse_kind(
+            &record.kind,
+            &annotation_path,
+            &format!("plane {}", record.id),
+        )?;
     }
     let views = location
         .view_dirs
@@ -201,12 +210,14 @@ impl DatasetSummary {
                 let _ = writeln!(out, ": ERROR {error}");
                 continue;
             }
-            let _ = writeln!(out, ": {} view(s); planes: {}", room.views.len(), room.planes);
+            let _ = writeln!(
+                out,
+                ": {} view(s); planes: {}",
+                room.views.len(),
+                room.planes
+            );
             if room.views.len() < 2 {
-                let _ = writeln!(
-                    out,
-                    "    (fewer than 2 views: run and eval skip this room)"
-                );
+                let _ = writeln!(out, "    (fewer than 2 views: run and eval skip this room)");
             }
             for view in &room.views {
                 let _ = writeln!(

@@ -14,10 +14,13 @@ mod write;
 
 use std::path::{Path, PathBuf};
 
-pub use build::{ViewFiles, build_room, room_planes};
+pub use build::{
+    DepthMillimetres, ViewFiles, build_room, plane_depth_at, render_plane_labels_and_depth,
+    room_planes, view_planes,
+};
 pub use files::{
-    Annotation3d, AnnotationPlane, CameraPose, Junction3d, LayoutJson, LayoutJunction,
-    LayoutPlane, Line3dRecord, Semantic, s3d_cam_to_opencv,
+    Annotation3d, AnnotationPlane, CameraPose, Junction3d, LayoutJson, LayoutJunction, LayoutPlane,
+    Line3dRecord, Semantic, s3d_cam_to_opencv,
 };
 pub use inspect::{DatasetSummary, RoomSummary, ViewSummary, inspect};
 pub use write::write_room;
@@ -131,15 +134,12 @@ pub fn find_rooms(path: &Path) -> Result<Vec<RoomLocation>> {
         ));
     }
     if path.join("perspective").is_dir() {
-        let scene_dir = path
-            .parent()
-            .and_then(Path::parent)
-            .ok_or_else(|| {
-                Error::format(
-                    path,
-                    "a room folder must sit at scene_XXXXX/2D_rendering/<roomID>",
-                )
-            })?;
+        let scene_dir = path.parent().and_then(Path::parent).ok_or_else(|| {
+            Error::format(
+                path,
+                "a room folder must sit at scene_XXXXX/2D_rendering/<roomID>",
+            )
+        })?;
         return Ok(vec![room_location(scene_dir, path)?]);
     }
     if path.join("2D_rendering").is_dir() {

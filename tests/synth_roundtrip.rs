@@ -1,0 +1,221 @@
+//! Synthetic rooms written in the Structured3D format and read back.
+
+mod common;
+
+use roomlayout::io::structured3d::{find_rooms, inspect, read_room};
+use roomlayout::model::PlaneKind;
+use roomlayout::synth::{Shape, SynthOptions, demo_room, generate_scene};
+
+/// The plane depth the reader re-renders from `layout.json` equals the generator's own
+/// ray-cast plane depth within 1 mm on more than 99.9 % of the pixels.
+#[test]
+fn plane_depth_from_layout_json_matches_ray_cast_depth() {
+    let dir = tempfile::tempdir().unwrap();
+    let options = SynthOptions::default();
+    let scenes: Vec<_> = (0..3)
+        .map(|i| generate_scene(1, i, &options).unwrap())
+        .collect();
+    for scene in &scenes {
+        scene.write(dir.path()).unwrap();
+    }
+    let rooms = find_rooms(dir.path()).unwrap();
+    assert_eq!(rooms.len(), 3);
+    for (location, scene) in rooms.iter().zip(&scenes) {
+        let room = read_room(location).unwrap();
+        assert_eq!(room.views.len(), scene.views.len());
+        for (view, truth) in room.views.iter().zip(&scene.truth) {
+            let gt = view.ground_truth.as_ref().unwrap();
+            let pixels = truth.layout_depth.depth_m.len();
+            let mut within_1mm = 0usize;
+            let mut same_plane = 0usize;
+            for i in 0..pixels {
+                let read = gt.plane_depth.depth_m[i];
+                let cast = truth.layout_depth.depth_m[i];
+                if read > 0.0 && (read - cast).abs() < 1e-3 {
+                    within_1mm += 1;
+                }
+                let label = gt.labels.labels[i];
+                if gt.planes.get(label as usize).and_then(|p| p.id)
+                    == Some(truth.layout_plane_id[i])
+                {
+                    same_plane += 1;
+                }
+            }
+            let fraction = within_1mm as f64 / pixels as f64;
+            assert!(
+                fraction > 0.999,
+                "{} view {}: only {:.4} % of pixels within 1 mm",
+                room.name,
+                view.name,
+                100.0 * fraction
+            );
+            assert!(
+                same_plane as f64 > 0.999 * pixels as f64,
+                "{} view {}",
+                room.name,
+                view.name
+            );
+            // The furniture depth is never behind the layout.
+            let depth = gt.depth.as_ref().unwrap();
+            for i in (0..pixels).step_by(97) {
+                assert!(depth.depth_m[i] <= truth.layout_depth.depth_m[i] + 0.0006);
+            }
+        }
+        // Every view sees several planes, and its pose puts the camera inside the room.
+        let room_gt = room.ground_truth.as_ref().unwrap();
+        for view in &room.views {
+            let gt = view.ground_truth.as_ref().unwrap();
+            let seen = gt
+                .labels
+                .counts(gt.planes.len())
+                .iter()
+                .filter(|&&c| c > 9000)
+                .count();
+            assert!(
+                seen >= 3,
+                "{} view {} sees {seen} planes",
+                room.name,
+                view.name
+            );
+            let eye = gt.world_from_cam.translation;
+            let floor = room_gt
+                .planes
+                .iter()
+                .find(|p| p.kind == PlaneKind::Floor)
+                .unwrap();
+            let eye_height = floor.plane.signed_distance(eye);
+            assert!((1.1..1.8).contains(&eye_height), "eye height {eye_height}");
+        }
+    }
+    let summary = inspect(dir.path()).unwrap();
+    assert_eq!(summary.rooms.len(), 3);
+    assert_eq!(summary.failed().count(), 0);
+}
+
+#[test]
+fn layout_planes_match_the_annotation_after_the_pose() {
+    let options = SynthOptions {
+        views: 2..=2,
+        shapes: vec![Shape::U],
+        ..SynthOptions::default()
+    };
+    let room = generate_scene(5, 0, &options)
+        .unwrap()
+        .to_room_input()
+        .unwrap();
+    let room_gt = room.ground_truth.as_ref().unwrap();
+    assert_eq!(room_gt.planes.len(), 10);
+    for view in &room.views {
+        let gt = view.ground_truth.as_ref().unwrap();
+        for plane in &gt.planes {
+            let world = plane.plane_cam.transformed(&gt.world_from_cam);
+            let truth = room_gt
+                .planes
+                .iter()
+                .find(|p| Some(p.id) == plane.id)
+                .unwrap();
+            assert!(world.angle_deg_to(&truth.plane) < 1e-6);
+            assert!((world.offset - truth.plane.offset).abs() < 1e-9);
+        }
+    }
+}
+
+#[test]
+fn generation_is_deterministic_per_seed_and_differs_across_seeds() {
+    let options = SynthOptions {
+        views: 2..=3,
+        width: 320,
+        height: 180,
+        focal_px: 190.5,
+        ..SynthOptions::default()
+    };
+    let a = generate_scene(9, 2, &options).unwrap();
+    let b = generate_scene(9, 2, &options).unwrap();
+    let c = generate_scene(10, 2, &options).unwrap();
+    assert_eq!(a.room_id, b.room_id);
+    assert_eq!(a.views.len(), b.views.len());
+    for (x, y) in a.views.iter().zip(&b.views) {
+        assert_eq!(x.rgb, y.rgb);
+        assert_eq!(x.depth_mm, y.depth_mm);
+        assert_eq!(x.camera_pose, y.camera_pose);
+    }
+    assert_ne!(a.views[0].rgb, c.views[0].rgb);
+}
+
+#[test]
+fn every_shape_generates_with_the_expected_walls() {
+    let small = SynthOptions {
+        views: 2..=2,
+        width: 256,
+        height: 144,
+        focal_px: 152.4,
+        ..SynthOptions::default()
+    };
+    for (shape, walls) in [
+        (Shape::Rectangle, 4),
+        (Shape::L, 6),
+        (Shape::U, 8),
+        (Shape::T, 8),
+        (Shape::Z, 8),
+        (Shape::Cross, 12),
+        (Shape::Stair, 8),
+    ] {
+        let options = SynthOptions {
+            shapes: vec![shape],
+            ..small.clone()
+        };
+        let scene = generate_scene(3, 0, &options).unwrap();
+        assert_eq!(scene.shape, shape);
+        let room = scene.to_room_input().unwrap();
+        let gt = room.ground_truth.unwrap();
+        let wall_count = gt
+            .planes
+            .iter()
+            .filter(|p| p.kind == PlaneKind::Wall)
+            .count();
+        assert_eq!(wall_count, walls, "{shape:?}");
+        // Heights 2.4–3.4 m.
+        // Floor z = 0 (n = +z, d = 0), ceiling z = h (n = −z, d = h).
+        let floor = gt
+            .planes
+            .iter()
+            .find(|p| p.kind == PlaneKind::Floor)
+            .unwrap();
+        let ceiling = gt
+            .planes
+            .iter()
+            .find(|p| p.kind == PlaneKind::Ceiling)
+            .unwrap();
+        let height = ceiling.plane.offset + floor.plane.offset;
+        assert!((2.4..3.4).contains(&height), "{shape:?}: height {height}");
+    }
+}
+
+#[test]
+fn demo_room_is_in_memory_and_complete() {
+    let room = demo_room().unwrap();
+    assert_eq!(room.views.len(), 3);
+    assert!(room.source.is_none());
+    let planes = &room.ground_truth.as_ref().unwrap().planes;
+    assert_eq!(planes.len(), 8, "{planes:?}");
+    assert!(room.visible_plane_ids().len() >= 5);
+}
+
+#[test]
+fn bad_options_are_errors() {
+    let bad = SynthOptions {
+        views: 0..=2,
+        ..SynthOptions::default()
+    };
+    assert!(
+        generate_scene(0, 0, &bad)
+            .unwrap_err()
+            .to_string()
+            .contains("views")
+    );
+    let none = SynthOptions {
+        shapes: vec![],
+        ..SynthOptions::default()
+    };
+    assert!(generate_scene(0, 0, &none).is_err());
+}
