@@ -1,4 +1,5 @@
 //! The Structured3D reader on the independent fixture room (../shared/fixtures).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers may fail loudly
 
 mod common;
 

@@ -1,4 +1,5 @@
 //! Synthetic rooms written in the Structured3D format and read back.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers may fail loudly
 
 mod common;
 

@@ -126,7 +126,7 @@ pub fn fit_plane_robust(
             points.len()
         )));
     }
-    if !(options.inlier_threshold > 0.0) {
+    if options.inlier_threshold.is_nan() || options.inlier_threshold <= 0.0 {
         return Err(Error::Invalid(format!(
             "plane fit: inlier threshold must be positive, got {}",
             options.inlier_threshold

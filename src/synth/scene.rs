@@ -214,8 +214,9 @@ impl RoomGeometry {
     /// Nearest furniture hit: `(t, box, outward normal)`.
     pub fn cast_furniture(&self, origin: DVec3, direction: DVec3) -> Option<(f64, u16, DVec3)> {
         let mut best: Option<(f64, u16, DVec3)> = None;
+        let inverse = direction.recip();
         for (i, b) in self.furniture.iter().enumerate() {
-            if let Some((t, normal)) = box_hit(b.min, b.max, origin, direction)
+            if let Some((t, normal)) = box_hit(b.min, b.max, origin, inverse)
                 && best.is_none_or(|(bt, _, _)| t < bt)
             {
                 best = Some((t, i as u16, normal));
@@ -242,43 +243,61 @@ impl RoomGeometry {
         hit
     }
 
-    /// Whether the segment from `from` to `to` is blocked by a wall or furniture.
-    pub fn occluded(&self, from: DVec3, to: DVec3) -> bool {
+    /// Walls that can block a segment from a point inside the room to `point`: those with
+    /// `point` behind their plane (a wall blocks a segment only by being crossed from its
+    /// front to its back). For [`occluded`](Self::occluded).
+    pub fn walls_facing_away_from(&self, point: DVec3) -> Vec<usize> {
+        (0..self.walls.len())
+            .filter(|&i| self.walls[i].plane.signed_distance(point) < 0.0)
+            .collect()
+    }
+
+    /// Whether the segment from `from` (inside the room) to `to` is blocked by a wall or
+    /// furniture. `candidate_walls` must include every wall with `to` behind it
+    /// ([`walls_facing_away_from`](Self::walls_facing_away_from)).
+    pub fn occluded(&self, from: DVec3, to: DVec3, candidate_walls: &[usize]) -> bool {
         let direction = to - from;
         let limit = 1.0 - 1e-6;
-        self.walls.iter().any(|w| {
-            self.wall_hit(w, from, direction)
+        candidate_walls.iter().any(|&w| {
+            self.wall_hit(&self.walls[w], from, direction)
                 .is_some_and(|t| t > 1e-6 && t < limit)
-        }) || self.furniture.iter().any(|b| {
-            box_hit(b.min, b.max, from, direction).is_some_and(|(t, _)| t > 1e-6 && t < limit)
-        })
+        }) || {
+            let inverse = direction.recip();
+            self.furniture.iter().any(|b| {
+                box_hit(b.min, b.max, from, inverse).is_some_and(|(t, _)| t > 1e-6 && t < limit)
+            })
+        }
     }
 }
 
 /// Slab test: entry parameter and outward normal of the entered face, for a ray starting
-/// outside the box.
-fn box_hit(min: DVec3, max: DVec3, origin: DVec3, direction: DVec3) -> Option<(f64, DVec3)> {
-    let mut t_enter = f64::NEG_INFINITY;
-    let mut t_exit = f64::INFINITY;
-    let mut normal = DVec3::ZERO;
-    for axis in 0..3 {
-        let (o, d, lo, hi) = (origin[axis], direction[axis], min[axis], max[axis]);
-        if d.abs() < 1e-15 {
-            if o < lo || o > hi {
-                return None;
-            }
-            continue;
-        }
-        let (t0, t1) = ((lo - o) / d, (hi - o) / d);
-        let (near, far) = if t0 < t1 { (t0, t1) } else { (t1, t0) };
-        if near > t_enter {
-            t_enter = near;
-            normal = DVec3::ZERO;
-            normal[axis] = -d.signum();
-        }
-        t_exit = t_exit.min(far);
+/// outside the box. `inverse_direction` is `1 / direction` per component (±∞ for 0).
+fn box_hit(
+    min: DVec3,
+    max: DVec3,
+    origin: DVec3,
+    inverse_direction: DVec3,
+) -> Option<(f64, DVec3)> {
+    let t0 = (min - origin) * inverse_direction;
+    let t1 = (max - origin) * inverse_direction;
+    let near = t0.min(t1);
+    let far = t0.max(t1);
+    // NaN (0 · ∞ for a ray on a slab plane) counts as "inside that slab".
+    let t_enter = near.x.max(near.y).max(near.z);
+    let t_exit = far.x.min(far.y).min(far.z);
+    if !(t_enter <= t_exit && t_enter > 0.0) {
+        return None;
     }
-    (t_enter <= t_exit && t_enter > 0.0).then_some((t_enter, normal))
+    let axis = if t_enter == near.x {
+        0
+    } else if t_enter == near.y {
+        1
+    } else {
+        2
+    };
+    let mut normal = DVec3::ZERO;
+    normal[axis] = -inverse_direction[axis].signum();
+    Some((t_enter, normal))
 }
 
 #[cfg(test)]
@@ -317,6 +336,31 @@ mod tests {
     }
 
     #[test]
+    fn a_protruding_corner_shadows() {
+        // L-shaped room: the corner at (2, 2) blocks the view from (3.5, 1) to (1, 3.5).
+        let room = RoomGeometry::new(
+            vec![
+                DVec2::ZERO,
+                DVec2::new(4.0, 0.0),
+                DVec2::new(4.0, 2.0),
+                DVec2::new(2.0, 2.0),
+                DVec2::new(2.0, 4.0),
+                DVec2::new(0.0, 4.0),
+            ],
+            2.5,
+        );
+        let (a, b) = (DVec3::new(3.5, 1.0, 1.0), DVec3::new(1.0, 3.5, 1.0));
+        let candidates = room.walls_facing_away_from(b);
+        assert!(!candidates.is_empty() && candidates.len() < room.walls.len());
+        assert!(room.occluded(a, b, &candidates));
+        assert!(!room.occluded(
+            a,
+            DVec3::new(1.0, 1.0, 1.0),
+            &room.walls_facing_away_from(DVec3::new(1.0, 1.0, 1.0))
+        ));
+    }
+
+    #[test]
     fn furniture_occludes() {
         let mut room = square_room();
         room.furniture.push(Furniture {
@@ -328,7 +372,13 @@ mod tests {
         assert!((hit.t - 1.0).abs() < 1e-12);
         assert!((hit.layout_t - 3.0).abs() < 1e-12);
         assert_eq!(hit.surface, Surface::Furniture(0, DVec3::NEG_X));
-        assert!(room.occluded(DVec3::new(1.0, 1.0, 0.5), DVec3::new(3.5, 1.0, 0.5)));
-        assert!(!room.occluded(DVec3::new(1.0, 1.0, 2.0), DVec3::new(3.5, 1.0, 2.0)));
+        let all: Vec<usize> = (0..room.walls.len()).collect();
+        assert!(room.occluded(DVec3::new(1.0, 1.0, 0.5), DVec3::new(3.5, 1.0, 0.5), &all));
+        assert!(!room.occluded(DVec3::new(1.0, 1.0, 2.0), DVec3::new(3.5, 1.0, 2.0), &all));
+        // Inside a convex room no wall faces away from an interior point.
+        assert!(
+            room.walls_facing_away_from(DVec3::new(3.5, 1.0, 2.0))
+                .is_empty()
+        );
     }
 }

@@ -152,7 +152,13 @@ fn wall_material(room: &RoomGeometry, wall: usize, p: DVec3, seed: u64) -> Mater
     }
 }
 
-fn shade(room: &RoomGeometry, p: DVec3, surface: Surface, seed: u64) -> DVec3 {
+fn shade(
+    room: &RoomGeometry,
+    lamps: &[(DVec3, Vec<usize>)],
+    p: DVec3,
+    surface: Surface,
+    seed: u64,
+) -> DVec3 {
     let (material, normal, ao) = match surface {
         Surface::Face(0) => {
             let d = distance_to_boundary(&room.footprint, DVec2::new(p.x, p.y));
@@ -203,11 +209,11 @@ fn shade(room: &RoomGeometry, p: DVec3, surface: Surface, seed: u64) -> DVec3 {
         }
     };
     let mut light = DVec3::splat(0.16 + 0.04 * normal.z);
-    for &lamp in &room.lights {
-        let to_lamp = lamp - p;
+    for (lamp, blockers) in lamps {
+        let to_lamp = *lamp - p;
         let distance = to_lamp.length();
         let cos = normal.dot(to_lamp / distance);
-        if cos <= 0.0 || room.occluded(p + normal * 1e-4, lamp) {
+        if cos <= 0.0 || room.occluded(p + normal * 1e-4, *lamp, blockers) {
             continue;
         }
         light += DVec3::new(1.0, 0.95, 0.86) * (1.3 * cos / (1.0 + 0.15 * distance * distance));
@@ -215,9 +221,22 @@ fn shade(room: &RoomGeometry, p: DVec3, surface: Surface, seed: u64) -> DVec3 {
     material.albedo * light * ao + material.emissive
 }
 
-fn to_srgb(linear: f64, dither: f64) -> u8 {
-    let mapped = linear / (1.0 + 0.12 * linear);
-    let v = mapped.clamp(0.0, 1.0).powf(1.0 / 2.2) * 255.0 + dither;
+/// One rendered row: RGB bytes, depth (mm), layout depth (m), layout face.
+type RowBuffers = (Vec<u8>, Vec<u16>, Vec<f32>, Vec<u16>);
+
+/// Entries of the tone curve table over `[0, 1]`.
+const TONE_STEPS: usize = 4096;
+
+/// Tone map `x / (1 + 0.12 x)` then gamma 1/2.2, tabulated over the mapped value.
+fn tone_table() -> Vec<f64> {
+    (0..=TONE_STEPS)
+        .map(|i| (i as f64 / TONE_STEPS as f64).powf(1.0 / 2.2) * 255.0)
+        .collect()
+}
+
+fn to_srgb(table: &[f64], linear: f64, dither: f64) -> u8 {
+    let mapped = (linear / (1.0 + 0.12 * linear)).clamp(0.0, 1.0);
+    let v = table[(mapped * TONE_STEPS as f64) as usize] + dither;
     v.round().clamp(0.0, 255.0) as u8
 }
 
@@ -231,7 +250,13 @@ pub fn render_view(
 ) -> Result<RenderedView> {
     let (width, height) = (intrinsics.width, intrinsics.height);
     let origin = local_from_cam.translation;
-    let rows: Vec<(Vec<u8>, Vec<u16>, Vec<f32>, Vec<u16>)> = (0..height)
+    let lamps: Vec<(DVec3, Vec<usize>)> = room
+        .lights
+        .iter()
+        .map(|&lamp| (lamp, room.walls_facing_away_from(lamp)))
+        .collect();
+    let table = tone_table();
+    let rows: Vec<RowBuffers> = (0..height)
         .into_par_iter()
         .map(|row| {
             let mut rgb = Vec::with_capacity(width as usize * 3);
@@ -242,9 +267,9 @@ pub fn render_view(
                 // z-component 1 in the camera, so t is the z-depth.
                 let direction = local_from_cam.transform_vector(intrinsics.pixel_ray(column, row));
                 let hit = room.cast(origin, direction);
-                let colour = shade(room, origin + direction * hit.t, hit.surface, seed);
+                let colour = shade(room, &lamps, origin + direction * hit.t, hit.surface, seed);
                 let dither = hash01(column as i64, row as i64, seed ^ 0x5EED) * 2.0 - 1.0;
-                rgb.extend([colour.x, colour.y, colour.z].map(|c| to_srgb(c, dither)));
+                rgb.extend([colour.x, colour.y, colour.z].map(|c| to_srgb(&table, c, dither)));
                 depth.push((hit.t * 1000.0).round().clamp(1.0, 65535.0) as u16);
                 layout_depth.push(hit.layout_t as f32);
                 layout_face.push(hit.layout_face);

@@ -333,3 +333,78 @@ pub fn render_plane_labels_and_depth(
         },
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::structured3d::{LayoutJunction, LayoutPlane};
+    use crate::model::PlaneKind;
+
+    /// A level camera 1.5 m above the floor: the floor in Structured3D's camera frame
+    /// (y up) is `n = (0, 1, 0)`, offset 1500 mm; a whole-image polygon labels it.
+    fn floor_layout() -> LayoutJson {
+        let corner = |u: f64, v: f64| LayoutJunction {
+            id: None,
+            coordinate: [u, v],
+            isvisible: true,
+        };
+        LayoutJson {
+            junctions: vec![
+                corner(0.0, 0.0),
+                corner(1280.0, 0.0),
+                corner(1280.0, 720.0),
+                corner(0.0, 720.0),
+            ],
+            planes: vec![LayoutPlane {
+                id: Some(0),
+                visible_mask: vec![vec![0, 1, 2, 3]],
+                amodal_mask: vec![],
+                normal: [0.0, 1.0, 0.0],
+                offset: 1500.0,
+                kind: "floor".into(),
+            }],
+        }
+    }
+
+    #[test]
+    fn pixel_plane_depth_gives_the_hand_computed_point() {
+        let k = Intrinsics::centred(1280, 720, 762.0, 762.0).unwrap();
+        let planes = view_planes(&floor_layout(), Path::new("layout.json")).unwrap();
+        assert_eq!(planes[0].kind, PlaneKind::Floor);
+        // OpenCV axes: y down, so the floor is y = +1.5 with its normal (0, −1, 0) up.
+        assert_eq!(planes[0].plane_cam.normal, DVec3::new(0.0, -1.0, 0.0));
+        assert_eq!(planes[0].plane_cam.offset, 1.5);
+        let (labels, depth) = render_plane_labels_and_depth(&k, &planes);
+        assert_eq!(labels.get(0, 719), Some(0));
+        // Pixel (639, 700): centre (639.5, 700.5), ray y = 340.5 / 762, so z = 1.5 / that.
+        let expected_z = 1.5 / (340.5 / 762.0);
+        let z = depth.get(639, 700).unwrap() as f64;
+        assert!((z - expected_z).abs() < 1e-5, "{z} vs {expected_z}");
+        let point = k.pixel_ray(639, 700) * z;
+        assert!((point.y - 1.5).abs() < 1e-5);
+        assert!((point.x - (-0.5 / 762.0) * expected_z).abs() < 1e-6);
+        // Above the horizon the floor is never hit: no label, no depth there.
+        assert_eq!(labels.get(0, 100), None);
+        assert_eq!(depth.get(0, 100), None);
+    }
+
+    #[test]
+    fn overlapping_polygons_resolve_to_the_nearer_plane() {
+        let k = Intrinsics::centred(1280, 720, 762.0, 762.0).unwrap();
+        let mut layout = floor_layout();
+        // A wall 2 m ahead (camera frame z = 2, normal −z), claiming the same pixels.
+        layout.planes.push(LayoutPlane {
+            id: Some(1),
+            visible_mask: vec![vec![0, 1, 2, 3]],
+            amodal_mask: vec![],
+            normal: [0.0, 0.0, -1.0],
+            offset: 2000.0,
+            kind: "wall".into(),
+        });
+        let planes = view_planes(&layout, Path::new("layout.json")).unwrap();
+        let (labels, depth) = render_plane_labels_and_depth(&k, &planes);
+        // Bottom row: floor at z ≈ 1.5·762/359.5 ≈ 3.18 m is behind the wall at 2 m.
+        assert_eq!(labels.get(640, 719), Some(1));
+        assert_eq!(depth.get(640, 719), Some(2.0));
+    }
+}
