@@ -11,6 +11,20 @@
 //! (`world_from_cam` takes camera coordinates to world coordinates); planes are
 //! `n·x + d = 0` with `|n| = 1` and `n` pointing into the room; lengths are metres unless
 //! a name says otherwise; pixel centres sit at `+0.5`.
+//!
+//! ```
+//! use glam::DVec3;
+//! use roomlayout::geom::Plane;
+//!
+//! // Two walls of a room, x = 2 and y = 3, normals pointing into the room (towards −x, −y),
+//! // meet in the vertical corner line through (2, 3, 0).
+//! let east = Plane::new(DVec3::NEG_X, 2.0)?;
+//! let north = Plane::new(DVec3::NEG_Y, 3.0)?;
+//! let corner = east.intersect(&north).expect("the walls are not parallel");
+//! assert!((corner.point - DVec3::new(2.0, 3.0, 0.0)).length() < 1e-12);
+//! assert!(east.signed_distance(DVec3::new(1.0, 1.0, 1.5)) > 0.0); // inside the room
+//! # Ok::<(), roomlayout::Error>(())
+//! ```
 
 pub mod error;
 pub mod geom;

@@ -151,6 +151,21 @@ pub struct CameraPose {
 
 impl CameraPose {
     /// Parses the text of a `camera_pose.txt`; the error says what was expected.
+    ///
+    /// ```
+    /// use roomlayout::io::structured3d::CameraPose;
+    ///
+    /// // Eye 1.5 m up, looking along +y with z up; half fovs giving fx = fy = 762 at 1280×720.
+    /// let text = "0 0 1500 0 1 0 0 0 1 0.698598 0.441358 1";
+    /// let pose = CameraPose::parse(text).unwrap();
+    /// let k = pose.intrinsics(1280, 720).unwrap();
+    /// assert!((k.fx - 762.0).abs() < 0.1);
+    /// let world_from_cam = pose.world_from_cam();
+    /// // The OpenCV optical axis (camera z) is the view direction; camera y points down.
+    /// assert_eq!(world_from_cam.rotation.z_axis, glam::DVec3::Y);
+    /// assert_eq!(world_from_cam.rotation.y_axis, glam::DVec3::NEG_Z);
+    /// assert!(CameraPose::parse("1 2 3").is_err());
+    /// ```
     pub fn parse(text: &str) -> std::result::Result<CameraPose, String> {
         let mut values = Vec::with_capacity(12);
         for token in text.split_whitespace() {
