@@ -152,15 +152,7 @@ fn every_shape_generates_with_the_expected_walls() {
         focal_px: 152.4,
         ..SynthOptions::default()
     };
-    for (shape, walls) in [
-        (Shape::Rectangle, 4),
-        (Shape::L, 6),
-        (Shape::U, 8),
-        (Shape::T, 8),
-        (Shape::Z, 8),
-        (Shape::Cross, 12),
-        (Shape::Stair, 8),
-    ] {
+    for shape in Shape::ALL {
         let options = SynthOptions {
             shapes: vec![shape],
             ..small.clone()
@@ -174,7 +166,7 @@ fn every_shape_generates_with_the_expected_walls() {
             .iter()
             .filter(|p| p.kind == PlaneKind::Wall)
             .count();
-        assert_eq!(wall_count, walls, "{shape:?}");
+        assert_eq!(wall_count, shape.wall_count(), "{shape:?}");
         // Heights 2.4–3.4 m.
         // Floor z = 0 (n = +z, d = 0), ceiling z = h (n = −z, d = h).
         let floor = gt

@@ -6,11 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use super::Plane;
 use crate::{Error, Result};
 
-/// Weighted least-squares plane through `points` (total least squares: the normal is the
-/// eigenvector of the weighted scatter matrix with the smallest eigenvalue). Returns the
-/// plane (normal sign arbitrary; orient it with [`Plane::oriented_towards`]) and the
-/// weighted RMS point-to-plane residual, in the points' unit.
-pub fn fit_plane_weighted(points: &[DVec3], weights: &[f64]) -> Result<(Plane, f64)> {
+fn check_fit_input(points: &[DVec3], weights: &[f64]) -> Result<()> {
     if points.len() != weights.len() {
         return Err(Error::Invalid(format!(
             "plane fit: {} points but {} weights",
@@ -24,6 +20,15 @@ pub fn fit_plane_weighted(points: &[DVec3], weights: &[f64]) -> Result<(Plane, f
             points.len()
         )));
     }
+    Ok(())
+}
+
+/// Weighted least-squares plane through `points` (total least squares: the normal is the
+/// eigenvector of the weighted scatter matrix with the smallest eigenvalue). Returns the
+/// plane (normal sign arbitrary; orient it with [`Plane::oriented_towards`]) and the
+/// weighted RMS point-to-plane residual, in the points' unit.
+pub fn fit_plane_weighted(points: &[DVec3], weights: &[f64]) -> Result<(Plane, f64)> {
+    check_fit_input(points, weights)?;
     let total: f64 = weights.iter().filter(|w| w.is_finite() && **w > 0.0).sum();
     if total <= 0.0 || !total.is_finite() {
         return Err(Error::Degenerate(
@@ -113,19 +118,7 @@ pub fn fit_plane_robust(
     weights: &[f64],
     options: &RobustPlaneOptions,
 ) -> Result<RobustPlaneFit> {
-    if points.len() != weights.len() {
-        return Err(Error::Invalid(format!(
-            "plane fit: {} points but {} weights",
-            points.len(),
-            weights.len()
-        )));
-    }
-    if points.len() < 3 {
-        return Err(Error::Degenerate(format!(
-            "plane fit needs at least 3 points, got {}",
-            points.len()
-        )));
-    }
+    check_fit_input(points, weights)?;
     if options.inlier_threshold.is_nan() || options.inlier_threshold <= 0.0 {
         return Err(Error::Invalid(format!(
             "plane fit: inlier threshold must be positive, got {}",

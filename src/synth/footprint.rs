@@ -51,6 +51,16 @@ impl Shape {
         }
     }
 
+    /// Number of walls of the footprint (its vertex count).
+    pub fn wall_count(self) -> usize {
+        match self {
+            Shape::Rectangle => 4,
+            Shape::L => 6,
+            Shape::Cross => 12,
+            Shape::U | Shape::T | Shape::Z | Shape::Stair => 8,
+        }
+    }
+
     /// Grid cells `(column, row)` removed from the full 3×3 grid.
     fn removed_cells(self) -> &'static [(usize, usize)] {
         match self {
@@ -225,6 +235,7 @@ mod tests {
             ] {
                 let ring = footprint(shape, &mut rng).unwrap();
                 assert_eq!(ring.len(), walls, "{shape:?}: {ring:?}");
+                assert_eq!(shape.wall_count(), walls);
                 assert!(signed_area(&ring) > 0.0);
                 // Rectilinear: every edge is axis-aligned.
                 for i in 0..ring.len() {
