@@ -40,6 +40,9 @@ pub enum Error {
     /// In-memory input that violates a stage's contract (names the view or item).
     #[error("{0}")]
     Invalid(String),
+    /// The run was cancelled by the caller.
+    #[error("cancelled")]
+    Cancelled,
     /// A geometric computation had no well-defined answer (degenerate input).
     #[error("degenerate geometry: {0}")]
     Degenerate(String),

@@ -26,10 +26,15 @@
 //! # Ok::<(), roomlayout::Error>(())
 //! ```
 
+pub mod align;
 pub mod error;
+pub mod eval;
 pub mod geom;
+pub mod infer;
 pub mod io;
+pub mod layout;
 pub mod model;
+pub mod pipeline;
 pub mod synth;
 
 pub use error::{Error, Result};

@@ -1,9 +1,18 @@
 //! The data that flows between the stages. Plain owned types, no behaviour beyond
 //! accessors and validation, so io can read and write them and every stage can own them.
 
+mod layout;
+mod pointmap;
 mod raster;
 mod room;
 
+pub use layout::{
+    Clusters, FittedPlane, Layout, LayoutJunction, LayoutLine, LayoutPlane, MergeMethod,
+    Orientation, RegionRef, RejectedRegion, SegmentSteps, ViewPlanes, WallGeometry, WallSegment,
+};
+pub use pointmap::{
+    AlignedScene, MIN_CONFIDENCE, PairPrediction, PlaneRegion, Pointmap, ViewDetections,
+};
 pub use raster::{DepthMap, NO_PLANE, PlaneLabels};
 pub use room::{
     PlaneKind, RoomGroundTruth, RoomInput, RoomPlane, Scale, View, ViewGroundTruth, ViewPlane,

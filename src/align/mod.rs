@@ -1,0 +1,227 @@
+//! Cameras and fused pointmaps from pairwise pointmaps.
+//!
+//! [`fuse_with_known_poses`] is the "GT pose" path: the cameras are given, and only each
+//! pair's unknown scale is solved, as one linear least-squares problem.
+
+use glam::DVec3;
+use nalgebra::{DMatrix, DVector};
+
+use crate::geom::{Intrinsics, Pose};
+use crate::model::{AlignedScene, MIN_CONFIDENCE, PairPrediction, Pointmap, Scale};
+use crate::{Error, Result};
+
+/// Pixel stride (in both directions) of the correspondences used to solve pair scales.
+const SCALE_SAMPLE_STRIDE: usize = 4;
+
+/// One prediction of a view's pixels: which pair, and which camera's frame it is in.
+struct ViewPrediction<'a> {
+    pair: usize,
+    frame_view: usize,
+    points: &'a Pointmap,
+}
+
+fn predictions_of(pairs: &[PairPrediction], view: usize) -> Vec<ViewPrediction<'_>> {
+    let mut out = Vec::new();
+    for (e, pair) in pairs.iter().enumerate() {
+        if pair.first == view {
+            out.push(ViewPrediction {
+                pair: e,
+                frame_view: pair.first,
+                points: &pair.points_first,
+            });
+        }
+        if pair.second == view {
+            out.push(ViewPrediction {
+                pair: e,
+                frame_view: pair.first,
+                points: &pair.points_second,
+            });
+        }
+    }
+    out
+}
+
+fn to_dvec(p: [f32; 3]) -> DVec3 {
+    DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)
+}
+
+/// Checks the pairs against the views: indices in range, shapes equal to each view's
+/// intrinsics, finite values, at least one confident pixel, every view in some pair.
+pub fn check_pairs(pairs: &[PairPrediction], intrinsics: &[Intrinsics]) -> Result<()> {
+    if intrinsics.len() < 2 {
+        return Err(Error::Invalid(format!(
+            "alignment needs at least 2 views, got {}",
+            intrinsics.len()
+        )));
+    }
+    let mut seen = vec![false; intrinsics.len()];
+    for (e, pair) in pairs.iter().enumerate() {
+        for (view, points, role) in [
+            (pair.first, &pair.points_first, "first"),
+            (pair.second, &pair.points_second, "second"),
+        ] {
+            let k = intrinsics.get(view).ok_or_else(|| {
+                Error::Invalid(format!(
+                    "pair {e} ({}, {}): view {view} does not exist ({} views)",
+                    pair.first,
+                    pair.second,
+                    intrinsics.len()
+                ))
+            })?;
+            if (points.width, points.height) != (k.width, k.height) {
+                return Err(Error::Invalid(format!(
+                    "pair {e} ({}, {}): the {role} pointmap is {}×{} but view {view} is {}×{}",
+                    pair.first, pair.second, points.width, points.height, k.width, k.height
+                )));
+            }
+            points.check_finite(&format!(
+                "pair {e} ({}, {}) {role} pointmap",
+                pair.first, pair.second
+            ))?;
+            if !(0..points.len()).any(|i| points.is_valid(i)) {
+                return Err(Error::Invalid(format!(
+                    "pair {e} ({}, {}): the {role} pointmap has no pixel with confidence above {MIN_CONFIDENCE}",
+                    pair.first, pair.second
+                )));
+            }
+            seen[view] = true;
+        }
+        if pair.first == pair.second {
+            return Err(Error::Invalid(format!(
+                "pair {e} pairs view {} with itself",
+                pair.first
+            )));
+        }
+    }
+    if let Some(view) = seen.iter().position(|s| !s) {
+        return Err(Error::Invalid(format!("view {view} is in no pair")));
+    }
+    Ok(())
+}
+
+/// With known cameras (`world_from_cam`, world in metres): solves every pair's scale so
+/// that all predictions of the same pixel agree in the world (weighted by `log(conf)`),
+/// then fuses each view's predictions into one world pointmap (confidence-weighted mean
+/// of the predictions with confidence above 3; confidence = their mean).
+pub fn fuse_with_known_poses(
+    pairs: &[PairPrediction],
+    world_from_cam: &[Pose],
+    intrinsics: &[Intrinsics],
+) -> Result<(AlignedScene, Vec<f64>)> {
+    if world_from_cam.len() != intrinsics.len() {
+        return Err(Error::Invalid(format!(
+            "{} poses for {} views",
+            world_from_cam.len(),
+            intrinsics.len()
+        )));
+    }
+    check_pairs(pairs, intrinsics)?;
+    let n_pairs = pairs.len();
+    let mut normal = DMatrix::<f64>::zeros(n_pairs, n_pairs);
+    let mut rhs = DVector::<f64>::zeros(n_pairs);
+    let mut rhs_energy = 0.0;
+    for (view, k) in intrinsics.iter().enumerate() {
+        let predictions = predictions_of(pairs, view);
+        for a in 0..predictions.len() {
+            for b in a + 1..predictions.len() {
+                let (pa, pb) = (&predictions[a], &predictions[b]);
+                let (ra, ta) = (
+                    world_from_cam[pa.frame_view].rotation,
+                    world_from_cam[pa.frame_view].translation,
+                );
+                let (rb, tb) = (
+                    world_from_cam[pb.frame_view].rotation,
+                    world_from_cam[pb.frame_view].translation,
+                );
+                for row in (0..k.height as usize).step_by(SCALE_SAMPLE_STRIDE) {
+                    for column in (0..k.width as usize).step_by(SCALE_SAMPLE_STRIDE) {
+                        let i = row * k.width as usize + column;
+                        if !(pa.points.is_valid(i) && pb.points.is_valid(i)) {
+                            continue;
+                        }
+                        let w = (pa.points.confidence[i].ln() as f64)
+                            .min(pb.points.confidence[i].ln() as f64);
+                        let xa = ra * to_dvec(pa.points.points[i]);
+                        let xb = rb * to_dvec(pb.points.points[i]);
+                        let d = tb - ta;
+                        // σ_a xa − σ_b xb = tb − ta, per axis.
+                        for axis in 0..3 {
+                            let (ca, cb) = (xa[axis], -xb[axis]);
+                            normal[(pa.pair, pa.pair)] += w * ca * ca;
+                            normal[(pb.pair, pb.pair)] += w * cb * cb;
+                            normal[(pa.pair, pb.pair)] += w * ca * cb;
+                            normal[(pb.pair, pa.pair)] += w * ca * cb;
+                            rhs[pa.pair] += w * ca * d[axis];
+                            rhs[pb.pair] += w * cb * d[axis];
+                            rhs_energy += w * d[axis] * d[axis];
+                        }
+                    }
+                }
+            }
+        }
+    }
+    if rhs_energy <= 1e-12 {
+        return Err(Error::Degenerate(
+            "pair scales cannot be found from the given poses: the cameras share one centre (no baseline) or no pixel is predicted by two pairs"
+                .into(),
+        ));
+    }
+    let scales = normal
+        .clone()
+        .cholesky()
+        .map(|c| c.solve(&rhs))
+        .or_else(|| normal.svd(true, true).solve(&rhs, 1e-12).ok())
+        .ok_or_else(|| {
+            Error::Degenerate("pair scales: the least-squares system is singular".into())
+        })?;
+    if let Some(e) = (0..n_pairs).find(|&e| !(scales[e].is_finite() && scales[e] > 0.0)) {
+        return Err(Error::Degenerate(format!(
+            "pair {e} ({}, {}): solved scale {} is not positive; the pair contradicts the given poses",
+            pairs[e].first, pairs[e].second, scales[e]
+        )));
+    }
+    let points_world = (0..intrinsics.len())
+        .map(|view| {
+            let predictions = predictions_of(pairs, view);
+            let n = (intrinsics[view].width * intrinsics[view].height) as usize;
+            let mut points = vec![[0.0f32; 3]; n];
+            let mut confidence = vec![1.0f32; n];
+            for i in 0..n {
+                let (mut sum, mut weight, mut conf_sum, mut count) =
+                    (DVec3::ZERO, 0.0, 0.0, 0usize);
+                for p in &predictions {
+                    if !p.points.is_valid(i) {
+                        continue;
+                    }
+                    let c = p.points.confidence[i] as f64;
+                    let x = world_from_cam[p.frame_view]
+                        .transform_point(to_dvec(p.points.points[i]) * scales[p.pair]);
+                    sum += x * c;
+                    weight += c;
+                    conf_sum += c;
+                    count += 1;
+                }
+                if count > 0 {
+                    let x = sum / weight;
+                    points[i] = [x.x as f32, x.y as f32, x.z as f32];
+                    confidence[i] = (conf_sum / count as f64) as f32;
+                }
+            }
+            Pointmap::new(
+                intrinsics[view].width,
+                intrinsics[view].height,
+                points,
+                confidence,
+            )
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok((
+        AlignedScene {
+            scale: Scale::Metric,
+            world_from_cam: world_from_cam.to_vec(),
+            intrinsics: intrinsics.to_vec(),
+            points_world,
+        },
+        scales.iter().copied().collect(),
+    ))
+}

@@ -1,0 +1,556 @@
+//! Evaluation as the paper reports it: 3D plane precision/recall, reprojection metrics
+//! (re-IoU, re-PE, re-EE, re-RMSE) and relative pose accuracy (RRA, RTA, mAA).
+//!
+//! - Ground truth is the room's planes that cover at least
+//!   [`MIN_REGION_PIXELS`](crate::infer::oracle::MIN_REGION_PIXELS) pixels of some view at
+//!   the network resolution.
+//! - A predicted plane matches a ground-truth plane when the unoriented angle between
+//!   them is below the angle threshold and their offsets (normals aligned) differ by less
+//!   than the distance threshold; pairs are matched one to one, best (smallest
+//!   normalised cost) first.
+//! - Arbitrary-scale runs are mapped to metres by the mean ratio of ground-truth to
+//!   predicted camera distances over all view pairs, in the frame of the view whose
+//!   predicted pose is closest to identity (REFERENCE.md); with given poses the frames
+//!   agree already.
+//! - Reprojection metrics are computed per view at the network resolution, the layout
+//!   drawn with the run's camera: regions are matched greedily by IoU (≥ 0.3, one to one);
+//!   re-IoU pools the matched intersections over the matched unions plus the unmatched
+//!   regions' areas; re-PE = 1 − the fraction of ground-truth-labelled pixels whose
+//!   predicted region is matched to their label; re-EE is half the symmetric chamfer
+//!   distance between the two 1-pixel edge maps, ignoring a border of 10 photo pixels,
+//!   reported in photo pixels; re-RMSE is the true-depth RMSE in metres (both depths
+//!   clipped at 50 m) over pixels where both have a depth.
+
+use serde::Serialize;
+
+use crate::geom::{Intrinsics, Plane, Pose};
+use crate::infer::oracle::{MIN_REGION_PIXELS, Oracle, OracleOptions, OracleView};
+use crate::layout::render::render_layout;
+use crate::model::{Layout, NO_PLANE, RoomInput};
+use crate::pipeline::RunOutput;
+use crate::{Error, Result};
+
+/// The plane matching thresholds: (angle in degrees, distance in metres, report key).
+pub const PLANE_THRESHOLDS: [(f64, f64, &str); 4] = [
+    (5.0, 0.10, "5deg_0.10m"),
+    (10.0, 0.15, "10deg_0.15m"),
+    (15.0, 0.20, "15deg_0.20m"),
+    (30.0, 0.40, "30deg_0.40m"),
+];
+
+/// Relative pose errors of one view pair.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PairPoseError {
+    /// Relative rotation error, degrees.
+    pub rotation_deg: f64,
+    /// Angle between relative translation directions, degrees.
+    pub translation_deg: f64,
+}
+
+/// Metrics of one room.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RoomMetrics {
+    /// Room name.
+    pub room: String,
+    /// Ground-truth planes visible in some view.
+    pub gt_planes: usize,
+    /// Predicted planes.
+    pub predicted_planes: usize,
+    /// True positives at each of [`PLANE_THRESHOLDS`].
+    pub true_positives: [usize; 4],
+    /// Per view: re-IoU, re-PE, re-EE (photo px), re-RMSE (m).
+    pub views: Vec<[f64; 4]>,
+    /// Per view pair, when poses were estimated.
+    pub pose_errors: Option<Vec<PairPoseError>>,
+}
+
+/// Similarity from the prediction's world to the ground truth's, and its scale.
+pub fn gt_from_prediction(
+    predicted: &[Pose],
+    truth: &[Pose],
+    poses_given: bool,
+) -> Result<(Pose, f64)> {
+    if predicted.len() != truth.len() || predicted.is_empty() {
+        return Err(Error::Invalid(format!(
+            "eval: {} predicted and {} ground-truth cameras",
+            predicted.len(),
+            truth.len()
+        )));
+    }
+    if poses_given {
+        return Ok((Pose::IDENTITY, 1.0));
+    }
+    let reference = (0..predicted.len())
+        .min_by(|&a, &b| {
+            let cost = |p: &Pose| p.rotation_angle_deg_to(&Pose::IDENTITY) + p.translation.length();
+            cost(&predicted[a]).total_cmp(&cost(&predicted[b]))
+        })
+        .unwrap_or(0);
+    let mut ratios = Vec::new();
+    for i in 0..predicted.len() {
+        for j in i + 1..predicted.len() {
+            let p = predicted[i].translation.distance(predicted[j].translation);
+            let g = truth[i].translation.distance(truth[j].translation);
+            if p > 1e-12 {
+                ratios.push(g / p);
+            }
+        }
+    }
+    if ratios.is_empty() {
+        return Err(Error::Degenerate(
+            "eval: predicted cameras share one centre; the scale cannot be recovered".into(),
+        ));
+    }
+    let scale = ratios.iter().sum::<f64>() / ratios.len() as f64;
+    let pred_inv = predicted[reference].inverse();
+    // x_gt = R_g (s · R_pᵀ (x − t_p)) + t_g
+    let rotation = truth[reference].rotation * pred_inv.rotation;
+    let translation = truth[reference].transform_point(pred_inv.translation * scale);
+    Ok((Pose::new(rotation, translation), scale))
+}
+
+fn plane_to_gt(plane: &Plane, gt_from_pred: &Pose, scale: f64) -> Plane {
+    let normal = gt_from_pred.transform_vector(plane.normal);
+    Plane {
+        normal,
+        offset: scale * plane.offset - normal.dot(gt_from_pred.translation),
+    }
+}
+
+/// One-to-one plane matches under `(angle_deg, distance)`.
+pub fn count_plane_matches(
+    predicted: &[Plane],
+    truth: &[Plane],
+    angle_deg: f64,
+    distance: f64,
+) -> usize {
+    let mut candidates = Vec::new();
+    for (p, a) in predicted.iter().enumerate() {
+        for (g, b) in truth.iter().enumerate() {
+            let angle = a.unoriented_angle_deg_to(b);
+            let aligned = if a.normal.dot(b.normal) < 0.0 {
+                a.flipped()
+            } else {
+                *a
+            };
+            let gap = (aligned.offset - b.offset).abs();
+            if angle < angle_deg && gap < distance {
+                candidates.push((angle / angle_deg + gap / distance, p, g));
+            }
+        }
+    }
+    candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (mut used_p, mut used_g) = (vec![false; predicted.len()], vec![false; truth.len()]);
+    let mut matches = 0;
+    for (_, p, g) in candidates {
+        if !used_p[p] && !used_g[g] {
+            used_p[p] = true;
+            used_g[g] = true;
+            matches += 1;
+        }
+    }
+    matches
+}
+
+/// Exact squared Euclidean distance transform (Felzenszwalb–Huttenlocher) of a binary
+/// image: squared distance of every pixel to the nearest `true` pixel.
+fn distance_transform(features: &[bool], width: usize, height: usize) -> Vec<f64> {
+    // "Infinity" small enough that squared pixel indices still add exactly to it.
+    let big = 1e12;
+    let mut grid: Vec<f64> = features
+        .iter()
+        .map(|&f| if f { 0.0 } else { big })
+        .collect();
+    let transform_1d = |values: &mut [f64]| {
+        let n = values.len();
+        if n == 0 {
+            return;
+        }
+        let f: Vec<f64> = values.to_vec();
+        let mut v = vec![0usize; n];
+        let mut z = vec![0.0f64; n + 1];
+        let intersect = |q: usize, p: usize| {
+            ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64))
+        };
+        let mut k = 0;
+        z[0] = f64::NEG_INFINITY;
+        z[1] = f64::INFINITY;
+        for q in 1..n {
+            let mut s = intersect(q, v[k]);
+            while s <= z[k] {
+                k -= 1;
+                s = intersect(q, v[k]);
+            }
+            k += 1;
+            v[k] = q;
+            z[k] = s;
+            z[k + 1] = f64::INFINITY;
+        }
+        k = 0;
+        for (q, out) in values.iter_mut().enumerate() {
+            while z[k + 1] < q as f64 {
+                k += 1;
+            }
+            let d = q as f64 - v[k] as f64;
+            *out = d * d + f[v[k]];
+        }
+    };
+    let mut column = vec![0.0; height];
+    for x in 0..width {
+        for y in 0..height {
+            column[y] = grid[y * width + x];
+        }
+        transform_1d(&mut column);
+        for y in 0..height {
+            grid[y * width + x] = column[y];
+        }
+    }
+    for y in 0..height {
+        transform_1d(&mut grid[y * width..(y + 1) * width]);
+    }
+    grid
+}
+
+fn edges(labels: &[u16], width: usize, height: usize) -> Vec<bool> {
+    let mut e = vec![false; labels.len()];
+    for y in 0..height {
+        for x in 0..width {
+            let i = y * width + x;
+            if (x + 1 < width && labels[i + 1] != labels[i])
+                || (y + 1 < height && labels[i + width] != labels[i])
+            {
+                e[i] = true;
+            }
+        }
+    }
+    e
+}
+
+/// Reprojection metrics of one view: `[re-IoU, re-PE, re-EE (photo px), re-RMSE (m)]`.
+fn view_metrics(
+    truth: &OracleView,
+    layout: &Layout,
+    world_from_cam: &Pose,
+    intrinsics: &Intrinsics,
+    depth_scale: f64,
+    photo_scale: f64,
+) -> [f64; 4] {
+    let (width, height) = (intrinsics.width as usize, intrinsics.height as usize);
+    let (predicted, depth) = render_layout(layout, world_from_cam, intrinsics);
+    let gt_labels = &truth.labels;
+    let n_gt = truth.kinds.len();
+    let n_pred = layout.planes.len();
+    let mut intersection = vec![vec![0usize; n_pred]; n_gt];
+    let mut gt_area = vec![0usize; n_gt];
+    let mut pred_area = vec![0usize; n_pred];
+    for i in 0..gt_labels.len() {
+        let (g, p) = (gt_labels[i], predicted[i]);
+        if g != NO_PLANE {
+            gt_area[g as usize] += 1;
+        }
+        if p != NO_PLANE {
+            pred_area[p as usize] += 1;
+        }
+        if g != NO_PLANE && p != NO_PLANE {
+            intersection[g as usize][p as usize] += 1;
+        }
+    }
+    let mut pairs = Vec::new();
+    for g in 0..n_gt {
+        for p in 0..n_pred {
+            let i = intersection[g][p];
+            if i > 0 {
+                let iou = i as f64 / (gt_area[g] + pred_area[p] - i) as f64;
+                if iou >= 0.3 {
+                    pairs.push((iou, g, p));
+                }
+            }
+        }
+    }
+    pairs.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let (mut gt_match, mut pred_match) = (vec![None; n_gt], vec![None; n_pred]);
+    for (_, g, p) in pairs {
+        if gt_match[g].is_none() && pred_match[p].is_none() {
+            gt_match[g] = Some(p);
+            pred_match[p] = Some(g);
+        }
+    }
+    let (mut inter_sum, mut union_sum) = (0usize, 0usize);
+    for g in 0..n_gt {
+        match gt_match[g] {
+            Some(p) => {
+                inter_sum += intersection[g][p];
+                union_sum += gt_area[g] + pred_area[p] - intersection[g][p];
+            }
+            None => union_sum += gt_area[g],
+        }
+    }
+    union_sum += (0..n_pred)
+        .filter(|&p| pred_match[p].is_none())
+        .map(|p| pred_area[p])
+        .sum::<usize>();
+    let iou = if union_sum > 0 {
+        inter_sum as f64 / union_sum as f64
+    } else {
+        1.0
+    };
+    let labelled = gt_area.iter().sum::<usize>();
+    let correct = (0..gt_labels.len())
+        .filter(|&i| {
+            gt_labels[i] != NO_PLANE
+                && predicted[i] != NO_PLANE
+                && gt_match[gt_labels[i] as usize] == Some(predicted[i] as usize)
+        })
+        .count();
+    let pe = if labelled > 0 {
+        1.0 - correct as f64 / labelled as f64
+    } else {
+        0.0
+    };
+    // Edge error.
+    let border = (10.0 * photo_scale).round() as usize;
+    let inside = |i: usize| {
+        let (x, y) = (i % width, i / width);
+        x >= border && y >= border && x + border < width && y + border < height
+    };
+    let (ge, pe_edges) = (
+        edges(gt_labels, width, height),
+        edges(&predicted, width, height),
+    );
+    let (ge, pe_edges): (Vec<bool>, Vec<bool>) = (
+        ge.iter()
+            .enumerate()
+            .map(|(i, &e)| e && inside(i))
+            .collect(),
+        pe_edges
+            .iter()
+            .enumerate()
+            .map(|(i, &e)| e && inside(i))
+            .collect(),
+    );
+    let diagonal = ((width * width + height * height) as f64).sqrt();
+    let mean_distance = |from: &[bool], to: &[bool]| -> Option<f64> {
+        let count = from.iter().filter(|&&e| e).count();
+        if count == 0 {
+            return None;
+        }
+        if !to.iter().any(|&e| e) {
+            return Some(diagonal);
+        }
+        let dt = distance_transform(to, width, height);
+        Some(
+            from.iter()
+                .zip(&dt)
+                .filter(|(e, _)| **e)
+                .map(|(_, d)| d.sqrt())
+                .sum::<f64>()
+                / count as f64,
+        )
+    };
+    let ee = match (mean_distance(&pe_edges, &ge), mean_distance(&ge, &pe_edges)) {
+        (None, None) => 0.0,
+        (a, b) => 0.5 * (a.unwrap_or(diagonal) + b.unwrap_or(diagonal)),
+    } / photo_scale;
+    let (mut sq, mut count) = (0.0, 0usize);
+    for i in 0..gt_labels.len() {
+        let g = truth.points_cam[i].z;
+        let p = depth[i] as f64 * depth_scale;
+        if gt_labels[i] != NO_PLANE && g > 0.0 && p > 0.0 {
+            sq += (p.min(50.0) - g.min(50.0)).powi(2);
+            count += 1;
+        }
+    }
+    let rmse = if count > 0 {
+        (sq / count as f64).sqrt()
+    } else {
+        f64::NAN
+    };
+    [iou, pe, ee, rmse]
+}
+
+/// Relative pose errors over all view pairs.
+pub fn pose_errors(predicted: &[Pose], truth: &[Pose]) -> Vec<PairPoseError> {
+    let mut out = Vec::new();
+    for i in 0..predicted.len() {
+        for j in i + 1..predicted.len() {
+            let rel = |p: &[Pose]| p[i].inverse().compose(&p[j]);
+            let (a, b) = (rel(predicted), rel(truth));
+            let rotation_deg = a.rotation_angle_deg_to(&b);
+            let (ta, tb) = (
+                a.translation.normalize_or_zero(),
+                b.translation.normalize_or_zero(),
+            );
+            let translation_deg = ta.dot(tb).clamp(-1.0, 1.0).acos().to_degrees();
+            out.push(PairPoseError {
+                rotation_deg,
+                translation_deg,
+            });
+        }
+    }
+    out
+}
+
+/// RRA@15, RTA@15 and mAA@30 of pair errors.
+pub fn pose_accuracy(errors: &[PairPoseError]) -> (f64, f64, f64) {
+    if errors.is_empty() {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    }
+    let n = errors.len() as f64;
+    let rra = errors.iter().filter(|e| e.rotation_deg < 15.0).count() as f64 / n;
+    let rta = errors.iter().filter(|e| e.translation_deg < 15.0).count() as f64 / n;
+    let maa = (1..=30)
+        .map(|t| {
+            errors
+                .iter()
+                .filter(|e| e.rotation_deg.max(e.translation_deg) < t as f64)
+                .count() as f64
+                / n
+        })
+        .sum::<f64>()
+        / 30.0;
+    (rra, rta, maa)
+}
+
+/// Evaluates one room's run against its ground truth.
+pub fn evaluate_room(
+    room: &RoomInput,
+    output: &RunOutput,
+    poses_given: bool,
+) -> Result<RoomMetrics> {
+    let truth = Oracle::new(
+        room,
+        OracleOptions {
+            noise: 0.0,
+            seed: 0,
+        },
+    )?;
+    let gt = room
+        .ground_truth
+        .as_ref()
+        .ok_or_else(|| Error::Invalid(format!("eval: room {} has no ground truth", room.name)))?;
+    let mut visible: Vec<u32> = Vec::new();
+    for view in &truth.views {
+        let mut counts = vec![0usize; view.kinds.len()];
+        for &l in &view.labels {
+            if let Some(c) = counts.get_mut(l as usize) {
+                *c += 1;
+            }
+        }
+        for (k, &c) in counts.iter().enumerate() {
+            if c >= MIN_REGION_PIXELS
+                && let Some(id) = view.plane_ids[k]
+            {
+                visible.push(id);
+            }
+        }
+    }
+    visible.sort_unstable();
+    visible.dedup();
+    let gt_planes: Vec<Plane> = gt
+        .planes
+        .iter()
+        .filter(|p| visible.contains(&p.id))
+        .map(|p| p.plane)
+        .collect();
+    let true_poses: Vec<Pose> = truth.views.iter().map(|v| v.world_from_cam).collect();
+    let (gt_from_pred, scale) =
+        gt_from_prediction(&output.scene.world_from_cam, &true_poses, poses_given)?;
+    let predicted: Vec<Plane> = output
+        .layout
+        .planes
+        .iter()
+        .map(|p| plane_to_gt(&p.plane, &gt_from_pred, scale))
+        .collect();
+    let true_positives =
+        PLANE_THRESHOLDS.map(|(a, d, _)| count_plane_matches(&predicted, &gt_planes, a, d));
+    let views = truth
+        .views
+        .iter()
+        .enumerate()
+        .map(|(v, view)| {
+            let photo_scale = view.intrinsics.width as f64
+                / room.views[v]
+                    .intrinsics
+                    .map_or(view.intrinsics.width as f64, |k| k.width as f64);
+            view_metrics(
+                view,
+                &output.layout,
+                &output.scene.world_from_cam[v],
+                &output.scene.intrinsics[v],
+                scale,
+                photo_scale,
+            )
+        })
+        .collect();
+    Ok(RoomMetrics {
+        room: room.name.clone(),
+        gt_planes: gt_planes.len(),
+        predicted_planes: predicted.len(),
+        true_positives,
+        views,
+        pose_errors: (!poses_given).then(|| pose_errors(&output.scene.world_from_cam, &true_poses)),
+    })
+}
+
+/// Mean of a point set (helper for reports).
+pub fn mean(values: impl Iterator<Item = f64>) -> f64 {
+    let (sum, n) = values
+        .filter(|v| v.is_finite())
+        .fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+    if n == 0 { f64::NAN } else { sum / n as f64 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+
+    #[test]
+    fn distance_transform_is_exact_on_a_small_grid() {
+        let (w, h) = (7, 5);
+        let mut f = vec![false; w * h];
+        f[2 * w + 3] = true;
+        let dt = distance_transform(&f, w, h);
+        for y in 0..h {
+            for x in 0..w {
+                let expected = (x as f64 - 3.0).powi(2) + (y as f64 - 2.0).powi(2);
+                assert_eq!(dt[y * w + x], expected, "({x},{y})");
+            }
+        }
+    }
+
+    #[test]
+    fn plane_matching_is_one_to_one_and_unoriented() {
+        let truth = vec![
+            Plane::new(DVec3::X, -2.0).unwrap(),
+            Plane::new(DVec3::Z, 0.0).unwrap(),
+        ];
+        // A flipped copy of the first, a slightly off floor, and a duplicate.
+        let predicted = vec![
+            truth[0].flipped(),
+            Plane::new(DVec3::new(0.0, 0.1, 1.0), 0.05).unwrap(),
+            truth[0],
+        ];
+        assert_eq!(count_plane_matches(&predicted, &truth, 10.0, 0.15), 2);
+        assert_eq!(count_plane_matches(&predicted, &truth, 5.0, 0.01), 1);
+    }
+
+    #[test]
+    fn pose_accuracy_by_hand() {
+        let errors = [
+            PairPoseError {
+                rotation_deg: 0.5,
+                translation_deg: 2.0,
+            },
+            PairPoseError {
+                rotation_deg: 20.0,
+                translation_deg: 1.0,
+            },
+        ];
+        let (rra, rta, maa) = pose_accuracy(&errors);
+        assert_eq!((rra, rta), (0.5, 1.0));
+        // max(rot, trans): pair 1 is 2° (counts for thresholds 3..=30: 28 of 30), pair 2
+        // is 20° (21..=30: 10 of 30).
+        assert!((maa - 38.0 / 60.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,455 @@
+//! The final layout {P, L, J, W} from (possibly edited) clusters.
+//!
+//! Each wall cluster becomes one plane: the class direction, the members' length-weighted
+//! mean position, the union of their extents, and the normal facing the members' cameras.
+//! Two walls meet at a corner when a view showed them meeting, or when an end of each lies
+//! within twice the merge proximity of their lines' intersection; each end takes its
+//! nearest such corner. Walls are ordered by following corners around the room (open
+//! chains, where a wall was never seen, are ordered by angle around the walls' centre).
+//! Floor and ceiling bound the walls; their polygons join the walls' ends in that order.
+
+use std::collections::BTreeMap;
+
+use glam::{DVec2, DVec3};
+
+use super::Thresholds;
+use crate::geom::Plane;
+use crate::model::{
+    Clusters, Layout, LayoutJunction, LayoutLine, LayoutPlane, PlaneKind, RegionRef, Scale,
+    ViewPlanes, WallGeometry,
+};
+use crate::{Error, Result};
+
+struct Wall {
+    cluster: usize,
+    direction: DVec2,
+    position: f64,
+    extent: (f64, f64),
+    members: Vec<usize>,
+    sign: f64,
+    /// Corner (layout x-z) and the other wall, per end (0 = extent.0, 1 = extent.1).
+    corners: [Option<(DVec2, usize, f64)>; 2],
+}
+
+impl Wall {
+    fn normal_2d(&self) -> DVec2 {
+        DVec2::new(-self.direction.y, self.direction.x)
+    }
+    fn point(&self, along: f64) -> DVec2 {
+        self.direction * along + self.normal_2d() * self.position
+    }
+    fn end(&self, e: usize) -> DVec2 {
+        self.point(if e == 0 { self.extent.0 } else { self.extent.1 })
+    }
+}
+
+fn line_intersection(a: &Wall, b: &Wall) -> Option<DVec2> {
+    // m_a·x = p_a, m_b·x = p_b.
+    let (ma, mb) = (a.normal_2d(), b.normal_2d());
+    let det = ma.x * mb.y - ma.y * mb.x;
+    if det.abs() < 20f64.to_radians().sin() {
+        return None;
+    }
+    Some(DVec2::new(
+        (a.position * mb.y - ma.y * b.position) / det,
+        (ma.x * b.position - a.position * mb.x) / det,
+    ))
+}
+
+/// Assembles the layout from g1's views and g2's (possibly edited) clusters.
+pub fn assemble(
+    views: &[ViewPlanes],
+    clusters: &Clusters,
+    scale: Scale,
+    thresholds: &Thresholds,
+) -> Result<Layout> {
+    let world_from_layout = clusters.world_from_layout;
+    let layout_from_world = world_from_layout.inverse();
+    let up = world_from_layout.rotation.y_axis;
+    let wall_of = |view: usize, wall: usize| {
+        views
+            .iter()
+            .find(|v| v.view == view)
+            .and_then(|v| v.walls.get(wall))
+            .ok_or_else(|| {
+                Error::Invalid(format!("assemble: view {view} has no wall segment {wall}"))
+            })
+    };
+    // Heights (layout y).
+    let height_of = |plane: &Option<Plane>| {
+        plane.map(|p| {
+            let n = layout_from_world.transform_vector(p.normal);
+            let d = p.transformed(&layout_from_world).offset;
+            -d / n.y
+        })
+    };
+    let floor_y = height_of(&clusters.floor);
+    let ceiling_y = height_of(&clusters.ceiling);
+    let origin_height = world_from_layout.translation.dot(up);
+    let mut low = f64::INFINITY;
+    let mut high = f64::NEG_INFINITY;
+    // Walls from clusters.
+    let mut by_cluster: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+    for (i, s) in clusters.segments.iter().enumerate() {
+        by_cluster.entry(s.cluster).or_default().push(i);
+    }
+    let mut walls: Vec<Wall> = Vec::new();
+    for (&cluster, members) in &by_cluster {
+        let longest = members
+            .iter()
+            .copied()
+            .max_by(|&a, &b| {
+                clusters.segments[a]
+                    .length()
+                    .total_cmp(&clusters.segments[b].length())
+            })
+            .ok_or_else(|| Error::Invalid(format!("assemble: cluster {cluster} is empty")))?;
+        let direction = clusters.segments[longest].direction;
+        let normal = DVec2::new(-direction.y, direction.x);
+        let (mut weighted, mut total) = (0.0, 0.0);
+        let mut extent = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut sign = 0.0;
+        for &m in members {
+            let s = &clusters.segments[m];
+            // Re-project the member's snapped ends on this wall's direction (members of a
+            // hand-merged cluster may come from another class).
+            let (a, b) = (s.rotated[0].dot(direction), s.rotated[1].dot(direction));
+            extent = (extent.0.min(a.min(b)), extent.1.max(a.max(b)));
+            let w = s.length().max(1e-9);
+            weighted += w * (s.rotated[0] + s.rotated[1]).dot(normal) / 2.0;
+            total += w;
+            let segment = wall_of(s.region.view, s.wall)?;
+            let n = layout_from_world.transform_vector(segment.fit.plane.normal);
+            sign += DVec2::new(n.x, n.z).dot(normal) * segment.fit.inliers as f64;
+            low = low.min(segment.height_range.0 - origin_height);
+            high = high.max(segment.height_range.1 - origin_height);
+        }
+        walls.push(Wall {
+            cluster,
+            direction,
+            position: weighted / total,
+            extent,
+            members: members.clone(),
+            sign: if sign >= 0.0 { 1.0 } else { -1.0 },
+            corners: [None, None],
+        });
+    }
+    let floor_y = floor_y.or((low.is_finite()).then_some(low));
+    let ceiling_y = ceiling_y.or((high.is_finite()).then_some(high));
+    // Observed adjacency between clusters.
+    let cluster_index: BTreeMap<usize, usize> = walls
+        .iter()
+        .enumerate()
+        .map(|(i, w)| (w.cluster, i))
+        .collect();
+    let mut observed = vec![vec![false; walls.len()]; walls.len()];
+    for s in &clusters.segments {
+        let segment = wall_of(s.region.view, s.wall)?;
+        for &(other, _) in &segment.adjacent {
+            if let Some(t) = clusters
+                .segments
+                .iter()
+                .find(|t| t.region.view == s.region.view && t.wall == other)
+                && let (Some(&a), Some(&b)) =
+                    (cluster_index.get(&s.cluster), cluster_index.get(&t.cluster))
+                && a != b
+            {
+                observed[a][b] = true;
+                observed[b][a] = true;
+            }
+        }
+    }
+    // Corners.
+    let reach = 2.0 * thresholds.merge_proximity;
+    for a in 0..walls.len() {
+        for b in a + 1..walls.len() {
+            let Some(x) = line_intersection(&walls[a], &walls[b]) else {
+                continue;
+            };
+            let nearest_end = |w: &Wall| {
+                let along = x.dot(w.direction);
+                let (d0, d1) = ((along - w.extent.0).abs(), (along - w.extent.1).abs());
+                if d0 <= d1 { (0, d0) } else { (1, d1) }
+            };
+            let (ea, da) = nearest_end(&walls[a]);
+            let (eb, db) = nearest_end(&walls[b]);
+            let near = da <= reach && db <= reach;
+            if !(observed[a][b] && da.max(db) <= 4.0 * reach || near) {
+                continue;
+            }
+            let score = da + db - if observed[a][b] { reach } else { 0.0 };
+            for (w, e, other) in [(a, ea, b), (b, eb, a)] {
+                if walls[w].corners[e].is_none_or(|(_, _, s)| score < s) {
+                    walls[w].corners[e] = Some((x, other, score));
+                }
+            }
+        }
+    }
+    // A corner holds only if both walls chose it.
+    for a in 0..walls.len() {
+        for e in 0..2 {
+            if let Some((_, b, _)) = walls[a].corners[e]
+                && !walls[b]
+                    .corners
+                    .iter()
+                    .any(|c| c.is_some_and(|(_, o, _)| o == a))
+            {
+                walls[a].corners[e] = None;
+            }
+        }
+    }
+    for w in &mut walls {
+        for e in 0..2 {
+            if let Some((x, _, _)) = w.corners[e] {
+                let along = x.dot(w.direction);
+                if e == 0 {
+                    w.extent.0 = along;
+                } else {
+                    w.extent.1 = along;
+                }
+            }
+        }
+        if w.extent.0 > w.extent.1 {
+            w.extent = (w.extent.1, w.extent.0);
+            w.corners.swap(0, 1);
+        }
+    }
+    let order = wall_order(&walls);
+    build_layout(clusters, scale, &walls, &order, floor_y, ceiling_y)
+}
+
+/// Walls in order around the room: follow corners; chains ordered by angle.
+fn wall_order(walls: &[Wall]) -> Vec<usize> {
+    let centre = walls
+        .iter()
+        .map(|w| (w.end(0) + w.end(1)) / 2.0)
+        .sum::<DVec2>()
+        / walls.len().max(1) as f64;
+    let mut used = vec![false; walls.len()];
+    let mut chains: Vec<Vec<usize>> = Vec::new();
+    // Start from walls with an open end first, so open chains are walked end to end.
+    let mut starts: Vec<usize> = (0..walls.len())
+        .filter(|&w| walls[w].corners.iter().any(|c| c.is_none()))
+        .collect();
+    starts.extend((0..walls.len()).filter(|&w| walls[w].corners.iter().all(|c| c.is_some())));
+    for start in starts {
+        if used[start] {
+            continue;
+        }
+        let mut chain = vec![start];
+        used[start] = true;
+        let mut current = start;
+        loop {
+            let next = walls[current]
+                .corners
+                .iter()
+                .flatten()
+                .map(|&(_, o, _)| o)
+                .find(|&o| !used[o]);
+            match next {
+                Some(n) => {
+                    used[n] = true;
+                    chain.push(n);
+                    current = n;
+                }
+                None => break,
+            }
+        }
+        chains.push(chain);
+    }
+    // Orient every chain counter-clockwise around the centre, then order chains by angle.
+    let angle = |p: DVec2| (p - centre).y.atan2((p - centre).x);
+    for chain in &mut chains {
+        if chain.len() >= 2 {
+            let (a, b) = (walls[chain[0]].end(0), walls[chain[chain.len() - 1]].end(1));
+            let turn = (a - centre).perp_dot(b - centre);
+            if turn < 0.0 {
+                chain.reverse();
+            }
+        }
+    }
+    chains.sort_by(|a, b| {
+        let mid = |c: &Vec<usize>| angle((walls[c[0]].end(0) + walls[c[0]].end(1)) / 2.0);
+        mid(a).total_cmp(&mid(b))
+    });
+    chains.into_iter().flatten().collect()
+}
+
+fn build_layout(
+    clusters: &Clusters,
+    scale: Scale,
+    walls: &[Wall],
+    order: &[usize],
+    floor_y: Option<f64>,
+    ceiling_y: Option<f64>,
+) -> Result<Layout> {
+    let world_from_layout = clusters.world_from_layout;
+    let to_world = |p: DVec2, y: f64| world_from_layout.transform_point(DVec3::new(p.x, y, p.y));
+    let mut planes: Vec<LayoutPlane> = Vec::new();
+    let (bottom, top) = (floor_y.unwrap_or(0.0), ceiling_y.unwrap_or(0.0));
+    // Ends of the walls in order, for the floor and ceiling polygons.
+    let mut outline: Vec<DVec2> = Vec::new();
+    for &w in order {
+        let wall = &walls[w];
+        // Traverse each wall from the end shared with the previous wall.
+        let (first, second) = match outline.last() {
+            Some(last) if last.distance(wall.end(1)) < last.distance(wall.end(0)) => (1, 0),
+            _ => (0, 1),
+        };
+        for e in [first, second] {
+            let p = wall.end(e);
+            if outline.last().is_none_or(|l| l.distance(p) > 1e-9) {
+                outline.push(p);
+            }
+        }
+    }
+    if outline.len() > 1 && outline[0].distance(outline[outline.len() - 1]) < 1e-9 {
+        outline.pop();
+    }
+    let floor_index = clusters.floor.map(|plane| {
+        planes.push(LayoutPlane {
+            id: planes.len(),
+            kind: PlaneKind::Floor,
+            plane,
+            polygon: outline.iter().map(|p| to_world(*p, bottom)).collect(),
+            members: clusters.floor_members.clone(),
+            wall: None,
+        });
+        planes.len() - 1
+    });
+    let ceiling_index = clusters.ceiling.map(|plane| {
+        planes.push(LayoutPlane {
+            id: planes.len(),
+            kind: PlaneKind::Ceiling,
+            plane,
+            polygon: outline.iter().rev().map(|p| to_world(*p, top)).collect(),
+            members: clusters.ceiling_members.clone(),
+            wall: None,
+        });
+        planes.len() - 1
+    });
+    let mut wall_plane = vec![usize::MAX; walls.len()];
+    let mut wall_order = Vec::new();
+    for &w in order {
+        let wall = &walls[w];
+        let normal_2d = wall.normal_2d() * wall.sign;
+        let normal = world_from_layout.transform_vector(DVec3::new(normal_2d.x, 0.0, normal_2d.y));
+        let point = to_world(wall.point(wall.extent.0), bottom);
+        let plane = Plane::from_point_normal(point, normal)?;
+        let members: Vec<RegionRef> = wall
+            .members
+            .iter()
+            .map(|&m| clusters.segments[m].region)
+            .collect();
+        let (a, b) = (wall.end(0), wall.end(1));
+        wall_plane[w] = planes.len();
+        wall_order.push(planes.len());
+        planes.push(LayoutPlane {
+            id: planes.len(),
+            kind: PlaneKind::Wall,
+            plane,
+            polygon: vec![
+                to_world(a, bottom),
+                to_world(b, bottom),
+                to_world(b, top),
+                to_world(a, top),
+            ],
+            members,
+            wall: Some(WallGeometry {
+                direction: wall.direction,
+                position: wall.position,
+                extent: wall.extent,
+                height: (bottom, top),
+                cluster: wall.cluster,
+            }),
+        });
+    }
+    // Lines: wall/floor, wall/ceiling, and wall/wall at corners.
+    let mut lines: Vec<LayoutLine> = Vec::new();
+    for &w in order {
+        let wall = &walls[w];
+        let (a, b) = (wall.end(0), wall.end(1));
+        if let (Some(f), Some(y)) = (floor_index, floor_y) {
+            lines.push(LayoutLine {
+                planes: [wall_plane[w], f],
+                endpoints: [to_world(a, y), to_world(b, y)],
+            });
+        }
+        if let (Some(c), Some(y)) = (ceiling_index, ceiling_y) {
+            lines.push(LayoutLine {
+                planes: [wall_plane[w], c],
+                endpoints: [to_world(a, y), to_world(b, y)],
+            });
+        }
+        for corner in wall.corners.iter().flatten() {
+            let (x, other, _) = *corner;
+            if other > w {
+                lines.push(LayoutLine {
+                    planes: [wall_plane[w], wall_plane[other]],
+                    endpoints: [to_world(x, bottom), to_world(x, top)],
+                });
+            }
+        }
+    }
+    // Junctions: line ends, merged where they coincide.
+    let mut junctions: Vec<LayoutJunction> = Vec::new();
+    let tolerance = 1e-6 * (1.0 + (top - bottom).abs());
+    for (l, line) in lines.iter().enumerate() {
+        for p in line.endpoints {
+            let j = match junctions
+                .iter()
+                .position(|j| j.point.distance(p) <= tolerance)
+            {
+                Some(j) => j,
+                None => {
+                    junctions.push(LayoutJunction {
+                        point: p,
+                        planes: Vec::new(),
+                        lines: Vec::new(),
+                    });
+                    junctions.len() - 1
+                }
+            };
+            let junction = &mut junctions[j];
+            junction.lines.push(l);
+            for plane in line.planes {
+                if !junction.planes.contains(&plane) {
+                    junction.planes.push(plane);
+                }
+            }
+        }
+    }
+    for j in &mut junctions {
+        j.planes.sort_unstable();
+        j.lines.sort_unstable();
+        j.lines.dedup();
+    }
+    let mut plane_adjacency = vec![vec![0u8; planes.len()]; planes.len()];
+    for line in &lines {
+        let [a, b] = line.planes;
+        plane_adjacency[a][b] = 1;
+        plane_adjacency[b][a] = 1;
+    }
+    let mut line_adjacency = vec![vec![0u8; lines.len()]; lines.len()];
+    for j in &junctions {
+        for &a in &j.lines {
+            for &b in &j.lines {
+                if a != b {
+                    line_adjacency[a][b] = 1;
+                }
+            }
+        }
+    }
+    Ok(Layout {
+        scale,
+        world_from_layout,
+        floor_y,
+        ceiling_y,
+        planes,
+        lines,
+        junctions,
+        plane_adjacency,
+        line_adjacency,
+        wall_order,
+    })
+}

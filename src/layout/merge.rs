@@ -1,0 +1,557 @@
+//! g2: floor and ceiling fused over views, and the multi-view wall merge.
+//!
+//! Walls are projected onto the floor plane (layout x-z, y up), rotated so the dominant
+//! wall direction is the x axis (the angle is the circular mean of 4θ, which treats ±45°
+//! and the four axis directions alike, instead of the reference's median of folded
+//! angles), classified as along x, along z, or — for a wall more than the Manhattan
+//! tolerance from both axes — into an *oblique* class of its own direction (oblique walls
+//! within the tolerance of each other share a class), then snapped to their class
+//! direction. Clustering follows the paper's Algorithm 1 ([`MergeMethod::Greedy`]) or
+//! solves the same constraints globally by recursive minimum cuts
+//! ([`MergeMethod::Global`]).
+//!
+//! Two segments of one class are *compatible* when they come from different views, their
+//! lines are closer than the merge proximity, and either they overlap by at least the
+//! overlap ratio of the shorter one, or no segment of another class crosses the line
+//! between their inner ends (within the intersection margin): a wall crossing there means
+//! the two are separate walls on one line (the arms of a U-shaped room).
+
+use glam::{DMat3, DVec2, DVec3};
+
+use super::Thresholds;
+use crate::geom::{Plane, Pose};
+use crate::model::{
+    Clusters, FittedPlane, MergeMethod, Orientation, RegionRef, SegmentSteps, ViewPlanes,
+};
+use crate::{Error, Result};
+
+/// Fuses plane fits of one kind: inlier-weighted mean normal (signs aligned with
+/// `reference`), then the weighted mean offset of the members' centroids.
+fn fuse(fits: &[&FittedPlane], reference: DVec3) -> Option<Plane> {
+    let normal: DVec3 = fits
+        .iter()
+        .map(|f| f.plane.normal * f.plane.normal.dot(reference).signum() * f.inliers as f64)
+        .sum();
+    let normal = normal.try_normalize()?;
+    let total: f64 = fits.iter().map(|f| f.inliers as f64).sum();
+    let offset = fits
+        .iter()
+        .map(|f| -normal.dot(f.centroid) * f.inliers as f64)
+        .sum::<f64>()
+        / total;
+    Some(Plane { normal, offset })
+}
+
+fn angle_of(v: DVec2) -> f64 {
+    v.y.atan2(v.x)
+}
+
+/// Folds a line angle into (−π/2, π/2].
+fn fold_line(a: f64) -> f64 {
+    let mut a = a % std::f64::consts::PI;
+    if a <= -std::f64::consts::FRAC_PI_2 {
+        a += std::f64::consts::PI;
+    } else if a > std::f64::consts::FRAC_PI_2 {
+        a -= std::f64::consts::PI;
+    }
+    a
+}
+
+/// Weighted circular mean of `k·θ`, divided by k (k = 4: Manhattan axes, k = 2: lines).
+fn circular_mean(angles: &[(f64, f64)], k: f64) -> Option<f64> {
+    let (s, c) = angles.iter().fold((0.0, 0.0), |(s, c), (a, w)| {
+        (s + w * (k * a).sin(), c + w * (k * a).cos())
+    });
+    (s.abs() + c.abs() > 1e-12).then(|| s.atan2(c) / k)
+}
+
+/// Intersection of the line `{x : m·x = p}` (direction u) with segment t (snapped, with
+/// margin): the coordinate along u of the crossing, if t crosses within its extent.
+fn crossing(u: DVec2, position: f64, t: &SegmentSteps, margin: f64) -> Option<f64> {
+    let m = DVec2::new(-u.y, u.x);
+    let denominator = m.dot(t.direction);
+    if denominator.abs() < 1e-9 {
+        return None;
+    }
+    // Point on t: a + s·d_t with a = the snapped start's base; solve m·(a + s d) = p.
+    let start = t.snapped[0];
+    let s = (position - m.dot(start)) / denominator;
+    let x = start + t.direction * s;
+    let along_t = x.dot(t.direction);
+    (along_t >= t.extent.0 - margin && along_t <= t.extent.1 + margin).then_some(x.dot(u))
+}
+
+struct Compatibility<'a> {
+    segments: &'a [SegmentSteps],
+    thresholds: &'a Thresholds,
+}
+
+impl Compatibility<'_> {
+    /// Overlap of two intervals (negative: the gap).
+    fn overlap(a: (f64, f64), b: (f64, f64)) -> f64 {
+        a.1.min(b.1) - a.0.max(b.0)
+    }
+
+    /// Whether a segment of another class crosses the line at `position` between the
+    /// inner ends of the two extents.
+    fn crossed(
+        &self,
+        class: Orientation,
+        u: DVec2,
+        position: f64,
+        a: (f64, f64),
+        b: (f64, f64),
+    ) -> bool {
+        let (g0, g1) = {
+            let inner0 = a.1.min(b.1);
+            let inner1 = a.0.max(b.0);
+            (inner0.min(inner1), inner0.max(inner1))
+        };
+        let margin = self.thresholds.intersection_margin;
+        self.segments
+            .iter()
+            .filter(|t| t.orientation != class)
+            .filter_map(|t| crossing(u, position, t, margin))
+            .any(|x| x >= g0 - margin && x <= g1 + margin)
+    }
+
+    /// Whether a segment (or cluster) with `(position, extent)` may join another.
+    fn compatible(
+        &self,
+        class: Orientation,
+        u: DVec2,
+        a: (f64, (f64, f64)),
+        b: (f64, (f64, f64)),
+    ) -> bool {
+        let t = self.thresholds;
+        if (a.0 - b.0).abs() >= t.merge_proximity {
+            return false;
+        }
+        let shorter = (a.1.1 - a.1.0).min(b.1.1 - b.1.0).max(0.0);
+        let overlap = Self::overlap(a.1, b.1);
+        overlap >= t.overlap_ratio * shorter || !self.crossed(class, u, (a.0 + b.0) / 2.0, a.1, b.1)
+    }
+}
+
+/// g2: fuses floors and ceilings and clusters the walls of all views.
+pub fn merge(
+    views: &[ViewPlanes],
+    up: DVec3,
+    method: MergeMethod,
+    thresholds: &Thresholds,
+) -> Result<Clusters> {
+    if views.is_empty() {
+        return Err(Error::Invalid("g2: no views to merge".into()));
+    }
+    let floors: Vec<&FittedPlane> = views.iter().flat_map(|v| &v.floors).collect();
+    let ceilings: Vec<&FittedPlane> = views.iter().flat_map(|v| &v.ceilings).collect();
+    let floor = fuse(&floors, up);
+    let ceiling = fuse(&ceilings, -up);
+    // Gravity from the fused floor and ceiling when there are any.
+    let up = match (floor, ceiling) {
+        (Some(f), Some(c)) => (f.normal - c.normal).try_normalize().unwrap_or(up),
+        (Some(f), None) => f.normal,
+        (None, Some(c)) => -c.normal,
+        (None, None) => up,
+    };
+    // Layout axes before the Manhattan rotation: x from the first camera's x axis.
+    let origin = match floor {
+        Some(f) => f.project_point(views[0].camera_centre),
+        None => views[0].camera_centre,
+    };
+    let seed_x = [DVec3::X, DVec3::Y, DVec3::Z]
+        .into_iter()
+        .map(|a| a - up * a.dot(up))
+        .fold(DVec3::ZERO, |best, a| {
+            if a.length() > best.length() { a } else { best }
+        })
+        .normalize();
+    let x0 = seed_x;
+    let z0 = x0.cross(up);
+    // A right-handed layout frame has z = x × y.
+    let to_2d = |p: DVec3, x: DVec3, z: DVec3| DVec2::new((p - origin).dot(x), (p - origin).dot(z));
+    let walls: Vec<(RegionRef, usize, [DVec2; 2], f64)> = views
+        .iter()
+        .flat_map(|v| {
+            v.walls.iter().enumerate().map(move |(i, w)| {
+                let projected = [to_2d(w.ends[0], x0, z0), to_2d(w.ends[1], x0, z0)];
+                (w.fit.region, i, projected, w.fit.inliers as f64)
+            })
+        })
+        .collect();
+    // The Manhattan rotation: circular mean of 4θ, refined on near-axis walls.
+    let angles: Vec<(f64, f64)> = walls
+        .iter()
+        .map(|(_, _, p, w)| (angle_of(p[1] - p[0]), *w * (p[1] - p[0]).length()))
+        .collect();
+    let tolerance = thresholds.manhattan_tolerance_deg.to_radians();
+    let mut alpha = circular_mean(&angles, 4.0).unwrap_or(0.0);
+    for _ in 0..2 {
+        let near: Vec<(f64, f64)> = angles
+            .iter()
+            .copied()
+            .filter(|(a, _)| {
+                let phi = fold_line(a - alpha);
+                phi.abs() <= tolerance || (std::f64::consts::FRAC_PI_2 - phi.abs()) <= tolerance
+            })
+            .collect();
+        if let Some(refined) = circular_mean(&near, 4.0) {
+            alpha = refined;
+        }
+    }
+    let x = x0 * alpha.cos() + z0 * alpha.sin();
+    let world_from_layout = Pose::new(DMat3::from_cols(x, up, x.cross(up)), origin);
+    // Orientation classes.
+    let mut oblique: Vec<(f64, f64)> = Vec::new(); // (angle, total weight)
+    let mut classes = Vec::with_capacity(walls.len());
+    for &(angle, weight) in &angles {
+        let phi = fold_line(angle - alpha);
+        let class = if phi.abs() <= tolerance {
+            Orientation::AlongX
+        } else if std::f64::consts::FRAC_PI_2 - phi.abs() <= tolerance {
+            Orientation::AlongZ
+        } else {
+            let found = oblique
+                .iter()
+                .position(|(a, _)| fold_line(phi - a).abs() <= tolerance);
+            let k = match found {
+                Some(k) => {
+                    let (a, w) = oblique[k];
+                    let wi = weight.max(1e-9);
+                    let mean = circular_mean(&[(a, w), (phi, wi)], 2.0).unwrap_or(a);
+                    oblique[k] = (mean, w + wi);
+                    k
+                }
+                None => {
+                    oblique.push((phi, weight.max(1e-9)));
+                    oblique.len() - 1
+                }
+            };
+            Orientation::Oblique(k)
+        };
+        classes.push(class);
+    }
+    let oblique_directions: Vec<DVec2> = oblique
+        .iter()
+        .map(|(a, _)| DVec2::new(a.cos(), a.sin()))
+        .collect();
+    let direction_of = |class: Orientation| match class {
+        Orientation::AlongX => DVec2::X,
+        Orientation::AlongZ => DVec2::Y,
+        Orientation::Oblique(k) => oblique_directions[k],
+    };
+    let mut segments: Vec<SegmentSteps> = walls
+        .iter()
+        .zip(&classes)
+        .map(|((region, wall, projected, _), &class)| {
+            let rotate = |p: &DVec2| {
+                DVec2::new(
+                    p.x * alpha.cos() + p.y * alpha.sin(),
+                    -p.x * alpha.sin() + p.y * alpha.cos(),
+                )
+            };
+            let rotated = [rotate(&projected[0]), rotate(&projected[1])];
+            let u = direction_of(class);
+            let m = DVec2::new(-u.y, u.x);
+            let position = (m.dot(rotated[0]) + m.dot(rotated[1])) / 2.0;
+            let (a, b) = (u.dot(rotated[0]), u.dot(rotated[1]));
+            let extent = (a.min(b), a.max(b));
+            SegmentSteps {
+                region: *region,
+                wall: *wall,
+                projected: *projected,
+                rotated,
+                orientation: class,
+                direction: u,
+                position,
+                extent,
+                snapped: [u * extent.0 + m * position, u * extent.1 + m * position],
+                cluster: usize::MAX,
+            }
+        })
+        .collect();
+    let assignment = match method {
+        MergeMethod::Greedy => greedy(&segments, thresholds),
+        MergeMethod::Global => global(&segments, thresholds),
+    };
+    for (s, c) in segments.iter_mut().zip(assignment) {
+        s.cluster = c;
+    }
+    Ok(Clusters {
+        world_from_layout,
+        manhattan_angle_rad: alpha,
+        floor,
+        floor_members: floors.iter().map(|f| f.region).collect(),
+        ceiling,
+        ceiling_members: ceilings.iter().map(|f| f.region).collect(),
+        oblique_directions,
+        segments,
+        method,
+    })
+}
+
+fn class_order(segments: &[SegmentSteps]) -> Vec<Orientation> {
+    let mut classes: Vec<Orientation> = segments.iter().map(|s| s.orientation).collect();
+    classes.sort();
+    classes.dedup();
+    classes
+}
+
+/// Algorithm 1: per class, segments sorted by position join the nearest compatible
+/// cluster that holds no segment of their view; a cluster's extent is the union of its
+/// members' extents and its position their length-weighted mean.
+fn greedy(segments: &[SegmentSteps], thresholds: &Thresholds) -> Vec<usize> {
+    let check = Compatibility {
+        segments,
+        thresholds,
+    };
+    let mut assignment = vec![usize::MAX; segments.len()];
+    let mut next = 0;
+    for class in class_order(segments) {
+        let mut order: Vec<usize> = (0..segments.len())
+            .filter(|&i| segments[i].orientation == class)
+            .collect();
+        order.sort_by(|&a, &b| {
+            segments[a]
+                .position
+                .total_cmp(&segments[b].position)
+                .then(a.cmp(&b))
+        });
+        struct State {
+            id: usize,
+            members: Vec<usize>,
+            position: f64,
+            length: f64,
+            extent: (f64, f64),
+        }
+        let mut clusters: Vec<State> = Vec::new();
+        for &s in &order {
+            let seg = &segments[s];
+            let u = seg.direction;
+            let best = clusters
+                .iter_mut()
+                .filter(|c| {
+                    !c.members
+                        .iter()
+                        .any(|&m| segments[m].region.view == seg.region.view)
+                })
+                .filter(|c| {
+                    check.compatible(class, u, (c.position, c.extent), (seg.position, seg.extent))
+                })
+                .min_by(|a, b| {
+                    (a.position - seg.position)
+                        .abs()
+                        .total_cmp(&(b.position - seg.position).abs())
+                });
+            match best {
+                Some(c) => {
+                    let w = seg.length().max(1e-9);
+                    c.position = (c.position * c.length + seg.position * w) / (c.length + w);
+                    c.length += w;
+                    c.extent = (c.extent.0.min(seg.extent.0), c.extent.1.max(seg.extent.1));
+                    c.members.push(s);
+                    assignment[s] = c.id;
+                }
+                None => {
+                    clusters.push(State {
+                        id: next,
+                        members: vec![s],
+                        position: seg.position,
+                        length: seg.length().max(1e-9),
+                        extent: seg.extent,
+                    });
+                    assignment[s] = next;
+                    next += 1;
+                }
+            }
+        }
+    }
+    assignment
+}
+
+/// Stoer–Wagner global minimum cut of a dense symmetric weight matrix: one side.
+fn minimum_cut(weights: &[Vec<f64>]) -> Vec<usize> {
+    let n = weights.len();
+    let mut w: Vec<Vec<f64>> = weights.to_vec();
+    let mut groups: Vec<Vec<usize>> = (0..n).map(|i| vec![i]).collect();
+    let mut active: Vec<usize> = (0..n).collect();
+    let mut best = (f64::INFINITY, vec![0]);
+    while active.len() > 1 {
+        let mut added = vec![false; n];
+        let mut key = vec![0.0f64; n];
+        let (mut previous, mut last) = (active[0], active[0]);
+        for step in 0..active.len() {
+            let next = active
+                .iter()
+                .copied()
+                .filter(|&v| !added[v])
+                .max_by(|&a, &b| key[a].total_cmp(&key[b]).then(b.cmp(&a)))
+                .unwrap_or(active[0]);
+            added[next] = true;
+            if step > 0 {
+                previous = last;
+            }
+            last = next;
+            for &v in &active {
+                if !added[v] {
+                    key[v] += w[next][v];
+                }
+            }
+        }
+        let cut: f64 = active
+            .iter()
+            .filter(|&&v| v != last)
+            .map(|&v| w[last][v])
+            .sum();
+        if cut < best.0 {
+            best = (cut, groups[last].clone());
+        }
+        let moved = std::mem::take(&mut groups[last]);
+        groups[previous].extend(moved);
+        for &v in &active {
+            let add = w[last][v];
+            w[previous][v] += add;
+            w[v][previous] = w[previous][v];
+        }
+        w[previous][previous] = 0.0;
+        active.retain(|&v| v != last);
+    }
+    best.1
+}
+
+/// The global method: per class, the graph of compatible segment pairs, weighted by how
+/// close and how overlapping they are; a connected part that still holds an incompatible
+/// pair (two segments of one view, or a crossed gap) is split along its minimum cut,
+/// recursively, until every part is consistent.
+fn global(segments: &[SegmentSteps], thresholds: &Thresholds) -> Vec<usize> {
+    let check = Compatibility {
+        segments,
+        thresholds,
+    };
+    let mut assignment = vec![usize::MAX; segments.len()];
+    let mut next = 0;
+    for class in class_order(segments) {
+        let nodes: Vec<usize> = (0..segments.len())
+            .filter(|&i| segments[i].orientation == class)
+            .collect();
+        let n = nodes.len();
+        let mut weight = vec![vec![0.0; n]; n];
+        let mut conflict = vec![vec![false; n]; n];
+        for a in 0..n {
+            for b in a + 1..n {
+                let (sa, sb) = (&segments[nodes[a]], &segments[nodes[b]]);
+                let ok = sa.region.view != sb.region.view
+                    && check.compatible(
+                        class,
+                        sa.direction,
+                        (sa.position, sa.extent),
+                        (sb.position, sb.extent),
+                    );
+                if ok {
+                    let closeness =
+                        1.0 - (sa.position - sb.position).abs() / thresholds.merge_proximity;
+                    let shorter = sa.length().min(sb.length()).max(1e-9);
+                    let overlap = Compatibility::overlap(sa.extent, sb.extent).max(0.0) / shorter;
+                    weight[a][b] = closeness.max(1e-3) * (1.0 + overlap);
+                    weight[b][a] = weight[a][b];
+                } else {
+                    conflict[a][b] = true;
+                    conflict[b][a] = true;
+                }
+            }
+        }
+        let mut stack: Vec<Vec<usize>> = components(&(0..n).collect::<Vec<_>>(), &weight);
+        while let Some(part) = stack.pop() {
+            let consistent = part.iter().all(|&a| part.iter().all(|&b| !conflict[a][b]));
+            if consistent || part.len() < 2 {
+                for &a in &part {
+                    assignment[nodes[a]] = next;
+                }
+                next += 1;
+                continue;
+            }
+            let sub: Vec<Vec<f64>> = part
+                .iter()
+                .map(|&a| part.iter().map(|&b| weight[a][b]).collect())
+                .collect();
+            let side = minimum_cut(&sub);
+            let (left, right): (Vec<usize>, Vec<usize>) =
+                (0..part.len()).partition(|i| side.contains(i));
+            for half in [left, right] {
+                let half: Vec<usize> = half.into_iter().map(|i| part[i]).collect();
+                stack.extend(components(&half, &weight));
+            }
+        }
+    }
+    assignment
+}
+
+/// Connected components of `nodes` in the graph of positive weights, each sorted.
+fn components(nodes: &[usize], weight: &[Vec<f64>]) -> Vec<Vec<usize>> {
+    let mut seen = vec![false; nodes.len()];
+    let mut out = Vec::new();
+    for start in 0..nodes.len() {
+        if seen[start] {
+            continue;
+        }
+        seen[start] = true;
+        let mut component = vec![nodes[start]];
+        let mut frontier = vec![start];
+        while let Some(i) = frontier.pop() {
+            for j in 0..nodes.len() {
+                if !seen[j] && weight[nodes[i]][nodes[j]] > 0.0 {
+                    seen[j] = true;
+                    component.push(nodes[j]);
+                    frontier.push(j);
+                }
+            }
+        }
+        component.sort_unstable();
+        out.push(component);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn minimum_cut_separates_the_weak_link() {
+        // Two triangles joined by one weak edge.
+        let mut w = vec![vec![0.0; 6]; 6];
+        for (a, b, x) in [
+            (0, 1, 3.0),
+            (1, 2, 3.0),
+            (0, 2, 3.0),
+            (3, 4, 3.0),
+            (4, 5, 3.0),
+            (3, 5, 3.0),
+            (2, 3, 0.5),
+        ] {
+            w[a][b] = x;
+            w[b][a] = x;
+        }
+        let mut side = minimum_cut(&w);
+        side.sort_unstable();
+        assert!(side == vec![0, 1, 2] || side == vec![3, 4, 5], "{side:?}");
+    }
+
+    #[test]
+    fn angle_folding() {
+        assert!(
+            (fold_line(std::f64::consts::PI * 0.75) + std::f64::consts::PI * 0.25).abs() < 1e-12
+        );
+        let mean = circular_mean(
+            &[(44f64.to_radians(), 1.0), ((-44f64).to_radians(), 1.0)],
+            4.0,
+        )
+        .unwrap();
+        // 44° and −44° are 2° either side of the 45° diagonal in 4θ space.
+        assert!(
+            (mean.abs() - 45f64.to_radians()).abs() < 1e-9,
+            "{}",
+            mean.to_degrees()
+        );
+    }
+}

@@ -1,0 +1,249 @@
+use glam::{DVec2, DVec3};
+use serde::{Deserialize, Serialize};
+
+use super::{PlaneKind, Scale};
+use crate::geom::{Plane, Pose};
+
+/// A region of one view: `(view index, region id)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct RegionRef {
+    /// View index.
+    pub view: usize,
+    /// Region id within the view's detections.
+    pub region: usize,
+}
+
+/// A plane fitted to one region (g1), world frame, normal towards the view's camera.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FittedPlane {
+    /// The region.
+    pub region: RegionRef,
+    /// Its class.
+    pub kind: PlaneKind,
+    /// The fitted plane (world frame).
+    pub plane: Plane,
+    /// Inlier count.
+    pub inliers: usize,
+    /// Mean of the inliers (world frame).
+    pub centroid: DVec3,
+    /// RMS distance of the inliers, world units.
+    pub rms: f64,
+}
+
+/// A wall region of one view reduced to a segment (g1).
+#[derive(Clone, Debug, PartialEq)]
+pub struct WallSegment {
+    /// The fitted wall plane.
+    pub fit: FittedPlane,
+    /// The segment's two ends (world frame, on the plane, at the inliers' mean height).
+    pub ends: [DVec3; 2],
+    /// Lowest and highest inlier height along `up` (world units, `up · p`).
+    pub height_range: (f64, f64),
+    /// Walls of the same view this one meets, with the corner point (world frame).
+    pub adjacent: Vec<(usize, DVec3)>,
+}
+
+/// A region g1 could not use, and why.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RejectedRegion {
+    /// The region.
+    pub region: RegionRef,
+    /// Why.
+    pub reason: String,
+}
+
+/// Everything g1 found in one view.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ViewPlanes {
+    /// View index.
+    pub view: usize,
+    /// Camera centre (world frame).
+    pub camera_centre: DVec3,
+    /// Floor regions.
+    pub floors: Vec<FittedPlane>,
+    /// Ceiling regions.
+    pub ceilings: Vec<FittedPlane>,
+    /// Wall regions as segments.
+    pub walls: Vec<WallSegment>,
+    /// Regions that could not be used.
+    pub rejected: Vec<RejectedRegion>,
+}
+
+/// A wall's orientation class in the layout frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Orientation {
+    /// Along the layout x axis (a Manhattan wall).
+    AlongX,
+    /// Along the layout z axis (a Manhattan wall).
+    AlongZ,
+    /// Neither: its own direction class (index into [`Clusters::oblique_directions`]).
+    Oblique(usize),
+}
+
+/// One wall segment through the steps of g2, in layout x-z coordinates (metres or the
+/// run's unit): projected on the floor, rotated to the Manhattan frame, snapped to its
+/// orientation class, clustered.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SegmentSteps {
+    /// The segment's region.
+    pub region: RegionRef,
+    /// Index of the segment in its view's `walls`.
+    pub wall: usize,
+    /// Ends projected on the floor plane, before the Manhattan rotation.
+    pub projected: [DVec2; 2],
+    /// Ends after the Manhattan rotation (layout x-z).
+    pub rotated: [DVec2; 2],
+    /// Orientation class.
+    pub orientation: Orientation,
+    /// Unit direction of the class (layout x-z).
+    pub direction: DVec2,
+    /// Signed position of the snapped line along the class normal `(-d.y, d.x)`.
+    pub position: f64,
+    /// Extent along `direction`, `lo ≤ hi`.
+    pub extent: (f64, f64),
+    /// Snapped ends (layout x-z).
+    pub snapped: [DVec2; 2],
+    /// Wall cluster the segment belongs to.
+    pub cluster: usize,
+}
+
+impl SegmentSteps {
+    /// Length of the snapped segment.
+    pub fn length(&self) -> f64 {
+        self.extent.1 - self.extent.0
+    }
+}
+
+/// How wall segments were clustered.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MergeMethod {
+    /// The paper's Algorithm 1 (greedy, by position).
+    Greedy,
+    /// Partition by recursive minimum cut of the compatibility graph.
+    Global,
+}
+
+/// g2's output: floor and ceiling fused over views, and every wall segment assigned to a
+/// wall cluster (one per physical wall). Edits change `segments[..].cluster`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Clusters {
+    /// Layout frame (y up, walls axis-aligned) to world.
+    pub world_from_layout: Pose,
+    /// Manhattan rotation about y from the projected to the rotated frame, radians.
+    pub manhattan_angle_rad: f64,
+    /// Fused floor (world frame), if any view saw one.
+    pub floor: Option<Plane>,
+    /// Regions fused into the floor.
+    pub floor_members: Vec<RegionRef>,
+    /// Fused ceiling (world frame), if any view saw one.
+    pub ceiling: Option<Plane>,
+    /// Regions fused into the ceiling.
+    pub ceiling_members: Vec<RegionRef>,
+    /// Directions (layout x-z, unit) of the oblique orientation classes.
+    pub oblique_directions: Vec<DVec2>,
+    /// Every wall segment with its steps and cluster.
+    pub segments: Vec<SegmentSteps>,
+    /// How the clusters were made.
+    pub method: MergeMethod,
+}
+
+impl Clusters {
+    /// Cluster ids in use, sorted.
+    pub fn cluster_ids(&self) -> Vec<usize> {
+        let mut ids: Vec<usize> = self.segments.iter().map(|s| s.cluster).collect();
+        ids.sort_unstable();
+        ids.dedup();
+        ids
+    }
+}
+
+/// A wall's geometry in the layout frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WallGeometry {
+    /// Unit direction along the wall (layout x-z).
+    pub direction: DVec2,
+    /// Position along the normal `(-direction.y, direction.x)`.
+    pub position: f64,
+    /// Extent along `direction`.
+    pub extent: (f64, f64),
+    /// Height range (layout y) of the wall: floor to ceiling.
+    pub height: (f64, f64),
+    /// The wall cluster it came from.
+    pub cluster: usize,
+}
+
+/// One plane of the final layout (P).
+#[derive(Clone, Debug, PartialEq)]
+pub struct LayoutPlane {
+    /// Index in `Layout::planes`.
+    pub id: usize,
+    /// Wall, floor or ceiling.
+    pub kind: PlaneKind,
+    /// The plane, world frame, normal into the room.
+    pub plane: Plane,
+    /// Boundary polygon, world frame.
+    pub polygon: Vec<DVec3>,
+    /// The view regions merged into it.
+    pub members: Vec<RegionRef>,
+    /// For walls: the rectangle in the layout frame.
+    pub wall: Option<WallGeometry>,
+}
+
+/// A 3D line where two planes meet (L).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LayoutLine {
+    /// The two planes (indices into `Layout::planes`).
+    pub planes: [usize; 2],
+    /// The segment's ends (world frame).
+    pub endpoints: [DVec3; 2],
+}
+
+/// A junction: an end of one or more lines (J).
+#[derive(Clone, Debug, PartialEq)]
+pub struct LayoutJunction {
+    /// Position, world frame.
+    pub point: DVec3,
+    /// Planes meeting there.
+    pub planes: Vec<usize>,
+    /// Lines ending there.
+    pub lines: Vec<usize>,
+}
+
+/// The assembled room layout {P, L, J, W}.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Layout {
+    /// Metric or arbitrary scale.
+    pub scale: Scale,
+    /// Layout frame (y up, walls axis-aligned) to world.
+    pub world_from_layout: Pose,
+    /// Floor height in the layout frame, if there is a floor.
+    pub floor_y: Option<f64>,
+    /// Ceiling height in the layout frame, if there is a ceiling.
+    pub ceiling_y: Option<f64>,
+    /// Planes: floor, ceiling, then walls in their order around the room.
+    pub planes: Vec<LayoutPlane>,
+    /// Lines.
+    pub lines: Vec<LayoutLine>,
+    /// Junctions.
+    pub junctions: Vec<LayoutJunction>,
+    /// `plane_adjacency[a][b]` = 1 when planes a and b share a line.
+    pub plane_adjacency: Vec<Vec<u8>>,
+    /// `line_adjacency[a][b]` = 1 when lines a and b share a junction.
+    pub line_adjacency: Vec<Vec<u8>>,
+    /// Wall plane indices in order around the room.
+    pub wall_order: Vec<usize>,
+}
+
+impl Layout {
+    /// Number of planes of each kind: (walls, floors, ceilings).
+    pub fn counts(&self) -> (usize, usize, usize) {
+        let count = |k| self.planes.iter().filter(|p| p.kind == k).count();
+        (
+            count(PlaneKind::Wall),
+            count(PlaneKind::Floor),
+            count(PlaneKind::Ceiling),
+        )
+    }
+}

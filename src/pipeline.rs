@@ -1,0 +1,217 @@
+//! Runs the stages in order with progress reports and cancellation:
+//! f1 detect → f2 pair pointmaps → align → g1 → g2 → assemble.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use crate::align::fuse_with_known_poses;
+use crate::infer::oracle::{Oracle, OracleOptions};
+use crate::infer::{PlaneDetector, PointmapNetwork, complete_pairs};
+use crate::layout::single_view::{estimate_up, fit_regions, single_view};
+use crate::layout::{Thresholds, assemble::assemble, merge::merge};
+use crate::model::{
+    AlignedScene, Clusters, Layout, MergeMethod, PairPrediction, RoomInput, ViewDetections,
+    ViewPlanes,
+};
+use crate::{Error, Result};
+
+/// A stage of the pipeline, for progress reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stage {
+    /// f1: plane regions.
+    Detect,
+    /// f2: pair pointmaps.
+    Pointmaps,
+    /// Cameras and fused pointmaps.
+    Align,
+    /// g1: per-view planes.
+    Planes,
+    /// g2: wall merge.
+    Merge,
+    /// The final layout.
+    Assemble,
+}
+
+impl Stage {
+    /// Display name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Detect => "detect planes",
+            Stage::Pointmaps => "pair pointmaps",
+            Stage::Align => "align",
+            Stage::Planes => "per-view planes",
+            Stage::Merge => "merge walls",
+            Stage::Assemble => "assemble",
+        }
+    }
+}
+
+/// Where the cameras come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PoseSource {
+    /// The dataset's cameras (the paper's "GT pose" ablation).
+    GroundTruth,
+    /// Global alignment of the pair pointmaps.
+    Align,
+}
+
+/// How to run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunOptions {
+    /// The oracle's settings (the only backend so far).
+    pub oracle: OracleOptions,
+    /// Where the cameras come from.
+    pub poses: PoseSource,
+    /// Wall clustering method.
+    pub merge: MergeMethod,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            oracle: OracleOptions::default(),
+            poses: PoseSource::GroundTruth,
+            merge: MergeMethod::Greedy,
+        }
+    }
+}
+
+/// Every stage's output, kept so each can be shown and an edit re-runs only `assemble`.
+#[derive(Clone, Debug)]
+pub struct RunOutput {
+    /// f1 per view.
+    pub detections: Vec<ViewDetections>,
+    /// f2 per ordered pair.
+    pub pairs: Vec<PairPrediction>,
+    /// Cameras and fused pointmaps.
+    pub scene: AlignedScene,
+    /// Each pair's solved scale (pair unit → world unit).
+    pub pair_scales: Vec<f64>,
+    /// Gravity's up (world frame).
+    pub up: DVec3,
+    /// The thresholds used.
+    pub thresholds: Thresholds,
+    /// g1 per view.
+    pub views: Vec<ViewPlanes>,
+    /// g2.
+    pub clusters: Clusters,
+    /// The layout.
+    pub layout: Layout,
+}
+
+fn check_cancel(cancel: &AtomicBool) -> Result<()> {
+    if cancel.load(Ordering::Relaxed) {
+        Err(Error::Cancelled)
+    } else {
+        Ok(())
+    }
+}
+
+/// Runs the whole pipeline on `room`. `progress(stage, fraction)` is called as stages
+/// advance (from worker threads too); setting `cancel` stops the run with
+/// [`Error::Cancelled`] at the next check (between and inside the long stages).
+pub fn run(
+    room: &RoomInput,
+    options: &RunOptions,
+    progress: &(dyn Fn(Stage, f64) + Sync),
+    cancel: &AtomicBool,
+) -> Result<RunOutput> {
+    if room.views.len() < 2 {
+        return Err(Error::Invalid(format!(
+            "room {}: {} view(s); reconstruction needs at least 2",
+            room.name,
+            room.views.len()
+        )));
+    }
+    let oracle = Oracle::new(room, options.oracle)?;
+    check_cancel(cancel)?;
+    progress(Stage::Detect, 0.0);
+    let detections = (0..room.views.len())
+        .map(|v| oracle.detect(room, v))
+        .collect::<Result<Vec<_>>>()?;
+    progress(Stage::Detect, 1.0);
+    let pair_list = complete_pairs(room.views.len());
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let pairs = pair_list
+        .par_iter()
+        .map(|&(i, j)| {
+            check_cancel(cancel)?;
+            let p = oracle.predict(room, i, j)?;
+            let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+            progress(Stage::Pointmaps, n as f64 / pair_list.len() as f64);
+            Ok(p)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    check_cancel(cancel)?;
+    progress(Stage::Align, 0.0);
+    let intrinsics: Vec<_> = oracle.views.iter().map(|v| v.intrinsics).collect();
+    let (scene, pair_scales) = match options.poses {
+        PoseSource::GroundTruth => {
+            let poses: Vec<_> = oracle.views.iter().map(|v| v.world_from_cam).collect();
+            fuse_with_known_poses(&pairs, &poses, &intrinsics)?
+        }
+        PoseSource::Align => {
+            return Err(Error::Invalid(
+                "--poses align is not implemented yet (tracked in issue 4); use --poses gt".into(),
+            ));
+        }
+    };
+    progress(Stage::Align, 1.0);
+    check_cancel(cancel)?;
+    let thresholds = Thresholds::for_scene(scene.scale, median_depth(&scene));
+    progress(Stage::Planes, 0.0);
+    let fits = (0..room.views.len())
+        .into_par_iter()
+        .map(|v| fit_regions(&scene, v, &detections[v], &thresholds))
+        .collect::<Result<Vec<_>>>()?;
+    let up = estimate_up(&fits, &scene, &thresholds);
+    let views: Vec<ViewPlanes> = fits
+        .into_iter()
+        .enumerate()
+        .map(|(v, f)| single_view(&scene, v, &detections[v], f, up, &thresholds))
+        .collect();
+    progress(Stage::Planes, 1.0);
+    check_cancel(cancel)?;
+    progress(Stage::Merge, 0.0);
+    let clusters = merge(&views, up, options.merge, &thresholds)?;
+    progress(Stage::Merge, 1.0);
+    progress(Stage::Assemble, 0.0);
+    let layout = assemble(&views, &clusters, scene.scale, &thresholds)?;
+    progress(Stage::Assemble, 1.0);
+    Ok(RunOutput {
+        detections,
+        pairs,
+        scene,
+        pair_scales,
+        up,
+        thresholds,
+        views,
+        clusters,
+        layout,
+    })
+}
+
+/// Median distance from each camera to its confident points (sampled).
+pub fn median_depth(scene: &AlignedScene) -> f64 {
+    let mut distances: Vec<f64> = scene
+        .points_world
+        .iter()
+        .zip(&scene.world_from_cam)
+        .flat_map(|(points, pose)| {
+            (0..points.len())
+                .step_by(97)
+                .filter(|&i| points.is_valid(i))
+                .map(move |i| {
+                    let p = points.points[i];
+                    DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64).distance(pose.translation)
+                })
+        })
+        .collect();
+    if distances.is_empty() {
+        return f64::NAN;
+    }
+    distances.sort_by(f64::total_cmp);
+    distances[distances.len() / 2]
+}

@@ -1,0 +1,56 @@
+//! The whole pipeline with the oracle backend on synthetic rooms.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers may fail loudly
+
+use std::sync::atomic::AtomicBool;
+
+use roomlayout::eval::evaluate_room;
+use roomlayout::infer::oracle::OracleOptions;
+use roomlayout::model::MergeMethod;
+use roomlayout::pipeline::{PoseSource, RunOptions, run};
+use roomlayout::synth::{SynthOptions, generate_scene};
+
+#[test]
+fn exact_oracle_with_gt_poses_recovers_the_planes() {
+    let options = SynthOptions::default();
+    for merge in [MergeMethod::Greedy, MergeMethod::Global] {
+        let (mut tp, mut pred, mut gt) = (0, 0, 0);
+        let mut ious = Vec::new();
+        for index in 0..6 {
+            let room = generate_scene(11, index, &options)
+                .unwrap()
+                .to_room_input()
+                .unwrap();
+            let run_options = RunOptions {
+                oracle: OracleOptions {
+                    noise: 0.0,
+                    seed: 1,
+                },
+                poses: PoseSource::GroundTruth,
+                merge,
+            };
+            let output = run(&room, &run_options, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+            let metrics = evaluate_room(&room, &output, true).unwrap();
+            eprintln!(
+                "{merge:?} {}: gt {} pred {} tp {:?} views {:?}",
+                room.name,
+                metrics.gt_planes,
+                metrics.predicted_planes,
+                metrics.true_positives,
+                metrics.views
+            );
+            tp += metrics.true_positives[1];
+            pred += metrics.predicted_planes;
+            gt += metrics.gt_planes;
+            ious.extend(metrics.views.iter().map(|v| v[0]));
+        }
+        let precision = tp as f64 / pred as f64;
+        let recall = tp as f64 / gt as f64;
+        let iou = ious.iter().sum::<f64>() / ious.len() as f64;
+        eprintln!("{merge:?}: precision {precision:.3} recall {recall:.3} re-IoU {iou:.4}");
+        assert!(
+            precision >= 0.99 && recall >= 0.99,
+            "{merge:?}: precision {precision} recall {recall}"
+        );
+        assert!(iou >= 0.98, "{merge:?}: re-IoU {iou}");
+    }
+}
