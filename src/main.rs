@@ -6,8 +6,13 @@ use std::process::ExitCode;
 use anyhow::{Context, bail};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use roomlayout::infer::oracle::OracleOptions;
 use roomlayout::io::structured3d;
+use roomlayout::model::MergeMethod;
+use roomlayout::pipeline::{PoseSource, RunOptions};
 use roomlayout::synth::{self, Shape, SynthOptions};
+
+mod commands;
 
 /// Room layout from a few unposed photos (after Plane-DUSt3R): floor, ceiling, walls,
 /// their lines and junctions. Without a subcommand, opens the viewer.
@@ -25,17 +30,26 @@ enum Command {
         /// An image folder, a Structured3D room or scene, a pairs.npz, a reference cache or a session.
         path: Option<PathBuf>,
     },
-    /// Reconstruct a room's layout and export it.
+    /// Reconstruct a room's layout and export layout.json, layout.obj and cloud.ply.
     Run {
-        /// Arguments (see the README once implemented).
-        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-        args: Vec<String>,
+        /// A Structured3D room folder (or a scene/root holding one room); the built-in demo
+        /// room when left out.
+        input: Option<PathBuf>,
+        #[command(flatten)]
+        pipeline: PipelineArgs,
+        /// Output folder.
+        #[arg(long, default_value = "roomlayout-out")]
+        out: PathBuf,
     },
     /// Evaluate on every room of a Structured3D-format dataset.
     Eval {
-        /// Arguments (see the README once implemented).
-        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-        args: Vec<String>,
+        /// A Structured3D dataset root, scene or room.
+        dataset: PathBuf,
+        #[command(flatten)]
+        pipeline: PipelineArgs,
+        /// Also write the report as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
     },
     /// Global alignment of a pairs.npz: cameras and fused pointmaps.
     Align {
@@ -81,6 +95,68 @@ enum Command {
         /// A Structured3D dataset root, scene or room folder.
         path: PathBuf,
     },
+}
+
+/// Pipeline options shared by `run` and `eval`.
+#[derive(clap::Args, Debug, Clone)]
+struct PipelineArgs {
+    /// f1/f2 backend.
+    #[arg(long, value_enum, default_value_t = Backend::Oracle)]
+    backend: Backend,
+    /// Oracle noise level (0 = exact, 1 = default; see the README's noise model).
+    #[arg(long, default_value_t = 1.0)]
+    noise: f64,
+    /// Where the cameras come from.
+    #[arg(long, value_enum, default_value_t = Poses::Gt)]
+    poses: Poses,
+    /// Wall clustering: the paper's greedy Algorithm 1 or the global minimum-cut partition.
+    #[arg(long, value_enum, default_value_t = Merge::Greedy)]
+    merge: Merge,
+    /// Seed of the oracle's noise.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum Backend {
+    /// Ground truth of a Structured3D-format room made to look like network output.
+    Oracle,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum Poses {
+    /// The dataset's cameras (the paper's "GT pose" ablation).
+    Gt,
+    /// Global alignment of the pair pointmaps (issue 4).
+    Align,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum Merge {
+    /// The paper's Algorithm 1.
+    Greedy,
+    /// Recursive minimum cut of the compatibility graph.
+    Global,
+}
+
+impl PipelineArgs {
+    fn options(&self) -> RunOptions {
+        let Backend::Oracle = self.backend;
+        RunOptions {
+            oracle: OracleOptions {
+                noise: self.noise,
+                seed: self.seed,
+            },
+            poses: match self.poses {
+                Poses::Gt => PoseSource::GroundTruth,
+                Poses::Align => PoseSource::Align,
+            },
+            merge: match self.merge {
+                Merge::Greedy => MergeMethod::Greedy,
+                Merge::Global => MergeMethod::Global,
+            },
+        }
+    }
 }
 
 fn parse_size(text: &str) -> Result<(u32, u32), String> {
@@ -164,8 +240,16 @@ fn info_command(path: PathBuf) -> anyhow::Result<()> {
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command.unwrap_or(Command::View { path: None }) {
         Command::View { .. } => not_implemented("view", 5),
-        Command::Run { .. } => not_implemented("run", 3),
-        Command::Eval { .. } => not_implemented("eval", 3),
+        Command::Run {
+            input,
+            pipeline,
+            out,
+        } => commands::run(input, &pipeline.options(), &out),
+        Command::Eval {
+            dataset,
+            pipeline,
+            json,
+        } => commands::eval(&dataset, &pipeline.options(), json.as_deref()),
         Command::Align { .. } => not_implemented("align", 4),
         Command::Render { .. } => not_implemented("render", 6),
         Command::Synth {

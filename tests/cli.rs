@@ -74,8 +74,6 @@ fn info_on_a_bad_path_fails_with_the_reason() {
 fn unfinished_subcommands_say_so_and_fail() {
     for args in [
         &["view", "some/room"][..],
-        &["run", "--backend", "oracle", "x"],
-        &["eval", "x"],
         &["align", "pairs.npz"],
         &["render", "x", "--view", "wireframe"],
     ] {
@@ -101,4 +99,111 @@ fn bad_synth_arguments_are_rejected() {
     assert!(String::from_utf8_lossy(&output.stderr).contains("MIN..MAX"));
     let output = roomlayout(&["synth", "--out", "/tmp/x", "--shapes", "hexagon"]);
     assert!(String::from_utf8_lossy(&output.stderr).contains("expected one of rectangle"));
+}
+
+#[test]
+fn run_on_the_demo_room_exports_readable_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let run = roomlayout(&["run", "--noise", "0", "--out", out.to_str().unwrap()]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        stdout.contains("layout: 6 wall(s), 1 floor, 1 ceiling"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("plane precision 1.000, recall 1.000"),
+        "{stdout}"
+    );
+    let layout = roomlayout::io::export::read_layout_file(&out.join("layout.json")).unwrap();
+    assert_eq!(layout.planes.len(), 8);
+    assert_eq!(layout.cameras.len(), 3);
+    assert_eq!(layout.cameras[0].width, 1280);
+    assert!((layout.cameras[0].fx - 762.0).abs() < 1e-6);
+    let obj = std::fs::read_to_string(out.join("layout.obj")).unwrap();
+    assert_eq!(obj.lines().filter(|l| l.starts_with("g plane_")).count(), 8);
+    let ply = std::fs::read(out.join("cloud.ply")).unwrap();
+    let header_end = ply.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
+    let header = String::from_utf8_lossy(&ply[..header_end]);
+    let count: usize = header
+        .lines()
+        .find_map(|l| l.strip_prefix("element vertex "))
+        .unwrap()
+        .parse()
+        .unwrap();
+    // x y z (3 × 4) + rgb (3) + view (2) + confidence (4) = 21 bytes per point.
+    assert_eq!(ply.len() - header_end, count * 21);
+    assert!(count > 100_000);
+    let align = roomlayout(&["run", "--poses", "align", "--out", out.to_str().unwrap()]);
+    assert!(!align.status.success());
+    assert!(String::from_utf8_lossy(&align.stderr).contains("issue 4"));
+}
+
+#[test]
+fn eval_writes_the_report_with_every_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let synth = roomlayout(&[
+        "synth",
+        "--out",
+        data.to_str().unwrap(),
+        "--scenes",
+        "2",
+        "--seed",
+        "4",
+        "--size",
+        "640x360",
+        "--focal",
+        "381",
+    ]);
+    assert!(synth.status.success());
+    // A room with a single view is reported, not dropped.
+    let single = data.join("scene_00001");
+    let rooms = roomlayout::io::structured3d::find_rooms(&single).unwrap();
+    for extra in &rooms[0].view_dirs[1..] {
+        std::fs::remove_dir_all(extra).unwrap();
+    }
+    let report_path = dir.path().join("report.json");
+    let eval = roomlayout(&[
+        "eval",
+        data.to_str().unwrap(),
+        "--noise",
+        "0",
+        "--merge",
+        "global",
+        "--json",
+        report_path.to_str().unwrap(),
+    ]);
+    assert!(
+        eval.status.success(),
+        "{}",
+        String::from_utf8_lossy(&eval.stderr)
+    );
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&report_path).unwrap()).unwrap();
+    assert_eq!(report["rooms"], 1);
+    assert_eq!(report["rooms_failed"].as_array().unwrap().len(), 1);
+    assert!(
+        report["rooms_failed"][0]["reason"]
+            .as_str()
+            .unwrap()
+            .contains("at least 2")
+    );
+    for key in ["5deg_0.10m", "10deg_0.15m", "15deg_0.20m", "30deg_0.40m"] {
+        let p = report["plane_precision"][key].as_f64().unwrap();
+        let r = report["plane_recall"][key].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&p) && (0.0..=1.0).contains(&r));
+    }
+    assert!(report["plane_recall"]["10deg_0.15m"].as_f64().unwrap() >= 0.99);
+    for key in ["re_iou", "re_pe", "re_ee", "re_rmse", "seconds"] {
+        assert!(report[key].is_number(), "{key}");
+    }
+    for key in ["rra15", "rta15", "maa30"] {
+        assert!(report[key].is_null(), "{key}");
+    }
 }

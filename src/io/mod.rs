@@ -1,5 +1,6 @@
 //! Readers and writers of the file formats (DESIGN.md, "File formats").
 
+pub mod export;
 pub mod structured3d;
 
 use std::path::Path;

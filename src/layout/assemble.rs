@@ -214,8 +214,95 @@ pub fn assemble(
             w.corners.swap(0, 1);
         }
     }
+    // Sight lines: from each camera (layout x-z) to points along the segments it saw.
+    let mut sight_lines: Vec<(DVec2, DVec2)> = Vec::new();
+    for s in &clusters.segments {
+        if let Some(view) = views.iter().find(|v| v.view == s.region.view) {
+            let c = layout_from_world.transform_point(view.camera_centre);
+            let camera = DVec2::new(c.x, c.z);
+            for k in 0..5 {
+                let t = (k as f64 + 0.5) / 5.0;
+                sight_lines.push((camera, s.snapped[0] + (s.snapped[1] - s.snapped[0]) * t));
+            }
+        }
+    }
+    close_open_ends(&mut walls, &sight_lines, thresholds);
     let order = wall_order(&walls);
     build_layout(clusters, scale, &walls, &order, floor_y, ceiling_y)
+}
+
+/// Whether the 2D segments `p0–p1` and `q0–q1` cross (strictly, beyond `slack` from
+/// their ends).
+fn segments_cross(p0: DVec2, p1: DVec2, q0: DVec2, q1: DVec2, slack: f64) -> bool {
+    let d = p1 - p0;
+    let e = q1 - q0;
+    let denominator = d.perp_dot(e);
+    if denominator.abs() < 1e-12 {
+        return false;
+    }
+    let t = (q0 - p0).perp_dot(e) / denominator;
+    let u = (q0 - p0).perp_dot(d) / denominator;
+    let (lp, lq) = (d.length().max(1e-12), e.length().max(1e-12));
+    t * lp > slack && (1.0 - t) * lp > slack && u * lq > slack && (1.0 - u) * lq > slack
+}
+
+/// Closes the room where views left it open: two open wall ends whose walls, extended
+/// forward, meet without crossing another wall or a camera's line of sight to a wall it
+/// saw are joined at that corner (nearest pairs first). Parallel open ends stay open,
+/// since joining them would invent a wall.
+fn close_open_ends(walls: &mut [Wall], sight_lines: &[(DVec2, DVec2)], thresholds: &Thresholds) {
+    let slack = thresholds.intersection_margin;
+    let mut candidates = Vec::new();
+    for a in 0..walls.len() {
+        for b in a + 1..walls.len() {
+            let Some(x) = line_intersection(&walls[a], &walls[b]) else {
+                continue;
+            };
+            // The extension needed at each wall's end towards x (only forward: beyond
+            // the end, never cutting the wall short by more than the slack).
+            let extension = |w: &Wall| -> Option<(usize, f64)> {
+                let along = x.dot(w.direction);
+                if along >= w.extent.1 - slack && w.corners[1].is_none() {
+                    Some((1, along - w.extent.1))
+                } else if along <= w.extent.0 + slack && w.corners[0].is_none() {
+                    Some((0, w.extent.0 - along))
+                } else {
+                    None
+                }
+            };
+            let (Some((ea, la)), Some((eb, lb))) = (extension(&walls[a]), extension(&walls[b]))
+            else {
+                continue;
+            };
+            candidates.push((la.max(0.0) + lb.max(0.0), a, ea, b, eb, x));
+        }
+    }
+    candidates.sort_by(|p, q| p.0.total_cmp(&q.0));
+    for (_, a, ea, b, eb, x) in candidates {
+        if walls[a].corners[ea].is_some() || walls[b].corners[eb].is_some() {
+            continue;
+        }
+        let blocked = [(a, ea), (b, eb)].iter().any(|&(w, e)| {
+            let start = walls[w].end(e);
+            walls.iter().enumerate().any(|(o, other)| {
+                o != a && o != b && segments_cross(start, x, other.end(0), other.end(1), slack)
+            }) || sight_lines
+                .iter()
+                .any(|&(c, p)| segments_cross(start, x, c, p, slack))
+        });
+        if blocked {
+            continue;
+        }
+        for (w, e, other) in [(a, ea, b), (b, eb, a)] {
+            walls[w].corners[e] = Some((x, other, f64::INFINITY));
+            let along = x.dot(walls[w].direction);
+            if e == 0 {
+                walls[w].extent.0 = along;
+            } else {
+                walls[w].extent.1 = along;
+            }
+        }
+    }
 }
 
 /// Walls in order around the room: follow corners; chains ordered by angle.

@@ -10,11 +10,15 @@
 //! solves the same constraints globally by recursive minimum cuts
 //! ([`MergeMethod::Global`]).
 //!
-//! Two segments of one class are *compatible* when they come from different views, their
-//! lines are closer than the merge proximity, and either they overlap by at least the
-//! overlap ratio of the shorter one, or no segment of another class crosses the line
-//! between their inner ends (within the intersection margin): a wall crossing there means
-//! the two are separate walls on one line (the arms of a U-shaped room).
+//! Two segments of one class are *compatible* when their lines are closer than the merge
+//! proximity and either their extents overlap or touch (within the intersection margin),
+//! or no segment of another class crosses the line between their inner ends (within the
+//! margin): a wall crossing there means the two are separate walls on one line (the arms
+//! of a U-shaped room). Segments of the same view are compatible only when they touch —
+//! a detection split in two — which keeps the paper's same-image exclusion for walls that
+//! really are apart. Overlap-or-touch replaces the reference's "overlap ≥ 20 % of the
+//! segment": a sliver of a wall seen at a corner overlaps its wall by less than that and
+//! would fail the crossing test against the wall meeting it there.
 
 use glam::{DMat3, DVec2, DVec3};
 
@@ -115,7 +119,9 @@ impl Compatibility<'_> {
             .any(|x| x >= g0 - margin && x <= g1 + margin)
     }
 
-    /// Whether a segment (or cluster) with `(position, extent)` may join another.
+    /// Whether a segment (or cluster) with `(position, extent)` may join another: their
+    /// lines are close and they overlap or touch (within the margin), or the gap between
+    /// them is not crossed by a wall of another class.
     fn compatible(
         &self,
         class: Orientation,
@@ -127,9 +133,20 @@ impl Compatibility<'_> {
         if (a.0 - b.0).abs() >= t.merge_proximity {
             return false;
         }
-        let shorter = (a.1.1 - a.1.0).min(b.1.1 - b.1.0).max(0.0);
-        let overlap = Self::overlap(a.1, b.1);
-        overlap >= t.overlap_ratio * shorter || !self.crossed(class, u, (a.0 + b.0) / 2.0, a.1, b.1)
+        Self::touching(a.1, b.1, t.intersection_margin)
+            || !self.crossed(class, u, (a.0 + b.0) / 2.0, a.1, b.1)
+    }
+
+    /// Whether two extents overlap or their gap is within `margin`.
+    fn touching(a: (f64, f64), b: (f64, f64), margin: f64) -> bool {
+        Self::overlap(a, b) >= -margin
+    }
+
+    /// Two segments of one view may only be one wall when they touch (a detection split
+    /// in two); otherwise the same-image exclusion holds.
+    fn same_view_allowed(&self, a: &SegmentSteps, b: &SegmentSteps) -> bool {
+        a.region.view != b.region.view
+            || Self::touching(a.extent, b.extent, self.thresholds.intersection_margin)
     }
 }
 
@@ -204,11 +221,22 @@ pub fn merge(
     // Orientation classes.
     let mut oblique: Vec<(f64, f64)> = Vec::new(); // (angle, total weight)
     let mut classes = Vec::with_capacity(walls.len());
-    for &(angle, weight) in &angles {
+    // Oblique classes come from segments long enough to fix a direction; a short
+    // segment's direction is unreliable, so it takes the nearest axis instead.
+    let mut order: Vec<usize> = (0..walls.len()).collect();
+    order.sort_by(|&a, &b| {
+        let len = |i: usize| (walls[i].2[1] - walls[i].2[0]).length();
+        len(b).total_cmp(&len(a)).then(a.cmp(&b))
+    });
+    let mut assigned = vec![Orientation::AlongX; walls.len()];
+    for &i in &order {
+        let (angle, weight) = angles[i];
+        let short = (walls[i].2[1] - walls[i].2[0]).length() < thresholds.merge_proximity;
         let phi = fold_line(angle - alpha);
-        let class = if phi.abs() <= tolerance {
+        let class = if phi.abs() <= tolerance || (short && phi.abs() <= std::f64::consts::FRAC_PI_4)
+        {
             Orientation::AlongX
-        } else if std::f64::consts::FRAC_PI_2 - phi.abs() <= tolerance {
+        } else if std::f64::consts::FRAC_PI_2 - phi.abs() <= tolerance || short {
             Orientation::AlongZ
         } else {
             let found = oblique
@@ -229,8 +257,9 @@ pub fn merge(
             };
             Orientation::Oblique(k)
         };
-        classes.push(class);
+        assigned[i] = class;
     }
+    classes.extend(assigned);
     let oblique_directions: Vec<DVec2> = oblique
         .iter()
         .map(|(a, _)| DVec2::new(a.cos(), a.sin()))
@@ -331,9 +360,9 @@ fn greedy(segments: &[SegmentSteps], thresholds: &Thresholds) -> Vec<usize> {
             let best = clusters
                 .iter_mut()
                 .filter(|c| {
-                    !c.members
+                    c.members
                         .iter()
-                        .any(|&m| segments[m].region.view == seg.region.view)
+                        .all(|&m| check.same_view_allowed(&segments[m], seg))
                 })
                 .filter(|c| {
                     check.compatible(class, u, (c.position, c.extent), (seg.position, seg.extent))
@@ -440,7 +469,7 @@ fn global(segments: &[SegmentSteps], thresholds: &Thresholds) -> Vec<usize> {
         for a in 0..n {
             for b in a + 1..n {
                 let (sa, sb) = (&segments[nodes[a]], &segments[nodes[b]]);
-                let ok = sa.region.view != sb.region.view
+                let ok = check.same_view_allowed(sa, sb)
                     && check.compatible(
                         class,
                         sa.direction,

@@ -26,8 +26,6 @@ pub struct Thresholds {
     pub merge_proximity: f64,
     /// Slack of the crossing test between two segments (metric 0.1 m).
     pub intersection_margin: f64,
-    /// Overlap (fraction of the shorter segment) that merges two segments outright.
-    pub overlap_ratio: f64,
     /// A segment within this angle of a layout axis is a Manhattan wall (degrees).
     pub manhattan_tolerance_deg: f64,
     /// A floor/ceiling normal within this angle of gravity is accepted (degrees).
@@ -45,7 +43,6 @@ impl Thresholds {
             adjacency: 0.1,
             merge_proximity: 0.2,
             intersection_margin: 0.1,
-            overlap_ratio: 0.2,
             manhattan_tolerance_deg: 10.0,
             gravity_tolerance_deg: 18.2,
         }

@@ -104,11 +104,22 @@ pub fn fit_regions(
                         .filter(|(_, i)| **i)
                         .map(|(p, _)| *p)
                         .collect();
-                    let centroid = inliers
-                        .iter()
-                        .map(|&p| point(scene, view, p))
-                        .sum::<DVec3>()
-                        / inliers.len() as f64;
+                    let inlier_points: Vec<DVec3> = inliers.iter().map(|&p| point(scene, view, p)).collect();
+                    let centroid = inlier_points.iter().sum::<DVec3>() / inlier_points.len() as f64;
+                    // A thin region (a sliver) fixes its plane's orientation poorly: with
+                    // residual r, in-plane spread s and n inliers the normal is uncertain
+                    // by about atan(r / (s √n)).
+                    let spread = in_plane_spread(&inlier_points, centroid);
+                    let uncertainty_deg = fit
+                        .inlier_rms
+                        .atan2(spread * (inlier_points.len() as f64).sqrt())
+                        .to_degrees();
+                    if uncertainty_deg > MAX_ORIENTATION_UNCERTAINTY_DEG {
+                        return reject(format!(
+                            "too thin to orient its plane: residual {:.3} over in-plane spread {:.3} leaves the normal uncertain by {uncertainty_deg:.1}°",
+                            fit.inlier_rms, spread
+                        ));
+                    }
                     RegionFit::Fitted(
                         FittedPlane {
                             region: reference,
@@ -129,6 +140,28 @@ pub fn fit_regions(
             }
         })
         .collect())
+}
+
+/// Largest orientation uncertainty (degrees) of a usable region fit.
+pub const MAX_ORIENTATION_UNCERTAINTY_DEG: f64 = 4.0;
+
+/// Standard deviation of the points along their narrower in-plane axis (the square root
+/// of the middle eigenvalue of their scatter).
+fn in_plane_spread(points: &[DVec3], centroid: DVec3) -> f64 {
+    let mut scatter = nalgebra::Matrix3::<f64>::zeros();
+    for p in points {
+        let d = *p - centroid;
+        let v = nalgebra::Vector3::new(d.x, d.y, d.z);
+        scatter += v * v.transpose();
+    }
+    scatter /= points.len().max(1) as f64;
+    let mut eigen: Vec<f64> = nalgebra::SymmetricEigen::new(scatter)
+        .eigenvalues
+        .iter()
+        .copied()
+        .collect();
+    eigen.sort_by(f64::total_cmp);
+    eigen[1].max(0.0).sqrt()
 }
 
 /// Gravity's "up" (unit, world frame) from the floor and ceiling fits of all views:
@@ -267,6 +300,9 @@ pub fn single_view(
     out
 }
 
+/// Half-width in pixels of the band around a shared boundary used by the corner test.
+const BAND: i64 = 3;
+
 /// Finds walls of the view that meet, and moves each one's nearer end to the corner.
 fn add_adjacency(
     scene: &AlignedScene,
@@ -327,9 +363,28 @@ fn add_adjacency(
             let Some(line) = walls[a].fit.plane.intersect(&walls[b].fit.plane) else {
                 continue;
             };
-            let mut distances: Vec<f64> = pixels
+            // The boundary itself is often unconfident: use the confident pixels of either
+            // wall within a band of BAND pixels around it.
+            let mut band: Vec<usize> = Vec::new();
+            for &p in pixels.iter().step_by(2) {
+                let (x, y) = ((p % width) as i64, (p / width) as i64);
+                for dy in -BAND..=BAND {
+                    for dx in -BAND..=BAND {
+                        let (nx, ny) = (x + dx, y + dy);
+                        if nx < 0 || ny < 0 || nx >= width as i64 || ny >= height as i64 {
+                            continue;
+                        }
+                        let q = ny as usize * width + nx as usize;
+                        if (owner[q] == a || owner[q] == b) && points.is_valid(q) {
+                            band.push(q);
+                        }
+                    }
+                }
+            }
+            band.sort_unstable();
+            band.dedup();
+            let mut distances: Vec<f64> = band
                 .iter()
-                .filter(|&&p| points.is_valid(p))
                 .map(|&p| line.distance_to(point(scene, view, p as u32)))
                 .collect();
             if distances.len() < 3 {

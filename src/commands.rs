@@ -1,0 +1,213 @@
+//! The `run` and `eval` subcommands.
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use roomlayout::eval::{PLANE_THRESHOLDS, RoomMetrics, evaluate_room, mean, pose_accuracy};
+use roomlayout::io::export::write_layout;
+use roomlayout::io::structured3d::{find_rooms, read_room, read_single_room, split_multiview};
+use roomlayout::model::RoomInput;
+use roomlayout::pipeline::{PoseSource, RunOptions, Stage, run as run_pipeline};
+use serde_json::json;
+
+fn load(input: Option<&Path>) -> anyhow::Result<RoomInput> {
+    match input {
+        Some(path) => Ok(read_single_room(path)?),
+        None => Ok(roomlayout::synth::demo_room()?),
+    }
+}
+
+/// `roomlayout run`.
+pub fn run(
+    input: Option<std::path::PathBuf>,
+    options: &RunOptions,
+    out: &Path,
+) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let room = load(input.as_deref())?;
+    let spinner = ProgressBar::new_spinner();
+    spinner.set_style(
+        ProgressStyle::with_template("{spinner} {msg} [{elapsed}]").context("progress template")?,
+    );
+    spinner.enable_steady_tick(std::time::Duration::from_millis(100));
+    let progress = |stage: Stage, fraction: f64| {
+        spinner.set_message(format!("{}: {:.0} %", stage.name(), 100.0 * fraction));
+    };
+    let output = run_pipeline(&room, options, &progress, &AtomicBool::new(false))
+        .with_context(|| format!("reconstructing {}", room.name))?;
+    spinner.finish_and_clear();
+    write_layout(out, &output.layout, &room, &output.scene)
+        .with_context(|| format!("exporting to {}", out.display()))?;
+    let (walls, floors, ceilings) = output.layout.counts();
+    println!("{}: {} views", room.name, room.views.len());
+    println!(
+        "layout: {walls} wall(s), {floors} floor, {ceilings} ceiling; {} lines, {} junctions; {} wall segments in {} clusters ({:?} merge)",
+        output.layout.lines.len(),
+        output.layout.junctions.len(),
+        output.clusters.segments.len(),
+        output.clusters.cluster_ids().len(),
+        output.clusters.method
+    );
+    for view in &output.views {
+        for rejected in &view.rejected {
+            println!(
+                "  view {} region {} not used: {}",
+                rejected.region.view, rejected.region.region, rejected.reason
+            );
+        }
+    }
+    if room.ground_truth.is_some() {
+        let metrics = evaluate_room(&room, &output, options.poses == PoseSource::GroundTruth)?;
+        let tp = metrics.true_positives[1] as f64;
+        println!(
+            "against ground truth: plane precision {:.3}, recall {:.3} (10°, 0.15 m); re-IoU {:.4}, re-PE {:.4}, re-EE {:.2} px, re-RMSE {:.3} m",
+            tp / metrics.predicted_planes.max(1) as f64,
+            tp / metrics.gt_planes.max(1) as f64,
+            mean(metrics.views.iter().map(|v| v[0])),
+            mean(metrics.views.iter().map(|v| v[1])),
+            mean(metrics.views.iter().map(|v| v[2])),
+            mean(metrics.views.iter().map(|v| v[3])),
+        );
+    }
+    println!(
+        "wrote {}/layout.json, layout.obj, cloud.ply in {:.2} s",
+        out.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+/// `roomlayout eval`.
+pub fn eval(dataset: &Path, options: &RunOptions, json_path: Option<&Path>) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let (rooms, skipped) = split_multiview(find_rooms(dataset)?);
+    if rooms.is_empty() && skipped.is_empty() {
+        bail!("{}: no rooms found", dataset.display());
+    }
+    let bar = ProgressBar::new(rooms.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} eval [{bar:40}] {pos}/{len} rooms, {elapsed} elapsed, ETA {eta}",
+        )
+        .context("progress template")?
+        .progress_chars("=> "),
+    );
+    let poses_given = options.poses == PoseSource::GroundTruth;
+    let results: Vec<(String, Result<RoomMetrics, String>)> = rooms
+        .par_iter()
+        .map(|location| {
+            let result = (|| -> roomlayout::Result<RoomMetrics> {
+                let room = read_room(location)?;
+                let output = run_pipeline(&room, options, &|_, _| {}, &AtomicBool::new(false))?;
+                evaluate_room(&room, &output, poses_given)
+            })();
+            bar.inc(1);
+            (location.name(), result.map_err(|e| e.to_string()))
+        })
+        .collect();
+    bar.finish_and_clear();
+    let mut failed: Vec<serde_json::Value> = skipped
+        .iter()
+        .map(|s| json!({"room": s.room, "reason": s.reason}))
+        .collect();
+    let mut metrics = Vec::new();
+    for (room, result) in results {
+        match result {
+            Ok(m) => metrics.push(m),
+            Err(reason) => failed.push(json!({"room": room, "reason": reason})),
+        }
+    }
+    let sum = |f: &dyn Fn(&RoomMetrics) -> usize| metrics.iter().map(f).sum::<usize>();
+    let predicted = sum(&|m| m.predicted_planes);
+    let truth = sum(&|m| m.gt_planes);
+    let mut precision = serde_json::Map::new();
+    let mut recall = serde_json::Map::new();
+    for (k, (_, _, key)) in PLANE_THRESHOLDS.iter().enumerate() {
+        let tp = sum(&|m| m.true_positives[k]) as f64;
+        precision.insert(key.to_string(), json!(tp / predicted.max(1) as f64));
+        recall.insert(key.to_string(), json!(tp / truth.max(1) as f64));
+    }
+    let view_mean = |i: usize| {
+        mean(
+            metrics
+                .iter()
+                .flat_map(|m| m.views.iter().map(move |v| v[i])),
+        )
+    };
+    let (rra, rta, maa) = if poses_given {
+        (None, None, None)
+    } else {
+        let errors: Vec<_> = metrics
+            .iter()
+            .flat_map(|m| m.pose_errors.clone().unwrap_or_default())
+            .collect();
+        let (a, b, c) = pose_accuracy(&errors);
+        (Some(a), Some(b), Some(c))
+    };
+    let seconds = started.elapsed().as_secs_f64();
+    let report = json!({
+        "dataset": dataset.display().to_string(),
+        "rooms": metrics.len(),
+        "rooms_failed": failed,
+        "plane_precision": precision,
+        "plane_recall": recall,
+        "re_iou": view_mean(0),
+        "re_pe": view_mean(1),
+        "re_ee": view_mean(2),
+        "re_rmse": view_mean(3),
+        "rra15": rra,
+        "rta15": rta,
+        "maa30": maa,
+        "seconds": seconds,
+        "options": {
+            "noise": options.oracle.noise,
+            "seed": options.oracle.seed,
+            "poses": if poses_given { "gt" } else { "align" },
+            "merge": format!("{:?}", options.merge).to_lowercase(),
+        },
+    });
+    println!(
+        "{}: {} room(s) evaluated, {} failed or skipped, {:.1} s",
+        dataset.display(),
+        metrics.len(),
+        failed.len(),
+        seconds
+    );
+    println!("{:<14} {:>9} {:>9}", "3D planes", "precision", "recall");
+    for (_, _, key) in PLANE_THRESHOLDS {
+        println!(
+            "{:<14} {:>9.4} {:>9.4}",
+            key,
+            report["plane_precision"][key].as_f64().unwrap_or(f64::NAN),
+            report["plane_recall"][key].as_f64().unwrap_or(f64::NAN)
+        );
+    }
+    println!(
+        "re-IoU {:.4}  re-PE {:.4}  re-EE {:.2} px  re-RMSE {:.4} m",
+        view_mean(0),
+        view_mean(1),
+        view_mean(2),
+        view_mean(3)
+    );
+    match (rra, rta, maa) {
+        (Some(a), Some(b), Some(c)) => println!("RRA@15 {a:.4}  RTA@15 {b:.4}  mAA@30 {c:.4}"),
+        _ => println!("poses given: RRA/RTA/mAA not applicable"),
+    }
+    for f in &failed {
+        println!(
+            "  failed: {}: {}",
+            f["room"].as_str().unwrap_or("?"),
+            f["reason"].as_str().unwrap_or("?")
+        );
+    }
+    if let Some(path) = json_path {
+        let bytes = serde_json::to_vec_pretty(&report).context("serialising the report")?;
+        roomlayout::io::write_atomic(path, &bytes)?;
+        println!("report: {}", path.display());
+    }
+    Ok(())
+}

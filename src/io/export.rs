@@ -1,0 +1,291 @@
+//! Layout export: `layout.json` (documented field by field in the README), `layout.obj`
+//! (faces and lines, a group per plane) and `cloud.ply` (binary points with colour, view
+//! and confidence). Everything geometric is in the world frame; matrices are row-major
+//! nested arrays. Files are written atomically.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use super::write_atomic;
+use crate::geom::Pose;
+use crate::infer::NetworkGeometry;
+use crate::model::{AlignedScene, Layout, PlaneKind, RegionRef, RoomInput, Scale, WallGeometry};
+use crate::{Error, Result};
+
+/// The `format` value of a `layout.json`.
+pub const LAYOUT_FORMAT: &str = "roomlayout.layout";
+/// The `version` value written.
+pub const LAYOUT_VERSION: u32 = 1;
+
+/// A camera as exported (photo resolution).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CameraRecord {
+    /// View name.
+    pub name: String,
+    /// Photo width, pixels.
+    pub width: u32,
+    /// Photo height, pixels.
+    pub height: u32,
+    /// Focal length x, pixels.
+    pub fx: f64,
+    /// Focal length y, pixels.
+    pub fy: f64,
+    /// Principal point x, pixels.
+    pub cx: f64,
+    /// Principal point y, pixels.
+    pub cy: f64,
+    /// Camera (OpenCV axes) to world, row-major 4×4.
+    pub world_from_cam: Pose,
+}
+
+/// A plane as exported.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlaneRecord {
+    /// Index in `planes`.
+    pub id: usize,
+    /// `wall`, `floor` or `ceiling`.
+    pub kind: PlaneKind,
+    /// Unit normal into the room (world).
+    pub normal: [f64; 3],
+    /// `d` of `n·x + d = 0` (world unit).
+    pub offset: f64,
+    /// Boundary polygon (world).
+    pub polygon: Vec<[f64; 3]>,
+    /// View regions merged into it.
+    pub members: Vec<RegionRef>,
+    /// For walls: the rectangle in the layout frame.
+    pub wall: Option<WallGeometry>,
+}
+
+/// A 3D line as exported.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LineRecord {
+    /// The two planes meeting there.
+    pub planes: [usize; 2],
+    /// Segment ends (world).
+    pub endpoints: [[f64; 3]; 2],
+}
+
+/// A junction as exported.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct JunctionRecord {
+    /// Position (world).
+    pub point: [f64; 3],
+    /// Planes meeting there.
+    pub planes: Vec<usize>,
+    /// Lines ending there.
+    pub lines: Vec<usize>,
+}
+
+/// The whole `layout.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LayoutFile {
+    /// Always [`LAYOUT_FORMAT`].
+    pub format: String,
+    /// Format version.
+    pub version: u32,
+    /// `metric` or `arbitrary`.
+    pub scale: Scale,
+    /// Layout frame (y up, walls axis-aligned) to world, row-major 4×4.
+    pub world_from_layout: Pose,
+    /// Floor height in the layout frame.
+    pub floor_y: Option<f64>,
+    /// Ceiling height in the layout frame.
+    pub ceiling_y: Option<f64>,
+    /// Cameras in view order.
+    pub cameras: Vec<CameraRecord>,
+    /// Planes: floor, ceiling, walls in order around the room.
+    pub planes: Vec<PlaneRecord>,
+    /// Lines where planes meet.
+    pub lines: Vec<LineRecord>,
+    /// Junctions.
+    pub junctions: Vec<JunctionRecord>,
+    /// Planes × planes, 1 where two planes share a line.
+    pub plane_adjacency: Vec<Vec<u8>>,
+    /// Lines × lines, 1 where two lines share a junction.
+    pub line_adjacency: Vec<Vec<u8>>,
+    /// Wall plane ids in order around the room.
+    pub wall_order: Vec<usize>,
+    /// The edits applied (empty until edits exist).
+    pub edits: Vec<serde_json::Value>,
+}
+
+fn array(p: DVec3) -> [f64; 3] {
+    p.to_array()
+}
+
+/// Builds the `layout.json` content of a run.
+pub fn layout_file(layout: &Layout, room: &RoomInput, scene: &AlignedScene) -> Result<LayoutFile> {
+    let cameras = room
+        .views
+        .iter()
+        .zip(scene.world_from_cam.iter().zip(&scene.intrinsics))
+        .map(|(view, (pose, k))| {
+            let (width, height) = view.image.dimensions();
+            let g = NetworkGeometry::for_image(width, height)?;
+            Ok(CameraRecord {
+                name: view.name.clone(),
+                width,
+                height,
+                fx: k.fx / g.scale,
+                fy: k.fy / g.scale,
+                cx: (k.cx + g.crop_x) / g.scale,
+                cy: (k.cy + g.crop_y) / g.scale,
+                world_from_cam: *pose,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(LayoutFile {
+        format: LAYOUT_FORMAT.into(),
+        version: LAYOUT_VERSION,
+        scale: layout.scale,
+        world_from_layout: layout.world_from_layout,
+        floor_y: layout.floor_y,
+        ceiling_y: layout.ceiling_y,
+        cameras,
+        planes: layout
+            .planes
+            .iter()
+            .map(|p| PlaneRecord {
+                id: p.id,
+                kind: p.kind,
+                normal: array(p.plane.normal),
+                offset: p.plane.offset,
+                polygon: p.polygon.iter().map(|v| array(*v)).collect(),
+                members: p.members.clone(),
+                wall: p.wall,
+            })
+            .collect(),
+        lines: layout
+            .lines
+            .iter()
+            .map(|l| LineRecord {
+                planes: l.planes,
+                endpoints: [array(l.endpoints[0]), array(l.endpoints[1])],
+            })
+            .collect(),
+        junctions: layout
+            .junctions
+            .iter()
+            .map(|j| JunctionRecord {
+                point: array(j.point),
+                planes: j.planes.clone(),
+                lines: j.lines.clone(),
+            })
+            .collect(),
+        plane_adjacency: layout.plane_adjacency.clone(),
+        line_adjacency: layout.line_adjacency.clone(),
+        wall_order: layout.wall_order.clone(),
+        edits: Vec::new(),
+    })
+}
+
+/// Reads a `layout.json`, checking its format name and version.
+pub fn read_layout_file(path: &Path) -> Result<LayoutFile> {
+    let file: LayoutFile = super::read_json(path)?;
+    if file.format != LAYOUT_FORMAT || file.version != LAYOUT_VERSION {
+        return Err(Error::format(
+            path,
+            format!(
+                "expected format `{LAYOUT_FORMAT}` version {LAYOUT_VERSION}, found `{}` version {}",
+                file.format, file.version
+            ),
+        ));
+    }
+    Ok(file)
+}
+
+/// The Wavefront OBJ text: a group per plane with its polygon as a face, then the 3D
+/// lines as `l` elements (metres or the run's unit).
+pub fn layout_obj(layout: &Layout) -> String {
+    let mut out = String::from("# roomlayout layout (world frame)\n");
+    let mut next = 1;
+    for p in &layout.planes {
+        if p.polygon.len() < 3 {
+            continue;
+        }
+        let _ = writeln!(out, "g plane_{}_{}", p.id, p.kind.name());
+        for v in &p.polygon {
+            let _ = writeln!(out, "v {} {} {}", v.x, v.y, v.z);
+        }
+        let indices: Vec<String> = (next..next + p.polygon.len())
+            .map(|i| i.to_string())
+            .collect();
+        let _ = writeln!(out, "f {}", indices.join(" "));
+        next += p.polygon.len();
+    }
+    if !layout.lines.is_empty() {
+        out.push_str("g lines\n");
+        for l in &layout.lines {
+            for v in l.endpoints {
+                let _ = writeln!(out, "v {} {} {}", v.x, v.y, v.z);
+            }
+            let _ = writeln!(out, "l {} {}", next, next + 1);
+            next += 2;
+        }
+    }
+    out
+}
+
+/// Binary little-endian PLY of the confident fused points: `x y z` (float), `red green
+/// blue` (uchar, from the photo), `view` (ushort), `confidence` (float).
+pub fn cloud_ply(room: &RoomInput, scene: &AlignedScene) -> Result<Vec<u8>> {
+    let mut body = Vec::new();
+    let mut count = 0usize;
+    for (view, (points, k)) in scene.points_world.iter().zip(&scene.intrinsics).enumerate() {
+        let image = &room
+            .views
+            .get(view)
+            .ok_or_else(|| Error::Invalid(format!("export: view {view} has no photo")))?
+            .image;
+        let g = NetworkGeometry::for_image(image.width(), image.height())?;
+        for i in 0..points.len() {
+            if !points.is_valid(i) {
+                continue;
+            }
+            let (x, y) = (
+                (i as u32 % k.width) as f64 + 0.5,
+                (i as u32 / k.width) as f64 + 0.5,
+            );
+            let (u, v) = g.to_photo(x, y);
+            let pixel = image.get_pixel(
+                (u as u32).min(image.width() - 1),
+                (v as u32).min(image.height() - 1),
+            );
+            for c in points.points[i] {
+                body.extend_from_slice(&c.to_le_bytes());
+            }
+            body.extend_from_slice(&pixel.0);
+            body.extend_from_slice(&(view as u16).to_le_bytes());
+            body.extend_from_slice(&points.confidence[i].to_le_bytes());
+            count += 1;
+        }
+    }
+    let header = format!(
+        "ply\nformat binary_little_endian 1.0\ncomment roomlayout fused plane pointmap (world frame)\nelement vertex {count}\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nproperty ushort view\nproperty float confidence\nend_header\n"
+    );
+    let mut out = header.into_bytes();
+    out.extend(body);
+    Ok(out)
+}
+
+/// Writes `layout.json`, `layout.obj` and `cloud.ply` into `dir`.
+pub fn write_layout(
+    dir: &Path,
+    layout: &Layout,
+    room: &RoomInput,
+    scene: &AlignedScene,
+) -> Result<()> {
+    let file = layout_file(layout, room, scene)?;
+    let json_path = dir.join("layout.json");
+    let json = serde_json::to_vec_pretty(&file).map_err(|source| Error::Json {
+        path: json_path.clone(),
+        source,
+    })?;
+    write_atomic(&json_path, &json)?;
+    write_atomic(&dir.join("layout.obj"), layout_obj(layout).as_bytes())?;
+    write_atomic(&dir.join("cloud.ply"), &cloud_ply(room, scene)?)
+}
