@@ -376,14 +376,21 @@ fn build_layout(
     let (bottom, top) = (floor_y.unwrap_or(0.0), ceiling_y.unwrap_or(0.0));
     // Ends of the walls in order, for the floor and ceiling polygons.
     let mut outline: Vec<DVec2> = Vec::new();
-    for &w in order {
+    for (i, &w) in order.iter().enumerate() {
         let wall = &walls[w];
-        // Traverse each wall from the end shared with the previous wall.
-        let (first, second) = match outline.last() {
-            Some(last) if last.distance(wall.end(1)) < last.distance(wall.end(0)) => (1, 0),
-            _ => (0, 1),
+        // Leave each wall by the end nearest to the next wall.
+        let next = &walls[order[(i + 1) % order.len()]];
+        let gap = |e: usize| {
+            next.end(0)
+                .distance(wall.end(e))
+                .min(next.end(1).distance(wall.end(e)))
         };
-        for e in [first, second] {
+        let exit = if order.len() > 1 && gap(0) < gap(1) {
+            0
+        } else {
+            1
+        };
+        for e in [1 - exit, exit] {
             let p = wall.end(e);
             if outline.last().is_none_or(|l| l.distance(p) > 1e-9) {
                 outline.push(p);

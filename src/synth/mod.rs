@@ -440,35 +440,79 @@ pub fn generate_scene(seed: u64, index: usize, options: &SynthOptions) -> Result
         let room_id: i64 = rng.random_range(100_000..1_000_000);
         let room_type = pick(&mut rng, &ROOM_TYPES);
         let image_seed: u64 = rng.random();
-        return assemble_scene(
+        return build_scene(SceneParts {
             scene_name,
             room_id,
-            room_type,
+            room_type: room_type.to_string(),
             shape,
-            room,
+            geometry: room,
             world_from_local,
-            &local_from_cams,
-            &intrinsics,
+            local_from_cams,
+            intrinsics,
             image_seed,
-        );
+        });
     }
     Err(Error::Degenerate(format!(
         "synth: scene {index} (seed {seed}): found no room admitting {min_views}..{max_views} overlapping views in 25 attempts"
     )))
 }
 
-#[allow(clippy::too_many_arguments)]
-fn assemble_scene(
-    scene_name: String,
-    room_id: i64,
-    room_type: &str,
-    shape: Shape,
-    room: RoomGeometry,
-    world_from_local: Pose,
-    local_from_cams: &[Pose],
-    intrinsics: &Intrinsics,
-    image_seed: u64,
-) -> Result<SynthScene> {
+/// Everything a scene is made from; [`build_scene`] renders it. Lets tests build rooms
+/// of any footprint (rectilinear or not) seen from chosen cameras.
+#[derive(Clone, Debug)]
+pub struct SceneParts {
+    /// `scene_XXXXX`.
+    pub scene_name: String,
+    /// Room id.
+    pub room_id: i64,
+    /// Room type written in the annotation.
+    pub room_type: String,
+    /// The footprint family (informational for hand-built rooms).
+    pub shape: Shape,
+    /// The room in its footprint frame (any counter-clockwise simple footprint).
+    pub geometry: RoomGeometry,
+    /// Footprint frame to world.
+    pub world_from_local: Pose,
+    /// Cameras (OpenCV axes) in the footprint frame.
+    pub local_from_cams: Vec<Pose>,
+    /// Photo intrinsics.
+    pub intrinsics: Intrinsics,
+    /// Seed of the textures.
+    pub image_seed: u64,
+}
+
+/// The camera at `eye` looking at `target` (footprint frame, z up), rolled by `roll_rad`:
+/// a `local_from_cam` with OpenCV axes.
+pub fn camera_looking_at(eye: DVec3, target: DVec3, roll_rad: f64) -> Pose {
+    Pose::new(views::look_rotation(target - eye, roll_rad), eye)
+}
+
+/// Renders a scene from its parts: annotation, every view's files, and the ray-cast truth.
+pub fn build_scene(parts: SceneParts) -> Result<SynthScene> {
+    let SceneParts {
+        scene_name,
+        room_id,
+        room_type,
+        shape,
+        geometry: room,
+        world_from_local,
+        local_from_cams,
+        intrinsics,
+        image_seed,
+    } = parts;
+    let intrinsics = &intrinsics;
+    let room_type = room_type.as_str();
+    for (i, cam) in local_from_cams.iter().enumerate() {
+        let eye = cam.translation;
+        if !footprint::contains(&room.footprint, DVec2::new(eye.x, eye.y))
+            || eye.z <= 0.0
+            || eye.z >= room.height_m
+        {
+            return Err(Error::Invalid(format!(
+                "synth: camera {i} at {eye:?} is not inside the room"
+            )));
+        }
+    }
     let (annotation, corners_local) = annotation(&room, &world_from_local, room_id, room_type);
     let plane_ids: Vec<u32> = annotation.planes.iter().map(|p| p.id).collect();
     let room_id_text = room_id.to_string();

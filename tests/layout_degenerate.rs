@@ -1,0 +1,175 @@
+//! Degenerate input to the pipeline's stages: clear errors or documented fallbacks.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers may fail loudly
+
+use std::sync::atomic::AtomicBool;
+
+use roomlayout::align::fuse_with_known_poses;
+use roomlayout::infer::oracle::OracleOptions;
+use roomlayout::layout::Thresholds;
+use roomlayout::layout::assemble::assemble;
+use roomlayout::layout::merge::merge;
+use roomlayout::layout::single_view::{RegionFit, fit_regions};
+use roomlayout::model::{MergeMethod, PlaneKind, PlaneRegion, RoomInput, Scale, ViewDetections};
+use roomlayout::pipeline::{RunOptions, RunOutput, run};
+use roomlayout::synth::{SynthOptions, generate_scene};
+use roomlayout::{Error, Result};
+
+fn small_room(views: usize) -> RoomInput {
+    let options = SynthOptions {
+        views: views..=views,
+        width: 640,
+        height: 360,
+        focal_px: 381.0,
+        ..SynthOptions::default()
+    };
+    generate_scene(21, 0, &options)
+        .unwrap()
+        .to_room_input()
+        .unwrap()
+}
+
+fn exact_run(room: &RoomInput) -> Result<RunOutput> {
+    let options = RunOptions {
+        oracle: OracleOptions {
+            noise: 0.0,
+            seed: 0,
+        },
+        ..RunOptions::default()
+    };
+    run(room, &options, &|_, _| {}, &AtomicBool::new(false))
+}
+
+#[test]
+fn a_region_with_fewer_than_three_confident_points_is_rejected_with_a_reason() {
+    let room = small_room(2);
+    let output = exact_run(&room).unwrap();
+    let detections = ViewDetections {
+        width: output.detections[0].width,
+        height: output.detections[0].height,
+        regions: vec![
+            PlaneRegion {
+                id: 0,
+                kind: PlaneKind::Wall,
+                score: 1.0,
+                pixels: vec![0, 1],
+            },
+            PlaneRegion {
+                id: 1,
+                kind: PlaneKind::Wall,
+                score: 1.0,
+                pixels: vec![10_000_000],
+            },
+        ],
+    };
+    let fits = fit_regions(&output.scene, 0, &detections, &Thresholds::metric()).unwrap();
+    match &fits[0] {
+        RegionFit::Rejected(r) => assert!(r.reason.contains("at least 3"), "{}", r.reason),
+        other => panic!("{other:?}"),
+    }
+    match &fits[1] {
+        RegionFit::Rejected(r) => assert!(r.reason.contains("outside"), "{}", r.reason),
+        other => panic!("{other:?}"),
+    }
+    // Regions of another size than the pointmap: an error.
+    let wrong = ViewDetections {
+        width: 10,
+        height: 10,
+        regions: vec![],
+    };
+    assert!(
+        fit_regions(&output.scene, 0, &wrong, &Thresholds::metric())
+            .unwrap_err()
+            .to_string()
+            .contains("10×10")
+    );
+}
+
+#[test]
+fn nan_or_infinite_points_are_errors() {
+    let room = small_room(2);
+    let mut output = exact_run(&room).unwrap();
+    let mut pairs = output.pairs.clone();
+    pairs[1].points_second.points[77] = [f32::NAN, 0.0, 1.0];
+    let error = fuse_with_known_poses(
+        &pairs,
+        &output.scene.world_from_cam,
+        &output.scene.intrinsics,
+    )
+    .unwrap_err();
+    assert!(error.to_string().contains("NaN or infinite"), "{error}");
+    assert!(error.to_string().contains("pair 1"), "{error}");
+    output.scene.points_world[0].points[5] = [f32::INFINITY, 0.0, 0.0];
+    let error = fit_regions(
+        &output.scene,
+        0,
+        &output.detections[0],
+        &Thresholds::metric(),
+    )
+    .unwrap_err();
+    assert!(error.to_string().contains("view 0"), "{error}");
+}
+
+#[test]
+fn zero_confidence_everywhere_is_an_error() {
+    let room = small_room(2);
+    let output = exact_run(&room).unwrap();
+    let mut pairs = output.pairs.clone();
+    pairs[0]
+        .points_first
+        .confidence
+        .iter_mut()
+        .for_each(|c| *c = 1.0);
+    let error = fuse_with_known_poses(
+        &pairs,
+        &output.scene.world_from_cam,
+        &output.scene.intrinsics,
+    )
+    .unwrap_err();
+    assert!(
+        error
+            .to_string()
+            .contains("no pixel with confidence above 3"),
+        "{error}"
+    );
+}
+
+#[test]
+fn a_single_view_is_an_error() {
+    let room = small_room(1);
+    let error = exact_run(&room).unwrap_err();
+    assert!(matches!(error, Error::Invalid(_)));
+    assert!(error.to_string().contains("at least 2"), "{error}");
+}
+
+#[test]
+fn no_wall_at_all_gives_floor_and_ceiling_only() {
+    let room = small_room(2);
+    let output = exact_run(&room).unwrap();
+    let mut views = output.views.clone();
+    for v in &mut views {
+        v.walls.clear();
+    }
+    let clusters = merge(&views, output.up, MergeMethod::Greedy, &output.thresholds).unwrap();
+    assert!(clusters.segments.is_empty());
+    let layout = assemble(&views, &clusters, Scale::Metric, &output.thresholds).unwrap();
+    let (walls, floors, ceilings) = layout.counts();
+    assert_eq!(walls, 0);
+    assert_eq!(floors + ceilings, layout.planes.len());
+    assert!(floors == 1 || ceilings == 1);
+    assert!(layout.lines.is_empty() && layout.junctions.is_empty());
+    // And no view at all is an error.
+    assert!(merge(&[], output.up, MergeMethod::Global, &output.thresholds).is_err());
+}
+
+#[test]
+fn cancelling_stops_the_run() {
+    let room = small_room(2);
+    let error = run(
+        &room,
+        &RunOptions::default(),
+        &|_, _| {},
+        &AtomicBool::new(true),
+    )
+    .unwrap_err();
+    assert!(matches!(error, Error::Cancelled));
+}
