@@ -12,11 +12,10 @@ use roomlayout::model::{MergeMethod, Orientation, PlaneKind, RoomInput};
 use roomlayout::pipeline::{PoseSource, RunOptions, RunOutput, run};
 use roomlayout::synth::{RoomGeometry, SceneParts, Shape, build_scene, camera_looking_at};
 
-fn room(
-    footprint: &[(f64, f64)],
-    height: f64,
-    cameras: &[((f64, f64, f64), (f64, f64, f64))],
-) -> RoomInput {
+/// A camera: (eye, target), footprint frame, metres.
+type Camera = ((f64, f64, f64), (f64, f64, f64));
+
+fn room(footprint: &[(f64, f64)], height: f64, cameras: &[Camera]) -> RoomInput {
     let mut geometry = RoomGeometry::new(
         footprint.iter().map(|&(x, y)| DVec2::new(x, y)).collect(),
         height,

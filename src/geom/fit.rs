@@ -35,22 +35,28 @@ pub fn fit_plane_weighted(points: &[DVec3], weights: &[f64]) -> Result<(Plane, f
             "plane fit: all weights are zero, negative or not finite".into(),
         ));
     }
+    let usable = |w: f64| w.is_finite() && w > 0.0;
     let mut centroid = DVec3::ZERO;
     for (p, &w) in points.iter().zip(weights) {
-        if w.is_finite() && w > 0.0 {
+        if usable(w) {
             centroid += *p * w;
         }
     }
     centroid /= total;
-    let mut scatter = Matrix3::<f64>::zeros();
+    // Second moments about the centroid, accumulated as scalars.
+    let (mut xx, mut xy, mut xz, mut yy, mut yz, mut zz) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
     for (p, &w) in points.iter().zip(weights) {
-        if w.is_finite() && w > 0.0 {
+        if usable(w) {
             let d = *p - centroid;
-            let v = nalgebra::Vector3::new(d.x, d.y, d.z);
-            scatter += v * v.transpose() * w;
+            xx += w * d.x * d.x;
+            xy += w * d.x * d.y;
+            xz += w * d.x * d.z;
+            yy += w * d.y * d.y;
+            yz += w * d.y * d.z;
+            zz += w * d.z * d.z;
         }
     }
-    scatter /= total;
+    let scatter = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz) / total;
     if scatter.iter().any(|v| !v.is_finite()) {
         return Err(Error::Degenerate(
             "plane fit: a point is NaN or infinite".into(),
@@ -69,6 +75,9 @@ pub fn fit_plane_weighted(points: &[DVec3], weights: &[f64]) -> Result<(Plane, f
     let plane = Plane::from_point_normal(centroid, DVec3::new(column[0], column[1], column[2]))?;
     Ok((plane, eigen.eigenvalues[smallest].max(0.0).sqrt()))
 }
+
+/// At most this many points (a fixed-stride subsample) enter each IRLS step.
+const IRLS_MAX_POINTS: usize = 8_000;
 
 /// Settings of [`fit_plane_robust`].
 #[derive(Clone, Copy, Debug)]
@@ -90,7 +99,7 @@ impl Default for RobustPlaneOptions {
         RobustPlaneOptions {
             inlier_threshold: 0.05,
             ransac_iterations: 200,
-            ransac_max_points: 4000,
+            ransac_max_points: 2000,
             irls_iterations: 10,
             seed: 0,
         }
@@ -111,8 +120,9 @@ pub struct RobustPlaneFit {
 }
 
 /// Robust confidence-weighted plane fit: RANSAC over 3-point hypotheses scored by the
-/// summed weight of their inliers, then IRLS with Tukey's biweight (cut-off at 2× the
-/// inlier threshold) on all points. `weights` are per-point confidences (≥ 0).
+/// summed weight of their inliers (stopping adaptively once an all-inlier draw is 99.9 %
+/// likely), then IRLS with Tukey's biweight (cut-off at 2× the inlier threshold) on up to
+/// 8 000 points; inliers are then classified over all points. `weights` are per-point confidences (≥ 0).
 pub fn fit_plane_robust(
     points: &[DVec3],
     weights: &[f64],
@@ -138,7 +148,11 @@ pub fn fit_plane_robust(
     };
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
     let mut best: Option<(f64, Plane)> = None;
-    for _ in 0..options.ransac_iterations {
+    let total_weight: f64 = weights.iter().step_by(stride).map(|w| w.max(0.0)).sum();
+    let mut needed = options.ransac_iterations;
+    let mut iteration = 0;
+    while iteration < needed.min(options.ransac_iterations) {
+        iteration += 1;
         let a = points[rng.random_range(0..points.len())];
         let b = points[rng.random_range(0..points.len())];
         let c = points[rng.random_range(0..points.len())];
@@ -152,6 +166,11 @@ pub fn fit_plane_robust(
         let s = score(&plane);
         if best.is_none_or(|(b, _)| s > b) {
             best = Some((s, plane));
+            // Adaptive stop: enough hypotheses to draw an all-inlier triple with
+            // probability 0.999 at the best inlier fraction so far (at least 16).
+            let fraction = (s / total_weight.max(1e-300)).clamp(1e-6, 1.0 - 1e-12);
+            let n = ((1.0f64 - 0.999).ln() / (1.0 - fraction.powi(3)).ln()).ceil();
+            needed = (n as usize).max(16);
         }
     }
     let mut plane = match best {
@@ -159,9 +178,13 @@ pub fn fit_plane_robust(
         None => fit_plane_weighted(points, weights)?.0,
     };
     let cutoff = 2.0 * threshold;
-    let mut irls_weights = vec![0.0; points.len()];
+    // IRLS on a fixed-stride subsample of at most IRLS_MAX_POINTS points.
+    let irls_stride = (points.len() / IRLS_MAX_POINTS).max(1);
+    let sample: Vec<DVec3> = points.iter().step_by(irls_stride).copied().collect();
+    let sample_weights: Vec<f64> = weights.iter().step_by(irls_stride).copied().collect();
+    let mut irls_weights = vec![0.0; sample.len()];
     for _ in 0..options.irls_iterations {
-        for ((w_out, p), &w) in irls_weights.iter_mut().zip(points).zip(weights) {
+        for ((w_out, p), &w) in irls_weights.iter_mut().zip(&sample).zip(&sample_weights) {
             let r = plane.signed_distance(*p) / cutoff;
             *w_out = if r.abs() < 1.0 {
                 w.max(0.0) * (1.0 - r * r).powi(2)
@@ -169,7 +192,7 @@ pub fn fit_plane_robust(
                 0.0
             };
         }
-        let Ok((refined, _)) = fit_plane_weighted(points, &irls_weights) else {
+        let Ok((refined, _)) = fit_plane_weighted(&sample, &irls_weights) else {
             break;
         };
         let refined = if refined.normal.dot(plane.normal) < 0.0 {
@@ -180,7 +203,7 @@ pub fn fit_plane_robust(
         let change =
             (refined.normal - plane.normal).length() + (refined.offset - plane.offset).abs();
         plane = refined;
-        if change < 1e-10 {
+        if change < 1e-8 {
             break;
         }
     }

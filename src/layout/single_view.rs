@@ -72,16 +72,22 @@ pub fn fit_regions(
                     points.width, points.height
                 ));
             }
-            let pixels: Vec<u32> = region
+            let mut pixels: Vec<u32> = region
                 .pixels
                 .iter()
                 .copied()
                 .filter(|&p| points.is_valid(p as usize))
                 .collect();
+            let valid_count = pixels.len();
+            if pixels.len() > MAX_FIT_POINTS {
+                // A fixed-stride subsample keeps the fit, the extents and heights.
+                let stride = pixels.len().div_ceil(MAX_FIT_POINTS);
+                pixels = pixels.into_iter().step_by(stride).collect();
+            }
             if pixels.len() < 3 {
                 return reject(format!(
                     "{} of its {} pixels have a confident point; a plane needs at least 3",
-                    pixels.len(),
+                    valid_count,
                     region.pixels.len()
                 ));
             }
@@ -141,6 +147,9 @@ pub fn fit_regions(
         })
         .collect())
 }
+
+/// At most this many confident pixels of a region (a fixed-stride subsample) are fitted.
+pub const MAX_FIT_POINTS: usize = 12_000;
 
 /// Largest orientation uncertainty (degrees) of a usable region fit.
 pub const MAX_ORIENTATION_UNCERTAINTY_DEG: f64 = 4.0;
@@ -264,8 +273,11 @@ pub fn single_view(
                     .iter()
                     .map(|&p| point(scene, view, p).dot(direction))
                     .collect();
-                along.sort_by(f64::total_cmp);
-                let pick = |q: f64| along[((along.len() - 1) as f64 * q).round() as usize];
+                // The 0.2 % and 99.8 % quantiles (robust ends), by selection.
+                let mut pick = |q: f64| {
+                    let k = ((along.len() - 1) as f64 * q).round() as usize;
+                    *along.select_nth_unstable_by(k, f64::total_cmp).1
+                };
                 let (lo, hi) = (pick(0.002), pick(0.998));
                 let heights: Vec<f64> = inliers
                     .iter()
