@@ -148,3 +148,69 @@ fn info_summarises_the_fixture() {
     let (usable, skipped) = split_multiview(find_rooms(&common::fixture_room()).unwrap());
     assert_eq!((usable.len(), skipped.len()), (1, 0));
 }
+
+#[test]
+fn the_pipeline_recovers_the_fixture_room_exactly_and_exports_it() {
+    use roomlayout::infer::oracle::OracleOptions;
+    use roomlayout::pipeline::{RunOptions, run};
+    let rooms = find_rooms(&common::fixture_room()).unwrap();
+    let room = read_room(&rooms[0]).unwrap();
+    let options = RunOptions {
+        oracle: OracleOptions {
+            noise: 0.0,
+            seed: 0,
+        },
+        ..RunOptions::default()
+    };
+    let output = run(
+        &room,
+        &options,
+        &|_, _| {},
+        &std::sync::atomic::AtomicBool::new(false),
+    )
+    .unwrap();
+    assert_eq!(output.layout.counts(), (4, 1, 1));
+    let metrics = roomlayout::eval::evaluate_room(&room, &output, true).unwrap();
+    assert_eq!(metrics.gt_planes, 6);
+    assert_eq!(metrics.true_positives, [6, 6, 6, 6]);
+    assert!(
+        metrics.views.iter().all(|v| v[0] > 0.98),
+        "{:?}",
+        metrics.views
+    );
+    // Export and read back: cameras at the photo resolution, row-major poses.
+    let dir = tempfile::tempdir().unwrap();
+    roomlayout::io::export::write_layout(dir.path(), &output.layout, &room, &output.scene).unwrap();
+    let file = roomlayout::io::export::read_layout_file(&dir.path().join("layout.json")).unwrap();
+    let text = std::fs::read_to_string(dir.path().join("layout.json")).unwrap();
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let truth = room.views[1].ground_truth.as_ref().unwrap().world_from_cam;
+    assert_eq!(
+        json["cameras"][1]["world_from_cam"][0][3].as_f64().unwrap(),
+        truth.translation.x
+    );
+    assert_eq!(
+        json["cameras"][1]["world_from_cam"][3],
+        serde_json::json!([0.0, 0.0, 0.0, 1.0])
+    );
+    assert!((file.cameras[1].fx - room.views[1].intrinsics.unwrap().fx).abs() < 1e-9);
+    for (plane, record) in output.layout.planes.iter().zip(&file.planes) {
+        assert_eq!(plane.kind, record.kind);
+        assert_eq!(plane.plane.offset, record.offset);
+    }
+    assert_eq!(file.wall_order.len(), 4);
+    // Another format in the same file name is refused with the reason.
+    std::fs::write(
+        dir.path().join("layout.json"),
+        text.replace("roomlayout.layout", "other"),
+    )
+    .unwrap();
+    let error =
+        roomlayout::io::export::read_layout_file(&dir.path().join("layout.json")).unwrap_err();
+    assert!(
+        error
+            .to_string()
+            .contains("expected format `roomlayout.layout`"),
+        "{error}"
+    );
+}

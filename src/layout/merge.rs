@@ -566,6 +566,44 @@ mod tests {
         assert!(side == vec![0, 1, 2] || side == vec![3, 4, 5], "{side:?}");
     }
 
+    fn segment(view: usize, region: usize, extent: (f64, f64)) -> SegmentSteps {
+        let ends = [DVec2::new(extent.0, 2.0), DVec2::new(extent.1, 2.0)];
+        SegmentSteps {
+            region: RegionRef { view, region },
+            wall: region,
+            projected: ends,
+            rotated: ends,
+            orientation: Orientation::AlongX,
+            direction: DVec2::X,
+            position: 2.0,
+            extent,
+            snapped: ends,
+            cluster: usize::MAX,
+        }
+    }
+
+    #[test]
+    fn global_cut_beats_greedy_order_on_a_conflict() {
+        // A and C: one view, 1 m apart on one line (two walls). B, another view, touches
+        // A by 5 cm and overlaps C by 50 cm: it belongs with C.
+        let segments = vec![
+            segment(0, 0, (0.0, 1.0)),
+            segment(1, 0, (0.95, 2.5)),
+            segment(0, 1, (2.0, 3.0)),
+        ];
+        let t = Thresholds::metric();
+        let greedy = greedy(&segments, &t);
+        let global = global(&segments, &t);
+        // Greedy (by position, ties by index): B joins A first, C is left alone.
+        assert_eq!(greedy[0], greedy[1]);
+        assert_ne!(greedy[1], greedy[2]);
+        // The minimum cut separates A, the weaker link.
+        assert_ne!(global[0], global[1]);
+        assert_eq!(global[1], global[2]);
+        // Same view, not touching: never together.
+        assert_ne!(global[0], global[2]);
+    }
+
     #[test]
     fn angle_folding() {
         assert!(
