@@ -7,6 +7,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::align::fuse_with_known_poses;
+use crate::align::global::AlignOptions;
 use crate::infer::oracle::{Oracle, OracleOptions};
 use crate::infer::{PlaneDetector, PointmapNetwork, complete_pairs};
 use crate::layout::single_view::{estimate_up, fit_regions, single_view};
@@ -153,9 +154,10 @@ pub fn run(
             fuse_with_known_poses(&pairs, &poses, &intrinsics)?
         }
         PoseSource::Align => {
-            return Err(Error::Invalid(
-                "--poses align is not implemented yet (tracked in issue 4); use --poses gt".into(),
-            ));
+            let alignment =
+                crate::align::global::align(&pairs, room.views.len(), &AlignOptions::default())?;
+            let scales = alignment.pair_scales.clone();
+            (alignment.scene, scales)
         }
     };
     progress(Stage::Align, 1.0);

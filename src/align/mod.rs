@@ -1,7 +1,10 @@
 //! Cameras and fused pointmaps from pairwise pointmaps.
 //!
 //! [`fuse_with_known_poses`] is the "GT pose" path: the cameras are given, and only each
-//! pair's unknown scale is solved, as one linear least-squares problem.
+//! pair's unknown scale is solved, as one linear least-squares problem. [`global::align`]
+//! finds the cameras too.
+
+pub mod global;
 
 use glam::DVec3;
 use nalgebra::{DMatrix, DVector};
@@ -48,31 +51,54 @@ fn to_dvec(p: [f32; 3]) -> DVec3 {
 /// Checks the pairs against the views: indices in range, shapes equal to each view's
 /// intrinsics, finite values, at least one confident pixel, every view in some pair.
 pub fn check_pairs(pairs: &[PairPrediction], intrinsics: &[Intrinsics]) -> Result<()> {
-    if intrinsics.len() < 2 {
+    let sizes = check_pair_shapes(pairs, intrinsics.len())?;
+    for (view, (size, k)) in sizes.iter().zip(intrinsics).enumerate() {
+        if *size != (k.width, k.height) {
+            return Err(Error::Invalid(format!(
+                "view {view}: its pointmaps are {}×{} but its intrinsics are for {}×{}",
+                size.0, size.1, k.width, k.height
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Checks the pairs of `view_count` views and returns each view's pointmap size: indices
+/// in range, one size per view across all pairs, finite values, at least one confident
+/// pixel per pointmap, no view paired with itself, every view in some pair.
+pub fn check_pair_shapes(pairs: &[PairPrediction], view_count: usize) -> Result<Vec<(u32, u32)>> {
+    if view_count < 2 {
         return Err(Error::Invalid(format!(
-            "alignment needs at least 2 views, got {}",
-            intrinsics.len()
+            "alignment needs at least 2 views, got {view_count}"
         )));
     }
-    let mut seen = vec![false; intrinsics.len()];
+    let mut sizes: Vec<Option<(u32, u32)>> = vec![None; view_count];
     for (e, pair) in pairs.iter().enumerate() {
+        if pair.first == pair.second {
+            return Err(Error::Invalid(format!(
+                "pair {e} pairs view {} with itself",
+                pair.first
+            )));
+        }
         for (view, points, role) in [
             (pair.first, &pair.points_first, "first"),
             (pair.second, &pair.points_second, "second"),
         ] {
-            let k = intrinsics.get(view).ok_or_else(|| {
+            let size = sizes.get_mut(view).ok_or_else(|| {
                 Error::Invalid(format!(
-                    "pair {e} ({}, {}): view {view} does not exist ({} views)",
-                    pair.first,
-                    pair.second,
-                    intrinsics.len()
+                    "pair {e} ({}, {}): view {view} does not exist ({view_count} views)",
+                    pair.first, pair.second
                 ))
             })?;
-            if (points.width, points.height) != (k.width, k.height) {
-                return Err(Error::Invalid(format!(
-                    "pair {e} ({}, {}): the {role} pointmap is {}×{} but view {view} is {}×{}",
-                    pair.first, pair.second, points.width, points.height, k.width, k.height
-                )));
+            let this = (points.width, points.height);
+            match size {
+                Some(s) if *s != this => {
+                    return Err(Error::Invalid(format!(
+                        "pair {e} ({}, {}): the {role} pointmap is {}×{} but view {view}'s other pointmaps are {}×{}",
+                        pair.first, pair.second, this.0, this.1, s.0, s.1
+                    )));
+                }
+                _ => *size = Some(this),
             }
             points.check_finite(&format!(
                 "pair {e} ({}, {}) {role} pointmap",
@@ -84,19 +110,13 @@ pub fn check_pairs(pairs: &[PairPrediction], intrinsics: &[Intrinsics]) -> Resul
                     pair.first, pair.second
                 )));
             }
-            seen[view] = true;
-        }
-        if pair.first == pair.second {
-            return Err(Error::Invalid(format!(
-                "pair {e} pairs view {} with itself",
-                pair.first
-            )));
         }
     }
-    if let Some(view) = seen.iter().position(|s| !s) {
-        return Err(Error::Invalid(format!("view {view} is in no pair")));
-    }
-    Ok(())
+    sizes
+        .into_iter()
+        .enumerate()
+        .map(|(view, s)| s.ok_or_else(|| Error::Invalid(format!("view {view} is in no pair"))))
+        .collect()
 }
 
 /// With known cameras (`world_from_cam`, world in metres): solves every pair's scale so

@@ -1,0 +1,599 @@
+//! Global alignment without known cameras: every view's world pointmap, camera and focal
+//! length, and every pair's similarity, from the pairs' pointmaps alone.
+//!
+//! The objective is DUSt3R's: Σ over pairs e = (i, j) and both views v of e, over pixels,
+//! `log(conf) · ‖W_v(p) − S_e(X^{v,e}(p))‖` — the confidence-weighted distance between
+//! each view's world points and each pair's prediction under the pair's similarity S_e,
+//! with the pair scales normalised (geometric mean 1) in arbitrary-scale mode and fixed
+//! to 1 in metric mode. Instead of 300 Adam steps on per-pixel log-depths, it alternates
+//! the two exact block minimisers of the squared objective — each pair's similarity given
+//! the world points is a weighted Procrustes problem, each world point given the
+//! similarities is a weighted mean — with IRLS weights `1 / ‖residual‖` that turn squared
+//! distances into DUSt3R's unsquared ones (generalised Procrustes analysis). The world
+//! points are a reduced parameterisation: one free 3D point per pixel of a grid with
+//! stride [`AlignOptions::sample_stride`]; the final pointmaps at full resolution are the
+//! confidence-weighted means of the aligned predictions. Cameras follow from the pair
+//! similarities whose first view they are (a pair's first camera is the origin of its
+//! frame): rotation by the chordal mean, centre by the weighted mean. Initialisation is
+//! DUSt3R's maximum spanning tree (edge score mean(conf_i)·mean(conf_j), poses propagated
+//! by weighted Procrustes with scale); focal lengths come from Weiszfeld's algorithm on
+//! each view's own-frame pointmaps.
+
+use glam::{DMat3, DVec3};
+use nalgebra::Matrix3;
+use rayon::prelude::*;
+
+use super::check_pair_shapes;
+use crate::geom::{Intrinsics, Pose, Sim3, weighted_procrustes};
+use crate::model::{AlignedScene, PairPrediction, Pointmap, Scale};
+use crate::{Error, Result};
+
+/// Which view pairs to use (all symmetrised: both orders of each pair).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PairGraph {
+    /// Every ordered pair.
+    Complete,
+    /// Each view with the next K views (cyclically).
+    SlidingWindow(usize),
+    /// One reference view with every other.
+    OneReference(usize),
+}
+
+impl PairGraph {
+    /// Parses `complete`, `swin-K` or `oneref` / `oneref-ID`.
+    pub fn parse(text: &str) -> std::result::Result<PairGraph, String> {
+        if text == "complete" {
+            return Ok(PairGraph::Complete);
+        }
+        if let Some(k) = text.strip_prefix("swin-") {
+            let k: usize = k
+                .parse()
+                .map_err(|_| format!("`{text}`: expected swin-K with K a whole number"))?;
+            if k == 0 {
+                return Err(format!("`{text}`: K must be at least 1"));
+            }
+            return Ok(PairGraph::SlidingWindow(k));
+        }
+        if text == "oneref" {
+            return Ok(PairGraph::OneReference(0));
+        }
+        if let Some(id) = text.strip_prefix("oneref-") {
+            return id
+                .parse()
+                .map(PairGraph::OneReference)
+                .map_err(|_| format!("`{text}`: expected oneref-ID with ID a view index"));
+        }
+        Err(format!(
+            "`{text}`: expected complete, swin-K or oneref[-ID]"
+        ))
+    }
+
+    /// The ordered pairs of the graph over `n` views.
+    pub fn pairs(&self, n: usize) -> Result<Vec<(usize, usize)>> {
+        let mut pairs = Vec::new();
+        match *self {
+            PairGraph::Complete => {
+                for i in 0..n {
+                    for j in 0..n {
+                        if i != j {
+                            pairs.push((i, j));
+                        }
+                    }
+                }
+            }
+            PairGraph::SlidingWindow(k) => {
+                for i in 0..n {
+                    for step in 1..=k.min(n.saturating_sub(1)) {
+                        let j = (i + step) % n;
+                        for p in [(i, j), (j, i)] {
+                            if !pairs.contains(&p) {
+                                pairs.push(p);
+                            }
+                        }
+                    }
+                }
+            }
+            PairGraph::OneReference(r) => {
+                if r >= n {
+                    return Err(Error::Invalid(format!(
+                        "oneref-{r}: there are only {n} views"
+                    )));
+                }
+                for j in (0..n).filter(|&j| j != r) {
+                    pairs.push((r, j));
+                    pairs.push((j, r));
+                }
+            }
+        }
+        pairs.sort_unstable();
+        Ok(pairs)
+    }
+}
+
+/// Settings of [`align`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AlignOptions {
+    /// Maximum alternation rounds (each is one pass over all pairs).
+    pub iterations: usize,
+    /// Arbitrary (pair scales normalised) or metric (pair scales fixed to 1).
+    pub scale: Scale,
+    /// Pixel stride of the optimised grid of world points, in both directions.
+    pub sample_stride: usize,
+}
+
+impl Default for AlignOptions {
+    fn default() -> Self {
+        AlignOptions {
+            iterations: 40,
+            scale: Scale::Arbitrary,
+            sample_stride: 4,
+        }
+    }
+}
+
+/// The alignment's result.
+#[derive(Clone, Debug)]
+pub struct Alignment {
+    /// Cameras, intrinsics (estimated focal, centred principal point) and fused pointmaps.
+    pub scene: AlignedScene,
+    /// Estimated focal length per view, pixels of the pointmap.
+    pub focal_px: Vec<f64>,
+    /// Each pair's similarity scale (pair unit → world unit).
+    pub pair_scales: Vec<f64>,
+    /// Final mean confidence-weighted distance per prediction pixel (world unit).
+    pub final_loss: f64,
+    /// Alternation rounds run.
+    pub iterations: usize,
+}
+
+fn to_dvec(p: [f32; 3]) -> DVec3 {
+    DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)
+}
+
+/// Weiszfeld focal estimate from a camera-frame pointmap (principal point at the centre):
+/// the f minimising Σ w ‖(pixel − c) − f · (x/z, y/z)‖, started from the closed-form
+/// least-squares value and refined by 10 reweightings; clipped like DUSt3R to
+/// [0.5, 3.5] × max(W, H) / (2 tan 30°).
+pub fn estimate_focal(maps: &[&Pointmap]) -> Option<f64> {
+    let first = maps.first()?;
+    let (w, h) = (first.width as f64, first.height as f64);
+    /// (pixel − principal point, normalised camera coordinates, weight).
+    struct FocalSample {
+        du: f64,
+        dv: f64,
+        qx: f64,
+        qy: f64,
+        weight: f64,
+    }
+    let mut samples: Vec<FocalSample> = Vec::new();
+    for map in maps {
+        for i in (0..map.len()).step_by(3) {
+            if !map.is_valid(i) {
+                continue;
+            }
+            let p = to_dvec(map.points[i]);
+            if p.z <= 1e-9 {
+                continue;
+            }
+            let (x, y) = (
+                (i as u32 % map.width) as f64 + 0.5,
+                (i as u32 / map.width) as f64 + 0.5,
+            );
+            samples.push(FocalSample {
+                du: x - w / 2.0,
+                dv: y - h / 2.0,
+                qx: p.x / p.z,
+                qy: p.y / p.z,
+                weight: (map.confidence[i] as f64).ln(),
+            });
+        }
+    }
+    if samples.is_empty() {
+        return None;
+    }
+    let solve = |current: Option<f64>| {
+        let (mut num, mut den) = (0.0, 0.0);
+        for s in &samples {
+            let wt = match current {
+                None => s.weight,
+                Some(f) => {
+                    let r = ((s.du - f * s.qx).powi(2) + (s.dv - f * s.qy).powi(2)).sqrt();
+                    s.weight / r.max(1e-6)
+                }
+            };
+            num += wt * (s.du * s.qx + s.dv * s.qy);
+            den += wt * (s.qx * s.qx + s.qy * s.qy);
+        }
+        (den > 0.0).then(|| num / den)
+    };
+    let mut f = solve(None)?;
+    for _ in 0..10 {
+        f = solve(Some(f)).unwrap_or(f);
+    }
+    let base = w.max(h) / (2.0 * 30f64.to_radians().tan());
+    Some(f.clamp(0.5 * base, 3.5 * base))
+}
+
+/// The chordal L2 mean of weighted rotations (SVD projection of their weighted sum).
+fn mean_rotation(rotations: &[(DMat3, f64)]) -> DMat3 {
+    let mut sum = Matrix3::<f64>::zeros();
+    for (r, w) in rotations {
+        let c = r.to_cols_array();
+        sum += Matrix3::from_column_slice(&c) * *w;
+    }
+    let svd = sum.svd(true, true);
+    match (svd.u, svd.v_t) {
+        (Some(u), Some(v_t)) => {
+            let mut d = Matrix3::<f64>::identity();
+            if (u * v_t).determinant() < 0.0 {
+                d[(2, 2)] = -1.0;
+            }
+            let r = u * d * v_t;
+            DMat3::from_cols_slice(r.as_slice())
+        }
+        _ => rotations
+            .first()
+            .map(|(r, _)| *r)
+            .unwrap_or(DMat3::IDENTITY),
+    }
+}
+
+struct Prediction<'a> {
+    pair: usize,
+    map: &'a Pointmap,
+}
+
+/// Aligns the pair predictions of `view_count` views (their pointmap sizes are taken
+/// from the pairs). Every view must be the first view of some pair (a symmetrised graph),
+/// so that its camera can be read off; the pair graph must be connected.
+pub fn align(
+    pairs: &[PairPrediction],
+    view_count: usize,
+    options: &AlignOptions,
+) -> Result<Alignment> {
+    let sizes = check_pair_shapes(pairs, view_count)?;
+    for v in 0..view_count {
+        if !pairs.iter().any(|p| p.first == v) {
+            return Err(Error::Invalid(format!(
+                "view {v} is never the first view of a pair, so its camera cannot be recovered; use a symmetrised pair graph (both orders of each pair)"
+            )));
+        }
+    }
+    let stride = options.sample_stride.max(1);
+    let samples: Vec<Vec<usize>> = sizes
+        .iter()
+        .map(|&(w, h)| {
+            (0..h as usize)
+                .step_by(stride)
+                .flat_map(|y| {
+                    (0..w as usize)
+                        .step_by(stride)
+                        .map(move |x| y * w as usize + x)
+                })
+                .collect()
+        })
+        .collect();
+    let predictions: Vec<Vec<Prediction>> = (0..view_count)
+        .map(|v| {
+            pairs
+                .iter()
+                .enumerate()
+                .flat_map(|(e, p)| {
+                    let mut out = Vec::new();
+                    if p.first == v {
+                        out.push(Prediction {
+                            pair: e,
+                            map: &p.points_first,
+                        });
+                    }
+                    if p.second == v {
+                        out.push(Prediction {
+                            pair: e,
+                            map: &p.points_second,
+                        });
+                    }
+                    out
+                })
+                .collect()
+        })
+        .collect();
+    // Maximum spanning tree over unordered view pairs (Kruskal with union-find).
+    let mean_conf =
+        |m: &Pointmap| m.confidence.iter().map(|c| *c as f64).sum::<f64>() / m.len().max(1) as f64;
+    let mut edges: Vec<(f64, usize)> = pairs
+        .iter()
+        .enumerate()
+        .map(|(e, p)| (mean_conf(&p.points_first) * mean_conf(&p.points_second), e))
+        .collect();
+    edges.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    let mut parent: Vec<usize> = (0..view_count).collect();
+    fn find(parent: &mut [usize], mut x: usize) -> usize {
+        while parent[x] != x {
+            parent[x] = parent[parent[x]];
+            x = parent[x];
+        }
+        x
+    }
+    let mut tree: Vec<usize> = Vec::new();
+    for &(_, e) in &edges {
+        let (a, b) = (
+            find(&mut parent, pairs[e].first),
+            find(&mut parent, pairs[e].second),
+        );
+        if a != b {
+            parent[a] = b;
+            tree.push(e);
+        }
+    }
+    if tree.len() + 1 != view_count {
+        return Err(Error::Invalid(format!(
+            "the pair graph is not connected: {} of {view_count} views can be linked",
+            tree.len() + 1
+        )));
+    }
+    // Initial world points on the sample grid, propagated from the root.
+    let root_pair = edges[0].1;
+    let root = pairs[root_pair].first;
+    let mut world: Vec<Option<Vec<DVec3>>> = vec![None; view_count];
+    world[root] = Some(
+        samples[root]
+            .iter()
+            .map(|&i| to_dvec(pairs[root_pair].points_first.points[i]))
+            .collect(),
+    );
+    let weight = |m: &Pointmap, i: usize| {
+        if m.is_valid(i) {
+            (m.confidence[i] as f64).ln()
+        } else {
+            0.0
+        }
+    };
+    let mut pending = tree.clone();
+    while !pending.is_empty() {
+        let before = pending.len();
+        pending.retain(|&e| {
+            let p = &pairs[e];
+            let (known, new, known_map, new_map) =
+                match (world[p.first].is_some(), world[p.second].is_some()) {
+                    (true, false) => (p.first, p.second, &p.points_first, &p.points_second),
+                    (false, true) => (p.second, p.first, &p.points_second, &p.points_first),
+                    _ => return world[p.first].is_none() || world[p.second].is_none(),
+                };
+            let target = world[known].as_deref().unwrap_or(&[]);
+            let src: Vec<DVec3> = samples[known]
+                .iter()
+                .map(|&i| to_dvec(known_map.points[i]))
+                .collect();
+            let weights: Vec<f64> = samples[known]
+                .iter()
+                .map(|&i| weight(known_map, i))
+                .collect();
+            let sim =
+                weighted_procrustes(&src, target, &weights, options.scale == Scale::Arbitrary)
+                    .unwrap_or(Sim3 {
+                        scale: 1.0,
+                        rotation: DMat3::IDENTITY,
+                        translation: DVec3::ZERO,
+                    });
+            world[new] = Some(
+                samples[new]
+                    .iter()
+                    .map(|&i| sim.transform_point(to_dvec(new_map.points[i])))
+                    .collect(),
+            );
+            false
+        });
+        if pending.len() == before {
+            break;
+        }
+    }
+    let mut world: Vec<Vec<DVec3>> = world.into_iter().map(|w| w.unwrap_or_default()).collect();
+    // Alternation.
+    let n_pairs = pairs.len();
+    let mut sims = vec![
+        Sim3 {
+            scale: 1.0,
+            rotation: DMat3::IDENTITY,
+            translation: DVec3::ZERO,
+        };
+        n_pairs
+    ];
+    let mut irls: Vec<[Vec<f64>; 2]> = pairs
+        .iter()
+        .map(|p| {
+            [
+                vec![1.0; samples[p.first].len()],
+                vec![1.0; samples[p.second].len()],
+            ]
+        })
+        .collect();
+    let mut loss = f64::INFINITY;
+    let mut rounds = 0;
+    for round in 0..options.iterations.max(1) {
+        rounds = round + 1;
+        // Pair similarities given the world points.
+        sims = (0..n_pairs)
+            .into_par_iter()
+            .map(|e| {
+                let p = &pairs[e];
+                let mut src = Vec::new();
+                let mut dst = Vec::new();
+                let mut w = Vec::new();
+                for (k, (view, map)) in [(p.first, &p.points_first), (p.second, &p.points_second)]
+                    .into_iter()
+                    .enumerate()
+                {
+                    for (s, &i) in samples[view].iter().enumerate() {
+                        let wt = weight(map, i) * irls[e][k][s];
+                        if wt > 0.0 {
+                            src.push(to_dvec(map.points[i]));
+                            dst.push(world[view][s]);
+                            w.push(wt);
+                        }
+                    }
+                }
+                weighted_procrustes(&src, &dst, &w, options.scale == Scale::Arbitrary).map_err(
+                    |err| Error::Degenerate(format!("pair {e} ({}, {}): {err}", p.first, p.second)),
+                )
+            })
+            .collect::<Result<Vec<_>>>()?;
+        if options.scale == Scale::Arbitrary {
+            let log_mean = sims.iter().map(|s| s.scale.ln()).sum::<f64>() / n_pairs as f64;
+            let g = log_mean.exp();
+            for s in &mut sims {
+                s.scale /= g;
+                s.translation /= g;
+            }
+        }
+        // World points given the similarities, and the residuals for IRLS.
+        let updated: Vec<Vec<DVec3>> = (0..view_count)
+            .into_par_iter()
+            .map(|v| {
+                samples[v]
+                    .iter()
+                    .enumerate()
+                    .map(|(s, &i)| {
+                        let (mut sum, mut total) = (DVec3::ZERO, 0.0);
+                        for pr in &predictions[v] {
+                            let k = if pairs[pr.pair].first == v { 0 } else { 1 };
+                            let wt = weight(pr.map, i) * irls[pr.pair][k][s];
+                            if wt > 0.0 {
+                                sum +=
+                                    sims[pr.pair].transform_point(to_dvec(pr.map.points[i])) * wt;
+                                total += wt;
+                            }
+                        }
+                        if total > 0.0 {
+                            sum / total
+                        } else {
+                            world[v][s]
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        world = updated;
+        let (mut weighted, mut count) = (0.0, 0usize);
+        for e in 0..n_pairs {
+            let p = &pairs[e];
+            for (k, (view, map)) in [(p.first, &p.points_first), (p.second, &p.points_second)]
+                .into_iter()
+                .enumerate()
+            {
+                for (s, &i) in samples[view].iter().enumerate() {
+                    let base = weight(map, i);
+                    if base <= 0.0 {
+                        continue;
+                    }
+                    let r =
+                        world[view][s].distance(sims[e].transform_point(to_dvec(map.points[i])));
+                    weighted += base * r;
+                    count += 1;
+                    irls[e][k][s] = 1.0 / r.max(1e-6);
+                }
+            }
+        }
+        let new_loss = weighted / count.max(1) as f64;
+        let converged = (loss - new_loss).abs() <= 1e-7 * new_loss.max(1e-12);
+        loss = new_loss;
+        if converged {
+            break;
+        }
+    }
+    // Cameras from the similarities of the pairs they lead.
+    let mut world_from_cam = Vec::with_capacity(view_count);
+    for v in 0..view_count {
+        let led: Vec<(usize, f64)> = pairs
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.first == v)
+            .map(|(e, p)| (e, mean_conf(&p.points_first)))
+            .collect();
+        let rotation = mean_rotation(
+            &led.iter()
+                .map(|&(e, w)| (sims[e].rotation, w))
+                .collect::<Vec<_>>(),
+        );
+        let total: f64 = led.iter().map(|(_, w)| w).sum();
+        let centre = led
+            .iter()
+            .map(|&(e, w)| sims[e].translation * w)
+            .sum::<DVec3>()
+            / total;
+        world_from_cam.push(Pose::new(rotation, centre));
+    }
+    // Gauge: the root camera is the world frame.
+    let world_from_root = world_from_cam[root];
+    let root_from_world = world_from_root.inverse();
+    for pose in &mut world_from_cam {
+        *pose = root_from_world.compose(pose);
+    }
+    let aligned: Vec<Sim3> = sims
+        .iter()
+        .map(|s| Sim3 {
+            scale: s.scale,
+            rotation: root_from_world.rotation * s.rotation,
+            translation: root_from_world.transform_point(s.translation),
+        })
+        .collect();
+    // Focal lengths and the fused full-resolution pointmaps.
+    let focal_px: Vec<f64> = (0..view_count)
+        .map(|v| {
+            let own: Vec<&Pointmap> = pairs
+                .iter()
+                .filter(|p| p.first == v)
+                .map(|p| &p.points_first)
+                .collect();
+            estimate_focal(&own).ok_or_else(|| {
+                Error::Degenerate(format!(
+                    "view {v}: no confident point to estimate the focal length from"
+                ))
+            })
+        })
+        .collect::<Result<_>>()?;
+    let intrinsics: Vec<Intrinsics> = sizes
+        .iter()
+        .zip(&focal_px)
+        .map(|(&(w, h), &f)| Intrinsics::centred(w, h, f, f))
+        .collect::<Result<_>>()?;
+    let points_world = (0..view_count)
+        .into_par_iter()
+        .map(|v| {
+            let (w, h) = sizes[v];
+            let n = (w * h) as usize;
+            let mut points = vec![[0.0f32; 3]; n];
+            let mut confidence = vec![1.0f32; n];
+            for i in 0..n {
+                let (mut sum, mut total, mut conf, mut count) = (DVec3::ZERO, 0.0, 0.0, 0usize);
+                for pr in &predictions[v] {
+                    if !pr.map.is_valid(i) {
+                        continue;
+                    }
+                    let c = pr.map.confidence[i] as f64;
+                    sum += aligned[pr.pair].transform_point(to_dvec(pr.map.points[i])) * c;
+                    total += c;
+                    conf += c;
+                    count += 1;
+                }
+                if count > 0 {
+                    let x = sum / total;
+                    points[i] = [x.x as f32, x.y as f32, x.z as f32];
+                    confidence[i] = (conf / count as f64) as f32;
+                }
+            }
+            Pointmap::new(w, h, points, confidence)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(Alignment {
+        scene: AlignedScene {
+            scale: options.scale,
+            world_from_cam,
+            intrinsics,
+            points_world,
+        },
+        focal_px,
+        pair_scales: aligned.iter().map(|s| s.scale).collect(),
+        final_loss: loss,
+        iterations: rounds,
+    })
+}
