@@ -51,11 +51,22 @@ enum Command {
         #[arg(long)]
         json: Option<PathBuf>,
     },
-    /// Global alignment of a pairs.npz: cameras and fused pointmaps.
+    /// Global alignment of a pairs.npz: cameras, focal lengths and fused pointmaps.
     Align {
-        /// Arguments (see the README once implemented).
-        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-        args: Vec<String>,
+        /// DUSt3R-style pair predictions (see the README's formats).
+        pairs: PathBuf,
+        /// Pairs to use: complete, swin-K or oneref[-ID] (symmetrised).
+        #[arg(long, default_value = "complete", value_parser = roomlayout::align::global::PairGraph::parse)]
+        graph: roomlayout::align::global::PairGraph,
+        /// Maximum alternation rounds.
+        #[arg(long, default_value_t = 40)]
+        iters: usize,
+        /// The network is metric: keep pair scales at 1.
+        #[arg(long)]
+        metric: bool,
+        /// Write the result as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
     },
     /// Render a view of a reconstruction to PNG without a display.
     Render {
@@ -107,7 +118,7 @@ struct PipelineArgs {
     #[arg(long, default_value_t = 1.0)]
     noise: f64,
     /// Where the cameras come from.
-    #[arg(long, value_enum, default_value_t = Poses::Gt)]
+    #[arg(long, value_enum, default_value_t = Poses::Align)]
     poses: Poses,
     /// Wall clustering: the paper's greedy Algorithm 1 or the global minimum-cut partition.
     #[arg(long, value_enum, default_value_t = Merge::Greedy)]
@@ -127,7 +138,7 @@ enum Backend {
 enum Poses {
     /// The dataset's cameras (the paper's "GT pose" ablation).
     Gt,
-    /// Global alignment of the pair pointmaps (issue 4).
+    /// Global alignment of the pair pointmaps.
     Align,
 }
 
@@ -250,7 +261,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             pipeline,
             json,
         } => commands::eval(&dataset, &pipeline.options(), json.as_deref()),
-        Command::Align { .. } => not_implemented("align", 4),
+        Command::Align {
+            pairs,
+            graph,
+            iters,
+            metric,
+            json,
+        } => commands::align(&pairs, graph, iters, metric, json.as_deref()),
         Command::Render { .. } => not_implemented("render", 6),
         Command::Synth {
             out,

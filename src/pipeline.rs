@@ -73,7 +73,7 @@ impl Default for RunOptions {
     fn default() -> Self {
         RunOptions {
             oracle: OracleOptions::default(),
-            poses: PoseSource::GroundTruth,
+            poses: PoseSource::Align,
             merge: MergeMethod::Greedy,
         }
     }

@@ -74,7 +74,6 @@ fn info_on_a_bad_path_fails_with_the_reason() {
 fn unfinished_subcommands_say_so_and_fail() {
     for args in [
         &["view", "some/room"][..],
-        &["align", "pairs.npz"],
         &["render", "x", "--view", "wireframe"],
     ] {
         let command = args[0];
@@ -139,9 +138,18 @@ fn run_on_the_demo_room_exports_readable_files() {
     // x y z (3 × 4) + rgb (3) + view (2) + confidence (4) = 21 bytes per point.
     assert_eq!(ply.len() - header_end, count * 21);
     assert!(count > 100_000);
-    let align = roomlayout(&["run", "--poses", "align", "--out", out.to_str().unwrap()]);
-    assert!(!align.status.success());
-    assert!(String::from_utf8_lossy(&align.stderr).contains("issue 4"));
+    // Ground-truth cameras instead of the (default) alignment.
+    let gt = roomlayout(&[
+        "run",
+        "--poses",
+        "gt",
+        "--noise",
+        "0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(gt.status.success());
+    assert!(String::from_utf8_lossy(&gt.stdout).contains("plane precision 1.000, recall 1.000"));
 }
 
 #[test]
@@ -174,6 +182,8 @@ fn eval_writes_the_report_with_every_key() {
         data.to_str().unwrap(),
         "--noise",
         "0",
+        "--poses",
+        "gt",
         "--merge",
         "global",
         "--json",
@@ -206,4 +216,64 @@ fn eval_writes_the_report_with_every_key() {
     for key in ["rra15", "rta15", "maa30"] {
         assert!(report[key].is_null(), "{key}");
     }
+    // With the default (aligned) cameras the pose metrics are there.
+    let eval = roomlayout(&[
+        "eval",
+        data.to_str().unwrap(),
+        "--noise",
+        "0",
+        "--json",
+        report_path.to_str().unwrap(),
+    ]);
+    assert!(eval.status.success());
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&report_path).unwrap()).unwrap();
+    for key in ["rra15", "rta15", "maa30"] {
+        assert_eq!(report[key], 1.0, "{key}");
+    }
+}
+
+#[test]
+fn align_reads_the_fixture_pairs_and_reports_pose_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let npz = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/fixtures/pairs/two_views.npz");
+    let json = dir.path().join("align.json");
+    let align = roomlayout(&[
+        "align",
+        npz.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(
+        align.status.success(),
+        "{}",
+        String::from_utf8_lossy(&align.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    assert_eq!(report["world_from_cam"].as_array().unwrap().len(), 2);
+    assert_eq!(
+        report["world_from_cam"][0][3],
+        serde_json::json!([0.0, 0.0, 0.0, 1.0])
+    );
+    assert!((report["focal_px"][1].as_f64().unwrap() - 304.8).abs() < 1.0);
+    assert_eq!(report["rra15"], 1.0);
+    assert_eq!(report["rta15"], 1.0);
+    // The fixture's pairs carry about 1° of rotation noise.
+    assert!(report["mean_rot_err_deg"].as_f64().unwrap() < 2.0);
+    for key in ["seconds", "final_loss", "maa30", "mean_trans_err_deg"] {
+        assert!(report[key].is_number(), "{key}");
+    }
+    // A graph the file cannot serve, and a file that is not an npz.
+    let swin = roomlayout(&["align", npz.to_str().unwrap(), "--graph", "oneref-5"]);
+    assert!(!swin.status.success());
+    assert!(
+        String::from_utf8_lossy(&swin.stderr).contains("only 2 views"),
+        "{}",
+        String::from_utf8_lossy(&swin.stderr)
+    );
+    let bogus = dir.path().join("bogus.npz");
+    std::fs::write(&bogus, b"not a zip").unwrap();
+    let bad = roomlayout(&["align", bogus.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("not a readable .npz archive"));
 }

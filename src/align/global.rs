@@ -28,6 +28,9 @@ use crate::geom::{Intrinsics, Pose, Sim3, weighted_procrustes};
 use crate::model::{AlignedScene, PairPrediction, Pointmap, Scale};
 use crate::{Error, Result};
 
+/// The alternation stops when the loss changes by less than this fraction in a round.
+const CONVERGED_RELATIVE_CHANGE: f64 = 1e-4;
+
 /// Which view pairs to use (all symmetrised: both orders of each pair).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PairGraph {
@@ -388,6 +391,22 @@ pub fn align(
         }
     }
     let mut world: Vec<Vec<DVec3>> = world.into_iter().map(|w| w.unwrap_or_default()).collect();
+    // The sampled predictions and their base weights log(conf) (0 where not confident),
+    // per pair and per side (0: first view, 1: second view).
+    let sampled: Vec<[(Vec<DVec3>, Vec<f64>); 2]> = pairs
+        .par_iter()
+        .map(|p| {
+            [(p.first, &p.points_first), (p.second, &p.points_second)].map(|(view, map)| {
+                (
+                    samples[view]
+                        .iter()
+                        .map(|&i| to_dvec(map.points[i]))
+                        .collect(),
+                    samples[view].iter().map(|&i| weight(map, i)).collect(),
+                )
+            })
+        })
+        .collect();
     // Alternation.
     let n_pairs = pairs.len();
     let mut sims = vec![
@@ -419,14 +438,12 @@ pub fn align(
                 let mut src = Vec::new();
                 let mut dst = Vec::new();
                 let mut w = Vec::new();
-                for (k, (view, map)) in [(p.first, &p.points_first), (p.second, &p.points_second)]
-                    .into_iter()
-                    .enumerate()
-                {
-                    for (s, &i) in samples[view].iter().enumerate() {
-                        let wt = weight(map, i) * irls[e][k][s];
+                for (k, view) in [p.first, p.second].into_iter().enumerate() {
+                    let (points, base) = &sampled[e][k];
+                    for s in 0..points.len() {
+                        let wt = base[s] * irls[e][k][s];
                         if wt > 0.0 {
-                            src.push(to_dvec(map.points[i]));
+                            src.push(points[s]);
                             dst.push(world[view][s]);
                             w.push(wt);
                         }
@@ -449,17 +466,15 @@ pub fn align(
         let updated: Vec<Vec<DVec3>> = (0..view_count)
             .into_par_iter()
             .map(|v| {
-                samples[v]
-                    .iter()
-                    .enumerate()
-                    .map(|(s, &i)| {
+                (0..samples[v].len())
+                    .map(|s| {
                         let (mut sum, mut total) = (DVec3::ZERO, 0.0);
                         for pr in &predictions[v] {
                             let k = if pairs[pr.pair].first == v { 0 } else { 1 };
-                            let wt = weight(pr.map, i) * irls[pr.pair][k][s];
+                            let (points, base) = &sampled[pr.pair][k];
+                            let wt = base[s] * irls[pr.pair][k][s];
                             if wt > 0.0 {
-                                sum +=
-                                    sims[pr.pair].transform_point(to_dvec(pr.map.points[i])) * wt;
+                                sum += sims[pr.pair].transform_point(points[s]) * wt;
                                 total += wt;
                             }
                         }
@@ -474,27 +489,22 @@ pub fn align(
             .collect();
         world = updated;
         let (mut weighted, mut count) = (0.0, 0usize);
-        for e in 0..n_pairs {
-            let p = &pairs[e];
-            for (k, (view, map)) in [(p.first, &p.points_first), (p.second, &p.points_second)]
-                .into_iter()
-                .enumerate()
-            {
-                for (s, &i) in samples[view].iter().enumerate() {
-                    let base = weight(map, i);
-                    if base <= 0.0 {
+        for (e, p) in pairs.iter().enumerate() {
+            for (k, view) in [p.first, p.second].into_iter().enumerate() {
+                let (points, base) = &sampled[e][k];
+                for s in 0..points.len() {
+                    if base[s] <= 0.0 {
                         continue;
                     }
-                    let r =
-                        world[view][s].distance(sims[e].transform_point(to_dvec(map.points[i])));
-                    weighted += base * r;
+                    let r = world[view][s].distance(sims[e].transform_point(points[s]));
+                    weighted += base[s] * r;
                     count += 1;
                     irls[e][k][s] = 1.0 / r.max(1e-6);
                 }
             }
         }
         let new_loss = weighted / count.max(1) as f64;
-        let converged = (loss - new_loss).abs() <= 1e-7 * new_loss.max(1e-12);
+        let converged = (loss - new_loss).abs() <= CONVERGED_RELATIVE_CHANGE * new_loss.max(1e-12);
         loss = new_loss;
         if converged {
             break;

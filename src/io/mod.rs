@@ -1,6 +1,7 @@
 //! Readers and writers of the file formats (DESIGN.md, "File formats").
 
 pub mod export;
+pub mod pairs_npz;
 pub mod structured3d;
 
 use std::path::Path;

@@ -1,0 +1,214 @@
+//! `pairs.npz`: DUSt3R's pairwise output as `numpy.savez` writes it (DESIGN.md):
+//! `view1_idx`, `view2_idx` (P,) integers; `pred1_pts3d`, `pred2_pts3d` (P, H, W, 3) float,
+//! both in the frame of camera `view1_idx` (OpenCV axes); `pred1_conf`, `pred2_conf`
+//! (P, H, W) float (DUSt3R's 1 + exp confidence). Optional: `focal_px` (scalar or (N,)),
+//! `gt_world_from_cam` (N, 4, 4) for reporting pose errors.
+
+use std::path::Path;
+
+use crate::geom::Pose;
+use crate::model::{PairPrediction, Pointmap};
+use crate::{Error, Result};
+
+/// The content of a `pairs.npz`.
+#[derive(Clone, Debug)]
+pub struct PairsFile {
+    /// Number of views (one more than the largest view index).
+    pub view_count: usize,
+    /// The pair predictions, in file order.
+    pub pairs: Vec<PairPrediction>,
+    /// Known focal lengths per view, if the file has them.
+    pub focal_px: Option<Vec<f64>>,
+    /// Ground-truth cameras, if the file has them.
+    pub gt_world_from_cam: Option<Vec<Pose>>,
+}
+
+type Archive = npyz::npz::NpzArchive<std::io::BufReader<std::fs::File>>;
+
+fn open(path: &Path) -> Result<Archive> {
+    npyz::npz::NpzArchive::open(path)
+        .map_err(|e| Error::format(path, format!("not a readable .npz archive: {e}")))
+}
+
+/// Reads array `name` as f64 whatever its numeric dtype; `None` when absent.
+fn read_array(path: &Path, name: &str) -> Result<Option<(Vec<u64>, Vec<f64>)>> {
+    let mut archive = open(path)?;
+    let Some(array) = archive
+        .by_name(name)
+        .map_err(|e| Error::format(path, format!("array `{name}`: {e}")))?
+    else {
+        return Ok(None);
+    };
+    let shape = array.shape().to_vec();
+    if array.order() != npyz::Order::C {
+        return Err(Error::format(
+            path,
+            format!("array `{name}` is in Fortran order; expected C order"),
+        ));
+    }
+    let dtype = array.dtype().descr();
+    let bad = |e: std::io::Error| Error::format(path, format!("array `{name}` ({dtype}): {e}"));
+    let values: Vec<f64> = match dtype.trim_matches('\'').trim_start_matches(['<', '|', '=']) {
+        "f4" => array
+            .into_vec::<f32>()
+            .map_err(bad)?
+            .into_iter()
+            .map(f64::from)
+            .collect(),
+        "f8" => array.into_vec::<f64>().map_err(bad)?,
+        "i8" => array
+            .into_vec::<i64>()
+            .map_err(bad)?
+            .into_iter()
+            .map(|v| v as f64)
+            .collect(),
+        "i4" => array
+            .into_vec::<i32>()
+            .map_err(bad)?
+            .into_iter()
+            .map(f64::from)
+            .collect(),
+        "u8" => array
+            .into_vec::<u64>()
+            .map_err(bad)?
+            .into_iter()
+            .map(|v| v as f64)
+            .collect(),
+        "u4" => array
+            .into_vec::<u32>()
+            .map_err(bad)?
+            .into_iter()
+            .map(f64::from)
+            .collect(),
+        other => {
+            return Err(Error::format(
+                path,
+                format!(
+                    "array `{name}` has dtype {other}; expected little-endian float32/64 or int32/64"
+                ),
+            ));
+        }
+    };
+    Ok(Some((shape, values)))
+}
+
+fn required(path: &Path, name: &str) -> Result<(Vec<u64>, Vec<f64>)> {
+    read_array(path, name)?.ok_or_else(|| Error::format(path, format!("missing array `{name}`")))
+}
+
+/// Reads and checks a `pairs.npz`.
+pub fn read_pairs_npz(path: &Path) -> Result<PairsFile> {
+    let (s1, first) = required(path, "view1_idx")?;
+    let (s2, second) = required(path, "view2_idx")?;
+    if s1.len() != 1 || s1 != s2 {
+        return Err(Error::format(
+            path,
+            format!("view1_idx and view2_idx must both have shape (P,), found {s1:?} and {s2:?}"),
+        ));
+    }
+    let p = s1[0] as usize;
+    let mut maps = Vec::new();
+    for (points_name, conf_name) in [("pred1_pts3d", "pred1_conf"), ("pred2_pts3d", "pred2_conf")] {
+        let (ps, points) = required(path, points_name)?;
+        let (cs, conf) = required(path, conf_name)?;
+        if ps.len() != 4 || ps[0] as usize != p || ps[3] != 3 {
+            return Err(Error::format(
+                path,
+                format!("{points_name} must have shape ({p}, H, W, 3), found {ps:?}"),
+            ));
+        }
+        if cs != ps[..3] {
+            return Err(Error::format(
+                path,
+                format!("{conf_name} must have shape {:?}, found {cs:?}", &ps[..3]),
+            ));
+        }
+        maps.push((ps[1] as u32, ps[2] as u32, points, conf));
+    }
+    let mut pairs = Vec::with_capacity(p);
+    let mut view_count = 0;
+    for e in 0..p {
+        let index = |v: f64, name: &str| -> Result<usize> {
+            if v < 0.0 || v.fract() != 0.0 || !v.is_finite() {
+                return Err(Error::format(
+                    path,
+                    format!("{name}[{e}] = {v} is not a view index"),
+                ));
+            }
+            Ok(v as usize)
+        };
+        let (a, b) = (
+            index(first[e], "view1_idx")?,
+            index(second[e], "view2_idx")?,
+        );
+        view_count = view_count.max(a + 1).max(b + 1);
+        let pointmap = |k: usize| -> Result<Pointmap> {
+            let (h, w, points, conf) = &maps[k];
+            let n = (*h as usize) * (*w as usize);
+            let pts = points[e * n * 3..(e + 1) * n * 3]
+                .chunks_exact(3)
+                .map(|c| [c[0] as f32, c[1] as f32, c[2] as f32])
+                .collect();
+            let confidence = conf[e * n..(e + 1) * n].iter().map(|&c| c as f32).collect();
+            Pointmap::new(*w, *h, pts, confidence)
+        };
+        pairs.push(PairPrediction {
+            first: a,
+            second: b,
+            points_first: pointmap(0)?,
+            points_second: pointmap(1)?,
+        });
+    }
+    let focal_px = match read_array(path, "focal_px")? {
+        None => None,
+        Some((shape, values)) if shape.is_empty() || shape == [1] => {
+            Some(vec![values[0]; view_count])
+        }
+        Some((shape, values)) if shape == [view_count as u64] => Some(values),
+        Some((shape, _)) => {
+            return Err(Error::format(
+                path,
+                format!("focal_px must be a scalar or have shape ({view_count},), found {shape:?}"),
+            ));
+        }
+    };
+    let gt_world_from_cam = match read_array(path, "gt_world_from_cam")? {
+        None => None,
+        Some((shape, values)) => {
+            if shape.len() != 3
+                || shape[1] != 4
+                || shape[2] != 4
+                || (shape[0] as usize) < view_count
+            {
+                return Err(Error::format(
+                    path,
+                    format!(
+                        "gt_world_from_cam must have shape (N ≥ {view_count}, 4, 4), found {shape:?}"
+                    ),
+                ));
+            }
+            view_count = shape[0] as usize;
+            let poses = values
+                .chunks_exact(16)
+                .enumerate()
+                .map(|(i, m)| {
+                    let rows = [
+                        [m[0], m[1], m[2], m[3]],
+                        [m[4], m[5], m[6], m[7]],
+                        [m[8], m[9], m[10], m[11]],
+                        [m[12], m[13], m[14], m[15]],
+                    ];
+                    Pose::from_rows(&rows)
+                        .map_err(|e| Error::format(path, format!("gt_world_from_cam[{i}]: {e}")))
+                })
+                .collect::<Result<Vec<_>>>()?;
+            Some(poses)
+        }
+    };
+    Ok(PairsFile {
+        view_count,
+        pairs,
+        focal_px,
+        gt_world_from_cam,
+    })
+}

@@ -1,0 +1,178 @@
+//! Global alignment on pair pointmaps from synthetic rooms.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers may fail loudly
+
+use roomlayout::align::global::{AlignOptions, PairGraph, align};
+use roomlayout::eval::{pose_accuracy, pose_errors};
+use roomlayout::infer::PointmapNetwork;
+use roomlayout::infer::oracle::{Oracle, OracleOptions};
+use roomlayout::model::{PairPrediction, RoomInput};
+use roomlayout::synth::{SynthOptions, generate_scene};
+
+fn small_room(seed: u64, index: usize, views: std::ops::RangeInclusive<usize>) -> RoomInput {
+    let options = SynthOptions {
+        views,
+        width: 640,
+        height: 360,
+        focal_px: 381.0,
+        ..SynthOptions::default()
+    };
+    generate_scene(seed, index, &options)
+        .unwrap()
+        .to_room_input()
+        .unwrap()
+}
+
+fn predict(room: &RoomInput, noise: f64, graph: PairGraph) -> (Oracle, Vec<PairPrediction>) {
+    let oracle = Oracle::new(room, OracleOptions { noise, seed: 5 }).unwrap();
+    let pairs = graph
+        .pairs(room.views.len())
+        .unwrap()
+        .into_iter()
+        .map(|(i, j)| oracle.predict(room, i, j).unwrap())
+        .collect();
+    (oracle, pairs)
+}
+
+#[test]
+fn exact_pairs_give_exact_relative_poses_and_focal() {
+    for index in 0..4 {
+        let room = small_room(31, index, 3..=5);
+        let (oracle, pairs) = predict(&room, 0.0, PairGraph::Complete);
+        let alignment = align(&pairs, room.views.len(), &AlignOptions::default()).unwrap();
+        let truth: Vec<_> = oracle.views.iter().map(|v| v.world_from_cam).collect();
+        for error in pose_errors(&alignment.scene.world_from_cam, &truth) {
+            assert!(error.rotation_deg < 0.1, "room {index}: {error:?}");
+            assert!(error.translation_deg < 0.5, "room {index}: {error:?}");
+        }
+        for (f, view) in alignment.focal_px.iter().zip(&oracle.views) {
+            assert!(
+                (f / view.intrinsics.fx - 1.0).abs() < 0.005,
+                "focal {f} vs {}",
+                view.intrinsics.fx
+            );
+        }
+        // The root camera is the world frame; the pair scales are normalised.
+        let root = alignment
+            .scene
+            .world_from_cam
+            .iter()
+            .filter(|p| p.translation.length() < 1e-9)
+            .count();
+        assert!(root >= 1);
+        let log_mean = alignment.pair_scales.iter().map(|s| s.ln()).sum::<f64>()
+            / alignment.pair_scales.len() as f64;
+        assert!(log_mean.abs() < 1e-9);
+        assert!(alignment.final_loss < 1e-4, "loss {}", alignment.final_loss);
+    }
+}
+
+#[test]
+fn default_noise_keeps_every_pair_within_15_degrees_over_20_rooms() {
+    let mut errors = Vec::new();
+    for index in 0..20 {
+        let room = small_room(32, index, 2..=4);
+        let (oracle, pairs) = predict(&room, 1.0, PairGraph::Complete);
+        let alignment = align(&pairs, room.views.len(), &AlignOptions::default()).unwrap();
+        let truth: Vec<_> = oracle.views.iter().map(|v| v.world_from_cam).collect();
+        errors.extend(pose_errors(&alignment.scene.world_from_cam, &truth));
+    }
+    let (rra, rta, maa) = pose_accuracy(&errors);
+    assert_eq!((rra, rta), (1.0, 1.0), "{errors:?}");
+    assert!(maa > 0.9, "mAA@30 {maa}");
+}
+
+#[test]
+fn sparse_graphs_align_too() {
+    let room = small_room(33, 0, 5..=5);
+    for graph in [
+        PairGraph::SlidingWindow(1),
+        PairGraph::SlidingWindow(2),
+        PairGraph::OneReference(2),
+    ] {
+        let (oracle, pairs) = predict(&room, 0.0, graph);
+        let alignment = align(&pairs, room.views.len(), &AlignOptions::default()).unwrap();
+        let truth: Vec<_> = oracle.views.iter().map(|v| v.world_from_cam).collect();
+        for error in pose_errors(&alignment.scene.world_from_cam, &truth) {
+            assert!(
+                error.rotation_deg < 0.1 && error.translation_deg < 0.5,
+                "{graph:?}: {error:?}"
+            );
+        }
+    }
+    assert_eq!(
+        PairGraph::parse("swin-2").unwrap().pairs(5).unwrap().len(),
+        20
+    );
+    assert_eq!(
+        PairGraph::parse("oneref").unwrap().pairs(5).unwrap().len(),
+        8
+    );
+    assert_eq!(
+        PairGraph::parse("complete")
+            .unwrap()
+            .pairs(4)
+            .unwrap()
+            .len(),
+        12
+    );
+    assert!(PairGraph::parse("swin-0").is_err());
+    assert!(
+        PairGraph::parse("ring")
+            .unwrap_err()
+            .contains("expected complete")
+    );
+    assert!(PairGraph::OneReference(9).pairs(3).is_err());
+}
+
+#[test]
+fn bad_input_is_explained() {
+    let room = small_room(34, 0, 4..=4);
+    let (_, pairs) = predict(&room, 0.0, PairGraph::Complete);
+    let options = AlignOptions::default();
+    let message =
+        |pairs: &[PairPrediction], n: usize| align(pairs, n, &options).unwrap_err().to_string();
+    // Mismatched shapes.
+    let mut bad = pairs.clone();
+    bad[3].points_second.width = 10;
+    bad[3].points_second.height = bad[3].points_second.points.len() as u32 / 10;
+    assert!(
+        message(&bad, 4).contains("but view"),
+        "{}",
+        message(&bad, 4)
+    );
+    // A disconnected graph: {0, 1} and {2, 3}.
+    let split: Vec<_> = pairs
+        .iter()
+        .filter(|p| (p.first < 2) == (p.second < 2))
+        .cloned()
+        .collect();
+    assert!(
+        message(&split, 4).contains("not connected"),
+        "{}",
+        message(&split, 4)
+    );
+    // A view in no pair.
+    let without_3: Vec<_> = pairs
+        .iter()
+        .filter(|p| p.first != 3 && p.second != 3)
+        .cloned()
+        .collect();
+    assert!(message(&without_3, 4).contains("view 3 is in no pair"));
+    // A view that is never first.
+    let never_first: Vec<_> = pairs.iter().filter(|p| p.first != 2).cloned().collect();
+    assert!(message(&never_first, 4).contains("never the first view"));
+    // NaN or infinite values.
+    let mut nan = pairs.clone();
+    nan[0].points_first.points[100][1] = f32::INFINITY;
+    assert!(message(&nan, 4).contains("NaN or infinite"));
+    // All-zero (DUSt3R: 1 = none) confidence.
+    let mut unsure = pairs.clone();
+    unsure[2]
+        .points_second
+        .confidence
+        .iter_mut()
+        .for_each(|c| *c = 0.0);
+    assert!(message(&unsure, 4).contains("no pixel with confidence above 3"));
+    // Too few views.
+    assert!(message(&pairs[..1], 1).contains("at least 2 views"));
+}
