@@ -152,7 +152,7 @@ fn info_summarises_the_fixture() {
 #[test]
 fn the_pipeline_recovers_the_fixture_room_exactly_and_exports_it() {
     use roomlayout::infer::oracle::OracleOptions;
-    use roomlayout::pipeline::{RunOptions, run};
+    use roomlayout::pipeline::{PoseSource, RunOptions, run};
     let rooms = find_rooms(&common::fixture_room()).unwrap();
     let room = read_room(&rooms[0]).unwrap();
     let options = RunOptions {
@@ -160,6 +160,7 @@ fn the_pipeline_recovers_the_fixture_room_exactly_and_exports_it() {
             noise: 0.0,
             seed: 0,
         },
+        poses: PoseSource::GroundTruth,
         ..RunOptions::default()
     };
     let output = run(
