@@ -23,7 +23,7 @@ use glam::{DMat3, DVec3};
 use nalgebra::Matrix3;
 use rayon::prelude::*;
 
-use super::check_pair_shapes;
+use super::{check_pair_shapes, fuse_view};
 use crate::geom::{Intrinsics, Pose, Sim3, weighted_procrustes};
 use crate::model::{AlignedScene, PairPrediction, Pointmap, Scale};
 use crate::{Error, Result};
@@ -569,29 +569,11 @@ pub fn align(
     let points_world = (0..view_count)
         .into_par_iter()
         .map(|v| {
-            let (w, h) = sizes[v];
-            let n = (w * h) as usize;
-            let mut points = vec![[0.0f32; 3]; n];
-            let mut confidence = vec![1.0f32; n];
-            for i in 0..n {
-                let (mut sum, mut total, mut conf, mut count) = (DVec3::ZERO, 0.0, 0.0, 0usize);
-                for pr in &predictions[v] {
-                    if !pr.map.is_valid(i) {
-                        continue;
-                    }
-                    let c = pr.map.confidence[i] as f64;
-                    sum += aligned[pr.pair].transform_point(to_dvec(pr.map.points[i])) * c;
-                    total += c;
-                    conf += c;
-                    count += 1;
-                }
-                if count > 0 {
-                    let x = sum / total;
-                    points[i] = [x.x as f32, x.y as f32, x.z as f32];
-                    confidence[i] = (conf / count as f64) as f32;
-                }
-            }
-            Pointmap::new(w, h, points, confidence)
+            let with_similarity: Vec<(&Pointmap, Sim3)> = predictions[v]
+                .iter()
+                .map(|pr| (pr.map, aligned[pr.pair]))
+                .collect();
+            fuse_view(sizes[v].0, sizes[v].1, &with_similarity)
         })
         .collect::<Result<Vec<_>>>()?;
     Ok(Alignment {

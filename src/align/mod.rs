@@ -9,7 +9,7 @@ pub mod global;
 use glam::DVec3;
 use nalgebra::{DMatrix, DVector};
 
-use crate::geom::{Intrinsics, Pose};
+use crate::geom::{Intrinsics, Pose, Sim3};
 use crate::model::{AlignedScene, MIN_CONFIDENCE, PairPrediction, Pointmap, Scale};
 use crate::{Error, Result};
 
@@ -119,6 +119,33 @@ pub fn check_pair_shapes(pairs: &[PairPrediction], view_count: usize) -> Result<
         .collect()
 }
 
+/// Fuses a view's predictions, each with its similarity to the world, into one world
+/// pointmap: per pixel the confidence-weighted mean of the predictions with confidence
+/// above [`MIN_CONFIDENCE`], with their mean confidence (1 and the origin where none is).
+pub fn fuse_view(width: u32, height: u32, predictions: &[(&Pointmap, Sim3)]) -> Result<Pointmap> {
+    let n = width as usize * height as usize;
+    let mut points = vec![[0.0f32; 3]; n];
+    let mut confidence = vec![1.0f32; n];
+    for i in 0..n {
+        let (mut sum, mut total, mut count) = (DVec3::ZERO, 0.0, 0usize);
+        for (map, world_from_pair) in predictions {
+            if !map.is_valid(i) {
+                continue;
+            }
+            let c = map.confidence[i] as f64;
+            sum += world_from_pair.transform_point(to_dvec(map.points[i])) * c;
+            total += c;
+            count += 1;
+        }
+        if count > 0 {
+            let x = sum / total;
+            points[i] = [x.x as f32, x.y as f32, x.z as f32];
+            confidence[i] = (total / count as f64) as f32;
+        }
+    }
+    Pointmap::new(width, height, points, confidence)
+}
+
 /// With known cameras (`world_from_cam`, world in metres): solves every pair's scale so
 /// that all predictions of the same pixel agree in the world (weighted by `log(conf)`),
 /// then fuses each view's predictions into one world pointmap (confidence-weighted mean
@@ -202,36 +229,24 @@ pub fn fuse_with_known_poses(
     }
     let points_world = (0..intrinsics.len())
         .map(|view| {
-            let predictions = predictions_of(pairs, view);
-            let n = (intrinsics[view].width * intrinsics[view].height) as usize;
-            let mut points = vec![[0.0f32; 3]; n];
-            let mut confidence = vec![1.0f32; n];
-            for i in 0..n {
-                let (mut sum, mut weight, mut conf_sum, mut count) =
-                    (DVec3::ZERO, 0.0, 0.0, 0usize);
-                for p in &predictions {
-                    if !p.points.is_valid(i) {
-                        continue;
-                    }
-                    let c = p.points.confidence[i] as f64;
-                    let x = world_from_cam[p.frame_view]
-                        .transform_point(to_dvec(p.points.points[i]) * scales[p.pair]);
-                    sum += x * c;
-                    weight += c;
-                    conf_sum += c;
-                    count += 1;
-                }
-                if count > 0 {
-                    let x = sum / weight;
-                    points[i] = [x.x as f32, x.y as f32, x.z as f32];
-                    confidence[i] = (conf_sum / count as f64) as f32;
-                }
-            }
-            Pointmap::new(
+            let predictions: Vec<(&Pointmap, Sim3)> = predictions_of(pairs, view)
+                .into_iter()
+                .map(|p| {
+                    let pose = world_from_cam[p.frame_view];
+                    (
+                        p.points,
+                        Sim3 {
+                            scale: scales[p.pair],
+                            rotation: pose.rotation,
+                            translation: pose.translation,
+                        },
+                    )
+                })
+                .collect();
+            fuse_view(
                 intrinsics[view].width,
                 intrinsics[view].height,
-                points,
-                confidence,
+                &predictions,
             )
         })
         .collect::<Result<Vec<_>>>()?;

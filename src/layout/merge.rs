@@ -327,8 +327,9 @@ fn class_order(segments: &[SegmentSteps]) -> Vec<Orientation> {
 }
 
 /// Algorithm 1: per class, segments sorted by position join the nearest compatible
-/// cluster that holds no segment of their view; a cluster's extent is the union of its
-/// members' extents and its position their length-weighted mean.
+/// cluster that holds no segment of their view (unless the two touch: a split
+/// detection); a cluster's extent is the union of its members' extents and its position
+/// their length-weighted mean.
 fn greedy(segments: &[SegmentSteps], thresholds: &Thresholds) -> Vec<usize> {
     let check = Compatibility {
         segments,
