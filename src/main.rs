@@ -9,7 +9,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use roomlayout::infer::oracle::OracleOptions;
 use roomlayout::io::structured3d;
 use roomlayout::model::MergeMethod;
-use roomlayout::pipeline::{PoseSource, RunOptions};
+use roomlayout::pipeline::{DetectorSource, PoseSource, RunOptions};
 use roomlayout::synth::{self, Shape, SynthOptions};
 
 mod commands;
@@ -114,6 +114,9 @@ struct PipelineArgs {
     /// f1/f2 backend.
     #[arg(long, value_enum, default_value_t = Backend::Oracle)]
     backend: Backend,
+    /// Where the plane regions come from: the backend's detector, or the pointmap alone.
+    #[arg(long, value_enum, default_value_t = Detector::Backend)]
+    detector: Detector,
     /// Oracle noise level (0 = exact, 1 = default; see the README's noise model).
     #[arg(long, default_value_t = 1.0)]
     noise: f64,
@@ -132,6 +135,14 @@ struct PipelineArgs {
 enum Backend {
     /// Ground truth of a Structured3D-format room made to look like network output.
     Oracle,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum Detector {
+    /// The backend's plane detector (the oracle: the dataset's masks).
+    Backend,
+    /// Plane regions found in each view's own pointmap.
+    Pointmap,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -157,6 +168,10 @@ impl PipelineArgs {
             oracle: OracleOptions {
                 noise: self.noise,
                 seed: self.seed,
+            },
+            detector: match self.detector {
+                Detector::Backend => DetectorSource::Oracle,
+                Detector::Pointmap => DetectorSource::PlanesFromPointmap,
             },
             poses: match self.poses {
                 Poses::Gt => PoseSource::GroundTruth,

@@ -58,11 +58,22 @@ pub enum PoseSource {
     Align,
 }
 
+/// Where the plane regions (f1) come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DetectorSource {
+    /// The oracle's regions (the dataset's masks).
+    Oracle,
+    /// Regions found in each view's own pointmap ([`planes_from_pointmap`](crate::infer::planes_from_pointmap)).
+    PlanesFromPointmap,
+}
+
 /// How to run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunOptions {
-    /// The oracle's settings (the only backend so far).
+    /// The oracle's settings (the only f2 backend so far).
     pub oracle: OracleOptions,
+    /// Where the plane regions come from.
+    pub detector: DetectorSource,
     /// Where the cameras come from.
     pub poses: PoseSource,
     /// Wall clustering method.
@@ -73,6 +84,7 @@ impl Default for RunOptions {
     fn default() -> Self {
         RunOptions {
             oracle: OracleOptions::default(),
+            detector: DetectorSource::Oracle,
             poses: PoseSource::Align,
             merge: MergeMethod::Greedy,
         }
@@ -128,11 +140,6 @@ pub fn run(
     }
     let oracle = Oracle::new(room, options.oracle)?;
     check_cancel(cancel)?;
-    progress(Stage::Detect, 0.0);
-    let detections = (0..room.views.len())
-        .map(|v| oracle.detect(room, v))
-        .collect::<Result<Vec<_>>>()?;
-    progress(Stage::Detect, 1.0);
     let pair_list = complete_pairs(room.views.len());
     let done = std::sync::atomic::AtomicUsize::new(0);
     let pairs = pair_list
@@ -145,6 +152,22 @@ pub fn run(
             Ok(p)
         })
         .collect::<Result<Vec<_>>>()?;
+    check_cancel(cancel)?;
+    progress(Stage::Detect, 0.0);
+    let detections = (0..room.views.len())
+        .map(|v| match options.detector {
+            DetectorSource::Oracle => oracle.detect(room, v),
+            DetectorSource::PlanesFromPointmap => {
+                let own = pairs.iter().find(|p| p.first == v).ok_or_else(|| {
+                    Error::Invalid(format!(
+                        "view {v} leads no pair; its own pointmap is unknown"
+                    ))
+                })?;
+                crate::infer::planes_from_pointmap::planes_from_pointmap(&own.points_first)
+            }
+        })
+        .collect::<Result<Vec<_>>>()?;
+    progress(Stage::Detect, 1.0);
     check_cancel(cancel)?;
     progress(Stage::Align, 0.0);
     let intrinsics: Vec<_> = oracle.views.iter().map(|v| v.intrinsics).collect();

@@ -56,6 +56,7 @@ fn reconstruct(room: &RoomInput, merge: MergeMethod) -> (RunOutput, RoomMetrics)
         },
         poses: PoseSource::GroundTruth,
         merge,
+        ..RunOptions::default()
     };
     let output = run(room, &options, &|_, _| {}, &AtomicBool::new(false)).unwrap();
     let metrics = evaluate_room(room, &output, true).unwrap();

@@ -27,6 +27,7 @@ fn exact_oracle_with_gt_poses_recovers_the_planes() {
                 },
                 poses: PoseSource::GroundTruth,
                 merge,
+                ..RunOptions::default()
             };
             let output = run(&room, &run_options, &|_, _| {}, &AtomicBool::new(false)).unwrap();
             let metrics = evaluate_room(&room, &output, true).unwrap();
@@ -53,4 +54,38 @@ fn exact_oracle_with_gt_poses_recovers_the_planes() {
         );
         assert!(iou >= 0.98, "{merge:?}: re-IoU {iou}");
     }
+}
+
+#[test]
+fn planes_from_the_pointmap_alone_find_the_visible_planes() {
+    use roomlayout::pipeline::DetectorSource;
+    let options = SynthOptions {
+        width: 640,
+        height: 360,
+        focal_px: 381.0,
+        ..SynthOptions::default()
+    };
+    let (mut found, mut visible) = (0, 0);
+    for index in 0..20 {
+        let room = generate_scene(12, index, &options)
+            .unwrap()
+            .to_room_input()
+            .unwrap();
+        let run_options = RunOptions {
+            oracle: OracleOptions {
+                noise: 0.0,
+                seed: 1,
+            },
+            detector: DetectorSource::PlanesFromPointmap,
+            poses: PoseSource::GroundTruth,
+            merge: MergeMethod::Greedy,
+        };
+        let output = run(&room, &run_options, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+        let metrics = evaluate_room(&room, &output, true).unwrap();
+        found += metrics.true_positives[1];
+        visible += metrics.gt_planes;
+    }
+    let recall = found as f64 / visible as f64;
+    eprintln!("planes from pointmap: {found} of {visible} visible planes ({recall:.3})");
+    assert!(recall >= 0.95, "recall {recall}");
 }

@@ -2,6 +2,7 @@
 //! mix backends. Backends: [`oracle`] (ground truth turned into network-like outputs).
 
 pub mod oracle;
+pub mod planes_from_pointmap;
 
 use crate::geom::Intrinsics;
 use crate::model::{PairPrediction, RoomInput, ViewDetections};

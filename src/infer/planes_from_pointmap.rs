@@ -1,0 +1,227 @@
+//! f1 without a detector network: plane regions found in a view's plane pointmap alone
+//! (for users who have the pointmap network but no NonCuboid detector).
+//!
+//! Normals come from central differences of the camera-frame pointmap (a stencil of
+//! [`STENCIL`] pixels), oriented towards the camera. Regions grow breadth-first from the
+//! most confident unvisited pixels over 4-neighbours whose normal is within
+//! [`GROW_ANGLE_DEG`] of the region's mean normal and whose point lies within
+//! [`DISTANCE_TOLERANCE`] of its depth of the region's plane. Regions smaller than
+//! [`MIN_REGION_PIXELS`](super::oracle::MIN_REGION_PIXELS) are dropped; regions that touch
+//! across the thin unassigned strips at plane boundaries (within 4 pixels) and whose planes
+//! agree (5°, 2 % of depth) are merged. Kind by gravity, taken as the camera's up (−y,
+//! photos are upright): a normal within 20° of up is a floor if the plane is below the
+//! camera, within 20° of down a ceiling if above, within 20° of horizontal a wall; anything
+//! else (a slanted surface) is left out.
+
+use glam::DVec3;
+
+use crate::model::{PlaneKind, PlaneRegion, Pointmap, ViewDetections};
+use crate::{Error, Result};
+
+/// Half-width of the finite-difference stencil, pixels.
+pub const STENCIL: usize = 2;
+/// Largest angle between a pixel's normal and its region's mean normal, degrees.
+pub const GROW_ANGLE_DEG: f64 = 10.0;
+/// Largest distance of a pixel's point from its region's plane, as a fraction of the
+/// point's distance from the camera.
+pub const DISTANCE_TOLERANCE: f64 = 0.01;
+/// Angle from gravity (or from horizontal, for walls) within which a kind is assigned.
+pub const KIND_TOLERANCE_DEG: f64 = 20.0;
+
+fn point(map: &Pointmap, i: usize) -> DVec3 {
+    let p = map.points[i];
+    DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)
+}
+
+/// Plane regions of one view from its pointmap in its own camera frame (OpenCV axes).
+pub fn planes_from_pointmap(map: &Pointmap) -> Result<ViewDetections> {
+    map.check_finite("planes from pointmap")?;
+    let (w, h) = (map.width as usize, map.height as usize);
+    if w <= 2 * STENCIL || h <= 2 * STENCIL {
+        return Err(Error::Invalid(format!(
+            "planes from pointmap: {w}×{h} is too small"
+        )));
+    }
+    let n = w * h;
+    // Normals (zero where unknown).
+    let mut normals = vec![DVec3::ZERO; n];
+    for y in STENCIL..h - STENCIL {
+        for x in STENCIL..w - STENCIL {
+            let i = y * w + x;
+            let (l, r, u, d) = (i - STENCIL, i + STENCIL, i - STENCIL * w, i + STENCIL * w);
+            if ![i, l, r, u, d].iter().all(|&k| map.is_valid(k)) {
+                continue;
+            }
+            let normal = (point(map, r) - point(map, l)).cross(point(map, d) - point(map, u));
+            if let Some(normal) = normal.try_normalize() {
+                // Towards the camera (the origin).
+                normals[i] = if normal.dot(point(map, i)) > 0.0 {
+                    -normal
+                } else {
+                    normal
+                };
+            }
+        }
+    }
+    let cos_grow = GROW_ANGLE_DEG.to_radians().cos();
+    let mut label = vec![usize::MAX; n];
+    let mut regions: Vec<Vec<u32>> = Vec::new();
+    let mut seeds: Vec<usize> = (0..n).filter(|&i| normals[i] != DVec3::ZERO).collect();
+    seeds.sort_by(|&a, &b| {
+        map.confidence[b]
+            .total_cmp(&map.confidence[a])
+            .then(a.cmp(&b))
+    });
+    let mut queue = std::collections::VecDeque::new();
+    for seed in seeds {
+        if label[seed] != usize::MAX {
+            continue;
+        }
+        let id = regions.len();
+        let mut pixels = vec![seed as u32];
+        label[seed] = id;
+        let mut normal_sum = normals[seed];
+        let mut centroid_sum = point(map, seed);
+        queue.clear();
+        queue.push_back(seed);
+        while let Some(i) = queue.pop_front() {
+            let (x, y) = (i % w, i / w);
+            let mean_normal = normal_sum.normalize_or_zero();
+            let centroid = centroid_sum / pixels.len() as f64;
+            for j in [
+                (x > 0).then(|| i - 1),
+                (x + 1 < w).then(|| i + 1),
+                (y > 0).then(|| i - w),
+                (y + 1 < h).then(|| i + w),
+            ]
+            .into_iter()
+            .flatten()
+            {
+                if label[j] != usize::MAX || normals[j] == DVec3::ZERO {
+                    continue;
+                }
+                let p = point(map, j);
+                let tolerance =
+                    (DISTANCE_TOLERANCE * p.length()).max(1e-3 * centroid.length().max(1e-9));
+                if normals[j].dot(mean_normal) >= cos_grow
+                    && (p - centroid).dot(mean_normal).abs() <= tolerance
+                {
+                    label[j] = id;
+                    pixels.push(j as u32);
+                    normal_sum += normals[j];
+                    centroid_sum += p;
+                    queue.push_back(j);
+                }
+            }
+        }
+        regions.push(pixels);
+    }
+    // Plane of each region: mean normal, centroid.
+    let planes: Vec<(DVec3, DVec3, usize)> = regions
+        .iter()
+        .map(|pixels| {
+            let normal = pixels
+                .iter()
+                .map(|&p| normals[p as usize])
+                .sum::<DVec3>()
+                .normalize_or_zero();
+            let centroid = pixels
+                .iter()
+                .map(|&p| point(map, p as usize))
+                .sum::<DVec3>()
+                / pixels.len() as f64;
+            (normal, centroid, pixels.len())
+        })
+        .collect();
+    // Merge touching regions with agreeing planes (union-find).
+    let mut parent: Vec<usize> = (0..regions.len()).collect();
+    fn root(parent: &mut [usize], mut x: usize) -> usize {
+        while parent[x] != x {
+            parent[x] = parent[parent[x]];
+            x = parent[x];
+        }
+        x
+    }
+    let cos_merge = 5f64.to_radians().cos();
+    for y in 0..h {
+        for x in 0..w {
+            let a = label[y * w + x];
+            if a == usize::MAX || planes[a].2 < 4 {
+                continue;
+            }
+            for step in 1..=4 {
+                for j in [
+                    (x + step < w).then(|| y * w + x + step),
+                    (y + step < h).then(|| (y + step) * w + x),
+                ]
+                .into_iter()
+                .flatten()
+                {
+                    let b = label[j];
+                    if b == usize::MAX || b == a || planes[b].2 < 4 {
+                        continue;
+                    }
+                    let (na, ca, _) = planes[a];
+                    let (nb, cb, _) = planes[b];
+                    let depth = ca.length().max(cb.length());
+                    if na.dot(nb) >= cos_merge
+                        && (cb - ca).dot(na).abs() <= 0.02 * depth
+                        && (ca - cb).dot(nb).abs() <= 0.02 * depth
+                    {
+                        let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+                        if ra != rb {
+                            parent[ra] = rb;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let mut merged: std::collections::BTreeMap<usize, Vec<u32>> = std::collections::BTreeMap::new();
+    for (r, pixels) in regions.into_iter().enumerate() {
+        let top = root(&mut parent, r);
+        merged.entry(top).or_default().extend(pixels);
+    }
+    let up = DVec3::NEG_Y; // OpenCV: y down; photos are upright.
+    let cos_kind = KIND_TOLERANCE_DEG.to_radians().cos();
+    let sin_kind = KIND_TOLERANCE_DEG.to_radians().sin();
+    let mut out = Vec::new();
+    for (_, mut pixels) in merged {
+        if pixels.len() < super::oracle::MIN_REGION_PIXELS {
+            continue;
+        }
+        pixels.sort_unstable();
+        let normal = pixels
+            .iter()
+            .map(|&p| normals[p as usize])
+            .sum::<DVec3>()
+            .normalize_or_zero();
+        let centroid = pixels
+            .iter()
+            .map(|&p| point(map, p as usize))
+            .sum::<DVec3>()
+            / pixels.len() as f64;
+        let along_up = normal.dot(up);
+        let height = centroid.dot(up); // above the camera when positive
+        let kind = if along_up >= cos_kind && height < 0.0 {
+            PlaneKind::Floor
+        } else if -along_up >= cos_kind && height > 0.0 {
+            PlaneKind::Ceiling
+        } else if along_up.abs() <= sin_kind {
+            PlaneKind::Wall
+        } else {
+            continue;
+        };
+        out.push(PlaneRegion {
+            id: out.len(),
+            kind,
+            score: 1.0,
+            pixels,
+        });
+    }
+    Ok(ViewDetections {
+        width: map.width,
+        height: map.height,
+        regions: out,
+    })
+}
