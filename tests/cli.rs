@@ -122,8 +122,8 @@ fn run_on_the_demo_room_exports_readable_files() {
     let layout = roomlayout::io::export::read_layout_file(&out.join("layout.json")).unwrap();
     assert_eq!(layout.planes.len(), 8);
     assert_eq!(layout.cameras.len(), 3);
-    assert_eq!(layout.cameras[0].width, 1280);
-    assert!((layout.cameras[0].fx - 762.0).abs() < 1e-6);
+    assert_eq!(layout.cameras[0].intrinsics.width, 1280);
+    assert!((layout.cameras[0].intrinsics.fx - 762.0).abs() < 1e-6);
     let obj = std::fs::read_to_string(out.join("layout.obj")).unwrap();
     assert_eq!(obj.lines().filter(|l| l.starts_with("g plane_")).count(), 8);
     let ply = std::fs::read(out.join("cloud.ply")).unwrap();

@@ -194,7 +194,7 @@ fn the_pipeline_recovers_the_fixture_room_exactly_and_exports_it() {
         json["cameras"][1]["world_from_cam"][3],
         serde_json::json!([0.0, 0.0, 0.0, 1.0])
     );
-    assert!((file.cameras[1].fx - room.views[1].intrinsics.unwrap().fx).abs() < 1e-9);
+    assert!((file.cameras[1].intrinsics.fx - room.views[1].intrinsics.unwrap().fx).abs() < 1e-9);
     for (plane, record) in output.layout.planes.iter().zip(&file.planes) {
         assert_eq!(plane.kind, record.kind);
         assert_eq!(plane.plane.offset, record.offset);

@@ -117,19 +117,24 @@ pub fn planes_from_pointmap(map: &Pointmap) -> Result<ViewDetections> {
         regions.push(pixels);
     }
     // Plane of each region: mean normal, centroid.
+    // Mean normal and centroid of a set of pixels.
+    let plane_of = |pixels: &[u32]| {
+        let normal = pixels
+            .iter()
+            .map(|&p| normals[p as usize])
+            .sum::<DVec3>()
+            .normalize_or_zero();
+        let centroid = pixels
+            .iter()
+            .map(|&p| point(map, p as usize))
+            .sum::<DVec3>()
+            / pixels.len() as f64;
+        (normal, centroid)
+    };
     let planes: Vec<(DVec3, DVec3, usize)> = regions
         .iter()
         .map(|pixels| {
-            let normal = pixels
-                .iter()
-                .map(|&p| normals[p as usize])
-                .sum::<DVec3>()
-                .normalize_or_zero();
-            let centroid = pixels
-                .iter()
-                .map(|&p| point(map, p as usize))
-                .sum::<DVec3>()
-                / pixels.len() as f64;
+            let (normal, centroid) = plane_of(pixels);
             (normal, centroid, pixels.len())
         })
         .collect();
@@ -191,16 +196,7 @@ pub fn planes_from_pointmap(map: &Pointmap) -> Result<ViewDetections> {
             continue;
         }
         pixels.sort_unstable();
-        let normal = pixels
-            .iter()
-            .map(|&p| normals[p as usize])
-            .sum::<DVec3>()
-            .normalize_or_zero();
-        let centroid = pixels
-            .iter()
-            .map(|&p| point(map, p as usize))
-            .sum::<DVec3>()
-            / pixels.len() as f64;
+        let (normal, centroid) = plane_of(&pixels);
         let along_up = normal.dot(up);
         let height = centroid.dot(up); // above the camera when positive
         let kind = if along_up >= cos_kind && height < 0.0 {

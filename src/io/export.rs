@@ -10,7 +10,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use super::write_atomic;
-use crate::geom::Pose;
+use crate::geom::{Intrinsics, Pose};
 use crate::infer::NetworkGeometry;
 use crate::model::{AlignedScene, Layout, PlaneKind, RegionRef, RoomInput, Scale, WallGeometry};
 use crate::{Error, Result};
@@ -25,18 +25,9 @@ pub const LAYOUT_VERSION: u32 = 1;
 pub struct CameraRecord {
     /// View name.
     pub name: String,
-    /// Photo width, pixels.
-    pub width: u32,
-    /// Photo height, pixels.
-    pub height: u32,
-    /// Focal length x, pixels.
-    pub fx: f64,
-    /// Focal length y, pixels.
-    pub fy: f64,
-    /// Principal point x, pixels.
-    pub cx: f64,
-    /// Principal point y, pixels.
-    pub cy: f64,
+    /// Photo-resolution intrinsics, written as `width`, `height`, `fx`, `fy`, `cx`, `cy`.
+    #[serde(flatten)]
+    pub intrinsics: Intrinsics,
     /// Camera (OpenCV axes) to world, row-major 4×4.
     pub world_from_cam: Pose,
 }
@@ -128,12 +119,14 @@ pub fn layout_file(layout: &Layout, room: &RoomInput, scene: &AlignedScene) -> R
             let g = NetworkGeometry::for_image(width, height)?;
             Ok(CameraRecord {
                 name: view.name.clone(),
-                width,
-                height,
-                fx: k.fx / g.scale,
-                fy: k.fy / g.scale,
-                cx: (k.cx + g.crop_x) / g.scale,
-                cy: (k.cy + g.crop_y) / g.scale,
+                intrinsics: Intrinsics {
+                    width,
+                    height,
+                    fx: k.fx / g.scale,
+                    fy: k.fy / g.scale,
+                    cx: (k.cx + g.crop_x) / g.scale,
+                    cy: (k.cy + g.crop_y) / g.scale,
+                },
                 world_from_cam: *pose,
             })
         })
