@@ -2,7 +2,9 @@
 //! (for users who have the pointmap network but no NonCuboid detector).
 //!
 //! Normals come from central differences of the camera-frame pointmap (a stencil of
-//! [`STENCIL`] pixels), oriented towards the camera. Regions grow breadth-first from the
+//! [`STENCIL`] pixels), oriented towards the camera. Pixels whose stencil straddles a
+//! crease get blended normals; they can form small extra regions along plane boundaries,
+//! which the robust per-region fits of g1 reduce to one of the two planes. Regions grow breadth-first from the
 //! most confident unvisited pixels over 4-neighbours whose normal is within
 //! [`GROW_ANGLE_DEG`] of the region's mean normal and whose point lies within
 //! [`DISTANCE_TOLERANCE`] of its depth of the region's plane. Regions smaller than
@@ -52,7 +54,8 @@ pub fn planes_from_pointmap(map: &Pointmap) -> Result<ViewDetections> {
             if ![i, l, r, u, d].iter().all(|&k| map.is_valid(k)) {
                 continue;
             }
-            let normal = (point(map, r) - point(map, l)).cross(point(map, d) - point(map, u));
+            let (pl, pr, pu, pd) = (point(map, l), point(map, r), point(map, u), point(map, d));
+            let normal = (pr - pl).cross(pd - pu);
             if let Some(normal) = normal.try_normalize() {
                 // Towards the camera (the origin).
                 normals[i] = if normal.dot(point(map, i)) > 0.0 {
@@ -220,4 +223,70 @@ pub fn planes_from_pointmap(map: &Pointmap) -> Result<ViewDetections> {
         height: map.height,
         regions: out,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A camera looking at a wall 3 m ahead (top half) over a floor 1.5 m below (bottom).
+    fn wall_and_floor(width: u32, height: u32) -> Pointmap {
+        let f = width as f64 / 2.0;
+        let (cx, cy) = (width as f64 / 2.0, height as f64 / 2.0);
+        let mut points = Vec::new();
+        for y in 0..height {
+            for x in 0..width {
+                let ray = DVec3::new((x as f64 + 0.5 - cx) / f, (y as f64 + 0.5 - cy) / f, 1.0);
+                // Wall z = 3; floor y = 1.5 (OpenCV y down): the nearer hit.
+                let t_wall = 3.0f64;
+                let t_floor = if ray.y > 0.0 {
+                    1.5 / ray.y
+                } else {
+                    f64::INFINITY
+                };
+                let p = ray * t_wall.min(t_floor);
+                points.push([p.x as f32, p.y as f32, p.z as f32]);
+            }
+        }
+        let n = points.len();
+        Pointmap::new(width, height, points, vec![10.0; n]).unwrap()
+    }
+
+    #[test]
+    fn finds_the_wall_and_the_floor() {
+        let map = wall_and_floor(128, 96);
+        let mut regions = planes_from_pointmap(&map).unwrap().regions;
+        regions.sort_by_key(|r| std::cmp::Reverse(r.pixels.len()));
+        // The two largest are the wall and the floor; anything else is a thin strip along
+        // their crease.
+        let kinds = [regions[0].kind, regions[1].kind];
+        assert!(
+            kinds.contains(&PlaneKind::Wall) && kinds.contains(&PlaneKind::Floor),
+            "{kinds:?}"
+        );
+        let main = regions[0].pixels.len() + regions[1].pixels.len();
+        assert!(main as f64 > 0.85 * (128.0 * 96.0), "{main}");
+        for strip in &regions[2..] {
+            assert!(strip.pixels.len() < 300, "{}", strip.pixels.len());
+        }
+    }
+
+    #[test]
+    fn bad_pointmaps_are_errors() {
+        let mut map = wall_and_floor(32, 24);
+        map.points[5] = [f32::NAN, 0.0, 1.0];
+        assert!(
+            planes_from_pointmap(&map)
+                .unwrap_err()
+                .to_string()
+                .contains("NaN")
+        );
+        let tiny = Pointmap::new(3, 3, vec![[0.0, 0.0, 1.0]; 9], vec![10.0; 9]).unwrap();
+        assert!(
+            planes_from_pointmap(&tiny)
+                .unwrap_err()
+                .to_string()
+                .contains("too small")
+        );
+    }
 }
