@@ -7,9 +7,9 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::align::fuse_with_known_poses;
-use crate::align::global::AlignOptions;
+use crate::align::global::{AlignOptions, PairGraph};
 use crate::infer::oracle::{Oracle, OracleOptions};
-use crate::infer::{PlaneDetector, PointmapNetwork, complete_pairs};
+use crate::infer::{PlaneDetector, PointmapNetwork};
 use crate::layout::single_view::{estimate_up, fit_regions, single_view};
 use crate::layout::{Thresholds, assemble::assemble, merge::merge};
 use crate::model::{
@@ -112,6 +112,9 @@ pub struct RunOutput {
     pub clusters: Clusters,
     /// The layout.
     pub layout: Layout,
+    /// The room's ground truth re-rendered at the network resolution (noise-free; the
+    /// oracle's own views), for evaluation without rendering it again.
+    pub ground_truth: Option<Vec<crate::infer::oracle::OracleView>>,
 }
 
 fn check_cancel(cancel: &AtomicBool) -> Result<()> {
@@ -140,7 +143,7 @@ pub fn run(
     }
     let oracle = Oracle::new(room, options.oracle)?;
     check_cancel(cancel)?;
-    let pair_list = complete_pairs(room.views.len());
+    let pair_list = PairGraph::Complete.pairs(room.views.len())?;
     let done = std::sync::atomic::AtomicUsize::new(0);
     let pairs = pair_list
         .par_iter()
@@ -215,6 +218,7 @@ pub fn run(
         views,
         clusters,
         layout,
+        ground_truth: Some(oracle.views),
     })
 }
 

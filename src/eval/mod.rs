@@ -417,19 +417,28 @@ pub fn evaluate_room(
     output: &RunOutput,
     poses_given: bool,
 ) -> Result<RoomMetrics> {
-    let truth = Oracle::new(
-        room,
-        OracleOptions {
-            noise: 0.0,
-            seed: 0,
-        },
-    )?;
+    // The run's re-rendered ground truth when it has one, else rendered here.
+    let rendered;
+    let truth_views: &[OracleView] = match &output.ground_truth {
+        Some(views) => views,
+        None => {
+            rendered = Oracle::new(
+                room,
+                OracleOptions {
+                    noise: 0.0,
+                    seed: 0,
+                },
+            )?
+            .views;
+            &rendered
+        }
+    };
     let gt = room
         .ground_truth
         .as_ref()
         .ok_or_else(|| Error::Invalid(format!("eval: room {} has no ground truth", room.name)))?;
     let mut visible: Vec<u32> = Vec::new();
-    for view in &truth.views {
+    for view in truth_views {
         let mut counts = vec![0usize; view.kinds.len()];
         for &l in &view.labels {
             if let Some(c) = counts.get_mut(l as usize) {
@@ -452,7 +461,7 @@ pub fn evaluate_room(
         .filter(|p| visible.contains(&p.id))
         .map(|p| p.plane)
         .collect();
-    let true_poses: Vec<Pose> = truth.views.iter().map(|v| v.world_from_cam).collect();
+    let true_poses: Vec<Pose> = truth_views.iter().map(|v| v.world_from_cam).collect();
     let (gt_from_pred, scale) =
         gt_from_prediction(&output.scene.world_from_cam, &true_poses, poses_given)?;
     let predicted: Vec<Plane> = output
@@ -463,8 +472,7 @@ pub fn evaluate_room(
         .collect();
     let true_positives =
         PLANE_THRESHOLDS.map(|(a, d, _)| count_plane_matches(&predicted, &gt_planes, a, d));
-    let views = truth
-        .views
+    let views = truth_views
         .iter()
         .enumerate()
         .map(|(v, view)| {
@@ -492,7 +500,7 @@ pub fn evaluate_room(
     })
 }
 
-/// Mean of a point set (helper for reports).
+/// Mean of the finite values (NaN when there are none), for reports.
 pub fn mean(values: impl Iterator<Item = f64>) -> f64 {
     let (sum, n) = values
         .filter(|v| v.is_finite())

@@ -6,6 +6,52 @@ use rand_chacha::ChaCha8Rng;
 use super::Plane;
 use crate::{Error, Result};
 
+/// Weighted centroid and scatter matrix (second moments about the centroid, divided by
+/// `total`, the sum of the usable weights); non-positive or non-finite weights are skipped.
+fn weighted_scatter(points: &[DVec3], weights: &[f64], total: f64) -> (DVec3, Matrix3<f64>) {
+    let usable = |w: f64| w.is_finite() && w > 0.0;
+    let mut centroid = DVec3::ZERO;
+    for (p, &w) in points.iter().zip(weights) {
+        if usable(w) {
+            centroid += *p * w;
+        }
+    }
+    centroid /= total;
+    // Second moments about the centroid, accumulated as scalars.
+    let (mut xx, mut xy, mut xz, mut yy, mut yz, mut zz) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for (p, &w) in points.iter().zip(weights) {
+        if usable(w) {
+            let d = *p - centroid;
+            xx += w * d.x * d.x;
+            xy += w * d.x * d.y;
+            xz += w * d.x * d.z;
+            yy += w * d.y * d.y;
+            yz += w * d.y * d.z;
+            zz += w * d.z * d.z;
+        }
+    }
+    (
+        centroid,
+        Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz) / total,
+    )
+}
+
+/// Standard deviation of `points` along their narrower in-plane axis: the square root of
+/// the middle eigenvalue of their scatter (0 for fewer than 3 points).
+pub fn in_plane_spread(points: &[DVec3]) -> f64 {
+    if points.len() < 3 {
+        return 0.0;
+    }
+    let (_, scatter) = weighted_scatter(points, &vec![1.0; points.len()], points.len() as f64);
+    let mut eigen: Vec<f64> = SymmetricEigen::new(scatter)
+        .eigenvalues
+        .iter()
+        .copied()
+        .collect();
+    eigen.sort_by(f64::total_cmp);
+    eigen[1].max(0.0).sqrt()
+}
+
 fn check_fit_input(points: &[DVec3], weights: &[f64]) -> Result<()> {
     if points.len() != weights.len() {
         return Err(Error::Invalid(format!(
@@ -35,28 +81,7 @@ pub fn fit_plane_weighted(points: &[DVec3], weights: &[f64]) -> Result<(Plane, f
             "plane fit: all weights are zero, negative or not finite".into(),
         ));
     }
-    let usable = |w: f64| w.is_finite() && w > 0.0;
-    let mut centroid = DVec3::ZERO;
-    for (p, &w) in points.iter().zip(weights) {
-        if usable(w) {
-            centroid += *p * w;
-        }
-    }
-    centroid /= total;
-    // Second moments about the centroid, accumulated as scalars.
-    let (mut xx, mut xy, mut xz, mut yy, mut yz, mut zz) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-    for (p, &w) in points.iter().zip(weights) {
-        if usable(w) {
-            let d = *p - centroid;
-            xx += w * d.x * d.x;
-            xy += w * d.x * d.y;
-            xz += w * d.x * d.z;
-            yy += w * d.y * d.y;
-            yz += w * d.y * d.z;
-            zz += w * d.z * d.z;
-        }
-    }
-    let scatter = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz) / total;
+    let (centroid, scatter) = weighted_scatter(points, weights, total);
     if scatter.iter().any(|v| !v.is_finite()) {
         return Err(Error::Degenerate(
             "plane fit: a point is NaN or infinite".into(),

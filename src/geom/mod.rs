@@ -9,7 +9,9 @@ mod procrustes;
 mod raster;
 
 pub use camera::Intrinsics;
-pub use fit::{RobustPlaneFit, RobustPlaneOptions, fit_plane_robust, fit_plane_weighted};
+pub use fit::{
+    RobustPlaneFit, RobustPlaneOptions, fit_plane_robust, fit_plane_weighted, in_plane_spread,
+};
 pub use plane::{Line3, Plane, intersect_three_planes};
 pub use pose::{Pose, Sim3};
 pub use procrustes::weighted_procrustes;

@@ -1,4 +1,4 @@
-use glam::{DMat3, DQuat, DVec3};
+use glam::{DMat3, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::{Error, Result};
@@ -126,11 +126,6 @@ impl Pose {
             .clamp(-1.0, 1.0);
         cos.acos().to_degrees()
     }
-
-    /// The rotation as a unit quaternion.
-    pub fn quaternion(&self) -> DQuat {
-        DQuat::from_mat3(&self.rotation).normalize()
-    }
 }
 
 impl From<Pose> for [[f64; 4]; 4] {
@@ -150,11 +145,6 @@ impl Sim3 {
     /// Maps a point.
     pub fn transform_point(&self, point: DVec3) -> DVec3 {
         self.rotation * point * self.scale + self.translation
-    }
-
-    /// The rigid part (`rotation`, `translation`), dropping the scale.
-    pub fn rigid(&self) -> Pose {
-        Pose::new(self.rotation, self.translation)
     }
 }
 

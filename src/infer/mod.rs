@@ -87,13 +87,6 @@ impl NetworkGeometry {
     }
 }
 
-/// The complete symmetrised pair graph of `n` views: every ordered `(i, j)`, `i ≠ j`.
-pub fn complete_pairs(n: usize) -> Vec<(usize, usize)> {
-    (0..n)
-        .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -109,6 +102,5 @@ mod tests {
         let g = NetworkGeometry::for_image(1000, 700).unwrap();
         assert_eq!((g.width, g.height, g.crop_y), (512, 352, 3.0));
         assert!(NetworkGeometry::for_image(10000, 10).is_err());
-        assert_eq!(complete_pairs(3).len(), 6);
     }
 }

@@ -12,7 +12,7 @@
 use glam::DVec3;
 
 use super::Thresholds;
-use crate::geom::{Plane, RobustPlaneOptions, fit_plane_robust};
+use crate::geom::{Plane, RobustPlaneOptions, fit_plane_robust, in_plane_spread};
 use crate::model::{
     AlignedScene, FittedPlane, PlaneKind, RegionRef, RejectedRegion, ViewDetections, ViewPlanes,
     WallSegment,
@@ -115,7 +115,7 @@ pub fn fit_regions(
                     // A thin region (a sliver) fixes its plane's orientation poorly: with
                     // residual r, in-plane spread s and n inliers the normal is uncertain
                     // by about atan(r / (s √n)).
-                    let spread = in_plane_spread(&inlier_points, centroid);
+                    let spread = in_plane_spread(&inlier_points);
                     let uncertainty_deg = fit
                         .inlier_rms
                         .atan2(spread * (inlier_points.len() as f64).sqrt())
@@ -153,25 +153,6 @@ pub const MAX_FIT_POINTS: usize = 12_000;
 
 /// Largest orientation uncertainty (degrees) of a usable region fit.
 pub const MAX_ORIENTATION_UNCERTAINTY_DEG: f64 = 4.0;
-
-/// Standard deviation of the points along their narrower in-plane axis (the square root
-/// of the middle eigenvalue of their scatter).
-fn in_plane_spread(points: &[DVec3], centroid: DVec3) -> f64 {
-    let mut scatter = nalgebra::Matrix3::<f64>::zeros();
-    for p in points {
-        let d = *p - centroid;
-        let v = nalgebra::Vector3::new(d.x, d.y, d.z);
-        scatter += v * v.transpose();
-    }
-    scatter /= points.len().max(1) as f64;
-    let mut eigen: Vec<f64> = nalgebra::SymmetricEigen::new(scatter)
-        .eigenvalues
-        .iter()
-        .copied()
-        .collect();
-    eigen.sort_by(f64::total_cmp);
-    eigen[1].max(0.0).sqrt()
-}
 
 /// Gravity's "up" (unit, world frame) from the floor and ceiling fits of all views:
 /// the inlier-weighted mean of floor normals and negated ceiling normals, after dropping

@@ -40,22 +40,9 @@ pub struct ViewFiles {
 impl ViewFiles {
     /// Reads and parses every file of a view folder.
     pub fn read(dir: &Path) -> Result<ViewFiles> {
-        let pose_path = dir.join(CAMERA_POSE_FILE);
-        let pose_text = String::from_utf8(super::super::read_file(&pose_path)?)
-            .map_err(|_| Error::format(&pose_path, "not UTF-8 text"))?;
-        let camera_pose =
-            CameraPose::parse(&pose_text).map_err(|message| Error::format(&pose_path, message))?;
+        let camera_pose = read_camera_pose(dir)?;
         let layout: LayoutJson = super::super::read_json(&dir.join(LAYOUT_FILE))?;
-        let rgb_name = RGB_FILES
-            .iter()
-            .find(|name| dir.join(name).is_file())
-            .ok_or_else(|| {
-                Error::format(
-                    dir,
-                    format!("no photo: expected one of {}", RGB_FILES.join(", ")),
-                )
-            })?
-            .to_string();
+        let rgb_name = photo_name(dir)?.to_string();
         let rgb_path = dir.join(&rgb_name);
         let rgb = decode_image(&rgb_path)?.into_rgb8();
         let depth_path = dir.join(DEPTH_FILE);
@@ -81,6 +68,28 @@ impl ViewFiles {
             depth_mm,
         })
     }
+}
+
+/// Reads and parses a view folder's `camera_pose.txt`.
+pub(crate) fn read_camera_pose(dir: &Path) -> Result<CameraPose> {
+    let path = dir.join(CAMERA_POSE_FILE);
+    let text = String::from_utf8(super::super::read_file(&path)?)
+        .map_err(|_| Error::format(&path, "not UTF-8 text"))?;
+    CameraPose::parse(&text).map_err(|message| Error::format(&path, message))
+}
+
+/// The view folder's photo file name: the first of [`RGB_FILES`] that exists.
+pub(crate) fn photo_name(dir: &Path) -> Result<&'static str> {
+    RGB_FILES
+        .iter()
+        .copied()
+        .find(|name| dir.join(name).is_file())
+        .ok_or_else(|| {
+            Error::format(
+                dir,
+                format!("no photo: expected one of {}", RGB_FILES.join(", ")),
+            )
+        })
 }
 
 fn decode_image(path: &Path) -> Result<image::DynamicImage> {

@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 
-use super::files::{Annotation3d, CameraPose, LayoutJson, parse_kind};
-use super::{CAMERA_POSE_FILE, DEPTH_FILE, LAYOUT_FILE, RGB_FILES, RoomLocation, find_rooms};
+use super::files::{Annotation3d, LayoutJson, parse_kind};
+use super::{DEPTH_FILE, LAYOUT_FILE, RoomLocation, find_rooms};
 use crate::model::PlaneKind;
 use crate::{Error, Result};
 
@@ -80,20 +80,8 @@ pub struct DatasetSummary {
 }
 
 fn summarize_view(dir: &Path) -> Result<ViewSummary> {
-    let pose_path = dir.join(CAMERA_POSE_FILE);
-    let text = String::from_utf8(super::super::read_file(&pose_path)?)
-        .map_err(|_| Error::format(&pose_path, "not UTF-8 text"))?;
-    let pose = CameraPose::parse(&text).map_err(|m| Error::format(&pose_path, m))?;
-    let rgb_path = RGB_FILES
-        .iter()
-        .map(|name| dir.join(name))
-        .find(|p| p.is_file())
-        .ok_or_else(|| {
-            Error::format(
-                dir,
-                format!("no photo: expected one of {}", RGB_FILES.join(", ")),
-            )
-        })?;
+    let pose = super::build::read_camera_pose(dir)?;
+    let rgb_path = dir.join(super::build::photo_name(dir)?);
     let dimensions = |path: &Path| {
         image::image_dimensions(path).map_err(|source| Error::Image {
             path: path.to_path_buf(),
