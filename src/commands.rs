@@ -40,7 +40,7 @@ pub fn run(
     let output = run_pipeline(&room, options, &progress, &AtomicBool::new(false))
         .with_context(|| format!("reconstructing {}", room.name))?;
     spinner.finish_and_clear();
-    write_layout(out, &output.layout, &room, &output.scene)
+    write_layout(out, &output.layout, &room, &output.scene, &[])
         .with_context(|| format!("exporting to {}", out.display()))?;
     let (walls, floors, ceilings) = output.layout.counts();
     println!("{}: {} views", room.name, room.views.len());
@@ -74,7 +74,7 @@ pub fn run(
         );
     }
     println!(
-        "wrote {}/layout.json, layout.obj, cloud.ply in {:.2} s",
+        "wrote {}/layout.json, layout.obj, layout.glb, cloud.ply in {:.2} s",
         out.display(),
         started.elapsed().as_secs_f64()
     );

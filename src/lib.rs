@@ -27,6 +27,7 @@
 //! ```
 
 pub mod align;
+pub mod edit;
 pub mod error;
 pub mod eval;
 pub mod geom;
@@ -35,6 +36,8 @@ pub mod io;
 pub mod layout;
 pub mod model;
 pub mod pipeline;
+#[cfg(feature = "gui")]
+pub mod render;
 pub mod synth;
 
 pub use error::{Error, Result};

@@ -50,7 +50,8 @@ impl Stage {
 }
 
 /// Where the cameras come from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum PoseSource {
     /// The dataset's cameras (the paper's "GT pose" ablation).
     GroundTruth,
@@ -59,7 +60,8 @@ pub enum PoseSource {
 }
 
 /// Where the plane regions (f1) come from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum DetectorSource {
     /// The oracle's regions (the dataset's masks).
     Oracle,
@@ -67,8 +69,9 @@ pub enum DetectorSource {
     PlanesFromPointmap,
 }
 
-/// How to run.
-#[derive(Clone, Debug, PartialEq)]
+/// How to run (saved in session files).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct RunOptions {
     /// The oracle's settings (the only f2 backend so far).
     pub oracle: OracleOptions,
@@ -125,6 +128,28 @@ fn check_cancel(cancel: &AtomicBool) -> Result<()> {
     }
 }
 
+/// A stage's output as soon as it is known, for viewers that show stages as they finish.
+#[derive(Clone, Debug)]
+pub enum Partial {
+    /// f1's regions per view.
+    Detections(Vec<ViewDetections>),
+    /// The cameras and fused pointmaps.
+    Scene(Box<AlignedScene>),
+    /// g1's planes per view.
+    Views(Vec<ViewPlanes>),
+    /// g2's clusters.
+    Clusters(Box<Clusters>),
+}
+
+/// Who hears about a run: `progress(stage, fraction)` as stages advance (from worker
+/// threads too), `partial` once per finished stage.
+pub struct Observer<'a> {
+    /// Progress reports.
+    pub progress: &'a (dyn Fn(Stage, f64) + Sync),
+    /// Stage outputs.
+    pub partial: &'a (dyn Fn(Partial) + Sync),
+}
+
 /// Runs the whole pipeline on `room`. `progress(stage, fraction)` is called as stages
 /// advance (from worker threads too); setting `cancel` stops the run with
 /// [`Error::Cancelled`] at the next check (between and inside the long stages).
@@ -134,11 +159,37 @@ pub fn run(
     progress: &(dyn Fn(Stage, f64) + Sync),
     cancel: &AtomicBool,
 ) -> Result<RunOutput> {
+    run_observed(
+        room,
+        options,
+        &Observer {
+            progress,
+            partial: &|_| {},
+        },
+        cancel,
+    )
+}
+
+/// [`run`], also handing each stage's output to `observer` as it finishes.
+pub fn run_observed(
+    room: &RoomInput,
+    options: &RunOptions,
+    observer: &Observer,
+    cancel: &AtomicBool,
+) -> Result<RunOutput> {
+    let progress = observer.progress;
     if room.views.len() < 2 {
         return Err(Error::Invalid(format!(
             "room {}: {} view(s); reconstruction needs at least 2",
             room.name,
             room.views.len()
+        )));
+    }
+    if room.views.iter().any(|v| v.ground_truth.is_none()) {
+        return Err(Error::Invalid(format!(
+            "room {}: the oracle backend needs a Structured3D-format room with annotations; \
+             photos without them need the ONNX networks (not available yet), or open a pairs.npz",
+            room.name
         )));
     }
     let oracle = Oracle::new(room, options.oracle)?;
@@ -157,40 +208,103 @@ pub fn run(
         .collect::<Result<Vec<_>>>()?;
     check_cancel(cancel)?;
     progress(Stage::Detect, 0.0);
-    let detections = (0..room.views.len())
-        .map(|v| match options.detector {
-            DetectorSource::Oracle => oracle.detect(room, v),
-            DetectorSource::PlanesFromPointmap => {
-                let own = pairs.iter().find(|p| p.first == v).ok_or_else(|| {
-                    Error::Invalid(format!(
-                        "view {v} leads no pair; its own pointmap is unknown"
-                    ))
-                })?;
-                crate::infer::planes_from_pointmap::planes_from_pointmap(&own.points_first)
-            }
-        })
-        .collect::<Result<Vec<_>>>()?;
+    let detections = match options.detector {
+        DetectorSource::Oracle => (0..room.views.len())
+            .map(|v| oracle.detect(room, v))
+            .collect::<Result<Vec<_>>>()?,
+        DetectorSource::PlanesFromPointmap => detect_in_pointmaps(&pairs, room.views.len())?,
+    };
     progress(Stage::Detect, 1.0);
+    (observer.partial)(Partial::Detections(detections.clone()));
     check_cancel(cancel)?;
+    let known_poses = match options.poses {
+        PoseSource::GroundTruth => Some(
+            oracle
+                .views
+                .iter()
+                .map(|v| (v.world_from_cam, v.intrinsics))
+                .collect(),
+        ),
+        PoseSource::Align => None,
+    };
+    let mut output = finish(
+        pairs,
+        detections,
+        known_poses,
+        room.views.len(),
+        options,
+        observer,
+        cancel,
+    )?;
+    output.ground_truth = Some(oracle.views);
+    Ok(output)
+}
+
+/// Plane regions of every view from its own pointmap (the first pair it leads).
+fn detect_in_pointmaps(pairs: &[PairPrediction], view_count: usize) -> Result<Vec<ViewDetections>> {
+    (0..view_count)
+        .map(|v| {
+            let own = pairs.iter().find(|p| p.first == v).ok_or_else(|| {
+                Error::Invalid(format!("view {v} leads no pair; its own pointmap is unknown"))
+            })?;
+            crate::infer::planes_from_pointmap::planes_from_pointmap(&own.points_first)
+        })
+        .collect()
+}
+
+/// Runs the pipeline on DUSt3R pair predictions read from a file (`pairs.npz`): the
+/// plane regions come from each view's own pointmap, the cameras from global alignment.
+pub fn run_on_pairs(
+    pairs: Vec<PairPrediction>,
+    view_count: usize,
+    options: &RunOptions,
+    observer: &Observer,
+    cancel: &AtomicBool,
+) -> Result<RunOutput> {
+    if view_count < 2 {
+        return Err(Error::Invalid(format!(
+            "{view_count} view(s); reconstruction needs at least 2"
+        )));
+    }
+    (observer.progress)(Stage::Pointmaps, 1.0);
+    (observer.progress)(Stage::Detect, 0.0);
+    let detections = detect_in_pointmaps(&pairs, view_count)?;
+    (observer.progress)(Stage::Detect, 1.0);
+    (observer.partial)(Partial::Detections(detections.clone()));
+    check_cancel(cancel)?;
+    finish(pairs, detections, None, view_count, options, observer, cancel)
+}
+
+/// Align (or fuse with known cameras), g1, g2 and assemble.
+fn finish(
+    pairs: Vec<PairPrediction>,
+    detections: Vec<ViewDetections>,
+    known_poses: Option<Vec<(crate::geom::Pose, crate::geom::Intrinsics)>>,
+    view_count: usize,
+    options: &RunOptions,
+    observer: &Observer,
+    cancel: &AtomicBool,
+) -> Result<RunOutput> {
+    let progress = observer.progress;
     progress(Stage::Align, 0.0);
-    let intrinsics: Vec<_> = oracle.views.iter().map(|v| v.intrinsics).collect();
-    let (scene, pair_scales) = match options.poses {
-        PoseSource::GroundTruth => {
-            let poses: Vec<_> = oracle.views.iter().map(|v| v.world_from_cam).collect();
+    let (scene, pair_scales) = match known_poses {
+        Some(known) => {
+            let (poses, intrinsics): (Vec<_>, Vec<_>) = known.into_iter().unzip();
             fuse_with_known_poses(&pairs, &poses, &intrinsics)?
         }
-        PoseSource::Align => {
+        None => {
             let alignment =
-                crate::align::global::align(&pairs, room.views.len(), &AlignOptions::default())?;
+                crate::align::global::align(&pairs, view_count, &AlignOptions::default())?;
             let scales = alignment.pair_scales.clone();
             (alignment.scene, scales)
         }
     };
     progress(Stage::Align, 1.0);
+    (observer.partial)(Partial::Scene(Box::new(scene.clone())));
     check_cancel(cancel)?;
     let thresholds = Thresholds::for_scene(scene.scale, median_depth(&scene));
     progress(Stage::Planes, 0.0);
-    let fits = (0..room.views.len())
+    let fits = (0..view_count)
         .into_par_iter()
         .map(|v| fit_regions(&scene, v, &detections[v], &thresholds))
         .collect::<Result<Vec<_>>>()?;
@@ -201,10 +315,12 @@ pub fn run(
         .map(|(v, f)| single_view(&scene, v, &detections[v], f, up, &thresholds))
         .collect();
     progress(Stage::Planes, 1.0);
+    (observer.partial)(Partial::Views(views.clone()));
     check_cancel(cancel)?;
     progress(Stage::Merge, 0.0);
     let clusters = merge(&views, up, options.merge, &thresholds)?;
     progress(Stage::Merge, 1.0);
+    (observer.partial)(Partial::Clusters(Box::new(clusters.clone())));
     progress(Stage::Assemble, 0.0);
     let layout = assemble(&views, &clusters, scene.scale, &thresholds)?;
     progress(Stage::Assemble, 1.0);
@@ -218,7 +334,7 @@ pub fn run(
         views,
         clusters,
         layout,
-        ground_truth: Some(oracle.views),
+        ground_truth: None,
     })
 }
 

@@ -45,7 +45,8 @@ use crate::{Error, Result};
 pub const MIN_REGION_PIXELS: usize = 16;
 
 /// Settings of the oracle.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct OracleOptions {
     /// Noise level (0 = exact; 1 = default; see the module docs).
     pub noise: f64,

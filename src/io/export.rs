@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use super::write_atomic;
 use crate::geom::{Intrinsics, Pose};
 use crate::infer::NetworkGeometry;
-use crate::model::{AlignedScene, Layout, PlaneKind, RegionRef, RoomInput, Scale, WallGeometry};
+use crate::model::{AlignedScene, Edit, Layout, PlaneKind, RegionRef, RoomInput, Scale, WallGeometry};
 use crate::{Error, Result};
 
 /// The `format` value of a `layout.json`.
@@ -100,8 +100,9 @@ pub struct LayoutFile {
     pub line_adjacency: Vec<Vec<u8>>,
     /// Wall plane ids in order around the room.
     pub wall_order: Vec<usize>,
-    /// The edits applied (empty until edits exist).
-    pub edits: Vec<serde_json::Value>,
+    /// The hand edits applied to the wall clusters, in order (`op`: `merge`, `split`,
+    /// `move`, `not_wall`, with the view regions they name).
+    pub edits: Vec<Edit>,
 }
 
 fn array(p: DVec3) -> [f64; 3] {
@@ -109,7 +110,12 @@ fn array(p: DVec3) -> [f64; 3] {
 }
 
 /// Builds the `layout.json` content of a run.
-pub fn layout_file(layout: &Layout, room: &RoomInput, scene: &AlignedScene) -> Result<LayoutFile> {
+pub fn layout_file(
+    layout: &Layout,
+    room: &RoomInput,
+    scene: &AlignedScene,
+    edits: &[Edit],
+) -> Result<LayoutFile> {
     let cameras = room
         .views
         .iter()
@@ -172,7 +178,7 @@ pub fn layout_file(layout: &Layout, room: &RoomInput, scene: &AlignedScene) -> R
         plane_adjacency: layout.plane_adjacency.clone(),
         line_adjacency: layout.line_adjacency.clone(),
         wall_order: layout.wall_order.clone(),
-        edits: Vec::new(),
+        edits: edits.to_vec(),
     })
 }
 
@@ -265,14 +271,16 @@ pub fn cloud_ply(room: &RoomInput, scene: &AlignedScene) -> Result<Vec<u8>> {
     Ok(out)
 }
 
-/// Writes `layout.json`, `layout.obj` and `cloud.ply` into `dir`.
+/// Writes `layout.json`, `layout.obj`, `layout.glb` and `cloud.ply` into `dir`, each
+/// atomically. `edits` are the hand edits the layout carries (recorded in the JSON).
 pub fn write_layout(
     dir: &Path,
     layout: &Layout,
     room: &RoomInput,
     scene: &AlignedScene,
+    edits: &[Edit],
 ) -> Result<()> {
-    let file = layout_file(layout, room, scene)?;
+    let file = layout_file(layout, room, scene, edits)?;
     let json_path = dir.join("layout.json");
     let json = serde_json::to_vec_pretty(&file).map_err(|source| Error::Json {
         path: json_path.clone(),
@@ -280,5 +288,6 @@ pub fn write_layout(
     })?;
     write_atomic(&json_path, &json)?;
     write_atomic(&dir.join("layout.obj"), layout_obj(layout).as_bytes())?;
+    write_atomic(&dir.join("layout.glb"), &super::gltf::layout_glb(layout)?)?;
     write_atomic(&dir.join("cloud.ply"), &cloud_ply(room, scene)?)
 }

@@ -1,7 +1,10 @@
 //! Readers and writers of the file formats (DESIGN.md, "File formats").
 
 pub mod export;
+pub mod gltf;
+pub mod input;
 pub mod pairs_npz;
+pub mod session;
 pub mod structured3d;
 
 use std::path::Path;

@@ -1,11 +1,13 @@
 //! The data that flows between the stages. Plain owned types, no behaviour beyond
 //! accessors and validation, so io can read and write them and every stage can own them.
 
+mod edit;
 mod layout;
 mod pointmap;
 mod raster;
 mod room;
 
+pub use edit::Edit;
 pub use layout::{
     Clusters, FittedPlane, Layout, LayoutJunction, LayoutLine, LayoutPlane, MergeMethod,
     Orientation, RegionRef, RejectedRegion, SegmentSteps, ViewPlanes, WallGeometry, WallSegment,

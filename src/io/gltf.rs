@@ -1,0 +1,210 @@
+//! Binary glTF 2.0 (`layout.glb`) of a layout, for viewers that take glTF (Blender,
+//! three.js, model-viewer): one node per plane holding its triangulated polygon (a
+//! material per kind, double-sided), and one node with the 3D lines as a `LINES`
+//! primitive. Vertices are in the world frame (metres or the run's unit); the root node's
+//! matrix is `layout_from_world`, so the scene shows with y up as glTF expects.
+
+use geo::{Coord, LineString, Polygon, TriangulateEarcut};
+use glam::DVec3;
+use serde_json::{Value, json};
+
+use crate::model::{Layout, PlaneKind};
+use crate::{Error, Result};
+
+const GLB_MAGIC: u32 = 0x4654_6C67; // "glTF"
+const CHUNK_JSON: u32 = 0x4E4F_534A; // "JSON"
+const CHUNK_BIN: u32 = 0x004E_4942; // "BIN\0"
+const FLOAT: u32 = 5126;
+const UNSIGNED_INT: u32 = 5125;
+const ARRAY_BUFFER: u32 = 34962;
+const ELEMENT_ARRAY_BUFFER: u32 = 34963;
+
+/// Triangles of a planar polygon (indices into `polygon`), by ear cutting in the plane's
+/// own 2D basis.
+pub fn triangulate_planar(polygon: &[DVec3], normal: DVec3) -> Vec<[u32; 3]> {
+    if polygon.len() < 3 {
+        return Vec::new();
+    }
+    let helper = if normal.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
+    let u = normal.cross(helper).normalize();
+    let v = normal.cross(u);
+    let ring: Vec<Coord<f64>> = polygon
+        .iter()
+        .map(|p| Coord {
+            x: p.dot(u),
+            y: p.dot(v),
+        })
+        .collect();
+    let raw = Polygon::new(LineString::new(ring), Vec::new()).earcut_triangles_raw();
+    raw.triangle_indices
+        .chunks_exact(3)
+        .filter(|t| t.iter().all(|&i| i < polygon.len()))
+        .map(|t| [t[0] as u32, t[1] as u32, t[2] as u32])
+        .collect()
+}
+
+struct Builder {
+    bin: Vec<u8>,
+    views: Vec<Value>,
+    accessors: Vec<Value>,
+}
+
+impl Builder {
+    fn align(&mut self) {
+        while !self.bin.len().is_multiple_of(4) {
+            self.bin.push(0);
+        }
+    }
+
+    /// Adds positions; returns the accessor index.
+    fn positions(&mut self, points: &[DVec3]) -> usize {
+        self.align();
+        let offset = self.bin.len();
+        let mut min = [f32::INFINITY; 3];
+        let mut max = [f32::NEG_INFINITY; 3];
+        for p in points {
+            let a = p.as_vec3().to_array();
+            for k in 0..3 {
+                min[k] = min[k].min(a[k]);
+                max[k] = max[k].max(a[k]);
+                self.bin.extend_from_slice(&a[k].to_le_bytes());
+            }
+        }
+        self.views.push(json!({"buffer": 0, "byteOffset": offset,
+            "byteLength": points.len() * 12, "target": ARRAY_BUFFER}));
+        self.accessors.push(json!({"bufferView": self.views.len() - 1, "componentType": FLOAT,
+            "count": points.len(), "type": "VEC3", "min": min, "max": max}));
+        self.accessors.len() - 1
+    }
+
+    /// Adds vertex indices; returns the accessor index.
+    fn indices(&mut self, indices: &[u32]) -> usize {
+        self.align();
+        let offset = self.bin.len();
+        for i in indices {
+            self.bin.extend_from_slice(&i.to_le_bytes());
+        }
+        self.views.push(json!({"buffer": 0, "byteOffset": offset,
+            "byteLength": indices.len() * 4, "target": ELEMENT_ARRAY_BUFFER}));
+        self.accessors.push(json!({"bufferView": self.views.len() - 1,
+            "componentType": UNSIGNED_INT, "count": indices.len(), "type": "SCALAR"}));
+        self.accessors.len() - 1
+    }
+}
+
+fn material_index(kind: PlaneKind) -> usize {
+    match kind {
+        PlaneKind::Floor => 0,
+        PlaneKind::Ceiling => 1,
+        PlaneKind::Wall => 2,
+    }
+}
+
+/// The `.glb` bytes of `layout`.
+pub fn layout_glb(layout: &Layout) -> Result<Vec<u8>> {
+    let mut b = Builder {
+        bin: Vec::new(),
+        views: Vec::new(),
+        accessors: Vec::new(),
+    };
+    let mut meshes = Vec::new();
+    let mut nodes = Vec::new();
+    for plane in &layout.planes {
+        let triangles = triangulate_planar(&plane.polygon, plane.plane.normal);
+        if triangles.is_empty() {
+            continue;
+        }
+        let flat: Vec<u32> = triangles.iter().flatten().copied().collect();
+        let position = b.positions(&plane.polygon);
+        let normals = vec![plane.plane.normal; plane.polygon.len()];
+        let normal = b.positions(&normals);
+        let indices = b.indices(&flat);
+        meshes.push(json!({"name": format!("plane_{}_{}", plane.id, plane.kind.name()),
+            "primitives": [{"attributes": {"POSITION": position, "NORMAL": normal},
+                "indices": indices, "material": material_index(plane.kind), "mode": 4}]}));
+        nodes.push(json!({"name": format!("plane_{}_{}", plane.id, plane.kind.name()),
+            "mesh": meshes.len() - 1}));
+    }
+    if !layout.lines.is_empty() {
+        let ends: Vec<DVec3> = layout.lines.iter().flat_map(|l| l.endpoints).collect();
+        let position = b.positions(&ends);
+        meshes.push(json!({"name": "lines",
+            "primitives": [{"attributes": {"POSITION": position}, "material": 3, "mode": 1}]}));
+        nodes.push(json!({"name": "lines", "mesh": meshes.len() - 1}));
+    }
+    b.align();
+    // glTF matrices are column-major.
+    let layout_from_world = layout.world_from_layout.inverse().to_rows();
+    let column_major: Vec<f64> = (0..16).map(|i| layout_from_world[i % 4][i / 4]).collect();
+    let children: Vec<usize> = (1..=nodes.len()).collect();
+    let mut all_nodes = vec![json!({"name": "layout (world frame, root maps world to the y-up layout frame)",
+        "matrix": column_major, "children": children})];
+    all_nodes.extend(nodes);
+    let material = |name: &str, rgba: [f64; 4]| {
+        json!({"name": name, "doubleSided": true,
+            "pbrMetallicRoughness": {"baseColorFactor": rgba, "metallicFactor": 0.0, "roughnessFactor": 0.9}})
+    };
+    let document = json!({
+        "asset": {"version": "2.0", "generator": concat!("roomlayout ", env!("CARGO_PKG_VERSION"))},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": all_nodes,
+        "meshes": meshes,
+        "materials": [
+            material("floor", [0.55, 0.45, 0.35, 1.0]),
+            material("ceiling", [0.9, 0.9, 0.85, 1.0]),
+            material("wall", [0.75, 0.8, 0.9, 1.0]),
+            material("line", [0.1, 0.1, 0.1, 1.0]),
+        ],
+        "buffers": [{"byteLength": b.bin.len()}],
+        "bufferViews": b.views,
+        "accessors": b.accessors,
+    });
+    let mut json_bytes = serde_json::to_vec(&document)
+        .map_err(|e| Error::Invalid(format!("glTF export: {e}")))?;
+    while !json_bytes.len().is_multiple_of(4) {
+        json_bytes.push(b' ');
+    }
+    let total = 12 + 8 + json_bytes.len() + 8 + b.bin.len();
+    let total = u32::try_from(total)
+        .map_err(|_| Error::Invalid("glTF export: the layout exceeds 4 GiB".into()))?;
+    let mut out = Vec::with_capacity(total as usize);
+    for word in [GLB_MAGIC, 2, total, json_bytes.len() as u32, CHUNK_JSON] {
+        out.extend_from_slice(&word.to_le_bytes());
+    }
+    out.extend_from_slice(&json_bytes);
+    for word in [b.bin.len() as u32, CHUNK_BIN] {
+        out.extend_from_slice(&word.to_le_bytes());
+    }
+    out.extend_from_slice(&b.bin);
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn l_shaped_floor_triangulates_into_its_area() {
+        // An L of area 3 in the plane y = 0.
+        let l = [
+            (0.0, 0.0),
+            (2.0, 0.0),
+            (2.0, 1.0),
+            (1.0, 1.0),
+            (1.0, 2.0),
+            (0.0, 2.0),
+        ]
+        .map(|(x, z)| DVec3::new(x, 0.0, z));
+        let triangles = triangulate_planar(&l, DVec3::Y);
+        assert_eq!(triangles.len(), 4);
+        let area: f64 = triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| l[i as usize]);
+                (b - a).cross(c - a).length() / 2.0
+            })
+            .sum();
+        assert!((area - 3.0).abs() < 1e-12, "area {area}");
+    }
+}

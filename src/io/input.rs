@@ -1,0 +1,129 @@
+//! What a path given to `view` (or dropped on the window) holds, and the photo-folder
+//! reader.
+
+use std::path::Path;
+
+use super::session::is_session_path;
+use crate::model::{RoomInput, View};
+use crate::{Error, Result};
+
+/// The kinds of input the viewer opens.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InputKind {
+    /// A `*.roomlayout.json` session.
+    Session,
+    /// DUSt3R's pairwise output.
+    PairsNpz,
+    /// The reference implementation's cached outputs (`dust3r_output.npz` or
+    /// `plane_detection.json`, or a folder holding them).
+    ReferenceCache,
+    /// A Structured3D dataset root, scene or room.
+    Structured3d,
+    /// A folder of photos.
+    PhotoFolder,
+}
+
+const PHOTO_ENDINGS: [&str; 3] = ["jpg", "jpeg", "png"];
+
+fn is_photo(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| PHOTO_ENDINGS.contains(&e.to_ascii_lowercase().as_str()))
+}
+
+fn has_child(dir: &Path, name: &str) -> bool {
+    dir.join(name).exists()
+}
+
+/// Tells what `path` holds from its name and, for folders, its content.
+pub fn classify(path: &Path) -> Result<InputKind> {
+    let metadata = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    if metadata.is_file() {
+        if is_session_path(path) {
+            return Ok(InputKind::Session);
+        }
+        if name == "dust3r_output.npz" || name == "plane_detection.json" {
+            return Ok(InputKind::ReferenceCache);
+        }
+        if name.ends_with(".npz") {
+            return Ok(InputKind::PairsNpz);
+        }
+        return Err(Error::format(
+            path,
+            "not an input the viewer opens: expected a folder (photos or Structured3D), a \
+             pairs .npz, a reference cache or a *.roomlayout.json session",
+        ));
+    }
+    if has_child(path, "dust3r_output.npz") || has_child(path, "plane_detection.json") {
+        return Ok(InputKind::ReferenceCache);
+    }
+    if has_child(path, "pairs.npz") {
+        return Ok(InputKind::PairsNpz);
+    }
+    let is_structured3d = has_child(path, "2D_rendering")
+        || has_child(path, "perspective")
+        || has_child(path, "annotation_3d.json")
+        || std::fs::read_dir(path)
+            .map_err(|e| Error::io(path, e))?
+            .filter_map(|e| e.ok())
+            .any(|e| e.file_name().to_string_lossy().starts_with("scene_"));
+    if is_structured3d {
+        return Ok(InputKind::Structured3d);
+    }
+    Ok(InputKind::PhotoFolder)
+}
+
+/// Reads a folder of photos (`*.jpg|*.jpeg|*.png`, sorted by name; at least two) as a
+/// room without intrinsics or ground truth.
+pub fn read_photo_folder(dir: &Path) -> Result<RoomInput> {
+    let mut paths: Vec<_> = std::fs::read_dir(dir)
+        .map_err(|e| Error::io(dir, e))?
+        .map(|e| e.map(|e| e.path()).map_err(|e| Error::io(dir, e)))
+        .collect::<Result<Vec<_>>>()?
+        .into_iter()
+        .filter(|p| p.is_file() && is_photo(p))
+        .collect();
+    paths.sort();
+    if paths.len() < 2 {
+        return Err(Error::format(
+            dir,
+            format!(
+                "expected at least two photos (*.jpg, *.jpeg, *.png), found {}",
+                paths.len()
+            ),
+        ));
+    }
+    let views = paths
+        .iter()
+        .map(|p| {
+            let image = image::open(p)
+                .map_err(|source| Error::Image {
+                    path: p.clone(),
+                    source,
+                })?
+                .to_rgb8();
+            Ok(View {
+                name: p
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default(),
+                image,
+                intrinsics: None,
+                ground_truth: None,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(RoomInput {
+        name: dir
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| dir.display().to_string()),
+        source: Some(dir.to_path_buf()),
+        views,
+        ground_truth: None,
+    })
+}

@@ -1,0 +1,99 @@
+//! Session files (`*.roomlayout.json`): the input, the run settings and the ordered edit
+//! list (applied and undone), so a reopened session shows exactly what was left.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::{read_json, write_atomic};
+use crate::model::Edit;
+use crate::pipeline::RunOptions;
+use crate::{Error, Result};
+
+/// The `format` value of a session file.
+pub const SESSION_FORMAT: &str = "roomlayout.session";
+/// The `version` written.
+pub const SESSION_VERSION: u32 = 1;
+/// The file name ending of session files.
+pub const SESSION_SUFFIX: &str = ".roomlayout.json";
+
+/// What a session reconstructs.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum SessionInput {
+    /// The built-in demo room.
+    Demo,
+    /// A photo folder, a Structured3D room or scene, or a `pairs.npz` (absolute path).
+    Path {
+        /// Where it is.
+        path: PathBuf,
+    },
+}
+
+/// The whole session file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SessionFile {
+    /// Always [`SESSION_FORMAT`].
+    pub format: String,
+    /// Format version.
+    pub version: u32,
+    /// The input.
+    pub input: SessionInput,
+    /// The run settings.
+    pub options: RunOptions,
+    /// The edits in effect, in the order they were made.
+    pub edits: Vec<Edit>,
+    /// Edits undone and not replaced (the redo list, next first).
+    #[serde(default)]
+    pub undone: Vec<Edit>,
+}
+
+impl SessionFile {
+    /// A session of `input` with `options` and no edits.
+    pub fn new(input: SessionInput, options: RunOptions) -> Self {
+        SessionFile {
+            format: SESSION_FORMAT.into(),
+            version: SESSION_VERSION,
+            input,
+            options,
+            edits: Vec::new(),
+            undone: Vec::new(),
+        }
+    }
+}
+
+/// Whether `path` names a session file (by its ending).
+pub fn is_session_path(path: &Path) -> bool {
+    path.file_name()
+        .and_then(|n| n.to_str())
+        .is_some_and(|n| n.ends_with(SESSION_SUFFIX))
+}
+
+/// Reads a session file, checking its format name and version.
+pub fn read_session(path: &Path) -> Result<SessionFile> {
+    let file: SessionFile = read_json(path)?;
+    if file.format != SESSION_FORMAT || file.version != SESSION_VERSION {
+        return Err(Error::format(
+            path,
+            format!(
+                "expected format `{SESSION_FORMAT}` version {SESSION_VERSION}, found `{}` version {}",
+                file.format, file.version
+            ),
+        ));
+    }
+    if let SessionInput::Path { path: input } = &file.input
+        && input.as_os_str().is_empty()
+    {
+        return Err(Error::format(path, "the input path is empty"));
+    }
+    Ok(file)
+}
+
+/// Writes a session file atomically (pretty JSON).
+pub fn write_session(path: &Path, session: &SessionFile) -> Result<()> {
+    let json = serde_json::to_vec_pretty(session).map_err(|source| Error::Json {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    write_atomic(path, &json)
+}
