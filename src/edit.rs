@@ -98,9 +98,13 @@ pub fn apply(clusters: &Clusters, edit: &Edit) -> Result<Clusters> {
 
 /// Replays `edits` in order on `base`.
 pub fn apply_all(base: &Clusters, edits: &[Edit]) -> Result<Clusters> {
-    edits.iter().enumerate().try_fold(base.clone(), |c, (i, e)| {
-        apply(&c, e).map_err(|err| Error::Invalid(format!("edit {} ({}): {err}", i + 1, e.describe())))
-    })
+    edits
+        .iter()
+        .enumerate()
+        .try_fold(base.clone(), |c, (i, e)| {
+            apply(&c, e)
+                .map_err(|err| Error::Invalid(format!("edit {} ({}): {err}", i + 1, e.describe())))
+        })
 }
 
 /// The ordered edit list with an undo cursor: `edits[..cursor]` are applied, the rest

@@ -27,6 +27,8 @@
 //! ```
 
 pub mod align;
+#[cfg(feature = "gui")]
+pub mod app;
 pub mod edit;
 pub mod error;
 pub mod eval;

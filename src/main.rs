@@ -265,7 +265,12 @@ fn info_command(path: PathBuf) -> anyhow::Result<()> {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command.unwrap_or(Command::View { path: None }) {
-        Command::View { .. } => not_implemented("view", 5),
+        #[cfg(feature = "gui")]
+        Command::View { path } => roomlayout::app::run_viewer(path),
+        #[cfg(not(feature = "gui"))]
+        Command::View { .. } => {
+            anyhow::bail!("this build has no viewer: rebuild with the default `gui` feature")
+        }
         Command::Run {
             input,
             pipeline,

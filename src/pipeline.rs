@@ -245,7 +245,9 @@ fn detect_in_pointmaps(pairs: &[PairPrediction], view_count: usize) -> Result<Ve
     (0..view_count)
         .map(|v| {
             let own = pairs.iter().find(|p| p.first == v).ok_or_else(|| {
-                Error::Invalid(format!("view {v} leads no pair; its own pointmap is unknown"))
+                Error::Invalid(format!(
+                    "view {v} leads no pair; its own pointmap is unknown"
+                ))
             })?;
             crate::infer::planes_from_pointmap::planes_from_pointmap(&own.points_first)
         })
@@ -272,7 +274,9 @@ pub fn run_on_pairs(
     (observer.progress)(Stage::Detect, 1.0);
     (observer.partial)(Partial::Detections(detections.clone()));
     check_cancel(cancel)?;
-    finish(pairs, detections, None, view_count, options, observer, cancel)
+    finish(
+        pairs, detections, None, view_count, options, observer, cancel,
+    )
 }
 
 /// Align (or fuse with known cameras), g1, g2 and assemble.

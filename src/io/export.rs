@@ -12,7 +12,9 @@ use serde::{Deserialize, Serialize};
 use super::write_atomic;
 use crate::geom::{Intrinsics, Pose};
 use crate::infer::NetworkGeometry;
-use crate::model::{AlignedScene, Edit, Layout, PlaneKind, RegionRef, RoomInput, Scale, WallGeometry};
+use crate::model::{
+    AlignedScene, Edit, Layout, PlaneKind, RegionRef, RoomInput, Scale, WallGeometry,
+};
 use crate::{Error, Result};
 
 /// The `format` value of a `layout.json`.

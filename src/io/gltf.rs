@@ -25,7 +25,11 @@ pub fn triangulate_planar(polygon: &[DVec3], normal: DVec3) -> Vec<[u32; 3]> {
     if polygon.len() < 3 {
         return Vec::new();
     }
-    let helper = if normal.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
+    let helper = if normal.x.abs() < 0.9 {
+        DVec3::X
+    } else {
+        DVec3::Y
+    };
     let u = normal.cross(helper).normalize();
     let v = normal.cross(u);
     let ring: Vec<Coord<f64>> = polygon
@@ -72,8 +76,10 @@ impl Builder {
         }
         self.views.push(json!({"buffer": 0, "byteOffset": offset,
             "byteLength": points.len() * 12, "target": ARRAY_BUFFER}));
-        self.accessors.push(json!({"bufferView": self.views.len() - 1, "componentType": FLOAT,
-            "count": points.len(), "type": "VEC3", "min": min, "max": max}));
+        self.accessors.push(
+            json!({"bufferView": self.views.len() - 1, "componentType": FLOAT,
+            "count": points.len(), "type": "VEC3", "min": min, "max": max}),
+        );
         self.accessors.len() - 1
     }
 
@@ -86,7 +92,8 @@ impl Builder {
         }
         self.views.push(json!({"buffer": 0, "byteOffset": offset,
             "byteLength": indices.len() * 4, "target": ELEMENT_ARRAY_BUFFER}));
-        self.accessors.push(json!({"bufferView": self.views.len() - 1,
+        self.accessors
+            .push(json!({"bufferView": self.views.len() - 1,
             "componentType": UNSIGNED_INT, "count": indices.len(), "type": "SCALAR"}));
         self.accessors.len() - 1
     }
@@ -119,11 +126,15 @@ pub fn layout_glb(layout: &Layout) -> Result<Vec<u8>> {
         let normals = vec![plane.plane.normal; plane.polygon.len()];
         let normal = b.positions(&normals);
         let indices = b.indices(&flat);
-        meshes.push(json!({"name": format!("plane_{}_{}", plane.id, plane.kind.name()),
+        meshes.push(
+            json!({"name": format!("plane_{}_{}", plane.id, plane.kind.name()),
             "primitives": [{"attributes": {"POSITION": position, "NORMAL": normal},
-                "indices": indices, "material": material_index(plane.kind), "mode": 4}]}));
-        nodes.push(json!({"name": format!("plane_{}_{}", plane.id, plane.kind.name()),
-            "mesh": meshes.len() - 1}));
+                "indices": indices, "material": material_index(plane.kind), "mode": 4}]}),
+        );
+        nodes.push(
+            json!({"name": format!("plane_{}_{}", plane.id, plane.kind.name()),
+            "mesh": meshes.len() - 1}),
+        );
     }
     if !layout.lines.is_empty() {
         let ends: Vec<DVec3> = layout.lines.iter().flat_map(|l| l.endpoints).collect();
@@ -137,8 +148,10 @@ pub fn layout_glb(layout: &Layout) -> Result<Vec<u8>> {
     let layout_from_world = layout.world_from_layout.inverse().to_rows();
     let column_major: Vec<f64> = (0..16).map(|i| layout_from_world[i % 4][i / 4]).collect();
     let children: Vec<usize> = (1..=nodes.len()).collect();
-    let mut all_nodes = vec![json!({"name": "layout (world frame, root maps world to the y-up layout frame)",
-        "matrix": column_major, "children": children})];
+    let mut all_nodes = vec![
+        json!({"name": "layout (world frame, root maps world to the y-up layout frame)",
+        "matrix": column_major, "children": children}),
+    ];
     all_nodes.extend(nodes);
     let material = |name: &str, rgba: [f64; 4]| {
         json!({"name": name, "doubleSided": true,
@@ -160,8 +173,8 @@ pub fn layout_glb(layout: &Layout) -> Result<Vec<u8>> {
         "bufferViews": b.views,
         "accessors": b.accessors,
     });
-    let mut json_bytes = serde_json::to_vec(&document)
-        .map_err(|e| Error::Invalid(format!("glTF export: {e}")))?;
+    let mut json_bytes =
+        serde_json::to_vec(&document).map_err(|e| Error::Invalid(format!("glTF export: {e}")))?;
     while !json_bytes.len().is_multiple_of(4) {
         json_bytes.push(b' ');
     }

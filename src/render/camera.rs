@@ -41,7 +41,11 @@ impl Default for OrbitCamera {
 impl OrbitCamera {
     /// Two horizontal axes perpendicular to `up`.
     fn basis(&self) -> (Vec3, Vec3) {
-        let helper = if self.up.x.abs() < 0.9 { Vec3::X } else { Vec3::Z };
+        let helper = if self.up.x.abs() < 0.9 {
+            Vec3::X
+        } else {
+            Vec3::Z
+        };
         let a = (helper - self.up * helper.dot(self.up)).normalize_or(Vec3::X);
         let b = self.up.cross(a);
         (a, b)
@@ -126,7 +130,10 @@ mod tests {
                 if corner & 4 == 0 { min.z } else { max.z },
             );
             let ndc = m.project_point3(p);
-            assert!(ndc.y.abs() <= 1.0 && ndc.z > 0.0 && ndc.z < 1.0, "{p} -> {ndc}");
+            assert!(
+                ndc.y.abs() <= 1.0 && ndc.z > 0.0 && ndc.z < 1.0,
+                "{p} -> {ndc}"
+            );
         }
         // Orbiting keeps the distance; reset restores the fitted pose.
         let fitted = camera;

@@ -47,7 +47,9 @@ pub struct LineVertex {
 }
 
 /// How points are coloured.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
+)]
 pub enum ColorMode {
     /// The photo's colour.
     #[default]
@@ -470,13 +472,31 @@ impl Renderer {
         queue.write_buffer(&target.uniforms, 0, bytemuck::bytes_of(&camera));
         if target.palette_generation != Some(draw.palette.generation) {
             let mut colors = vec![[0.5f32, 0.5, 0.5, 1.0]; VIEW_COLORS + SLOT_COLORS];
-            for (slot, c) in draw.palette.data.view_colors.iter().take(VIEW_COLORS).enumerate() {
+            for (slot, c) in draw
+                .palette
+                .data
+                .view_colors
+                .iter()
+                .take(VIEW_COLORS)
+                .enumerate()
+            {
                 colors[slot] = *c;
             }
-            for (slot, c) in draw.palette.data.slot_colors.iter().take(SLOT_COLORS).enumerate() {
+            for (slot, c) in draw
+                .palette
+                .data
+                .slot_colors
+                .iter()
+                .take(SLOT_COLORS)
+                .enumerate()
+            {
                 colors[VIEW_COLORS + slot] = *c;
             }
-            queue.write_buffer(&target.uniforms, CAMERA_BYTES, bytemuck::cast_slice(&colors));
+            queue.write_buffer(
+                &target.uniforms,
+                CAMERA_BYTES,
+                bytemuck::cast_slice(&colors),
+            );
             target.palette_generation = Some(draw.palette.generation);
         }
         let [r, g, b, a] = frame.background.map(f64::from);

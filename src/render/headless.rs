@@ -38,7 +38,11 @@ impl Headless {
                  mesa-vulkan-drivers libvulkan1 for the software one) or set WGPU_BACKEND=gl"
             ))
         })?;
-        let adapter_name = format!("{} ({:?})", adapter.get_info().name, adapter.get_info().backend);
+        let adapter_name = format!(
+            "{} ({:?})",
+            adapter.get_info().name,
+            adapter.get_info().backend
+        );
         let limits = wgpu::Limits {
             max_buffer_size: adapter.limits().max_buffer_size,
             ..wgpu::Limits::default()
@@ -70,8 +74,14 @@ impl Headless {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("roomlayout headless"),
             });
-        self.renderer
-            .prepare(&self.device, &self.queue, &mut encoder, (TARGET, size_px), frame, draw);
+        self.renderer.prepare(
+            &self.device,
+            &self.queue,
+            &mut encoder,
+            (TARGET, size_px),
+            frame,
+            draw,
+        );
         self.queue.submit([encoder.finish()]);
     }
 

@@ -7,7 +7,9 @@ use glam::{DVec3, Vec3};
 
 use super::gpu::{LineVertex, Palette, PointVertex};
 use crate::infer::NetworkGeometry;
-use crate::model::{AlignedScene, Clusters, Layout, PlaneKind, RegionRef, RoomInput, ViewDetections};
+use crate::model::{
+    AlignedScene, Clusters, Layout, PlaneKind, RegionRef, RoomInput, ViewDetections,
+};
 
 /// sRGB colour of the floor.
 pub const FLOOR_RGB: [u8; 3] = [176, 122, 74];
@@ -100,17 +102,34 @@ impl Slots {
             regions: detections
                 .iter()
                 .enumerate()
-                .flat_map(|(view, d)| (0..d.regions.len()).map(move |region| RegionRef { view, region }))
+                .flat_map(|(view, d)| {
+                    (0..d.regions.len()).map(move |region| RegionRef { view, region })
+                })
                 .collect(),
         }
     }
 
     /// The palette colouring each slot by its region's role.
-    pub fn palette(&self, roles: &BTreeMap<RegionRef, RegionRole>, selected: &[usize], views: usize) -> Palette {
-        let linear = |c: [u8; 3]| [c[0] as f32 / 255.0, c[1] as f32 / 255.0, c[2] as f32 / 255.0, 1.0];
+    pub fn palette(
+        &self,
+        roles: &BTreeMap<RegionRef, RegionRole>,
+        selected: &[usize],
+        views: usize,
+    ) -> Palette {
+        let linear = |c: [u8; 3]| {
+            [
+                c[0] as f32 / 255.0,
+                c[1] as f32 / 255.0,
+                c[2] as f32 / 255.0,
+                1.0,
+            ]
+        };
         let mut slot_colors = vec![linear(UNUSED_RGB)];
         slot_colors.extend(self.regions.iter().map(|r| {
-            linear(role_rgb(roles.get(r).copied().unwrap_or(RegionRole::Unused), selected))
+            linear(role_rgb(
+                roles.get(r).copied().unwrap_or(RegionRole::Unused),
+                selected,
+            ))
         }));
         Palette {
             view_colors: (0..views).map(|v| linear(view_rgb(v))).collect(),
@@ -183,10 +202,20 @@ fn vertex(p: DVec3, rgb: [u8; 3]) -> LineVertex {
 /// Camera frusta (a pyramid per view, `depth` scene units deep), in each view's colour.
 pub fn frustum_lines(scene: &AlignedScene, depth: f64) -> Vec<LineVertex> {
     let mut out = Vec::new();
-    for (view, (pose, k)) in scene.world_from_cam.iter().zip(&scene.intrinsics).enumerate() {
+    for (view, (pose, k)) in scene
+        .world_from_cam
+        .iter()
+        .zip(&scene.intrinsics)
+        .enumerate()
+    {
         let rgb = view_rgb(view);
-        let corners = [(0.0, 0.0), (k.width as f64, 0.0), (k.width as f64, k.height as f64), (0.0, k.height as f64)]
-            .map(|(u, v)| pose.transform_point(k.ray(u, v) / k.ray(u, v).z * depth));
+        let corners = [
+            (0.0, 0.0),
+            (k.width as f64, 0.0),
+            (k.width as f64, k.height as f64),
+            (0.0, k.height as f64),
+        ]
+        .map(|(u, v)| pose.transform_point(k.ray(u, v) / k.ray(u, v).z * depth));
         let centre = pose.translation;
         for i in 0..4 {
             out.push(vertex(centre, rgb));

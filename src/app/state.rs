@@ -1,0 +1,408 @@
+//! The application's state and everything it can do, kept apart from the UI code: the
+//! loaded input, the run's outputs, the edit history, the selection, sessions and export.
+//! Every method is plain Rust over owned data, so tests can drive it without a window.
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use crate::edit::{History, apply_all};
+use crate::io::pairs_npz::PairsFile;
+use crate::io::session::{SessionFile, SessionInput, write_session};
+use crate::layout::assemble::assemble;
+use crate::model::AlignedScene;
+use crate::model::{Clusters, Edit, Layout, RegionRef, RoomInput, ViewDetections, ViewPlanes};
+use crate::pipeline::{Partial, RunOptions, RunOutput};
+
+/// An opened input, ready to run.
+#[derive(Clone)]
+pub struct Loaded {
+    /// What it was opened from.
+    pub input: SessionInput,
+    /// The photos (placeholders for a `pairs.npz`) and any ground truth.
+    pub room: Arc<RoomInput>,
+    /// The pair predictions of a `pairs.npz`.
+    pub pairs: Option<Arc<PairsFile>>,
+}
+
+/// A finished run with the edits applied.
+pub struct Reconstruction {
+    /// Every stage's output, as the pipeline left it.
+    pub output: Arc<RunOutput>,
+    /// g2's clusters after the applied edits.
+    pub clusters: Clusters,
+    /// The layout assembled from `clusters`.
+    pub layout: Layout,
+}
+
+/// Stage outputs of the run in flight, shown as they arrive.
+#[derive(Default)]
+pub struct PartialOutputs {
+    /// f1.
+    pub detections: Option<Arc<Vec<ViewDetections>>>,
+    /// Cameras and fused pointmaps.
+    pub scene: Option<Arc<AlignedScene>>,
+    /// g1.
+    pub views: Option<Arc<Vec<ViewPlanes>>>,
+    /// g2 (before edits).
+    pub clusters: Option<Arc<Clusters>>,
+}
+
+/// What is selected: wall clusters (highlighted in every panel) and one segment (the
+/// target of split, move and not-a-wall).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Selection {
+    /// Selected cluster numbers.
+    pub clusters: BTreeSet<usize>,
+    /// The selected segment.
+    pub segment: Option<RegionRef>,
+}
+
+/// The whole state.
+pub struct AppState {
+    /// Run settings.
+    pub options: RunOptions,
+    /// The input.
+    pub loaded: Option<Loaded>,
+    /// The run in flight's outputs so far.
+    pub partial: PartialOutputs,
+    /// The last finished run.
+    pub result: Option<Reconstruction>,
+    /// The edit list.
+    pub history: History,
+    /// The selection.
+    pub selection: Selection,
+    /// Where the session is saved (autosaved after every edit).
+    pub session_path: PathBuf,
+    /// Where exports go.
+    pub export_dir: PathBuf,
+    /// Bumped whenever data shown changes (vertex data is re-uploaded).
+    pub data_generation: u64,
+    /// Bumped whenever colours change (edits, selection).
+    pub style_generation: u64,
+    /// The last error, shown until dismissed.
+    pub error: Option<String>,
+    /// The last status message.
+    pub status: Option<String>,
+}
+
+impl AppState {
+    /// An empty state saving sessions to `session_path` and exporting to `export_dir`.
+    pub fn new(session_path: PathBuf, export_dir: PathBuf) -> Self {
+        AppState {
+            options: RunOptions::default(),
+            loaded: None,
+            partial: PartialOutputs::default(),
+            result: None,
+            history: History::default(),
+            selection: Selection::default(),
+            session_path,
+            export_dir,
+            data_generation: 1,
+            style_generation: 1,
+            error: None,
+            status: None,
+        }
+    }
+
+    /// Takes a newly opened input (the previous room, run and edits are replaced);
+    /// `session` carries the settings and edits of a reopened session.
+    pub fn set_loaded(&mut self, loaded: Loaded, session: Option<SessionFile>) {
+        self.loaded = Some(loaded);
+        self.result = None;
+        self.partial = PartialOutputs::default();
+        self.selection = Selection::default();
+        self.history = match session {
+            Some(s) => {
+                self.options = s.options;
+                History::new(s.edits, s.undone)
+            }
+            None => History::default(),
+        };
+        self.error = None;
+        self.bump_data();
+    }
+
+    /// Stores a stage output of the run in flight.
+    pub fn take_partial(&mut self, partial: Partial) {
+        match partial {
+            Partial::Detections(d) => self.partial.detections = Some(Arc::new(d)),
+            Partial::Scene(s) => self.partial.scene = Some(Arc::new(*s)),
+            Partial::Views(v) => self.partial.views = Some(Arc::new(v)),
+            Partial::Clusters(c) => self.partial.clusters = Some(Arc::new(*c)),
+        }
+        self.bump_data();
+    }
+
+    /// Takes a finished run and replays the history's edits on it. Edits that no longer
+    /// apply (the run changed) are dropped from the first failing one, and the error says so.
+    pub fn set_output(&mut self, output: RunOutput) {
+        let output = Arc::new(output);
+        let mut applied = self.history.applied().to_vec();
+        let undone = self.history.undone().to_vec();
+        let mut note = None;
+        let clusters = loop {
+            match apply_all(&output.clusters, &applied) {
+                Ok(c) => break c,
+                Err(e) => {
+                    note = Some(format!("{e}; dropped it and the edits after it"));
+                    let failing = applied.len().saturating_sub(1);
+                    applied.truncate(failing);
+                }
+            }
+        };
+        let layout = match assemble(
+            &output.views,
+            &clusters,
+            output.scene.scale,
+            &output.thresholds,
+        ) {
+            Ok(l) => l,
+            Err(e) => {
+                note = Some(format!("assembling the edited layout: {e}; edits dropped"));
+                applied.clear();
+                output.layout.clone()
+            }
+        };
+        let clusters = if applied.is_empty() {
+            output.clusters.clone()
+        } else {
+            clusters
+        };
+        self.history = History::new(applied, if note.is_some() { Vec::new() } else { undone });
+        self.result = Some(Reconstruction {
+            output,
+            clusters,
+            layout,
+        });
+        self.partial = PartialOutputs::default();
+        self.selection = Selection::default();
+        if let Some(n) = note {
+            self.error = Some(n);
+        }
+        self.bump_data();
+    }
+
+    fn bump_data(&mut self) {
+        self.data_generation += 1;
+        self.style_generation += 1;
+    }
+
+    /// Re-derives clusters and layout from the base run and the history's applied edits.
+    fn rebuild(&mut self) -> Result<(), String> {
+        let Some(result) = &mut self.result else {
+            return Err("nothing to edit: run the pipeline first".into());
+        };
+        let out = &result.output;
+        let clusters =
+            apply_all(&out.clusters, self.history.applied()).map_err(|e| e.to_string())?;
+        let layout = assemble(&out.views, &clusters, out.scene.scale, &out.thresholds)
+            .map_err(|e| format!("assembling the edited layout: {e}"))?;
+        result.clusters = clusters;
+        result.layout = layout;
+        // Selected clusters that no longer exist are dropped.
+        let ids: BTreeSet<usize> = result.clusters.segments.iter().map(|s| s.cluster).collect();
+        self.selection.clusters.retain(|c| ids.contains(c));
+        if let Some(s) = self.selection.segment
+            && !result.clusters.segments.iter().any(|x| x.region == s)
+        {
+            self.selection.segment = None;
+        }
+        self.bump_data();
+        Ok(())
+    }
+
+    /// Applies a new edit (and re-assembles at once); on failure nothing changes.
+    pub fn edit(&mut self, edit: Edit) -> Result<(), String> {
+        let description = edit.describe();
+        let before = self.history.clone();
+        self.history.push(edit);
+        if let Err(e) = self.rebuild() {
+            self.history = before;
+            return Err(e);
+        }
+        self.status = Some(description);
+        Ok(())
+    }
+
+    /// Undoes the last edit.
+    pub fn undo(&mut self) -> Result<(), String> {
+        let Some(edit) = self.history.undo().map(Edit::describe) else {
+            return Err("nothing to undo".into());
+        };
+        self.rebuild()?;
+        self.status = Some(format!("undid: {edit}"));
+        Ok(())
+    }
+
+    /// Redoes the next undone edit.
+    pub fn redo(&mut self) -> Result<(), String> {
+        let Some(edit) = self.history.redo().map(Edit::describe) else {
+            return Err("nothing to redo".into());
+        };
+        self.rebuild()?;
+        self.status = Some(format!("redid: {edit}"));
+        Ok(())
+    }
+
+    /// A segment of each selected cluster.
+    fn representatives(&self) -> Vec<RegionRef> {
+        let Some(result) = &self.result else {
+            return Vec::new();
+        };
+        self.selection
+            .clusters
+            .iter()
+            .filter_map(|c| result.clusters.segments.iter().find(|s| s.cluster == *c))
+            .map(|s| s.region)
+            .collect()
+    }
+
+    /// Merges the selected clusters.
+    pub fn merge_selected(&mut self) -> Result<(), String> {
+        let regions = self.representatives();
+        if regions.len() < 2 {
+            return Err("select at least two wall clusters to merge (Ctrl+click)".into());
+        }
+        self.edit(Edit::Merge { regions })?;
+        if let Some(result) = &self.result {
+            let merged: BTreeSet<usize> = self
+                .selection
+                .clusters
+                .iter()
+                .filter(|c| result.clusters.segments.iter().any(|s| s.cluster == **c))
+                .copied()
+                .collect();
+            self.selection.clusters = merged;
+        }
+        Ok(())
+    }
+
+    fn selected_segment(&self, what: &str) -> Result<RegionRef, String> {
+        self.selection
+            .segment
+            .ok_or_else(|| format!("select a wall segment to {what} (click it)"))
+    }
+
+    /// Splits the selected segment out into a cluster of its own.
+    pub fn split_selected(&mut self) -> Result<(), String> {
+        let region = self.selected_segment("split out")?;
+        self.edit(Edit::Split { region })?;
+        self.select_segment(region, false);
+        Ok(())
+    }
+
+    /// Moves the selected segment into cluster `to`.
+    pub fn move_selected_to(&mut self, to: usize) -> Result<(), String> {
+        let region = self.selected_segment("move")?;
+        let target = self
+            .result
+            .as_ref()
+            .and_then(|r| r.clusters.segments.iter().find(|s| s.cluster == to))
+            .map(|s| s.region)
+            .ok_or_else(|| format!("there is no wall cluster {to}"))?;
+        self.edit(Edit::Move { region, to: target })?;
+        self.select_segment(region, false);
+        Ok(())
+    }
+
+    /// Marks the selected segment's region as not a wall.
+    pub fn not_wall_selected(&mut self) -> Result<(), String> {
+        let region = self.selected_segment("mark as not a wall")?;
+        self.edit(Edit::NotWall { region })?;
+        self.selection.segment = None;
+        Ok(())
+    }
+
+    /// Selects a segment and its cluster; with `toggle`, adds or removes the cluster
+    /// from the selection instead of replacing it.
+    pub fn select_segment(&mut self, region: RegionRef, toggle: bool) {
+        let cluster = self.result.as_ref().and_then(|r| {
+            r.clusters
+                .segments
+                .iter()
+                .find(|s| s.region == region)
+                .map(|s| s.cluster)
+        });
+        self.select_cluster(cluster, toggle);
+        self.selection.segment = cluster.map(|_| region);
+    }
+
+    /// Selects a cluster (`None` clears the selection unless toggling).
+    pub fn select_cluster(&mut self, cluster: Option<usize>, toggle: bool) {
+        match (cluster, toggle) {
+            (Some(c), true) => {
+                if !self.selection.clusters.remove(&c) {
+                    self.selection.clusters.insert(c);
+                }
+            }
+            (Some(c), false) => {
+                self.selection.clusters = BTreeSet::from([c]);
+            }
+            (None, true) => {}
+            (None, false) => self.selection = Selection::default(),
+        }
+        self.style_generation += 1;
+    }
+
+    /// Replaces the selection with the clusters of these segments.
+    pub fn select_segments(&mut self, regions: &[RegionRef], add: bool) {
+        let Some(result) = &self.result else { return };
+        let clusters: BTreeSet<usize> = result
+            .clusters
+            .segments
+            .iter()
+            .filter(|s| regions.contains(&s.region))
+            .map(|s| s.cluster)
+            .collect();
+        if add {
+            self.selection.clusters.extend(clusters);
+        } else {
+            self.selection.clusters = clusters;
+        }
+        self.selection.segment = regions.first().copied();
+        self.style_generation += 1;
+    }
+
+    /// The session as it stands.
+    pub fn session(&self) -> Option<SessionFile> {
+        let loaded = self.loaded.as_ref()?;
+        let mut s = SessionFile::new(loaded.input.clone(), self.options.clone());
+        s.edits = self.history.applied().to_vec();
+        s.undone = self.history.undone().to_vec();
+        Some(s)
+    }
+
+    /// Saves the session to `path`.
+    pub fn save_session(&self, path: &Path) -> Result<(), String> {
+        let session = self.session().ok_or("nothing to save: no input is open")?;
+        write_session(path, &session).map_err(|e| e.to_string())
+    }
+
+    /// Saves the session to its own path (after every edit).
+    pub fn autosave(&self) -> Result<(), String> {
+        self.save_session(&self.session_path)
+    }
+
+    /// Exports the corrected layout into `export_dir`: `layout.json`, `layout.obj`,
+    /// `layout.glb`, `cloud.ply`, each written atomically.
+    pub fn export(&self) -> Result<PathBuf, String> {
+        let result = self
+            .result
+            .as_ref()
+            .ok_or("nothing to export: run the pipeline first")?;
+        let loaded = self
+            .loaded
+            .as_ref()
+            .ok_or("nothing to export: no input is open")?;
+        crate::io::export::write_layout(
+            &self.export_dir,
+            &result.layout,
+            &loaded.room,
+            &result.output.scene,
+            self.history.applied(),
+        )
+        .map_err(|e| format!("export to {}: {e}", self.export_dir.display()))?;
+        Ok(self.export_dir.clone())
+    }
+}

@@ -1,0 +1,270 @@
+//! The Views panel: every photo with its plane regions over it, coloured by what they
+//! now are (wall cluster, floor, ceiling, unused), occlusion lines in red, hover names
+//! the region, click selects its wall, zoom with the slider or Ctrl+scroll.
+
+use eframe::egui::{
+    self, Color32, ColorImage, Rect, Sense, TextureHandle, TextureOptions, pos2, vec2,
+};
+
+use super::state::AppState;
+use crate::infer::NetworkGeometry;
+use crate::model::{RegionRef, ViewDetections};
+use crate::render::style::{RegionRole, region_roles, role_rgb};
+
+/// Cached textures of the Views panel.
+#[derive(Default)]
+pub struct ViewTextures {
+    photos: Vec<TextureHandle>,
+    photos_of: usize,
+    overlays: Vec<Option<TextureHandle>>,
+    labels: Vec<Vec<i32>>,
+    seen: (u64, u64),
+}
+
+/// Region boundaries where the pointmap's depth jumps by more than 8 % are occlusions.
+const OCCLUSION_JUMP: f32 = 0.08;
+
+fn label_map(d: &ViewDetections) -> Vec<i32> {
+    let mut labels = vec![-1i32; d.width as usize * d.height as usize];
+    for (r, region) in d.regions.iter().enumerate() {
+        for &p in &region.pixels {
+            if let Some(l) = labels.get_mut(p as usize) {
+                *l = r as i32;
+            }
+        }
+    }
+    labels
+}
+
+impl ViewTextures {
+    fn refresh(&mut self, ctx: &egui::Context, state: &AppState) {
+        let Some(loaded) = &state.loaded else {
+            self.photos.clear();
+            self.overlays.clear();
+            return;
+        };
+        let room_id = std::sync::Arc::as_ptr(&loaded.room) as usize;
+        if self.photos_of != room_id {
+            self.photos_of = room_id;
+            self.photos = loaded
+                .room
+                .views
+                .iter()
+                .enumerate()
+                .map(|(i, v)| {
+                    let size = [v.image.width() as usize, v.image.height() as usize];
+                    ctx.load_texture(
+                        format!("photo {i}"),
+                        ColorImage::from_rgb(size, v.image.as_raw()),
+                        TextureOptions::LINEAR,
+                    )
+                })
+                .collect();
+            self.seen = (0, 0);
+        }
+        if self.seen == (state.data_generation, state.style_generation) {
+            return;
+        }
+        let data_changed = self.seen.0 != state.data_generation;
+        self.seen = (state.data_generation, state.style_generation);
+        let (detections, clusters, scene) = match &state.result {
+            Some(r) => (
+                Some(r.output.detections.as_slice()),
+                Some(&r.clusters),
+                Some(&r.output.scene),
+            ),
+            None => (
+                state.partial.detections.as_deref().map(|d| d.as_slice()),
+                state.partial.clusters.as_deref(),
+                state.partial.scene.as_deref(),
+            ),
+        };
+        let Some(detections) = detections else {
+            self.overlays = vec![None; self.photos.len()];
+            self.labels.clear();
+            return;
+        };
+        if data_changed || self.labels.len() != detections.len() {
+            self.labels = detections.iter().map(label_map).collect();
+        }
+        let roles = clusters.map(region_roles).unwrap_or_default();
+        let selected: Vec<usize> = state.selection.clusters.iter().copied().collect();
+        self.overlays = detections
+            .iter()
+            .enumerate()
+            .map(|(view, d)| {
+                let labels = &self.labels[view];
+                let (w, h) = (d.width as usize, d.height as usize);
+                let depth: Option<Vec<f32>> = scene.and_then(|s| {
+                    let points = s.points_world.get(view)?;
+                    let centre = s.world_from_cam.get(view)?.translation.as_vec3();
+                    (points.len() == w * h).then(|| {
+                        points
+                            .points
+                            .iter()
+                            .map(|p| glam::Vec3::from_array(*p).distance(centre))
+                            .collect()
+                    })
+                });
+                let colors: Vec<[u8; 3]> = (0..d.regions.len())
+                    .map(|region| {
+                        let role = roles.get(&RegionRef { view, region }).copied().unwrap_or(
+                            if clusters.is_some() {
+                                RegionRole::Unused
+                            } else {
+                                RegionRole::Wall(region)
+                            },
+                        );
+                        role_rgb(role, &selected)
+                    })
+                    .collect();
+                let mut pixels = vec![Color32::TRANSPARENT; w * h];
+                for y in 0..h {
+                    for x in 0..w {
+                        let i = y * w + x;
+                        let l = labels[i];
+                        if l < 0 {
+                            continue;
+                        }
+                        let c = colors[l as usize];
+                        let boundary =
+                            [(1i64, 0i64), (0, 1), (-1, 0), (0, -1)]
+                                .iter()
+                                .find_map(|(dx, dy)| {
+                                    let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+                                    if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
+                                        return None;
+                                    }
+                                    let j = ny as usize * w + nx as usize;
+                                    (labels[j] != l && labels[j] >= 0).then_some(j)
+                                });
+                        pixels[i] = match (boundary, &depth) {
+                            (Some(j), Some(depth))
+                                if (depth[i] - depth[j]).abs()
+                                    > OCCLUSION_JUMP * depth[i].max(depth[j]) =>
+                            {
+                                Color32::from_rgb(255, 30, 30)
+                            }
+                            (Some(_), _) => Color32::from_rgba_unmultiplied(c[0], c[1], c[2], 230),
+                            (None, _) => Color32::from_rgba_unmultiplied(c[0], c[1], c[2], 105),
+                        };
+                    }
+                }
+                Some(ctx.load_texture(
+                    format!("regions {view}"),
+                    ColorImage::new([w, h], pixels),
+                    TextureOptions::NEAREST,
+                ))
+            })
+            .collect();
+    }
+}
+
+/// A click on a region: the region and whether Ctrl/Shift was held.
+pub type RegionClick = (Option<RegionRef>, bool);
+
+/// Draws the panel; returns a click on a region.
+pub fn show(
+    ui: &mut egui::Ui,
+    textures: &mut ViewTextures,
+    state: &AppState,
+    zoom: &mut f32,
+) -> Option<RegionClick> {
+    textures.refresh(ui.ctx(), state);
+    let Some(loaded) = &state.loaded else {
+        ui.label("Open an input (Ctrl+O) or the demo room.");
+        return None;
+    };
+    ui.horizontal(|ui| {
+        ui.label("zoom");
+        ui.add(egui::Slider::new(zoom, 0.1..=3.0).logarithmic(true))
+            .on_hover_text("Ctrl+scroll over a photo also zooms");
+        ui.label(egui::RichText::new("red: occlusion lines").color(Color32::from_rgb(255, 80, 80)));
+    });
+    let mut clicked = None;
+    let roles = state
+        .result
+        .as_ref()
+        .map(|r| region_roles(&r.clusters))
+        .unwrap_or_default();
+    egui::ScrollArea::both()
+        .auto_shrink([false, false])
+        .show(ui, |ui| {
+            ui.horizontal_wrapped(|ui| {
+                for (view, photo) in textures.photos.iter().enumerate() {
+                    let image = &loaded.room.views[view].image;
+                    let size = vec2(image.width() as f32, image.height() as f32) * *zoom * 0.5;
+                    ui.vertical(|ui| {
+                        ui.label(format!("view {view}: {}", loaded.room.views[view].name));
+                        let (rect, response) = ui.allocate_exact_size(size, Sense::click());
+                        let painter = ui.painter_at(rect);
+                        let uv = Rect::from_min_max(pos2(0.0, 0.0), pos2(1.0, 1.0));
+                        painter.image(photo.id(), rect, uv, Color32::WHITE);
+                        let Ok(g) = NetworkGeometry::for_image(image.width(), image.height())
+                        else {
+                            return;
+                        };
+                        let scale = rect.width() / image.width() as f32;
+                        let Some(Some(overlay)) = textures.overlays.get(view) else {
+                            return;
+                        };
+                        let [w, h] = overlay.size();
+                        let (u0, v0) = g.to_photo(0.0, 0.0);
+                        let (u1, v1) = g.to_photo(w as f64, h as f64);
+                        let overlay_rect = Rect::from_min_max(
+                            rect.min + vec2(u0 as f32, v0 as f32) * scale,
+                            rect.min + vec2(u1 as f32, v1 as f32) * scale,
+                        );
+                        painter.image(overlay.id(), overlay_rect, uv, Color32::WHITE);
+                        if response.hovered() && ui.input(|i| i.modifiers.command) {
+                            let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+                            if scroll != 0.0 {
+                                *zoom = (*zoom * (scroll * 0.003).exp()).clamp(0.1, 3.0);
+                            }
+                        }
+                        let hovered_region = response.hover_pos().and_then(|p| {
+                            let local = (p - overlay_rect.min) / overlay_rect.size();
+                            if !(0.0..1.0).contains(&local.x) || !(0.0..1.0).contains(&local.y) {
+                                return None;
+                            }
+                            let (x, y) =
+                                ((local.x * w as f32) as usize, (local.y * h as f32) as usize);
+                            let l = *textures.labels.get(view)?.get(y * w + x)?;
+                            (l >= 0).then_some(RegionRef {
+                                view,
+                                region: l as usize,
+                            })
+                        });
+                        if let Some(region) = hovered_region {
+                            let detections = state
+                                .result
+                                .as_ref()
+                                .map(|r| &r.output.detections)
+                                .or(state.partial.detections.as_deref());
+                            let kind = detections
+                                .and_then(|d| d.get(view)?.regions.get(region.region))
+                                .map(|r| r.kind.name())
+                                .unwrap_or("?");
+                            let role = match roles.get(&region) {
+                                Some(RegionRole::Wall(c)) => format!("wall cluster {c}"),
+                                Some(RegionRole::Floor) => "the floor".into(),
+                                Some(RegionRole::Ceiling) => "the ceiling".into(),
+                                _ => "not used".into(),
+                            };
+                            response.clone().on_hover_text(format!(
+                                "view {view} ({}) · region {} · class {kind} · {role}",
+                                loaded.room.views[view].name, region.region
+                            ));
+                        }
+                        if response.clicked() {
+                            clicked = Some((
+                                hovered_region,
+                                ui.input(|i| i.modifiers.command || i.modifiers.shift),
+                            ));
+                        }
+                    });
+                }
+            });
+        });
+    clicked
+}

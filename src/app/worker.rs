@@ -1,0 +1,327 @@
+//! The pipeline's worker: one named thread that opens inputs and runs the pipeline,
+//! talking to the window over bounded channels. The window never waits on it: it polls
+//! events each frame, and the worker asks egui for a repaint whenever it sends one.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+
+use super::state::Loaded;
+use crate::io::input::{InputKind, classify, read_photo_folder};
+use crate::io::pairs_npz::read_pairs_npz;
+use crate::io::session::{SessionFile, SessionInput, read_session};
+use crate::model::{RoomInput, View};
+use crate::pipeline::{
+    Observer, Partial, RunOptions, RunOutput, Stage, run_observed, run_on_pairs,
+};
+
+/// A job for the worker.
+pub enum Job {
+    /// Open a path (any input kind, or a session).
+    Open(PathBuf),
+    /// Generate the built-in demo room.
+    Demo,
+    /// Run the pipeline on an opened input.
+    Run {
+        /// The input.
+        loaded: Loaded,
+        /// Settings.
+        options: RunOptions,
+    },
+}
+
+/// What the worker reports; `job` is the number [`Worker::submit`] returned.
+pub enum Event {
+    /// An input was opened.
+    Opened {
+        /// Job number.
+        job: u64,
+        /// The input.
+        loaded: Loaded,
+        /// The session it came from, if it was one.
+        session: Option<Box<SessionFile>>,
+    },
+    /// A stage advanced.
+    Progress {
+        /// Job number.
+        job: u64,
+        /// Stage.
+        stage: Stage,
+        /// 0..1.
+        fraction: f64,
+    },
+    /// A stage finished with this output.
+    Partial {
+        /// Job number.
+        job: u64,
+        /// Output.
+        partial: Partial,
+    },
+    /// The run finished.
+    Finished {
+        /// Job number.
+        job: u64,
+        /// Output.
+        output: Box<RunOutput>,
+    },
+    /// The job failed (or was cancelled); the message names the file or stage.
+    Failed {
+        /// Job number.
+        job: u64,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+/// The worker thread and its channels.
+pub struct Worker {
+    jobs: SyncSender<(u64, Job, Arc<AtomicBool>)>,
+    events: Receiver<Event>,
+    cancel: Arc<AtomicBool>,
+    next_job: u64,
+    thread: Option<JoinHandle<()>>,
+}
+
+/// Called after every event is sent (egui's `request_repaint`).
+pub type Wake = Arc<dyn Fn() + Send + Sync>;
+
+fn placeholder_room(name: &str, path: &Path, pairs: &crate::io::pairs_npz::PairsFile) -> RoomInput {
+    let (width, height) = pairs
+        .pairs
+        .first()
+        .map(|p| (p.points_first.width, p.points_first.height))
+        .unwrap_or((512, 288));
+    RoomInput {
+        name: name.to_string(),
+        source: Some(path.to_path_buf()),
+        views: (0..pairs.view_count)
+            .map(|v| View {
+                name: format!("view {v}"),
+                image: image::RgbImage::from_pixel(width, height, image::Rgb([150, 150, 150])),
+                intrinsics: None,
+                ground_truth: None,
+            })
+            .collect(),
+        ground_truth: None,
+    }
+}
+
+/// Opens `path` as an input (or a session holding one).
+pub fn open(path: &Path) -> Result<(Loaded, Option<SessionFile>), String> {
+    let path = std::fs::canonicalize(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let kind = classify(&path).map_err(|e| e.to_string())?;
+    let input = SessionInput::Path { path: path.clone() };
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    match kind {
+        InputKind::Session => {
+            let session = read_session(&path).map_err(|e| e.to_string())?;
+            let (loaded, _) = match &session.input {
+                SessionInput::Demo => demo()?,
+                SessionInput::Path { path: input } => {
+                    if crate::io::session::is_session_path(input) {
+                        return Err(format!(
+                            "{}: the session's input is another session",
+                            path.display()
+                        ));
+                    }
+                    open(input)
+                        .map_err(|e| format!("{} (input of session {})", e, path.display()))?
+                }
+            };
+            Ok((loaded, Some(session)))
+        }
+        InputKind::PairsNpz => {
+            let file = if path.is_dir() {
+                path.join("pairs.npz")
+            } else {
+                path.clone()
+            };
+            let pairs = read_pairs_npz(&file).map_err(|e| e.to_string())?;
+            let room = placeholder_room(&name, &file, &pairs);
+            Ok((
+                Loaded {
+                    input,
+                    room: Arc::new(room),
+                    pairs: Some(Arc::new(pairs)),
+                },
+                None,
+            ))
+        }
+        InputKind::ReferenceCache => Err(format!(
+            "{}: the reference implementation's cached outputs are recognised but not read yet \
+             (planned with the ONNX backends); open the room's pairs.npz or its Structured3D folder",
+            path.display()
+        )),
+        InputKind::Structured3d => {
+            let room =
+                crate::io::structured3d::read_single_room(&path).map_err(|e| e.to_string())?;
+            Ok((
+                Loaded {
+                    input,
+                    room: Arc::new(room),
+                    pairs: None,
+                },
+                None,
+            ))
+        }
+        InputKind::PhotoFolder => {
+            let room = read_photo_folder(&path).map_err(|e| e.to_string())?;
+            Ok((
+                Loaded {
+                    input,
+                    room: Arc::new(room),
+                    pairs: None,
+                },
+                None,
+            ))
+        }
+    }
+}
+
+fn demo() -> Result<(Loaded, Option<SessionFile>), String> {
+    let room = crate::synth::demo_room().map_err(|e| format!("demo room: {e}"))?;
+    Ok((
+        Loaded {
+            input: SessionInput::Demo,
+            room: Arc::new(room),
+            pairs: None,
+        },
+        None,
+    ))
+}
+
+fn run(
+    loaded: &Loaded,
+    options: &RunOptions,
+    job: u64,
+    events: &SyncSender<Event>,
+    wake: &Wake,
+    cancel: &AtomicBool,
+) -> Result<RunOutput, String> {
+    // Progress is sent with try_send: when the window lags, reports are dropped, never waited on.
+    let progress = |stage: Stage, fraction: f64| {
+        if !matches!(
+            events.try_send(Event::Progress {
+                job,
+                stage,
+                fraction
+            }),
+            Err(TrySendError::Disconnected(_))
+        ) {
+            wake();
+        }
+    };
+    let sink = Mutex::new(());
+    let partial = |partial: Partial| {
+        let _order = sink.lock();
+        if events.send(Event::Partial { job, partial }).is_ok() {
+            wake();
+        }
+    };
+    let observer = Observer {
+        progress: &progress,
+        partial: &partial,
+    };
+    match &loaded.pairs {
+        Some(file) => run_on_pairs(
+            file.pairs.clone(),
+            file.view_count,
+            options,
+            &observer,
+            cancel,
+        ),
+        None => run_observed(&loaded.room, options, &observer, cancel),
+    }
+    .map_err(|e| format!("{}: {e}", loaded.room.name))
+}
+
+impl Worker {
+    /// Starts the thread `roomlayout-worker`.
+    pub fn start(wake: Wake) -> std::io::Result<Self> {
+        let (jobs, job_queue) = sync_channel::<(u64, Job, Arc<AtomicBool>)>(4);
+        let (event_sender, events) = sync_channel::<Event>(64);
+        let thread = std::thread::Builder::new()
+            .name("roomlayout-worker".into())
+            .spawn(move || {
+                while let Ok((job, work, cancel)) = job_queue.recv() {
+                    let event = match work {
+                        Job::Open(path) => match open(&path) {
+                            Ok((loaded, session)) => Event::Opened {
+                                job,
+                                loaded,
+                                session: session.map(Box::new),
+                            },
+                            Err(message) => Event::Failed { job, message },
+                        },
+                        Job::Demo => match demo() {
+                            Ok((loaded, _)) => Event::Opened {
+                                job,
+                                loaded,
+                                session: None,
+                            },
+                            Err(message) => Event::Failed { job, message },
+                        },
+                        Job::Run { loaded, options } => {
+                            match run(&loaded, &options, job, &event_sender, &wake, &cancel) {
+                                Ok(output) => Event::Finished {
+                                    job,
+                                    output: Box::new(output),
+                                },
+                                Err(message) => Event::Failed { job, message },
+                            }
+                        }
+                    };
+                    if event_sender.send(event).is_err() {
+                        break;
+                    }
+                    wake();
+                }
+            })?;
+        Ok(Worker {
+            jobs,
+            events,
+            cancel: Arc::new(AtomicBool::new(false)),
+            next_job: 1,
+            thread: Some(thread),
+        })
+    }
+
+    /// Queues a job, cancelling the one in flight; returns its number.
+    pub fn submit(&mut self, job: Job) -> Result<u64, String> {
+        self.cancel.store(true, Ordering::Relaxed);
+        self.cancel = Arc::new(AtomicBool::new(false));
+        let number = self.next_job;
+        self.next_job += 1;
+        self.jobs
+            .try_send((number, job, self.cancel.clone()))
+            .map_err(|e| match e {
+                TrySendError::Full(_) => "the worker is busy; try again in a moment".to_string(),
+                TrySendError::Disconnected(_) => "the worker thread has stopped".to_string(),
+            })?;
+        Ok(number)
+    }
+
+    /// Asks the job in flight to stop (it stops at its next check).
+    pub fn cancel(&self) {
+        self.cancel.store(true, Ordering::Relaxed);
+    }
+
+    /// The next event, if any (never blocks).
+    pub fn poll(&self) -> Option<Event> {
+        self.events.try_recv().ok()
+    }
+}
+
+impl Drop for Worker {
+    fn drop(&mut self) {
+        self.cancel.store(true, Ordering::Relaxed);
+        // Dropping the job sender ends the thread's loop; it is not joined, so closing the
+        // window never waits for a long stage.
+        drop(self.thread.take());
+    }
+}
