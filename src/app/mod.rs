@@ -566,12 +566,15 @@ impl RoomLayoutApp {
             None => "no input".into(),
         });
         ui.horizontal(|ui| {
-            let field = ui.add(
-                egui::TextEdit::singleline(&mut self.open_text)
-                    .hint_text("path to open")
-                    .desired_width(170.0)
-                    .id_salt("open path"),
-            );
+            let label = ui.label("path");
+            let field = ui
+                .add(
+                    egui::TextEdit::singleline(&mut self.open_text)
+                        .hint_text("folder, pairs.npz or session")
+                        .desired_width(150.0)
+                        .id_salt("open path"),
+                )
+                .labelled_by(label.id);
             let enter = field.lost_focus() && ui.input(|i| i.key_pressed(Key::Enter));
             if ui
                 .button("Open")
@@ -772,7 +775,13 @@ impl RoomLayoutApp {
                     let rgb = crate::render::style::cluster_rgb(*c);
                     let selected = self.state.selection.clusters.contains(c);
                     ui.horizontal(|ui| {
-                        ui.colored_label(Color32::from_rgb(rgb[0], rgb[1], rgb[2]), "■");
+                        let (swatch, _) =
+                            ui.allocate_exact_size(egui::vec2(12.0, 12.0), egui::Sense::hover());
+                        ui.painter().rect_filled(
+                            swatch,
+                            2.0,
+                            Color32::from_rgb(rgb[0], rgb[1], rgb[2]),
+                        );
                         if ui
                             .selectable_label(
                                 selected,
@@ -1025,22 +1034,23 @@ impl eframe::App for RoomLayoutApp {
             });
         egui::CentralPanel::default_margins().show(ui, |ui| {
             if self.settings.grid {
-                let size = ui.available_size();
-                let half = egui::vec2(size.x / 2.0 - 4.0, size.y / 2.0 - 4.0);
-                egui::Grid::new("grid").spacing([4.0, 4.0]).show(ui, |ui| {
-                    for (i, t) in Tab::ALL.into_iter().enumerate() {
-                        ui.allocate_ui(half, |ui| {
-                            ui.set_min_size(half);
-                            ui.push_id(t.name(), |ui| {
-                                ui.label(RichText::new(t.name()).strong());
-                                self.panel(ui, t);
-                            });
-                        });
-                        if i % 2 == 1 {
-                            ui.end_row();
-                        }
-                    }
-                });
+                let full = ui.available_rect_before_wrap();
+                let half = full.size() / 2.0;
+                for (i, t) in Tab::ALL.into_iter().enumerate() {
+                    let min =
+                        full.min + egui::vec2((i % 2) as f32 * half.x, (i / 2) as f32 * half.y);
+                    let rect = egui::Rect::from_min_size(min, half).shrink(3.0);
+                    let mut child = ui.new_child(
+                        egui::UiBuilder::new()
+                            .max_rect(rect)
+                            .id_salt(t.name())
+                            .layout(egui::Layout::top_down(egui::Align::Min)),
+                    );
+                    child.set_clip_rect(rect);
+                    child.label(RichText::new(t.name()).strong());
+                    self.panel(&mut child, t);
+                }
+                ui.allocate_rect(full, egui::Sense::hover());
             } else {
                 let tab = self.settings.tab;
                 self.panel(ui, tab);

@@ -21,9 +21,6 @@ pub struct ViewTextures {
     seen: (u64, u64),
 }
 
-/// Region boundaries where the pointmap's depth jumps by more than 8 % are occlusions.
-const OCCLUSION_JUMP: f32 = 0.08;
-
 fn label_map(d: &ViewDetections) -> Vec<i32> {
     let mut labels = vec![-1i32; d.width as usize * d.height as usize];
     for (r, region) in d.regions.iter().enumerate() {
@@ -67,16 +64,16 @@ impl ViewTextures {
         }
         let data_changed = self.seen.0 != state.data_generation;
         self.seen = (state.data_generation, state.style_generation);
-        let (detections, clusters, scene) = match &state.result {
+        let (detections, clusters, g1) = match &state.result {
             Some(r) => (
                 Some(r.output.detections.as_slice()),
                 Some(&r.clusters),
-                Some(&r.output.scene),
+                Some(r.output.views.as_slice()),
             ),
             None => (
                 state.partial.detections.as_deref().map(|d| d.as_slice()),
                 state.partial.clusters.as_deref(),
-                state.partial.scene.as_deref(),
+                state.partial.views.as_deref().map(|v| v.as_slice()),
             ),
         };
         let Some(detections) = detections else {
@@ -95,17 +92,36 @@ impl ViewTextures {
             .map(|(view, d)| {
                 let labels = &self.labels[view];
                 let (w, h) = (d.width as usize, d.height as usize);
-                let depth: Option<Vec<f32>> = scene.and_then(|s| {
-                    let points = s.points_world.get(view)?;
-                    let centre = s.world_from_cam.get(view)?.translation.as_vec3();
-                    (points.len() == w * h).then(|| {
-                        points
-                            .points
+                // Two wall regions whose image boundary is not where their planes meet (g1
+                // found no junction between them) are separated by an occlusion line.
+                let meets: Option<Vec<(usize, usize)>> = g1.and_then(|g| {
+                    let v = g.iter().find(|v| v.view == view)?;
+                    Some(
+                        v.walls
                             .iter()
-                            .map(|p| glam::Vec3::from_array(*p).distance(centre))
-                            .collect()
-                    })
+                            .flat_map(|w| {
+                                w.adjacent.iter().filter_map(|(other, _)| {
+                                    Some((
+                                        w.fit.region.region,
+                                        v.walls.get(*other)?.fit.region.region,
+                                    ))
+                                })
+                            })
+                            .collect(),
+                    )
                 });
+                let walls: Vec<bool> = d
+                    .regions
+                    .iter()
+                    .map(|r| r.kind == crate::model::PlaneKind::Wall)
+                    .collect();
+                let occluding = |a: usize, b: usize| {
+                    walls[a]
+                        && walls[b]
+                        && meets
+                            .as_ref()
+                            .is_some_and(|m| !m.contains(&(a, b)) && !m.contains(&(b, a)))
+                };
                 let colors: Vec<[u8; 3]> = (0..d.regions.len())
                     .map(|region| {
                         let role = roles.get(&RegionRef { view, region }).copied().unwrap_or(
@@ -138,15 +154,12 @@ impl ViewTextures {
                                     let j = ny as usize * w + nx as usize;
                                     (labels[j] != l && labels[j] >= 0).then_some(j)
                                 });
-                        pixels[i] = match (boundary, &depth) {
-                            (Some(j), Some(depth))
-                                if (depth[i] - depth[j]).abs()
-                                    > OCCLUSION_JUMP * depth[i].max(depth[j]) =>
-                            {
+                        pixels[i] = match boundary {
+                            Some(j) if occluding(l as usize, labels[j] as usize) => {
                                 Color32::from_rgb(255, 30, 30)
                             }
-                            (Some(_), _) => Color32::from_rgba_unmultiplied(c[0], c[1], c[2], 230),
-                            (None, _) => Color32::from_rgba_unmultiplied(c[0], c[1], c[2], 105),
+                            Some(_) => Color32::from_rgba_unmultiplied(c[0], c[1], c[2], 230),
+                            None => Color32::from_rgba_unmultiplied(c[0], c[1], c[2], 105),
                         };
                     }
                 }

@@ -1,0 +1,166 @@
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+//! The real app driven through its UI with egui_kittest on wgpu (lavapipe in CI): open the
+//! demo → run → select two wall clusters → merge → undo → redo → export, and a bad path
+//! typed into the UI shows an error and changes nothing.
+#![cfg(feature = "gui")]
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use roomlayout::app::{AppConfig, RoomLayoutApp};
+use roomlayout::io::export::read_layout_file;
+use roomlayout::model::Edit;
+
+fn harness(dir: &Path, input: Option<PathBuf>) -> Harness<'static, RoomLayoutApp> {
+    let config = AppConfig {
+        input,
+        session_path: dir.join("autosave.roomlayout.json"),
+        export_dir: dir.join("export"),
+        use_storage: false,
+    };
+    Harness::builder()
+        .with_size(eframe::egui::vec2(1400.0, 900.0))
+        .wgpu()
+        .build_eframe(move |cc| RoomLayoutApp::new(cc, config).unwrap())
+}
+
+/// Steps frames until the worker has nothing in flight (at most two minutes).
+fn settle(h: &mut Harness<'static, RoomLayoutApp>) {
+    for _ in 0..2400 {
+        h.step();
+        if !h.state().is_busy() {
+            h.run_steps(3);
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    panic!("the worker did not finish");
+}
+
+fn wall_clusters(h: &Harness<'static, RoomLayoutApp>) -> Vec<usize> {
+    h.state()
+        .state()
+        .result
+        .as_ref()
+        .unwrap()
+        .clusters
+        .cluster_ids()
+}
+
+#[test]
+fn demo_run_merge_undo_redo_export() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path(), None);
+    settle(&mut h); // opens the demo and runs it
+    assert!(
+        h.state().state().error.is_none(),
+        "{:?}",
+        h.state().state().error
+    );
+    // Run again through the button.
+    h.get_by_label("Run").click();
+    h.step();
+    assert!(h.state().is_busy());
+    settle(&mut h);
+    let before = wall_clusters(&h);
+    let walls_before = h.state().state().result.as_ref().unwrap().layout.counts().0;
+    assert!(before.len() >= 4, "{before:?}");
+    let (a, b) = (before[0], before[1]);
+    // Select two clusters in the side bar: click, then Ctrl+click.
+    h.get_by_label_contains(&format!("wall cluster {a} ·"))
+        .click();
+    h.step();
+    h.get_by_label_contains(&format!("wall cluster {b} ·"))
+        .click_modifiers(eframe::egui::Modifiers::COMMAND);
+    h.step();
+    assert_eq!(h.state().state().selection.clusters.len(), 2);
+    h.get_by_label("Merge").click();
+    h.run_steps(2);
+    let merged = wall_clusters(&h);
+    assert_eq!(merged.len(), before.len() - 1);
+    assert!(!merged.contains(&b.max(a)));
+    let merged_layout = h.state().state().result.as_ref().unwrap().layout.clone();
+    assert_eq!(merged_layout.counts().0, walls_before - 1);
+    // The autosaved session holds the edit.
+    let session =
+        roomlayout::io::session::read_session(&dir.path().join("autosave.roomlayout.json"))
+            .unwrap();
+    assert!(matches!(session.edits.as_slice(), [Edit::Merge { .. }]));
+    // Undo (Ctrl+Z) restores the clusters; redo (Ctrl+Shift+Z) merges again.
+    h.key_press_modifiers(eframe::egui::Modifiers::COMMAND, eframe::egui::Key::Z);
+    h.run_steps(2);
+    assert_eq!(wall_clusters(&h), before);
+    h.key_press_modifiers(
+        eframe::egui::Modifiers::COMMAND | eframe::egui::Modifiers::SHIFT,
+        eframe::egui::Key::Z,
+    );
+    h.run_steps(2);
+    assert_eq!(wall_clusters(&h), merged);
+    assert_eq!(
+        h.state().state().result.as_ref().unwrap().layout,
+        merged_layout
+    );
+    // Export (the button; Ctrl+E does the same).
+    h.get_by_label("Export").click();
+    h.run_steps(2);
+    assert!(
+        h.state().state().error.is_none(),
+        "{:?}",
+        h.state().state().error
+    );
+    let out = dir.path().join("export");
+    let file = read_layout_file(&out.join("layout.json")).unwrap();
+    assert_eq!(file.edits.len(), 1);
+    let walls = file
+        .planes
+        .iter()
+        .filter(|p| p.kind == roomlayout::model::PlaneKind::Wall)
+        .count();
+    assert_eq!(walls, walls_before - 1);
+    for name in ["layout.obj", "layout.glb", "cloud.ply"] {
+        assert!(
+            std::fs::metadata(out.join(name)).unwrap().len() > 100,
+            "{name}"
+        );
+    }
+    let glb = std::fs::read(out.join("layout.glb")).unwrap();
+    assert_eq!(&glb[..4], b"glTF");
+    assert_eq!(
+        u32::from_le_bytes(glb[8..12].try_into().unwrap()) as usize,
+        glb.len()
+    );
+}
+
+#[test]
+fn a_bad_path_shows_an_error_and_keeps_the_room() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path(), None);
+    settle(&mut h);
+    let clusters = wall_clusters(&h);
+    let name = h.state().state().loaded.as_ref().unwrap().room.name.clone();
+    // A file that is no input: type its path and open it.
+    let bad = dir.path().join("notes.txt");
+    std::fs::write(&bad, "not a room").unwrap();
+    let field = h.get_by_role_and_label(eframe::egui::Role::TextInput, "path");
+    field.focus();
+    field.type_text(&bad.display().to_string());
+    h.step();
+    h.get_by_label("Open").click();
+    h.step();
+    settle(&mut h);
+    let error = h.state().state().error.clone().expect("an error is shown");
+    assert!(error.contains("notes.txt"), "{error}");
+    h.get_by_label_contains("error:"); // the status bar shows it
+    assert_eq!(h.state().state().loaded.as_ref().unwrap().room.name, name);
+    assert_eq!(wall_clusters(&h), clusters);
+    // A broken session file likewise.
+    let broken = dir.path().join("broken.roomlayout.json");
+    std::fs::write(&broken, "{\"format\": \"roomlayout.session\"").unwrap();
+    h.state_mut().open(broken);
+    settle(&mut h);
+    let error = h.state().state().error.clone().expect("an error is shown");
+    assert!(error.contains("broken.roomlayout.json"), "{error}");
+    assert_eq!(wall_clusters(&h), clusters);
+}
