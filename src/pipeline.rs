@@ -298,7 +298,12 @@ fn finish(
         }
         None => {
             let alignment =
-                crate::align::global::align(&pairs, view_count, &AlignOptions::default())?;
+                crate::align::global::align_cancellable(
+                &pairs,
+                view_count,
+                &AlignOptions::default(),
+                cancel,
+            )?;
             let scales = alignment.pair_scales.clone();
             (alignment.scene, scales)
         }

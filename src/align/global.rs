@@ -254,6 +254,16 @@ pub fn align(
     view_count: usize,
     options: &AlignOptions,
 ) -> Result<Alignment> {
+    align_cancellable(pairs, view_count, options, &std::sync::atomic::AtomicBool::new(false))
+}
+
+/// [`align`], checking `cancel` before every round ([`Error::Cancelled`] when set).
+pub fn align_cancellable(
+    pairs: &[PairPrediction],
+    view_count: usize,
+    options: &AlignOptions,
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Result<Alignment> {
     let sizes = check_pair_shapes(pairs, view_count)?;
     for v in 0..view_count {
         if !pairs.iter().any(|p| p.first == v) {
@@ -429,6 +439,9 @@ pub fn align(
     let mut loss = f64::INFINITY;
     let mut rounds = 0;
     for round in 0..options.iterations.max(1) {
+        if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+            return Err(Error::Cancelled);
+        }
         rounds = round + 1;
         // Pair similarities given the world points.
         sims = (0..n_pairs)
