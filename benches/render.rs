@@ -48,7 +48,9 @@ fn bench(c: &mut Criterion) {
     let palette = Versioned::new(1, Palette::default());
     let size = [640, 480];
     let mut group = c.benchmark_group("render");
-    group.sample_size(10).measurement_time(Duration::from_secs(8));
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(8));
     for millions in [1usize, 5] {
         let data = cloud(millions * 1_000_000);
         let points = Versioned::new(1, data.clone());
@@ -94,12 +96,15 @@ fn bench(c: &mut Criterion) {
                 cpu
             })
         });
-        group.bench_function(format!("frame gpu {millions}M points (lavapipe: CPU rasteriser)"), |b| {
-            b.iter(|| {
-                gpu.submit(size, &frame, &draw);
-                gpu.wait().unwrap();
-            })
-        });
+        group.bench_function(
+            format!("frame gpu {millions}M points (lavapipe: CPU rasteriser)"),
+            |b| {
+                b.iter(|| {
+                    gpu.submit(size, &frame, &draw);
+                    gpu.wait().unwrap();
+                })
+            },
+        );
     }
     group.finish();
 }

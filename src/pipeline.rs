@@ -297,8 +297,7 @@ fn finish(
             fuse_with_known_poses(&pairs, &poses, &intrinsics)?
         }
         None => {
-            let alignment =
-                crate::align::global::align_cancellable(
+            let alignment = crate::align::global::align_cancellable(
                 &pairs,
                 view_count,
                 &AlignOptions::default(),

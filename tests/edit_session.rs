@@ -16,7 +16,13 @@ use roomlayout::pipeline::{RunOptions, run};
 
 fn demo_run() -> roomlayout::pipeline::RunOutput {
     let room = roomlayout::synth::demo_room().unwrap();
-    run(&room, &RunOptions::default(), &|_, _| {}, &AtomicBool::new(false)).unwrap()
+    run(
+        &room,
+        &RunOptions::default(),
+        &|_, _| {},
+        &AtomicBool::new(false),
+    )
+    .unwrap()
 }
 
 #[test]
@@ -24,12 +30,21 @@ fn edits_change_the_layout_and_replay_exactly() {
     let out = demo_run();
     let base = &out.clusters;
     let walls = |c: &roomlayout::model::Clusters| {
-        assemble(&out.views, c, out.scene.scale, &out.thresholds).unwrap().counts().0
+        assemble(&out.views, c, out.scene.scale, &out.thresholds)
+            .unwrap()
+            .counts()
+            .0
     };
     let n = walls(base);
     assert_eq!(n, base.cluster_ids().len());
     let ids = base.cluster_ids();
-    let first = |cluster: usize| base.segments.iter().find(|s| s.cluster == cluster).unwrap().region;
+    let first = |cluster: usize| {
+        base.segments
+            .iter()
+            .find(|s| s.cluster == cluster)
+            .unwrap()
+            .region
+    };
     // Merge two clusters: one wall fewer.
     let merge = Edit::Merge {
         regions: vec![first(ids[0]), first(ids[1])],
@@ -38,17 +53,28 @@ fn edits_change_the_layout_and_replay_exactly() {
     assert_eq!(merged.cluster_ids().len(), ids.len() - 1);
     assert_eq!(walls(&merged), n - 1);
     // Split the segment back out: the wall count returns.
-    let split = Edit::Split { region: first(ids[1]) };
+    let split = Edit::Split {
+        region: first(ids[1]),
+    };
     let split_back = apply(&merged, &split).unwrap();
     assert_eq!(walls(&split_back), n);
     // Splitting a segment that is alone is refused.
     let alone = split_back
         .segments
         .iter()
-        .find(|s| split_back.segments.iter().filter(|x| x.cluster == s.cluster).count() == 1)
+        .find(|s| {
+            split_back
+                .segments
+                .iter()
+                .filter(|x| x.cluster == s.cluster)
+                .count()
+                == 1
+        })
         .unwrap()
         .region;
-    let err = apply(&split_back, &Edit::Split { region: alone }).unwrap_err().to_string();
+    let err = apply(&split_back, &Edit::Split { region: alone })
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("alone"), "{err}");
     // Move a segment into another cluster, and not-a-wall removes it.
     let moved = apply(
@@ -59,16 +85,38 @@ fn edits_change_the_layout_and_replay_exactly() {
         },
     )
     .unwrap();
-    let seg = moved.segments.iter().find(|s| s.region == first(ids[0])).unwrap();
+    let seg = moved
+        .segments
+        .iter()
+        .find(|s| s.region == first(ids[0]))
+        .unwrap();
     assert_eq!(seg.cluster, ids[2]);
-    let dropped = apply(base, &Edit::NotWall { region: first(ids[0]) }).unwrap();
+    let dropped = apply(
+        base,
+        &Edit::NotWall {
+            region: first(ids[0]),
+        },
+    )
+    .unwrap();
     assert_eq!(dropped.segments.len(), base.segments.len() - 1);
-    let err = apply(&dropped, &Edit::NotWall { region: first(ids[0]) }).unwrap_err().to_string();
+    let err = apply(
+        &dropped,
+        &Edit::NotWall {
+            region: first(ids[0]),
+        },
+    )
+    .unwrap_err()
+    .to_string();
     assert!(err.contains("not a wall segment"), "{err}");
     // A merge naming one cluster twice is refused.
-    let err = apply(base, &Edit::Merge { regions: vec![first(ids[0]), first(ids[0])] })
-        .unwrap_err()
-        .to_string();
+    let err = apply(
+        base,
+        &Edit::Merge {
+            regions: vec![first(ids[0]), first(ids[0])],
+        },
+    )
+    .unwrap_err()
+    .to_string();
     assert!(err.contains("at least two clusters"), "{err}");
     // History: undo/redo replay from the base exactly.
     let mut history = History::default();
@@ -83,7 +131,9 @@ fn edits_change_the_layout_and_replay_exactly() {
     history.redo();
     assert_eq!(apply_all(base, history.applied()).unwrap(), merged);
     // A new edit drops the redo tail.
-    history.push(Edit::NotWall { region: first(ids[3]) });
+    history.push(Edit::NotWall {
+        region: first(ids[3]),
+    });
     assert!(!history.can_redo());
     assert_eq!(history.applied().len(), 2);
     // Walls merged into one plane carry the members of both.
@@ -117,7 +167,10 @@ fn sessions_round_trip_and_bad_ones_are_refused() {
     let other = text.replace("roomlayout.session", "something.else");
     std::fs::write(&path, other).unwrap();
     let err = read_session(&path).unwrap_err().to_string();
-    assert!(err.contains("room.roomlayout.json") && err.contains("roomlayout.session"), "{err}");
+    assert!(
+        err.contains("room.roomlayout.json") && err.contains("roomlayout.session"),
+        "{err}"
+    );
     std::fs::write(&path, "{").unwrap();
     let err = read_session(&path).unwrap_err().to_string();
     assert!(err.contains("room.roomlayout.json"), "{err}");
@@ -138,13 +191,21 @@ fn inputs_are_told_apart_and_photo_folders_read() {
     assert_eq!(classify(&photos).unwrap(), InputKind::PhotoFolder);
     let room = read_photo_folder(&photos).unwrap();
     assert_eq!(
-        room.views.iter().map(|v| v.name.as_str()).collect::<Vec<_>>(),
+        room.views
+            .iter()
+            .map(|v| v.name.as_str())
+            .collect::<Vec<_>>(),
         ["a", "b"]
     );
     // A photo folder has no ground truth: the oracle run refuses it and says why.
-    let err = run(&room, &RunOptions::default(), &|_, _| {}, &AtomicBool::new(false))
-        .unwrap_err()
-        .to_string();
+    let err = run(
+        &room,
+        &RunOptions::default(),
+        &|_, _| {},
+        &AtomicBool::new(false),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(err.contains("ONNX") && err.contains("pairs.npz"), "{err}");
     let pairs = dir.path().join("pairs.npz");
     std::fs::write(&pairs, b"PK").unwrap();
@@ -153,15 +214,25 @@ fn inputs_are_told_apart_and_photo_folders_read() {
     std::fs::write(&text, "x").unwrap();
     let err = classify(&text).unwrap_err().to_string();
     assert!(err.contains("notes.txt"), "{err}");
-    let err = classify(&dir.path().join("missing")).unwrap_err().to_string();
+    let err = classify(&dir.path().join("missing"))
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("missing"), "{err}");
-    assert_eq!(classify(&common::fixture_room()).unwrap(), InputKind::Structured3d);
-    assert_eq!(classify(&common::fixtures().join("structured3d")).unwrap(), InputKind::Structured3d);
+    assert_eq!(
+        classify(&common::fixture_room()).unwrap(),
+        InputKind::Structured3d
+    );
+    assert_eq!(
+        classify(&common::fixtures().join("structured3d")).unwrap(),
+        InputKind::Structured3d
+    );
 }
 
 #[test]
 fn a_pairs_file_runs_with_regions_from_its_pointmaps() {
-    let file = roomlayout::io::pairs_npz::read_pairs_npz(&common::fixtures().join("pairs/two_views.npz")).unwrap();
+    let file =
+        roomlayout::io::pairs_npz::read_pairs_npz(&common::fixtures().join("pairs/two_views.npz"))
+            .unwrap();
     let stages = std::sync::Mutex::new(Vec::new());
     let observer = roomlayout::pipeline::Observer {
         progress: &|_, _| {},
@@ -182,7 +253,10 @@ fn a_pairs_file_runs_with_regions_from_its_pointmaps() {
         &AtomicBool::new(false),
     )
     .unwrap();
-    assert_eq!(*stages.lock().unwrap(), ["detections", "scene", "views", "clusters"]);
+    assert_eq!(
+        *stages.lock().unwrap(),
+        ["detections", "scene", "views", "clusters"]
+    );
     assert_eq!(out.scene.world_from_cam.len(), file.view_count);
     assert!(out.detections.iter().all(|d| !d.regions.is_empty()));
 }

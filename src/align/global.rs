@@ -254,7 +254,12 @@ pub fn align(
     view_count: usize,
     options: &AlignOptions,
 ) -> Result<Alignment> {
-    align_cancellable(pairs, view_count, options, &std::sync::atomic::AtomicBool::new(false))
+    align_cancellable(
+        pairs,
+        view_count,
+        options,
+        &std::sync::atomic::AtomicBool::new(false),
+    )
 }
 
 /// [`align`], checking `cancel` before every round ([`Error::Cancelled`] when set).
