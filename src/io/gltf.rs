@@ -40,10 +40,13 @@ pub fn triangulate_planar(polygon: &[DVec3], normal: DVec3) -> Vec<[u32; 3]> {
         })
         .collect();
     let raw = Polygon::new(LineString::new(ring), Vec::new()).earcut_triangles_raw();
+    // The ring earcut sees is closed: its last vertex repeats the first.
+    let n = polygon.len();
     raw.triangle_indices
         .chunks_exact(3)
-        .filter(|t| t.iter().all(|&i| i < polygon.len()))
-        .map(|t| [t[0] as u32, t[1] as u32, t[2] as u32])
+        .filter(|t| t.iter().all(|&i| i <= n))
+        .map(|t| [t[0] % n, t[1] % n, t[2] % n].map(|i| i as u32))
+        .filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
         .collect()
 }
 
