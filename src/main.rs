@@ -30,7 +30,7 @@ enum Command {
         /// An image folder, a Structured3D room or scene, a pairs.npz, a reference cache or a session.
         path: Option<PathBuf>,
     },
-    /// Reconstruct a room's layout and export layout.json, layout.obj and cloud.ply.
+    /// Reconstruct a room's layout and export layout.json, layout.obj, layout.glb and cloud.ply.
     Run {
         /// A Structured3D room folder (or a scene/root holding one room); the built-in demo
         /// room when left out.

@@ -72,23 +72,23 @@ fn info_on_a_bad_path_fails_with_the_reason() {
 
 #[test]
 fn unfinished_subcommands_say_so_and_fail() {
-    for args in [
-        &["view", "some/room"][..],
-        &["render", "x", "--view", "wireframe"],
-    ] {
-        let command = args[0];
-        let output = roomlayout(args);
-        assert!(!output.status.success(), "{command}");
-        let stderr = String::from_utf8_lossy(&output.stderr);
-        assert!(
-            stderr.contains("not implemented yet"),
-            "{command}: {stderr}"
-        );
-    }
-    // No subcommand opens the viewer, which is not there yet either.
-    let output = roomlayout(&[]);
+    let output = roomlayout(&["render", "x", "--view", "wireframe"]);
     assert!(!output.status.success());
-    assert!(String::from_utf8_lossy(&output.stderr).contains("view` is not implemented yet"));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("not implemented yet"), "{stderr}");
+}
+
+#[test]
+fn the_viewer_without_a_display_fails_with_the_reason() {
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_roomlayout"))
+        .args(["view", "some/room"])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("the window failed"), "{stderr}");
 }
 
 #[test]
