@@ -185,13 +185,6 @@ pub fn run_observed(
             room.views.len()
         )));
     }
-    if room.views.iter().any(|v| v.ground_truth.is_none()) {
-        return Err(Error::Invalid(format!(
-            "room {}: the oracle backend needs a Structured3D-format room with annotations; \
-             photos without them need the ONNX networks (not available yet), or open a pairs.npz",
-            room.name
-        )));
-    }
     let oracle = Oracle::new(room, options.oracle)?;
     check_cancel(cancel)?;
     let pair_list = PairGraph::Complete.pairs(room.views.len())?;

@@ -108,8 +108,13 @@ impl SceneData {
             self.points_source = source;
             match (shown(state), &state.loaded) {
                 ((Some(scene), detections), Some(loaded)) => {
-                    let points =
-                        crate::render::style::scene_points(&loaded.room, scene, detections);
+                    self.slots = Slots::new(detections);
+                    let points = crate::render::style::scene_points(
+                        &loaded.room,
+                        scene,
+                        detections,
+                        &self.slots,
+                    );
                     self.bounds = bounds(&points, crate::model::MIN_CONFIDENCE);
                     let depth = self
                         .bounds
@@ -118,7 +123,6 @@ impl SceneData {
                     let generation = self.generation();
                     self.frusta = Some(Versioned::new(generation, frustum_lines(scene, depth)));
                     self.points = Some(Versioned::new(generation, points));
-                    self.slots = Slots::new(detections);
                 }
                 _ => {
                     self.points = None;

@@ -85,6 +85,16 @@ impl NetworkGeometry {
             (v + self.crop_y) / self.scale,
         )
     }
+
+    /// The photo's colour under the centre of network pixel (`column`, `row`) (nearest
+    /// photo pixel, clamped to the photo). `photo` must be non-empty.
+    pub fn photo_color(&self, photo: &image::RgbImage, column: u32, row: u32) -> [u8; 3] {
+        let (u, v) = self.to_photo(column as f64 + 0.5, row as f64 + 0.5);
+        let clamp = |x: f64, size: u32| (x.max(0.0) as u32).min(size.saturating_sub(1));
+        photo
+            .get_pixel(clamp(u, photo.width()), clamp(v, photo.height()))
+            .0
+    }
 }
 
 #[cfg(test)]

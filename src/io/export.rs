@@ -247,19 +247,11 @@ pub fn cloud_ply(room: &RoomInput, scene: &AlignedScene) -> Result<Vec<u8>> {
             if !points.is_valid(i) {
                 continue;
             }
-            let (x, y) = (
-                (i as u32 % k.width) as f64 + 0.5,
-                (i as u32 / k.width) as f64 + 0.5,
-            );
-            let (u, v) = g.to_photo(x, y);
-            let pixel = image.get_pixel(
-                (u as u32).min(image.width() - 1),
-                (v as u32).min(image.height() - 1),
-            );
+            let color = g.photo_color(image, i as u32 % k.width, i as u32 / k.width);
             for c in points.points[i] {
                 body.extend_from_slice(&c.to_le_bytes());
             }
-            body.extend_from_slice(&pixel.0);
+            body.extend_from_slice(&color);
             body.extend_from_slice(&(view as u16).to_le_bytes());
             body.extend_from_slice(&points.confidence[i].to_le_bytes());
             count += 1;

@@ -100,12 +100,7 @@ pub fn read_photo_folder(dir: &Path) -> Result<RoomInput> {
     let views = paths
         .iter()
         .map(|p| {
-            let image = image::open(p)
-                .map_err(|source| Error::Image {
-                    path: p.clone(),
-                    source,
-                })?
-                .to_rgb8();
+            let image = super::read_image(p)?.into_rgb8();
             Ok(View {
                 name: p
                     .file_stem()

@@ -30,6 +30,15 @@ pub fn read_file(path: &Path) -> Result<Vec<u8>> {
     std::fs::read(path).map_err(|e| Error::io(path, e))
 }
 
+/// Reads and decodes an image file (PNG or JPEG), naming it in the error.
+pub fn read_image(path: &Path) -> Result<image::DynamicImage> {
+    let bytes = read_file(path)?;
+    image::load_from_memory(&bytes).map_err(|source| Error::Image {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
 /// Reads and parses a JSON file, naming it in the error.
 pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     let bytes = read_file(path)?;

@@ -91,7 +91,7 @@ pub fn role_rgb(role: RegionRole, selected: &[usize]) -> [u8; 3] {
 /// slot 0 is "no region".
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Slots {
-    /// Regions in slot order (slot = index + 1).
+    /// Regions in slot order (slot = index + 1), sorted.
     pub regions: Vec<RegionRef>,
 }
 
@@ -107,6 +107,14 @@ impl Slots {
                 })
                 .collect(),
         }
+    }
+
+    /// The slot of `region` (0 when it has none; the last slot past `u16::MAX`).
+    pub fn slot(&self, region: RegionRef) -> u16 {
+        self.regions
+            .binary_search(&region)
+            .map(|i| u16::try_from(i + 1).unwrap_or(u16::MAX))
+            .unwrap_or(0)
     }
 
     /// The palette colouring each slot by its region's role.
@@ -139,29 +147,29 @@ impl Slots {
 }
 
 /// The fused pointmap as splats: every finite point of every view (the confidence
-/// threshold is applied on the GPU), coloured from its photo, with its view and the slot
-/// of the region its pixel lies in.
+/// threshold is applied on the GPU), coloured from its photo, with its view and the
+/// [`Slots`] slot of the region its pixel lies in.
 pub fn scene_points(
     room: &RoomInput,
     scene: &AlignedScene,
     detections: &[ViewDetections],
+    slots: &Slots,
 ) -> Vec<PointVertex> {
     let mut out = Vec::new();
-    let mut first_slot = 1usize;
     for (view, points) in scene.points_world.iter().enumerate() {
         let mut slot_of = vec![0u16; points.len()];
-        if let Some(d) = detections.get(view) {
-            if d.width == points.width && d.height == points.height {
-                for (r, region) in d.regions.iter().enumerate() {
-                    let slot = u16::try_from(first_slot + r).unwrap_or(u16::MAX);
-                    for &p in &region.pixels {
-                        if let Some(s) = slot_of.get_mut(p as usize) {
-                            *s = slot;
-                        }
+        if let Some(d) = detections.get(view)
+            && d.width == points.width
+            && d.height == points.height
+        {
+            for (region, r) in d.regions.iter().enumerate() {
+                let slot = slots.slot(RegionRef { view, region });
+                for &p in &r.pixels {
+                    if let Some(s) = slot_of.get_mut(p as usize) {
+                        *s = slot;
                     }
                 }
             }
-            first_slot += d.regions.len();
         }
         let photo = room.views.get(view).map(|v| &v.image);
         let geometry = photo.and_then(|p| NetworkGeometry::for_image(p.width(), p.height()).ok());
@@ -169,21 +177,15 @@ pub fn scene_points(
             if !p.iter().all(|c| c.is_finite()) {
                 continue;
             }
-            let (column, row) = (i as u32 % points.width, i as u32 / points.width);
-            let color = match (photo, &geometry) {
-                (Some(photo), Some(g)) if photo.width() > 0 && photo.height() > 0 => {
-                    let (u, v) = g.to_photo(column as f64 + 0.5, row as f64 + 0.5);
-                    let px = photo.get_pixel(
-                        (u.max(0.0) as u32).min(photo.width() - 1),
-                        (v.max(0.0) as u32).min(photo.height() - 1),
-                    );
-                    [px.0[0], px.0[1], px.0[2], 255]
+            let [r, g, b] = match (photo, &geometry) {
+                (Some(photo), Some(geometry)) => {
+                    geometry.photo_color(photo, i as u32 % points.width, i as u32 / points.width)
                 }
-                _ => [200, 200, 200, 255],
+                _ => [200, 200, 200],
             };
             out.push(PointVertex {
                 position: *p,
-                color,
+                color: [r, g, b, 255],
                 view_slot: [u16::try_from(view).unwrap_or(u16::MAX), slot_of[i]],
                 confidence: points.confidence[i],
             });

@@ -44,9 +44,9 @@ impl ViewFiles {
         let layout: LayoutJson = super::super::read_json(&dir.join(LAYOUT_FILE))?;
         let rgb_name = photo_name(dir)?.to_string();
         let rgb_path = dir.join(&rgb_name);
-        let rgb = decode_image(&rgb_path)?.into_rgb8();
+        let rgb = super::super::read_image(&rgb_path)?.into_rgb8();
         let depth_path = dir.join(DEPTH_FILE);
-        let depth_mm = match decode_image(&depth_path)? {
+        let depth_mm = match super::super::read_image(&depth_path)? {
             image::DynamicImage::ImageLuma16(depth) => depth,
             other => {
                 return Err(Error::format(
@@ -90,14 +90,6 @@ pub(crate) fn photo_name(dir: &Path) -> Result<&'static str> {
                 format!("no photo: expected one of {}", RGB_FILES.join(", ")),
             )
         })
-}
-
-fn decode_image(path: &Path) -> Result<image::DynamicImage> {
-    let bytes = super::super::read_file(path)?;
-    image::load_from_memory(&bytes).map_err(|source| Error::Image {
-        path: path.to_path_buf(),
-        source,
-    })
 }
 
 /// The planes of room `room_id` (through `semantics[].planeID`), world frame, metres.
