@@ -142,12 +142,22 @@ pub enum Partial {
 }
 
 /// Who hears about a run: `progress(stage, fraction)` as stages advance (from worker
-/// threads too), `partial` once per finished stage.
+/// threads too), `partial` once per finished stage. Stage outputs are copied for
+/// `partial` only when it is there, so runs nobody watches pay nothing for it.
 pub struct Observer<'a> {
     /// Progress reports.
     pub progress: &'a (dyn Fn(Stage, f64) + Sync),
     /// Stage outputs.
-    pub partial: &'a (dyn Fn(Partial) + Sync),
+    pub partial: Option<&'a (dyn Fn(Partial) + Sync)>,
+}
+
+impl Observer<'_> {
+    /// Hands `make()` to `partial`, when there is one.
+    fn emit(&self, make: impl FnOnce() -> Partial) {
+        if let Some(partial) = self.partial {
+            partial(make());
+        }
+    }
 }
 
 /// Runs the whole pipeline on `room`. `progress(stage, fraction)` is called as stages
@@ -164,7 +174,7 @@ pub fn run(
         options,
         &Observer {
             progress,
-            partial: &|_| {},
+            partial: None,
         },
         cancel,
     )
@@ -208,7 +218,7 @@ pub fn run_observed(
         DetectorSource::PlanesFromPointmap => detect_in_pointmaps(&pairs, room.views.len())?,
     };
     progress(Stage::Detect, 1.0);
-    (observer.partial)(Partial::Detections(detections.clone()));
+    observer.emit(|| Partial::Detections(detections.clone()));
     check_cancel(cancel)?;
     let known_poses = match options.poses {
         PoseSource::GroundTruth => Some(
@@ -265,7 +275,7 @@ pub fn run_on_pairs(
     (observer.progress)(Stage::Detect, 0.0);
     let detections = detect_in_pointmaps(&pairs, view_count)?;
     (observer.progress)(Stage::Detect, 1.0);
-    (observer.partial)(Partial::Detections(detections.clone()));
+    observer.emit(|| Partial::Detections(detections.clone()));
     check_cancel(cancel)?;
     finish(
         pairs, detections, None, view_count, options, observer, cancel,
@@ -301,7 +311,7 @@ fn finish(
         }
     };
     progress(Stage::Align, 1.0);
-    (observer.partial)(Partial::Scene(Box::new(scene.clone())));
+    observer.emit(|| Partial::Scene(Box::new(scene.clone())));
     check_cancel(cancel)?;
     let thresholds = Thresholds::for_scene(scene.scale, median_depth(&scene));
     progress(Stage::Planes, 0.0);
@@ -316,12 +326,12 @@ fn finish(
         .map(|(v, f)| single_view(&scene, v, &detections[v], f, up, &thresholds))
         .collect();
     progress(Stage::Planes, 1.0);
-    (observer.partial)(Partial::Views(views.clone()));
+    observer.emit(|| Partial::Views(views.clone()));
     check_cancel(cancel)?;
     progress(Stage::Merge, 0.0);
     let clusters = merge(&views, up, options.merge, &thresholds)?;
     progress(Stage::Merge, 1.0);
-    (observer.partial)(Partial::Clusters(Box::new(clusters.clone())));
+    observer.emit(|| Partial::Clusters(Box::new(clusters.clone())));
     progress(Stage::Assemble, 0.0);
     let layout = assemble(&views, &clusters, scene.scale, &thresholds)?;
     progress(Stage::Assemble, 1.0);

@@ -236,14 +236,14 @@ fn a_pairs_file_runs_with_regions_from_its_pointmaps() {
     let stages = std::sync::Mutex::new(Vec::new());
     let observer = roomlayout::pipeline::Observer {
         progress: &|_, _| {},
-        partial: &|p| {
+        partial: Some(&|p| {
             stages.lock().unwrap().push(match p {
                 roomlayout::pipeline::Partial::Detections(_) => "detections",
                 roomlayout::pipeline::Partial::Scene(_) => "scene",
                 roomlayout::pipeline::Partial::Views(_) => "views",
                 roomlayout::pipeline::Partial::Clusters(_) => "clusters",
             })
-        },
+        }),
     };
     let out = roomlayout::pipeline::run_on_pairs(
         file.pairs.clone(),

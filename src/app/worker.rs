@@ -225,7 +225,7 @@ fn run(
     };
     let observer = Observer {
         progress: &progress,
-        partial: &partial,
+        partial: Some(&partial),
     };
     match &loaded.pairs {
         Some(file) => run_on_pairs(
