@@ -144,14 +144,25 @@ enum Action {
     Help,
     ResetCamera,
     NextTab,
+    Move,
+    OpenDemo,
+    ToggleGrid,
 }
 
-const ACTIONS: [(Action, Modifiers, Key, &str); 13] = [
+/// Every action with its shortcut. This is also the order shortcuts are consumed in:
+/// egui matches Ctrl+Z on Ctrl+Shift+Z too, so redo comes before undo.
+const ACTIONS: [(Action, Modifiers, Key, &str); 16] = [
     (
         Action::Open,
         Modifiers::COMMAND,
         Key::O,
-        "open a path typed in the side bar, or pick one",
+        "open the path typed in the side bar, or pick a folder",
+    ),
+    (
+        Action::OpenDemo,
+        Modifiers::COMMAND,
+        Key::D,
+        "open the built-in demo room",
     ),
     (Action::Run, Modifiers::COMMAND, Key::R, "run the pipeline"),
     (
@@ -173,18 +184,24 @@ const ACTIONS: [(Action, Modifiers, Key, &str); 13] = [
         "split the selected segment into its own cluster",
     ),
     (
+        Action::Move,
+        Modifiers::NONE,
+        Key::V,
+        "move the selected segment into the cluster chosen under move to…",
+    ),
+    (
         Action::NotWall,
         Modifiers::NONE,
         Key::Delete,
         "mark the selected segment as not a wall",
     ),
-    (Action::Undo, Modifiers::COMMAND, Key::Z, "undo"),
     (
         Action::Redo,
         Modifiers::COMMAND.plus(Modifiers::SHIFT),
         Key::Z,
         "redo",
     ),
+    (Action::Undo, Modifiers::COMMAND, Key::Z, "undo"),
     (
         Action::Export,
         Modifiers::COMMAND,
@@ -205,6 +222,12 @@ const ACTIONS: [(Action, Modifiers, Key, &str); 13] = [
         "reset the 3D cameras",
     ),
     (Action::NextTab, Modifiers::COMMAND, Key::Tab, "next panel"),
+    (
+        Action::ToggleGrid,
+        Modifiers::NONE,
+        Key::G,
+        "tabs or all four panels in a grid",
+    ),
 ];
 
 fn shortcut_text(ctx: &egui::Context, action: Action) -> String {
@@ -418,12 +441,13 @@ impl RoomLayoutApp {
         }
     }
 
-    fn after_edit(&mut self, result: Result<(), String>) {
-        if self.report(result).is_some() {
-            let saved = self.state.autosave();
-            if let Err(e) = saved {
-                self.state.error = Some(format!("autosave: {e}"));
-            }
+    /// Runs an edit (or undo/redo) on the state, shows its error, and autosaves after it.
+    fn after_edit(&mut self, edit: impl FnOnce(&mut AppState) -> Result<(), String>) {
+        let result = edit(&mut self.state);
+        if self.report(result).is_some()
+            && let Err(e) = self.state.autosave()
+        {
+            self.state.error = Some(format!("autosave: {e}"));
         }
     }
 
@@ -431,7 +455,7 @@ impl RoomLayoutApp {
         match action {
             Action::Open => {
                 let typed = self.open_text.trim().to_string();
-                if !typed.is_empty() && Some(Path::new(&typed)) != self.current_path().as_deref() {
+                if !typed.is_empty() {
                     self.open(PathBuf::from(typed));
                 } else if let Some(path) = rfd::FileDialog::new()
                     .set_title("Open a photo folder, Structured3D room, pairs.npz or session")
@@ -448,26 +472,17 @@ impl RoomLayoutApp {
                     self.cancel();
                 }
             }
-            Action::Merge => {
-                let r = self.state.merge_selected();
-                self.after_edit(r);
-            }
-            Action::Split => {
-                let r = self.state.split_selected();
-                self.after_edit(r);
-            }
-            Action::NotWall => {
-                let r = self.state.not_wall_selected();
-                self.after_edit(r);
-            }
-            Action::Undo => {
-                let r = self.state.undo();
-                self.after_edit(r);
-            }
-            Action::Redo => {
-                let r = self.state.redo();
-                self.after_edit(r);
-            }
+            Action::Merge => self.after_edit(AppState::merge_selected),
+            Action::Split => self.after_edit(AppState::split_selected),
+            Action::NotWall => self.after_edit(AppState::not_wall_selected),
+            Action::Undo => self.after_edit(AppState::undo),
+            Action::Redo => self.after_edit(AppState::redo),
+            Action::Move => match self.move_target {
+                Some(to) => self.after_edit(|s| s.move_selected_to(to)),
+                None => self.state.error = Some("choose a cluster under move to… first".into()),
+            },
+            Action::OpenDemo => self.open_demo(),
+            Action::ToggleGrid => self.settings.grid = !self.settings.grid,
             Action::Export => {
                 self.state.export_dir = PathBuf::from(self.export_text.trim());
                 if let Some(dir) = self.report(self.state.export()) {
@@ -505,23 +520,11 @@ impl RoomLayoutApp {
         ctx.request_repaint();
     }
 
-    fn current_path(&self) -> Option<PathBuf> {
-        match &self.state.loaded.as_ref()?.input {
-            SessionInput::Path { path } => Some(path.clone()),
-            SessionInput::Demo => None,
-        }
-    }
-
     fn shortcuts(&mut self, ctx: &egui::Context) {
         let typing = ctx.egui_wants_keyboard_input();
         let mut fired = Vec::new();
         ctx.input_mut(|i| {
-            // Longer modifier sets first, so Ctrl+Shift+Z is not taken for Ctrl+Z.
-            let mut order: Vec<_> = ACTIONS.iter().collect();
-            order.sort_by_key(|(_, m, _, _)| {
-                std::cmp::Reverse(m.shift as u8 + m.command as u8 + m.ctrl as u8 + m.alt as u8)
-            });
-            for (action, m, k, _) in order {
+            for (action, m, k, _) in &ACTIONS {
                 let plain = *m == Modifiers::NONE && *k != Key::Escape && *k != Key::F1;
                 if typing && plain {
                     continue;
@@ -585,22 +588,17 @@ impl RoomLayoutApp {
                 .clicked()
                 || enter
             {
-                let typed = self.open_text.trim().to_string();
-                if typed.is_empty() {
-                    self.act(ui.ctx(), Action::Open);
-                } else {
-                    self.open(PathBuf::from(typed));
-                }
+                self.act(ui.ctx(), Action::Open);
             }
         });
         ui.horizontal(|ui| {
-            if ui
-                .button("Demo room")
-                .on_hover_text("open the built-in synthetic room")
-                .clicked()
-            {
-                self.open_demo();
-            }
+            self.button(
+                ui,
+                "Demo room",
+                Action::OpenDemo,
+                true,
+                "open the built-in synthetic room",
+            );
             let recent = self.settings.recent.clone();
             ui.menu_button("Recent", |ui| {
                 if recent.is_empty() {
@@ -843,18 +841,14 @@ impl RoomLayoutApp {
                         );
                     }
                 });
-            if ui
-                .add_enabled(
-                    segment.is_some() && self.move_target.is_some(),
-                    egui::Button::new("Move"),
-                )
-                .on_hover_text("move the selected segment into the chosen cluster")
-                .clicked()
-                && let Some(to) = self.move_target
-            {
-                let r = self.state.move_selected_to(to);
-                self.after_edit(r);
-            }
+            let can_move = segment.is_some() && self.move_target.is_some();
+            self.button(
+                ui,
+                "Move",
+                Action::Move,
+                can_move,
+                "move the selected segment into the chosen cluster",
+            );
         });
         ui.horizontal(|ui| {
             let (u, r) = (self.state.history.can_undo(), self.state.history.can_redo());

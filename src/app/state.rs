@@ -6,7 +6,7 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use crate::edit::{History, apply_all};
+use crate::edit::{History, apply, apply_all};
 use crate::io::pairs_npz::PairsFile;
 use crate::io::session::{SessionFile, SessionInput, write_session};
 use crate::layout::assemble::assemble;
@@ -138,19 +138,25 @@ impl AppState {
     /// apply (the run changed) are dropped from the first failing one, and the error says so.
     pub fn set_output(&mut self, output: RunOutput) {
         let output = Arc::new(output);
-        let mut applied = self.history.applied().to_vec();
-        let undone = self.history.undone().to_vec();
+        let mut clusters = output.clusters.clone();
+        let mut kept = Vec::new();
         let mut note = None;
-        let clusters = loop {
-            match apply_all(&output.clusters, &applied) {
-                Ok(c) => break c,
+        for edit in self.history.applied() {
+            match apply(&clusters, edit) {
+                Ok(c) => {
+                    clusters = c;
+                    kept.push(edit.clone());
+                }
                 Err(e) => {
-                    note = Some(format!("{e}; dropped it and the edits after it"));
-                    let failing = applied.len().saturating_sub(1);
-                    applied.truncate(failing);
+                    note = Some(format!(
+                        "edit {} ({}) no longer applies: {e}; dropped it and the edits after it",
+                        kept.len() + 1,
+                        edit.describe()
+                    ));
+                    break;
                 }
             }
-        };
+        }
         let layout = match assemble(
             &output.views,
             &clusters,
@@ -160,16 +166,17 @@ impl AppState {
             Ok(l) => l,
             Err(e) => {
                 note = Some(format!("assembling the edited layout: {e}; edits dropped"));
-                applied.clear();
+                kept.clear();
+                clusters = output.clusters.clone();
                 output.layout.clone()
             }
         };
-        let clusters = if applied.is_empty() {
-            output.clusters.clone()
+        let undone = if note.is_some() {
+            Vec::new()
         } else {
-            clusters
+            self.history.undone().to_vec()
         };
-        self.history = History::new(applied, if note.is_some() { Vec::new() } else { undone });
+        self.history = History::new(kept, undone);
         self.result = Some(Reconstruction {
             output,
             clusters,

@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::sync::{Arc, Mutex};
-use std::thread::JoinHandle;
 
 use super::state::Loaded;
 use crate::io::input::{InputKind, classify, read_photo_folder};
@@ -81,7 +80,6 @@ pub struct Worker {
     events: Receiver<Event>,
     cancel: Arc<AtomicBool>,
     next_job: u64,
-    thread: Option<JoinHandle<()>>,
 }
 
 /// Called after every event is sent (egui's `request_repaint`).
@@ -120,7 +118,7 @@ pub fn open(path: &Path) -> Result<(Loaded, Option<SessionFile>), String> {
     match kind {
         InputKind::Session => {
             let session = read_session(&path).map_err(|e| e.to_string())?;
-            let (loaded, _) = match &session.input {
+            let loaded = match &session.input {
                 SessionInput::Demo => demo()?,
                 SessionInput::Path { path: input } => {
                     if crate::io::session::is_session_path(input) {
@@ -131,6 +129,7 @@ pub fn open(path: &Path) -> Result<(Loaded, Option<SessionFile>), String> {
                     }
                     open(input)
                         .map_err(|e| format!("{} (input of session {})", e, path.display()))?
+                        .0
                 }
             };
             Ok((loaded, Some(session)))
@@ -157,20 +156,13 @@ pub fn open(path: &Path) -> Result<(Loaded, Option<SessionFile>), String> {
              (planned with the ONNX backends); open the room's pairs.npz or its Structured3D folder",
             path.display()
         )),
-        InputKind::Structured3d => {
-            let room =
-                crate::io::structured3d::read_single_room(&path).map_err(|e| e.to_string())?;
-            Ok((
-                Loaded {
-                    input,
-                    room: Arc::new(room),
-                    pairs: None,
-                },
-                None,
-            ))
-        }
-        InputKind::PhotoFolder => {
-            let room = read_photo_folder(&path).map_err(|e| e.to_string())?;
+        InputKind::Structured3d | InputKind::PhotoFolder => {
+            let room = if kind == InputKind::Structured3d {
+                crate::io::structured3d::read_single_room(&path)
+            } else {
+                read_photo_folder(&path)
+            }
+            .map_err(|e| e.to_string())?;
             Ok((
                 Loaded {
                     input,
@@ -183,16 +175,13 @@ pub fn open(path: &Path) -> Result<(Loaded, Option<SessionFile>), String> {
     }
 }
 
-fn demo() -> Result<(Loaded, Option<SessionFile>), String> {
+fn demo() -> Result<Loaded, String> {
     let room = crate::synth::demo_room().map_err(|e| format!("demo room: {e}"))?;
-    Ok((
-        Loaded {
-            input: SessionInput::Demo,
-            room: Arc::new(room),
-            pairs: None,
-        },
-        None,
-    ))
+    Ok(Loaded {
+        input: SessionInput::Demo,
+        room: Arc::new(room),
+        pairs: None,
+    })
 }
 
 fn run(
@@ -245,7 +234,9 @@ impl Worker {
     pub fn start(wake: Wake) -> std::io::Result<Self> {
         let (jobs, job_queue) = sync_channel::<(u64, Job, Arc<AtomicBool>)>(4);
         let (event_sender, events) = sync_channel::<Event>(64);
-        let thread = std::thread::Builder::new()
+        // The thread is not joined: it ends when the job sender drops, and closing the
+        // window never waits for a long stage.
+        std::thread::Builder::new()
             .name("roomlayout-worker".into())
             .spawn(move || {
                 while let Ok((job, work, cancel)) = job_queue.recv() {
@@ -259,7 +250,7 @@ impl Worker {
                             Err(message) => Event::Failed { job, message },
                         },
                         Job::Demo => match demo() {
-                            Ok((loaded, _)) => Event::Opened {
+                            Ok(loaded) => Event::Opened {
                                 job,
                                 loaded,
                                 session: None,
@@ -287,7 +278,6 @@ impl Worker {
             events,
             cancel: Arc::new(AtomicBool::new(false)),
             next_job: 1,
-            thread: Some(thread),
         })
     }
 
@@ -319,9 +309,7 @@ impl Worker {
 
 impl Drop for Worker {
     fn drop(&mut self) {
+        // Stop the job in flight; the job sender drops next, which ends the thread.
         self.cancel.store(true, Ordering::Relaxed);
-        // Dropping the job sender ends the thread's loop; it is not joined, so closing the
-        // window never waits for a long stage.
-        drop(self.thread.take());
     }
 }
