@@ -306,3 +306,105 @@ pub fn align(
     }
     Ok(())
 }
+
+/// The arguments of `roomlayout render`.
+#[cfg(feature = "gui")]
+pub struct RenderArgs {
+    pub input: Option<std::path::PathBuf>,
+    pub views: Vec<String>,
+    pub out: std::path::PathBuf,
+    pub size: (u32, u32),
+    pub scale: f32,
+    pub camera: Option<String>,
+    pub color: String,
+    pub step: String,
+    pub options: RunOptions,
+}
+
+/// `roomlayout render`: opens and runs the input, then draws the chosen panels offscreen.
+#[cfg(feature = "gui")]
+pub fn render(args: RenderArgs) -> anyhow::Result<()> {
+    use roomlayout::app::birdseye::Step;
+    use roomlayout::app::headless::{CameraView, Picture, PictureOptions, open_and_run, render_pictures};
+    use roomlayout::render::gpu::ColorMode;
+
+    let mut pictures = Vec::new();
+    for name in &args.views {
+        match name.trim() {
+            "all" => pictures.extend(Picture::ALL),
+            other => pictures.push(Picture::parse(other).map_err(anyhow::Error::msg)?),
+        }
+    }
+    pictures.dedup();
+    let out_template = args.out.to_string_lossy().into_owned();
+    if pictures.len() > 1 && !out_template.contains("{view}") {
+        bail!(
+            "{} views were asked for but --out {out_template:?} has no {{view}} to tell their files apart (for example shots/{{view}}.png)",
+            pictures.len()
+        );
+    }
+    if args.size.0 < 64 || args.size.1 < 64 || args.size.0 > 8192 || args.size.1 > 8192 {
+        bail!("--size {}x{}: each side must be within 64..8192 points", args.size.0, args.size.1);
+    }
+    if !(args.scale > 0.0 && args.scale <= 8.0) {
+        bail!("--scale {}: expected a factor within (0, 8]", args.scale);
+    }
+    let camera = args
+        .camera
+        .as_deref()
+        .map(CameraView::parse)
+        .transpose()
+        .map_err(anyhow::Error::msg)?;
+    let mut settings = roomlayout::app::Settings::default();
+    settings.scene.color_mode = match args.color.as_str() {
+        "photo" => ColorMode::Photo,
+        "view" => ColorMode::View,
+        "plane" => ColorMode::Plane,
+        "confidence" => ColorMode::Confidence,
+        other => bail!("--color {other:?}: expected photo, view, plane or confidence"),
+    };
+    settings.step = Step::ALL
+        .into_iter()
+        .find(|s| s.name() == args.step)
+        .ok_or_else(|| {
+            anyhow::anyhow!(
+                "--step {:?}: expected projected, rotated, axis-aligned or clustered",
+                args.step
+            )
+        })?;
+    let spinner = ProgressBar::new_spinner();
+    spinner.set_style(
+        ProgressStyle::with_template("{spinner} {msg} [{elapsed}]").context("progress template")?,
+    );
+    spinner.enable_steady_tick(std::time::Duration::from_millis(100));
+    let progress = |stage: Stage, fraction: f64| {
+        spinner.set_message(format!("{}: {:.0} %", stage.name(), 100.0 * fraction));
+    };
+    let mut state = open_and_run(args.input.as_deref(), &args.options, &progress)
+        .map_err(anyhow::Error::msg)?;
+    spinner.set_message("rendering");
+    let options = PictureOptions {
+        size_pt: [args.size.0 as f32, args.size.1 as f32],
+        scale: args.scale,
+        camera,
+        settings,
+    };
+    let images = render_pictures(&mut state, &pictures, &options)?;
+    spinner.finish_and_clear();
+    for (picture, image) in pictures.iter().zip(images) {
+        let path = std::path::PathBuf::from(out_template.replace("{view}", picture.name()));
+        let mut png = Vec::new();
+        image
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .with_context(|| format!("encoding {}", path.display()))?;
+        roomlayout::io::write_atomic(&path, &png)?;
+        println!(
+            "{}: {} ({}x{} px)",
+            picture.name(),
+            path.display(),
+            image.width(),
+            image.height()
+        );
+    }
+    Ok(())
+}

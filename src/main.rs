@@ -68,11 +68,36 @@ enum Command {
         #[arg(long)]
         json: Option<PathBuf>,
     },
-    /// Render a view of a reconstruction to PNG without a display.
+    /// Render the app's panels of a reconstruction to PNG, with no window or display.
     Render {
-        /// Arguments (see the README once implemented).
-        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-        args: Vec<String>,
+        /// What `view` opens: a Structured3D room, a pairs.npz, a photo folder or a session
+        /// (its settings and edits are used); the built-in demo room when left out.
+        input: Option<PathBuf>,
+        /// views, pointmap, birdseye, wireframe or grid (all four), comma-separated, or all.
+        #[arg(long, default_value = "grid", value_delimiter = ',')]
+        view: Vec<String>,
+        /// The PNG to write; with several views, a name containing {view}
+        /// (for example shots/{view}.png).
+        #[arg(long)]
+        out: PathBuf,
+        /// Picture size WIDTHxHEIGHT in points (pixels at --scale 1).
+        #[arg(long, default_value = "1280x800", value_parser = parse_size)]
+        size: (u32, u32),
+        /// Pixels per point.
+        #[arg(long, default_value_t = 1.0)]
+        scale: f32,
+        /// 3D camera: YAW,PITCH[,ZOOM] in degrees around the scene's up and a factor on the
+        /// framed distance, e.g. 0,89 looks straight down; default: the window's framing.
+        #[arg(long)]
+        camera: Option<String>,
+        /// Pointmap colours: photo, view, plane or confidence.
+        #[arg(long, default_value = "plane")]
+        color: String,
+        /// Bird's-eye step: projected, rotated, axis-aligned or clustered.
+        #[arg(long, default_value = "clustered")]
+        step: String,
+        #[command(flatten)]
+        pipeline: PipelineArgs,
     },
     /// Generate synthetic rooms with exact ground truth in the Structured3D format.
     Synth {
@@ -206,10 +231,6 @@ fn parse_shape(text: &str) -> Result<Shape, String> {
         })
 }
 
-fn not_implemented(command: &str, issue: u32) -> anyhow::Result<()> {
-    bail!("`roomlayout {command}` is not implemented yet (tracked in issue {issue})")
-}
-
 fn synth_command(
     out: PathBuf,
     scenes: usize,
@@ -288,7 +309,32 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             metric,
             json,
         } => commands::align(&pairs, graph, iters, metric, json.as_deref()),
-        Command::Render { .. } => not_implemented("render", 6),
+        #[cfg(feature = "gui")]
+        Command::Render {
+            input,
+            view,
+            out,
+            size,
+            scale,
+            camera,
+            color,
+            step,
+            pipeline,
+        } => commands::render(commands::RenderArgs {
+            input,
+            views: view,
+            out,
+            size,
+            scale,
+            camera,
+            color,
+            step,
+            options: pipeline.options(),
+        }),
+        #[cfg(not(feature = "gui"))]
+        Command::Render { .. } => {
+            anyhow::bail!("this build cannot render: rebuild with the default `gui` feature")
+        }
         Command::Synth {
             out,
             scenes,

@@ -5,6 +5,8 @@
 //! UI code here only draws and turns clicks and shortcuts into state actions.
 
 pub mod birdseye;
+pub mod headless;
+pub mod panels;
 pub mod scene3d;
 pub mod state;
 pub mod views;
@@ -19,9 +21,9 @@ use crate::io::session::SessionInput;
 use crate::model::MergeMethod;
 use crate::pipeline::{DetectorSource, PoseSource, Stage};
 use birdseye::Step;
-use scene3d::{Scene3d, SceneData, SceneSettings};
+use panels::Panels;
+use scene3d::SceneSettings;
 use state::AppState;
-use views::ViewTextures;
 use worker::{Event, Job, Worker};
 
 /// The panels of the central area.
@@ -39,8 +41,8 @@ pub enum Tab {
 }
 
 impl Tab {
-    const ALL: [Tab; 4] = [Tab::Views, Tab::Pointmap, Tab::Birdseye, Tab::Wireframe];
-    fn name(self) -> &'static str {
+    pub(crate) const ALL: [Tab; 4] = [Tab::Views, Tab::Pointmap, Tab::Birdseye, Tab::Wireframe];
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Tab::Views => "Views",
             Tab::Pointmap => "Pointmap",
@@ -253,9 +255,7 @@ pub struct RoomLayoutApp {
     move_target: Option<usize>,
     show_help: bool,
     has_gpu: bool,
-    scene: SceneData,
-    textures: ViewTextures,
-    box_start: Option<egui_plot::PlotPoint>,
+    panels: Panels,
 }
 
 impl RoomLayoutApp {
@@ -296,9 +296,7 @@ impl RoomLayoutApp {
             move_target: None,
             show_help: false,
             has_gpu,
-            scene: SceneData::default(),
-            textures: ViewTextures::default(),
-            box_start: None,
+            panels: Panels::default(),
         };
         match config.input {
             Some(path) => app.open(path),
@@ -310,6 +308,12 @@ impl RoomLayoutApp {
     /// The state, for tests and tools.
     pub fn state(&self) -> &AppState {
         &self.state
+    }
+
+    /// The state, mutable, for tests and tools (for example to fix a status message that
+    /// holds a run time before a snapshot).
+    pub fn state_mut(&mut self) -> &mut AppState {
+        &mut self.state
     }
 
     /// Whether a job (open or run) is in flight.
@@ -505,7 +509,7 @@ impl RoomLayoutApp {
             }
             Action::Help => self.show_help = !self.show_help,
             Action::ResetCamera => {
-                for c in &mut self.scene.cameras {
+                for c in &mut self.panels.scene.cameras {
                     c.reset();
                 }
             }
@@ -858,89 +862,6 @@ impl RoomLayoutApp {
         });
     }
 
-    fn panel(&mut self, ui: &mut egui::Ui, tab: Tab) {
-        match tab {
-            Tab::Views => {
-                if let Some((region, toggle)) = views::show(
-                    ui,
-                    &mut self.textures,
-                    &self.state,
-                    &mut self.settings.views_zoom,
-                ) {
-                    match region {
-                        Some(r) => self.state.select_segment(r, toggle),
-                        None => self.state.select_cluster(None, toggle),
-                    }
-                }
-            }
-            Tab::Birdseye => {
-                match birdseye::show(
-                    ui,
-                    &self.state,
-                    &mut self.settings.step,
-                    &mut self.box_start,
-                ) {
-                    Some(birdseye::Picked::Click(Some(r), toggle)) => {
-                        self.state.select_segment(r, toggle)
-                    }
-                    Some(birdseye::Picked::Click(None, toggle)) => {
-                        self.state.select_cluster(None, toggle)
-                    }
-                    Some(birdseye::Picked::Boxed(regions)) => {
-                        self.state.select_segments(&regions, false)
-                    }
-                    None => {}
-                }
-            }
-            Tab::Pointmap | Tab::Wireframe => {
-                let which = if tab == Tab::Pointmap {
-                    Scene3d::Pointmap
-                } else {
-                    Scene3d::Wireframe
-                };
-                let s = &mut self.settings.scene;
-                ui.horizontal(|ui| {
-                    if which == Scene3d::Pointmap {
-                        egui::ComboBox::from_id_salt("colour by")
-                            .selected_text(format!("colour: {:?}", s.color_mode).to_lowercase())
-                            .show_ui(ui, |ui| {
-                                use crate::render::gpu::ColorMode;
-                                for (m, n) in [(ColorMode::Photo, "photo"), (ColorMode::View, "view"), (ColorMode::Plane, "plane"), (ColorMode::Confidence, "confidence")] {
-                                    ui.selectable_value(&mut s.color_mode, m, n);
-                                }
-                            });
-                        ui.add(egui::Slider::new(&mut s.min_confidence, 1.0..=30.0).text("min confidence"));
-                    } else {
-                        ui.checkbox(&mut s.wireframe_over_points, "over the pointmap");
-                    }
-                    ui.add(egui::Slider::new(&mut s.point_size, 1.0..=8.0).text("point size"));
-                    ui.checkbox(&mut s.show_frusta, "cameras");
-                    ui.label(format!("{} points", self.scene.point_count()))
-                        .on_hover_text("drag: orbit · Shift/right drag: pan · scroll: zoom · double-click or Home: reset · click: select a wall");
-                });
-                let settings = self.settings.scene.clone();
-                if let Some((cluster, toggle)) = scene3d::show(
-                    ui,
-                    which,
-                    &mut self.scene,
-                    &settings,
-                    &self.state,
-                    self.has_gpu,
-                ) {
-                    self.state.select_cluster(cluster, toggle);
-                    if let (Some(c), Some(r)) = (cluster, &self.state.result) {
-                        self.state.selection.segment = r
-                            .clusters
-                            .segments
-                            .iter()
-                            .find(|s| s.cluster == c)
-                            .map(|s| s.region);
-                    }
-                }
-            }
-        }
-    }
-
     fn help(&mut self, ctx: &egui::Context) {
         let mut open = self.show_help;
         egui::Window::new("Keyboard shortcuts (F1)")
@@ -982,7 +903,7 @@ impl eframe::App for RoomLayoutApp {
         let ctx = ui.ctx().clone();
         self.handle_events();
         self.shortcuts(&ctx);
-        self.scene.refresh(&self.state);
+        self.panels.scene.refresh(&self.state);
         egui::Panel::top("menu").show(ui, |ui| {
             ui.horizontal(|ui| {
                 ui.label(RichText::new("roomlayout").strong());
@@ -1028,26 +949,10 @@ impl eframe::App for RoomLayoutApp {
             });
         egui::CentralPanel::default_margins().show(ui, |ui| {
             if self.settings.grid {
-                let full = ui.available_rect_before_wrap();
-                let half = full.size() / 2.0;
-                for (i, t) in Tab::ALL.into_iter().enumerate() {
-                    let min =
-                        full.min + egui::vec2((i % 2) as f32 * half.x, (i / 2) as f32 * half.y);
-                    let rect = egui::Rect::from_min_size(min, half).shrink(3.0);
-                    let mut child = ui.new_child(
-                        egui::UiBuilder::new()
-                            .max_rect(rect)
-                            .id_salt(t.name())
-                            .layout(egui::Layout::top_down(egui::Align::Min)),
-                    );
-                    child.set_clip_rect(rect);
-                    child.label(RichText::new(t.name()).strong());
-                    self.panel(&mut child, t);
-                }
-                ui.allocate_rect(full, egui::Sense::hover());
+                panels::grid(ui, &mut self.panels, &mut self.state, &mut self.settings, self.has_gpu);
             } else {
                 let tab = self.settings.tab;
-                self.panel(ui, tab);
+                panels::panel(ui, tab, &mut self.panels, &mut self.state, &mut self.settings, self.has_gpu);
             }
         });
         if self.show_help {

@@ -175,7 +175,8 @@ pub fn open(path: &Path) -> Result<(Loaded, Option<SessionFile>), String> {
     }
 }
 
-fn demo() -> Result<Loaded, String> {
+/// The built-in demo room.
+pub fn demo() -> Result<Loaded, String> {
     let room = crate::synth::demo_room().map_err(|e| format!("demo room: {e}"))?;
     Ok(Loaded {
         input: SessionInput::Demo,
@@ -184,7 +185,29 @@ fn demo() -> Result<Loaded, String> {
     })
 }
 
-fn run(
+/// Runs the pipeline on `loaded` (its pair predictions when it is a `pairs.npz`).
+pub fn run(
+    loaded: &Loaded,
+    options: &RunOptions,
+    observer: &Observer,
+    cancel: &AtomicBool,
+) -> Result<RunOutput, String> {
+    match &loaded.pairs {
+        Some(file) => run_on_pairs(
+            file.pairs.clone(),
+            file.view_count,
+            options,
+            observer,
+            cancel,
+        ),
+        None => run_observed(&loaded.room, options, observer, cancel),
+    }
+    .map_err(|e| format!("{}: {e}", loaded.room.name))
+}
+
+/// [`run`] reporting to the window: progress with `try_send` (dropped when the window
+/// lags, never waited on), stage outputs in order.
+fn run_reporting(
     loaded: &Loaded,
     options: &RunOptions,
     job: u64,
@@ -192,7 +215,6 @@ fn run(
     wake: &Wake,
     cancel: &AtomicBool,
 ) -> Result<RunOutput, String> {
-    // Progress is sent with try_send: when the window lags, reports are dropped, never waited on.
     let progress = |stage: Stage, fraction: f64| {
         if !matches!(
             events.try_send(Event::Progress {
@@ -216,17 +238,7 @@ fn run(
         progress: &progress,
         partial: Some(&partial),
     };
-    match &loaded.pairs {
-        Some(file) => run_on_pairs(
-            file.pairs.clone(),
-            file.view_count,
-            options,
-            &observer,
-            cancel,
-        ),
-        None => run_observed(&loaded.room, options, &observer, cancel),
-    }
-    .map_err(|e| format!("{}: {e}", loaded.room.name))
+    run(loaded, options, &observer, cancel)
 }
 
 impl Worker {
@@ -258,7 +270,7 @@ impl Worker {
                             Err(message) => Event::Failed { job, message },
                         },
                         Job::Run { loaded, options } => {
-                            match run(&loaded, &options, job, &event_sender, &wake, &cancel) {
+                            match run_reporting(&loaded, &options, job, &event_sender, &wake, &cancel) {
                                 Ok(output) => Event::Finished {
                                     job,
                                     output: Box::new(output),

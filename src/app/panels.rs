@@ -1,0 +1,139 @@
+//! (gui) The four panels of the central area, drawn the same way in the window and offscreen
+//! (`roomlayout render`, snapshot tests): photos with regions, the pointmap, the bird's-eye
+//! merge and the wireframe, each alone or all four in a 2×2 grid.
+
+use eframe::egui::{self, RichText};
+
+use super::scene3d::{self, Scene3d, SceneData};
+use super::state::AppState;
+use super::views::{self, ViewTextures};
+use super::{Settings, Tab, birdseye};
+
+/// What the panels keep between frames: uploaded photos, the 3D vertex data and cameras,
+/// and a box selection in progress.
+#[derive(Default)]
+pub struct Panels {
+    /// The 3D panels' data and cameras.
+    pub scene: SceneData,
+    /// The photos and region overlays of the views panel.
+    pub textures: ViewTextures,
+    /// Where a Shift+drag box selection started (bird's-eye).
+    pub box_start: Option<egui_plot::PlotPoint>,
+}
+
+/// Draws all four panels in a 2×2 grid, each with its name.
+pub fn grid(
+    ui: &mut egui::Ui,
+    panels: &mut Panels,
+    state: &mut AppState,
+    settings: &mut Settings,
+    has_gpu: bool,
+) {
+    let full = ui.available_rect_before_wrap();
+    let half = full.size() / 2.0;
+    for (i, t) in Tab::ALL.into_iter().enumerate() {
+        let min = full.min + egui::vec2((i % 2) as f32 * half.x, (i / 2) as f32 * half.y);
+        let rect = egui::Rect::from_min_size(min, half).shrink(3.0);
+        let mut child = ui.new_child(
+            egui::UiBuilder::new()
+                .max_rect(rect)
+                .id_salt(t.name())
+                .layout(egui::Layout::top_down(egui::Align::Min)),
+        );
+        child.set_clip_rect(rect);
+        child.label(RichText::new(t.name()).strong());
+        panel(&mut child, t, panels, state, settings, has_gpu);
+    }
+    ui.allocate_rect(full, egui::Sense::hover());
+}
+
+/// Draws one panel of the central area and applies what was clicked in it to `state`.
+pub fn panel(
+ui: &mut egui::Ui,
+tab: Tab,
+panels: &mut Panels,
+state: &mut AppState,
+settings: &mut Settings,
+has_gpu: bool,
+) {
+    match tab {
+        Tab::Views => {
+            if let Some((region, toggle)) = views::show(
+                ui,
+                &mut panels.textures,
+                &state,
+                &mut settings.views_zoom,
+            ) {
+                match region {
+                    Some(r) => state.select_segment(r, toggle),
+                    None => state.select_cluster(None, toggle),
+                }
+            }
+        }
+        Tab::Birdseye => {
+            match birdseye::show(
+                ui,
+                &state,
+                &mut settings.step,
+                &mut panels.box_start,
+            ) {
+                Some(birdseye::Picked::Click(Some(r), toggle)) => {
+                    state.select_segment(r, toggle)
+                }
+                Some(birdseye::Picked::Click(None, toggle)) => {
+                    state.select_cluster(None, toggle)
+                }
+                Some(birdseye::Picked::Boxed(regions)) => {
+                    state.select_segments(&regions, false)
+                }
+                None => {}
+            }
+        }
+        Tab::Pointmap | Tab::Wireframe => {
+            let which = if tab == Tab::Pointmap {
+                Scene3d::Pointmap
+            } else {
+                Scene3d::Wireframe
+            };
+            let s = &mut settings.scene;
+            ui.horizontal(|ui| {
+                if which == Scene3d::Pointmap {
+                    egui::ComboBox::from_id_salt("colour by")
+                        .selected_text(format!("colour: {:?}", s.color_mode).to_lowercase())
+                        .show_ui(ui, |ui| {
+                            use crate::render::gpu::ColorMode;
+                            for (m, n) in [(ColorMode::Photo, "photo"), (ColorMode::View, "view"), (ColorMode::Plane, "plane"), (ColorMode::Confidence, "confidence")] {
+                                ui.selectable_value(&mut s.color_mode, m, n);
+                            }
+                        });
+                    ui.add(egui::Slider::new(&mut s.min_confidence, 1.0..=30.0).text("min confidence"));
+                } else {
+                    ui.checkbox(&mut s.wireframe_over_points, "over the pointmap");
+                }
+                ui.add(egui::Slider::new(&mut s.point_size, 1.0..=8.0).text("point size"));
+                ui.checkbox(&mut s.show_frusta, "cameras");
+                ui.label(format!("{} points", panels.scene.point_count()))
+                    .on_hover_text("drag: orbit · Shift/right drag: pan · scroll: zoom · double-click or Home: reset · click: select a wall");
+            });
+            let settings = settings.scene.clone();
+            if let Some((cluster, toggle)) = scene3d::show(
+                ui,
+                which,
+                &mut panels.scene,
+                &settings,
+                &state,
+                has_gpu,
+            ) {
+                state.select_cluster(cluster, toggle);
+                if let (Some(c), Some(r)) = (cluster, &state.result) {
+                    state.selection.segment = r
+                        .clusters
+                        .segments
+                        .iter()
+                        .find(|s| s.cluster == c)
+                        .map(|s| s.region);
+                }
+            }
+        }
+    }
+}
