@@ -71,14 +71,6 @@ fn info_on_a_bad_path_fails_with_the_reason() {
 }
 
 #[test]
-fn unfinished_subcommands_say_so_and_fail() {
-    let output = roomlayout(&["render", "x", "--view", "wireframe"]);
-    assert!(!output.status.success());
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(stderr.contains("not implemented yet"), "{stderr}");
-}
-
-#[test]
 fn the_viewer_without_a_display_fails_with_the_reason() {
     let output = std::process::Command::new(env!("CARGO_BIN_EXE_roomlayout"))
         .args(["view", "some/room"])

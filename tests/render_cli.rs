@@ -1,0 +1,178 @@
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+//! `roomlayout render` end to end with no display: every view of the demo room, what the
+//! pictures hold (the photos, each wall cluster's colour in the pointmap and bird's-eye,
+//! the wireframe over the dark background), the grid against its reviewed snapshot, and
+//! bad arguments refused with the reason.
+#![cfg(feature = "gui")]
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use egui_kittest::SnapshotOptions;
+use image::RgbaImage;
+use roomlayout::render::style::cluster_rgb;
+
+/// Runs the binary with no display at all (no X11, no Wayland).
+fn render(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_roomlayout"))
+        .arg("render")
+        .args(args)
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn open(path: &Path) -> RgbaImage {
+    image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgba8()
+}
+
+/// Pixels within `tolerance` (per channel) of `rgb`.
+fn count_near(image: &RgbaImage, rgb: [u8; 3], tolerance: i32) -> usize {
+    image
+        .pixels()
+        .filter(|p| (0..3).all(|c| (p.0[c] as i32 - rgb[c] as i32).abs() <= tolerance))
+        .count()
+}
+
+/// The demo room's wall clusters, as the same run finds them in-process.
+fn demo_wall_clusters() -> Vec<usize> {
+    let state = roomlayout::app::headless::open_and_run(
+        None,
+        &roomlayout::pipeline::RunOptions::default(),
+        &|_, _| {},
+    )
+    .unwrap();
+    state.result.unwrap().clusters.cluster_ids()
+}
+
+#[test]
+fn every_view_of_the_demo_room_without_a_display() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("{view}.png");
+    let o = render(&[
+        "--view",
+        "all",
+        "--out",
+        out.to_str().unwrap(),
+        "--size",
+        "800x500",
+        "--scale",
+        "1.5",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let mut pictures = std::collections::BTreeMap::new();
+    for view in ["views", "pointmap", "birdseye", "wireframe", "grid"] {
+        let path = dir.path().join(format!("{view}.png"));
+        assert!(stdout.contains(&format!("{view}: ")), "{stdout}");
+        let image = open(&path);
+        assert_eq!(image.dimensions(), (1200, 750), "{view}: 800x500 points at scale 1.5");
+        pictures.insert(view, image);
+    }
+    let pixels = (1200 * 750) as usize;
+    // The views panel shows the photos: thousands of distinct colours.
+    let distinct: std::collections::HashSet<[u8; 4]> =
+        pictures["views"].pixels().map(|p| p.0).collect();
+    assert!(distinct.len() > 5000, "views: {} colours", distinct.len());
+    // Plane colouring: every wall cluster's colour is in the pointmap, and every cluster's
+    // line is drawn in the bird's-eye plot.
+    let clusters = demo_wall_clusters();
+    assert!(clusters.len() >= 4, "{clusters:?}");
+    for c in &clusters {
+        let in_pointmap = count_near(&pictures["pointmap"], cluster_rgb(*c), 6);
+        assert!(in_pointmap > 100, "wall cluster {c}: {in_pointmap} px in the pointmap");
+        let in_plot = count_near(&pictures["birdseye"], cluster_rgb(*c), 6);
+        assert!(in_plot > 100, "wall cluster {c}: {in_plot} px in the bird's-eye plot");
+    }
+    // The 3D panels are drawn over their dark background, not left empty.
+    for view in ["pointmap", "wireframe"] {
+        let background = count_near(&pictures[view], [24, 26, 30], 2);
+        let drawn = pixels - background;
+        assert!(
+            drawn > pixels / 20 && background > pixels / 4,
+            "{view}: {drawn} px drawn, {background} px background"
+        );
+    }
+}
+
+/// The README's pictures are `screenshots/{view}.png`, made by exactly this command
+/// (`roomlayout render --view all --out 'screenshots/{view}.png'`): they must still be what
+/// the program draws. `UPDATE_SNAPSHOTS=1` rewrites them, as it does the window snapshots.
+#[test]
+fn the_readme_screenshots_are_the_current_programs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("{view}.png");
+    let o = render(&["--view", "all", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Same allowance for rasteriser noise as the window snapshots with a 3D panel.
+    let options = SnapshotOptions::new()
+        .threshold(2.0)
+        .max_failed_pixels(500)
+        .output_path("screenshots");
+    let mut results = egui_kittest::SnapshotResults::new();
+    for view in ["views", "pointmap", "birdseye", "wireframe", "grid"] {
+        let image = open(&dir.path().join(format!("{view}.png")));
+        results.add(egui_kittest::try_image_snapshot_options(&image, view, &options));
+    }
+}
+
+#[test]
+fn the_camera_option_turns_the_3d_view() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name);
+    let default = render(&[
+        "--view",
+        "wireframe",
+        "--out",
+        path("default.png").to_str().unwrap(),
+        "--size",
+        "400x300",
+    ]);
+    assert!(default.status.success(), "{}", stderr(&default));
+    let above = render(&[
+        "--view",
+        "wireframe",
+        "--out",
+        path("above.png").to_str().unwrap(),
+        "--size",
+        "400x300",
+        "--camera",
+        "0,89,0.8",
+    ]);
+    assert!(above.status.success(), "{}", stderr(&above));
+    let (a, b) = (open(&path("default.png")), open(&path("above.png")));
+    let changed = a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count();
+    assert!(changed > 400 * 300 / 10, "{changed} px changed");
+}
+
+#[test]
+fn bad_arguments_are_refused_with_the_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.png");
+    let out = out.to_str().unwrap();
+    let cases: [(&[&str], &str); 6] = [
+        (&["--view", "side", "--out", out], "expected views, pointmap, birdseye, wireframe, grid or all"),
+        (&["--view", "views,grid", "--out", out], "has no {view}"),
+        (&["--camera", "30", "--out", out], "expected YAW,PITCH[,ZOOM]"),
+        (&["--camera", "30,up", "--out", out], "\"up\" is not a number"),
+        (&["--size", "10x10", "--out", out], "within 64..8192"),
+        (&["--color", "rainbow", "--out", out], "expected photo, view, plane or confidence"),
+    ];
+    for (args, expected) in cases {
+        let o = render(args);
+        assert!(!o.status.success(), "{args:?} succeeded");
+        assert!(stderr(&o).contains(expected), "{args:?}: {}", stderr(&o));
+    }
+    let missing = dir.path().join("no-such-room");
+    let o = render(&[missing.to_str().unwrap(), "--out", out]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("no-such-room"), "{}", stderr(&o));
+    assert!(!Path::new(out).exists(), "nothing is written on failure");
+}
