@@ -325,7 +325,9 @@ pub struct RenderArgs {
 #[cfg(feature = "gui")]
 pub fn render(args: RenderArgs) -> anyhow::Result<()> {
     use roomlayout::app::birdseye::Step;
-    use roomlayout::app::headless::{CameraView, Picture, PictureOptions, open_and_run, render_pictures};
+    use roomlayout::app::headless::{
+        CameraView, Picture, PictureOptions, open_and_run, render_pictures,
+    };
     use roomlayout::render::gpu::ColorMode;
 
     let mut pictures = Vec::new();
@@ -344,7 +346,11 @@ pub fn render(args: RenderArgs) -> anyhow::Result<()> {
         );
     }
     if args.size.0 < 64 || args.size.1 < 64 || args.size.0 > 8192 || args.size.1 > 8192 {
-        bail!("--size {}x{}: each side must be within 64..8192 points", args.size.0, args.size.1);
+        bail!(
+            "--size {}x{}: each side must be within 64..8192 points",
+            args.size.0,
+            args.size.1
+        );
     }
     if !(args.scale > 0.0 && args.scale <= 8.0) {
         bail!("--scale {}: expected a factor within (0, 8]", args.scale);
@@ -382,6 +388,9 @@ pub fn render(args: RenderArgs) -> anyhow::Result<()> {
     };
     let mut state = open_and_run(args.input.as_deref(), &args.options, &progress)
         .map_err(anyhow::Error::msg)?;
+    if let Some(note) = state.error.take() {
+        spinner.suspend(|| eprintln!("warning: {note}"));
+    }
     spinner.set_message("rendering");
     let options = PictureOptions {
         size_pt: [args.size.0 as f32, args.size.1 as f32],

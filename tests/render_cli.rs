@@ -10,6 +10,8 @@ use std::process::{Command, Output};
 
 use egui_kittest::SnapshotOptions;
 use image::RgbaImage;
+use roomlayout::io::session::{SessionFile, SessionInput, write_session};
+use roomlayout::model::Edit;
 use roomlayout::render::style::cluster_rgb;
 
 /// Runs the binary with no display at all (no X11, no Wayland).
@@ -73,7 +75,11 @@ fn every_view_of_the_demo_room_without_a_display() {
         let path = dir.path().join(format!("{view}.png"));
         assert!(stdout.contains(&format!("{view}: ")), "{stdout}");
         let image = open(&path);
-        assert_eq!(image.dimensions(), (1200, 750), "{view}: 800x500 points at scale 1.5");
+        assert_eq!(
+            image.dimensions(),
+            (1200, 750),
+            "{view}: 800x500 points at scale 1.5"
+        );
         pictures.insert(view, image);
     }
     let pixels = (1200 * 750) as usize;
@@ -87,9 +93,15 @@ fn every_view_of_the_demo_room_without_a_display() {
     assert!(clusters.len() >= 4, "{clusters:?}");
     for c in &clusters {
         let in_pointmap = count_near(&pictures["pointmap"], cluster_rgb(*c), 6);
-        assert!(in_pointmap > 100, "wall cluster {c}: {in_pointmap} px in the pointmap");
+        assert!(
+            in_pointmap > 100,
+            "wall cluster {c}: {in_pointmap} px in the pointmap"
+        );
         let in_plot = count_near(&pictures["birdseye"], cluster_rgb(*c), 6);
-        assert!(in_plot > 100, "wall cluster {c}: {in_plot} px in the bird's-eye plot");
+        assert!(
+            in_plot > 100,
+            "wall cluster {c}: {in_plot} px in the bird's-eye plot"
+        );
     }
     // The 3D panels are drawn over their dark background, not left empty.
     for view in ["pointmap", "wireframe"] {
@@ -119,7 +131,9 @@ fn the_readme_screenshots_are_the_current_programs() {
     let mut results = egui_kittest::SnapshotResults::new();
     for view in ["views", "pointmap", "birdseye", "wireframe", "grid"] {
         let image = open(&dir.path().join(format!("{view}.png")));
-        results.add(egui_kittest::try_image_snapshot_options(&image, view, &options));
+        results.add(egui_kittest::try_image_snapshot_options(
+            &image, view, &options,
+        ));
     }
 }
 
@@ -153,17 +167,76 @@ fn the_camera_option_turns_the_3d_view() {
 }
 
 #[test]
+fn a_session_is_drawn_with_its_edits() {
+    let state = roomlayout::app::headless::open_and_run(
+        None,
+        &roomlayout::pipeline::RunOptions::default(),
+        &|_, _| {},
+    )
+    .unwrap();
+    let clusters = &state.result.as_ref().unwrap().clusters;
+    let ids = clusters.cluster_ids();
+    let (a, b) = (ids[0], ids[1]);
+    let member = |c: usize| {
+        clusters
+            .segments
+            .iter()
+            .find(|s| s.cluster == c)
+            .unwrap()
+            .region
+    };
+    let mut session = SessionFile::new(SessionInput::Demo, state.options.clone());
+    session.edits = vec![Edit::Merge {
+        regions: vec![member(a), member(b)],
+    }];
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("merged.roomlayout.json");
+    write_session(&file, &session).unwrap();
+    let picture = dir.path().join("birdseye.png");
+    let o = render(&[
+        file.to_str().unwrap(),
+        "--view",
+        "birdseye",
+        "--out",
+        picture.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let image = open(&picture);
+    // The merge keeps the lower cluster number: b's colour is gone, a's is there (without
+    // the edit every cluster's colour is drawn: see every_view_of_the_demo_room_…).
+    let (keep, gone) = (a.min(b), a.max(b));
+    assert!(count_near(&image, cluster_rgb(keep), 6) > 100);
+    assert_eq!(
+        count_near(&image, cluster_rgb(gone), 6),
+        0,
+        "cluster {gone} was merged"
+    );
+}
+
+#[test]
 fn bad_arguments_are_refused_with_the_reason() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("x.png");
     let out = out.to_str().unwrap();
     let cases: [(&[&str], &str); 6] = [
-        (&["--view", "side", "--out", out], "expected views, pointmap, birdseye, wireframe, grid or all"),
+        (
+            &["--view", "side", "--out", out],
+            "expected views, pointmap, birdseye, wireframe, grid or all",
+        ),
         (&["--view", "views,grid", "--out", out], "has no {view}"),
-        (&["--camera", "30", "--out", out], "expected YAW,PITCH[,ZOOM]"),
-        (&["--camera", "30,up", "--out", out], "\"up\" is not a number"),
+        (
+            &["--camera", "30", "--out", out],
+            "expected YAW,PITCH[,ZOOM]",
+        ),
+        (
+            &["--camera", "30,up", "--out", out],
+            "\"up\" is not a number",
+        ),
         (&["--size", "10x10", "--out", out], "within 64..8192"),
-        (&["--color", "rainbow", "--out", out], "expected photo, view, plane or confidence"),
+        (
+            &["--color", "rainbow", "--out", out],
+            "expected photo, view, plane or confidence",
+        ),
     ];
     for (args, expected) in cases {
         let o = render(args);

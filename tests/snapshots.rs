@@ -98,7 +98,14 @@ fn every_panel_of_the_demo_room() {
 #[test]
 fn after_merging_two_walls() {
     let mut h = harness("merge");
-    let clusters = h.state().state().result.as_ref().unwrap().clusters.cluster_ids();
+    let clusters = h
+        .state()
+        .state()
+        .result
+        .as_ref()
+        .unwrap()
+        .clusters
+        .cluster_ids();
     let (a, b) = (clusters[0], clusters[1]);
     h.get_by_label_contains(&format!("wall cluster {a} ·"))
         .click();
@@ -108,7 +115,14 @@ fn after_merging_two_walls() {
     h.step();
     click(&mut h, "Merge");
     assert_eq!(
-        h.state().state().result.as_ref().unwrap().clusters.cluster_ids().len(),
+        h.state()
+            .state()
+            .result
+            .as_ref()
+            .unwrap()
+            .clusters
+            .cluster_ids()
+            .len(),
         clusters.len() - 1
     );
     let mut results = SnapshotResults::new();

@@ -113,7 +113,9 @@ pub struct PictureOptions {
 
 /// Opens `input` (a room, pairs.npz, photo folder or session; `None`: the demo room) and
 /// runs the pipeline to the end on this thread, as the window's worker does, edits of a
-/// session replayed. `options` is used unless the session brings its own.
+/// session replayed. `options` is used unless the session brings its own. A session edit
+/// that no longer applies is dropped with the ones after it, and `state.error` says so,
+/// as the window's status bar would.
 pub fn open_and_run(
     input: Option<&Path>,
     options: &RunOptions,
@@ -135,9 +137,6 @@ pub fn open_and_run(
     };
     let output = worker::run(&loaded, &state.options, &observer, &AtomicBool::new(false))?;
     state.set_output(output);
-    if let Some(note) = state.error.take() {
-        return Err(note);
-    }
     Ok(state)
 }
 

@@ -949,10 +949,23 @@ impl eframe::App for RoomLayoutApp {
             });
         egui::CentralPanel::default_margins().show(ui, |ui| {
             if self.settings.grid {
-                panels::grid(ui, &mut self.panels, &mut self.state, &mut self.settings, self.has_gpu);
+                panels::grid(
+                    ui,
+                    &mut self.panels,
+                    &mut self.state,
+                    &mut self.settings,
+                    self.has_gpu,
+                );
             } else {
                 let tab = self.settings.tab;
-                panels::panel(ui, tab, &mut self.panels, &mut self.state, &mut self.settings, self.has_gpu);
+                panels::panel(
+                    ui,
+                    tab,
+                    &mut self.panels,
+                    &mut self.state,
+                    &mut self.settings,
+                    self.has_gpu,
+                );
             }
         });
         if self.show_help {

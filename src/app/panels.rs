@@ -49,21 +49,18 @@ pub fn grid(
 
 /// Draws one panel of the central area and applies what was clicked in it to `state`.
 pub fn panel(
-ui: &mut egui::Ui,
-tab: Tab,
-panels: &mut Panels,
-state: &mut AppState,
-settings: &mut Settings,
-has_gpu: bool,
+    ui: &mut egui::Ui,
+    tab: Tab,
+    panels: &mut Panels,
+    state: &mut AppState,
+    settings: &mut Settings,
+    has_gpu: bool,
 ) {
     match tab {
         Tab::Views => {
-            if let Some((region, toggle)) = views::show(
-                ui,
-                &mut panels.textures,
-                &state,
-                &mut settings.views_zoom,
-            ) {
+            if let Some((region, toggle)) =
+                views::show(ui, &mut panels.textures, state, &mut settings.views_zoom)
+            {
                 match region {
                     Some(r) => state.select_segment(r, toggle),
                     None => state.select_cluster(None, toggle),
@@ -71,21 +68,10 @@ has_gpu: bool,
             }
         }
         Tab::Birdseye => {
-            match birdseye::show(
-                ui,
-                &state,
-                &mut settings.step,
-                &mut panels.box_start,
-            ) {
-                Some(birdseye::Picked::Click(Some(r), toggle)) => {
-                    state.select_segment(r, toggle)
-                }
-                Some(birdseye::Picked::Click(None, toggle)) => {
-                    state.select_cluster(None, toggle)
-                }
-                Some(birdseye::Picked::Boxed(regions)) => {
-                    state.select_segments(&regions, false)
-                }
+            match birdseye::show(ui, state, &mut settings.step, &mut panels.box_start) {
+                Some(birdseye::Picked::Click(Some(r), toggle)) => state.select_segment(r, toggle),
+                Some(birdseye::Picked::Click(None, toggle)) => state.select_cluster(None, toggle),
+                Some(birdseye::Picked::Boxed(regions)) => state.select_segments(&regions, false),
                 None => {}
             }
         }
@@ -116,14 +102,9 @@ has_gpu: bool,
                     .on_hover_text("drag: orbit · Shift/right drag: pan · scroll: zoom · double-click or Home: reset · click: select a wall");
             });
             let settings = settings.scene.clone();
-            if let Some((cluster, toggle)) = scene3d::show(
-                ui,
-                which,
-                &mut panels.scene,
-                &settings,
-                &state,
-                has_gpu,
-            ) {
+            if let Some((cluster, toggle)) =
+                scene3d::show(ui, which, &mut panels.scene, &settings, state, has_gpu)
+            {
                 state.select_cluster(cluster, toggle);
                 if let (Some(c), Some(r)) = (cluster, &state.result) {
                     state.selection.segment = r

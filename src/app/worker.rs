@@ -270,7 +270,14 @@ impl Worker {
                             Err(message) => Event::Failed { job, message },
                         },
                         Job::Run { loaded, options } => {
-                            match run_reporting(&loaded, &options, job, &event_sender, &wake, &cancel) {
+                            match run_reporting(
+                                &loaded,
+                                &options,
+                                job,
+                                &event_sender,
+                                &wake,
+                                &cancel,
+                            ) {
                                 Ok(output) => Event::Finished {
                                     job,
                                     output: Box::new(output),
