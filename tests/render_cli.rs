@@ -123,16 +123,27 @@ fn the_readme_screenshots_are_the_current_programs() {
     let out = dir.path().join("{view}.png");
     let o = render(&["--view", "all", "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
-    // Same allowance for rasteriser noise as the window snapshots with a 3D panel.
-    let options = SnapshotOptions::new()
+    // As the window snapshots: pictures drawn by egui alone must match exactly (to kittest's
+    // default distance); those with a 3D panel allow a little rasteriser noise.
+    let ui_only = SnapshotOptions::new()
+        .threshold(0.6)
+        .max_failed_pixels(0)
+        .output_path("screenshots");
+    let with_3d = SnapshotOptions::new()
         .threshold(2.0)
         .max_failed_pixels(500)
         .output_path("screenshots");
     let mut results = egui_kittest::SnapshotResults::new();
-    for view in ["views", "pointmap", "birdseye", "wireframe", "grid"] {
+    for (view, options) in [
+        ("views", &ui_only),
+        ("pointmap", &with_3d),
+        ("birdseye", &ui_only),
+        ("wireframe", &with_3d),
+        ("grid", &with_3d),
+    ] {
         let image = open(&dir.path().join(format!("{view}.png")));
         results.add(egui_kittest::try_image_snapshot_options(
-            &image, view, &options,
+            &image, view, options,
         ));
     }
 }

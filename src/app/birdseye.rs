@@ -68,7 +68,7 @@ pub fn show(
     step: &mut Step,
     box_start: &mut Option<PlotPoint>,
 ) -> Option<Picked> {
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         ui.label("step");
         for s in Step::ALL {
             ui.selectable_value(step, s, s.name());

@@ -82,7 +82,7 @@ pub fn panel(
                 Scene3d::Wireframe
             };
             let s = &mut settings.scene;
-            ui.horizontal(|ui| {
+            ui.horizontal_wrapped(|ui| {
                 if which == Scene3d::Pointmap {
                     egui::ComboBox::from_id_salt("colour by")
                         .selected_text(format!("colour: {:?}", s.color_mode).to_lowercase())
