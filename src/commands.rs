@@ -311,33 +311,23 @@ pub fn align(
 #[cfg(feature = "gui")]
 pub struct RenderArgs {
     pub input: Option<std::path::PathBuf>,
-    pub views: Vec<String>,
+    /// Distinct, in order.
+    pub pictures: Vec<roomlayout::app::headless::Picture>,
     pub out: std::path::PathBuf,
     pub size: (u32, u32),
     pub scale: f32,
     pub camera: Option<String>,
-    pub color: String,
-    pub step: String,
+    pub color_mode: roomlayout::render::gpu::ColorMode,
+    pub step: roomlayout::app::birdseye::Step,
     pub options: RunOptions,
 }
 
 /// `roomlayout render`: opens and runs the input, then draws the chosen panels offscreen.
 #[cfg(feature = "gui")]
 pub fn render(args: RenderArgs) -> anyhow::Result<()> {
-    use roomlayout::app::birdseye::Step;
-    use roomlayout::app::headless::{
-        CameraView, Picture, PictureOptions, open_and_run, render_pictures,
-    };
-    use roomlayout::render::gpu::ColorMode;
+    use roomlayout::app::headless::{CameraView, PictureOptions, open_and_run, render_pictures};
 
-    let mut pictures = Vec::new();
-    for name in &args.views {
-        match name.trim() {
-            "all" => pictures.extend(Picture::ALL),
-            other => pictures.push(Picture::parse(other).map_err(anyhow::Error::msg)?),
-        }
-    }
-    pictures.dedup();
+    let pictures = args.pictures;
     let out_template = args.out.to_string_lossy().into_owned();
     if pictures.len() > 1 && !out_template.contains("{view}") {
         bail!(
@@ -362,22 +352,8 @@ pub fn render(args: RenderArgs) -> anyhow::Result<()> {
         .transpose()
         .map_err(anyhow::Error::msg)?;
     let mut settings = roomlayout::app::Settings::default();
-    settings.scene.color_mode = match args.color.as_str() {
-        "photo" => ColorMode::Photo,
-        "view" => ColorMode::View,
-        "plane" => ColorMode::Plane,
-        "confidence" => ColorMode::Confidence,
-        other => bail!("--color {other:?}: expected photo, view, plane or confidence"),
-    };
-    settings.step = Step::ALL
-        .into_iter()
-        .find(|s| s.name() == args.step)
-        .ok_or_else(|| {
-            anyhow::anyhow!(
-                "--step {:?}: expected projected, rotated, axis-aligned or clustered",
-                args.step
-            )
-        })?;
+    settings.scene.color_mode = args.color_mode;
+    settings.step = args.step;
     let spinner = ProgressBar::new_spinner();
     spinner.set_style(
         ProgressStyle::with_template("{spinner} {msg} [{elapsed}]").context("progress template")?,

@@ -73,9 +73,9 @@ enum Command {
         /// What `view` opens: a Structured3D room, a pairs.npz, a photo folder or a session
         /// (its settings and edits are used); the built-in demo room when left out.
         input: Option<PathBuf>,
-        /// views, pointmap, birdseye, wireframe or grid (all four), comma-separated, or all.
-        #[arg(long, default_value = "grid", value_delimiter = ',')]
-        view: Vec<String>,
+        /// The pictures, comma-separated.
+        #[arg(long, value_enum, default_value = "grid", value_delimiter = ',')]
+        view: Vec<RenderView>,
         /// The PNG to write; with several views, a name containing {view}
         /// (for example shots/{view}.png).
         #[arg(long)]
@@ -90,12 +90,12 @@ enum Command {
         /// framed distance, e.g. 0,89 looks straight down; default: the window's framing.
         #[arg(long)]
         camera: Option<String>,
-        /// Pointmap colours: photo, view, plane or confidence.
-        #[arg(long, default_value = "plane")]
-        color: String,
-        /// Bird's-eye step: projected, rotated, axis-aligned or clustered.
-        #[arg(long, default_value = "clustered")]
-        step: String,
+        /// Pointmap colours.
+        #[arg(long, value_enum, default_value_t = PointColor::Plane)]
+        color: PointColor,
+        /// Bird's-eye step.
+        #[arg(long, value_enum, default_value_t = BirdseyeStep::Clustered)]
+        step: BirdseyeStep,
         #[command(flatten)]
         pipeline: PipelineArgs,
     },
@@ -184,6 +184,69 @@ enum Merge {
     Greedy,
     /// Recursive minimum cut of the compatibility graph.
     Global,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum RenderView {
+    /// The photos with their regions.
+    Views,
+    /// The fused pointmap in 3D.
+    Pointmap,
+    /// The wall merge from above.
+    Birdseye,
+    /// The layout's lines and junctions in 3D.
+    Wireframe,
+    /// The four panels in a 2×2 grid.
+    Grid,
+    /// The five pictures above.
+    All,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum PointColor {
+    /// The photo's colour.
+    Photo,
+    /// One colour per view.
+    View,
+    /// The colour of the plane (wall cluster, floor, ceiling) a point belongs to.
+    Plane,
+    /// A ramp over the network's confidence.
+    Confidence,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum BirdseyeStep {
+    /// Segments projected on the floor plane.
+    Projected,
+    /// After the Manhattan rotation.
+    Rotated,
+    /// Snapped to their axis.
+    AxisAligned,
+    /// The clustered walls over their members.
+    Clustered,
+}
+
+#[cfg(feature = "gui")]
+fn pictures(views: &[RenderView]) -> Vec<roomlayout::app::headless::Picture> {
+    use roomlayout::app::Tab;
+    use roomlayout::app::headless::Picture;
+    let mut pictures: Vec<Picture> = Vec::new();
+    for view in views {
+        let more: &[Picture] = match view {
+            RenderView::Views => &[Picture::Panel(Tab::Views)],
+            RenderView::Pointmap => &[Picture::Panel(Tab::Pointmap)],
+            RenderView::Birdseye => &[Picture::Panel(Tab::Birdseye)],
+            RenderView::Wireframe => &[Picture::Panel(Tab::Wireframe)],
+            RenderView::Grid => &[Picture::Grid],
+            RenderView::All => &Picture::ALL,
+        };
+        for p in more {
+            if !pictures.contains(p) {
+                pictures.push(*p);
+            }
+        }
+    }
+    pictures
 }
 
 impl PipelineArgs {
@@ -322,13 +385,23 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             pipeline,
         } => commands::render(commands::RenderArgs {
             input,
-            views: view,
+            pictures: pictures(&view),
             out,
             size,
             scale,
             camera,
-            color,
-            step,
+            color_mode: match color {
+                PointColor::Photo => roomlayout::render::gpu::ColorMode::Photo,
+                PointColor::View => roomlayout::render::gpu::ColorMode::View,
+                PointColor::Plane => roomlayout::render::gpu::ColorMode::Plane,
+                PointColor::Confidence => roomlayout::render::gpu::ColorMode::Confidence,
+            },
+            step: match step {
+                BirdseyeStep::Projected => roomlayout::app::birdseye::Step::Projected,
+                BirdseyeStep::Rotated => roomlayout::app::birdseye::Step::Rotated,
+                BirdseyeStep::AxisAligned => roomlayout::app::birdseye::Step::AxisAligned,
+                BirdseyeStep::Clustered => roomlayout::app::birdseye::Step::Clustered,
+            },
             options: pipeline.options(),
         }),
         #[cfg(not(feature = "gui"))]

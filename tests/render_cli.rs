@@ -232,7 +232,7 @@ fn bad_arguments_are_refused_with_the_reason() {
     let cases: [(&[&str], &str); 6] = [
         (
             &["--view", "side", "--out", out],
-            "expected views, pointmap, birdseye, wireframe, grid or all",
+            "[possible values: views, pointmap, birdseye, wireframe, grid, all]",
         ),
         (&["--view", "views,grid", "--out", out], "has no {view}"),
         (
@@ -246,7 +246,7 @@ fn bad_arguments_are_refused_with_the_reason() {
         (&["--size", "10x10", "--out", out], "within 64..8192"),
         (
             &["--color", "rainbow", "--out", out],
-            "expected photo, view, plane or confidence",
+            "[possible values: photo, view, plane, confidence]",
         ),
     ];
     for (args, expected) in cases {

@@ -44,16 +44,6 @@ impl Picture {
             Picture::Grid => "grid",
         }
     }
-
-    /// Parses a command-line name.
-    pub fn parse(name: &str) -> Result<Picture, String> {
-        Picture::ALL
-            .into_iter()
-            .find(|p| p.name() == name)
-            .ok_or_else(|| {
-                format!("unknown view {name:?}: expected views, pointmap, birdseye, wireframe, grid or all")
-            })
-    }
 }
 
 /// The 3D panels' camera: angles around the scene's up direction (degrees) and a zoom that
