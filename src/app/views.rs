@@ -217,87 +217,101 @@ pub fn show(
             let photos: Vec<_> = textures.photos.iter().cloned().enumerate().collect();
             for row in photos.chunks(per_row) {
                 ui.horizontal(|ui| {
-                    for (view, photo) in row.iter().cloned() {
-                        let image = &loaded.room.views[view].image;
-                        let size = vec2(image.width() as f32, image.height() as f32) * *zoom * 0.5;
-                        ui.vertical(|ui| {
-                            let name = &loaded.room.views[view].name;
-                            ui.label(if *name == view.to_string() {
-                                format!("view {view}")
-                            } else {
-                                format!("view {view}: {name}")
-                            });
-                            let (rect, response) = ui.allocate_exact_size(size, Sense::click());
-                            let painter = ui.painter_at(rect);
-                            let uv = Rect::from_min_max(pos2(0.0, 0.0), pos2(1.0, 1.0));
-                            painter.image(photo.id(), rect, uv, Color32::WHITE);
-                            let Ok(g) = NetworkGeometry::for_image(image.width(), image.height())
-                            else {
-                                return;
-                            };
-                            let scale = rect.width() / image.width() as f32;
-                            let Some(Some(overlay)) = textures.overlays.get(view) else {
-                                return;
-                            };
-                            let [w, h] = overlay.size();
-                            let (u0, v0) = g.to_photo(0.0, 0.0);
-                            let (u1, v1) = g.to_photo(w as f64, h as f64);
-                            let overlay_rect = Rect::from_min_max(
-                                rect.min + vec2(u0 as f32, v0 as f32) * scale,
-                                rect.min + vec2(u1 as f32, v1 as f32) * scale,
-                            );
-                            painter.image(overlay.id(), overlay_rect, uv, Color32::WHITE);
-                            if response.hovered() && ui.input(|i| i.modifiers.command) {
-                                let scroll = ui.input(|i| i.smooth_scroll_delta.y);
-                                if scroll != 0.0 {
-                                    *zoom = (*zoom * (scroll * 0.003).exp()).clamp(0.1, 3.0);
-                                }
-                            }
-                            let hovered_region = response.hover_pos().and_then(|p| {
-                                let local = (p - overlay_rect.min) / overlay_rect.size();
-                                if !(0.0..1.0).contains(&local.x) || !(0.0..1.0).contains(&local.y)
-                                {
-                                    return None;
-                                }
-                                let (x, y) =
-                                    ((local.x * w as f32) as usize, (local.y * h as f32) as usize);
-                                let l = *textures.labels.get(view)?.get(y * w + x)?;
-                                (l >= 0).then_some(RegionRef {
-                                    view,
-                                    region: l as usize,
-                                })
-                            });
-                            if let Some(region) = hovered_region {
-                                let detections = state
-                                    .result
-                                    .as_ref()
-                                    .map(|r| &r.output.detections)
-                                    .or(state.partial.detections.as_deref());
-                                let kind = detections
-                                    .and_then(|d| d.get(view)?.regions.get(region.region))
-                                    .map(|r| r.kind.name())
-                                    .unwrap_or("?");
-                                let role = match roles.get(&region) {
-                                    Some(RegionRole::Wall(c)) => format!("wall cluster {c}"),
-                                    Some(RegionRole::Floor) => "the floor".into(),
-                                    Some(RegionRole::Ceiling) => "the ceiling".into(),
-                                    _ => "not used".into(),
-                                };
-                                response.clone().on_hover_text(format!(
-                                    "view {view} ({}) · region {} · class {kind} · {role}",
-                                    loaded.room.views[view].name, region.region
-                                ));
-                            }
-                            if response.clicked() {
-                                clicked = Some((
-                                    hovered_region,
-                                    ui.input(|i| i.modifiers.command || i.modifiers.shift),
-                                ));
-                            }
-                        });
+                    for (view, texture) in row.iter().cloned() {
+                        if let Some(click) = ui
+                            .vertical(|ui| photo(ui, view, &texture, textures, state, &roles, zoom))
+                            .inner
+                        {
+                            clicked = Some(click);
+                        }
                     }
                 });
             }
         });
     clicked
+}
+
+/// One photo with its label and region overlay; returns a click on it.
+fn photo(
+    ui: &mut egui::Ui,
+    view: usize,
+    photo: &TextureHandle,
+    textures: &ViewTextures,
+    state: &AppState,
+    roles: &std::collections::BTreeMap<RegionRef, RegionRole>,
+    zoom: &mut f32,
+) -> Option<RegionClick> {
+    let loaded = state.loaded.as_ref()?;
+    let image = &loaded.room.views[view].image;
+    let size = vec2(image.width() as f32, image.height() as f32) * *zoom * 0.5;
+    let name = &loaded.room.views[view].name;
+    ui.label(if *name == view.to_string() {
+        format!("view {view}")
+    } else {
+        format!("view {view}: {name}")
+    });
+    let (rect, response) = ui.allocate_exact_size(size, Sense::click());
+    let painter = ui.painter_at(rect);
+    let uv = Rect::from_min_max(pos2(0.0, 0.0), pos2(1.0, 1.0));
+    painter.image(photo.id(), rect, uv, Color32::WHITE);
+    let Ok(g) = NetworkGeometry::for_image(image.width(), image.height()) else {
+        return None;
+    };
+    let scale = rect.width() / image.width() as f32;
+    let Some(Some(overlay)) = textures.overlays.get(view) else {
+        return None;
+    };
+    let [w, h] = overlay.size();
+    let (u0, v0) = g.to_photo(0.0, 0.0);
+    let (u1, v1) = g.to_photo(w as f64, h as f64);
+    let overlay_rect = Rect::from_min_max(
+        rect.min + vec2(u0 as f32, v0 as f32) * scale,
+        rect.min + vec2(u1 as f32, v1 as f32) * scale,
+    );
+    painter.image(overlay.id(), overlay_rect, uv, Color32::WHITE);
+    if response.hovered() && ui.input(|i| i.modifiers.command) {
+        let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+        if scroll != 0.0 {
+            *zoom = (*zoom * (scroll * 0.003).exp()).clamp(0.1, 3.0);
+        }
+    }
+    let hovered_region = response.hover_pos().and_then(|p| {
+        let local = (p - overlay_rect.min) / overlay_rect.size();
+        if !(0.0..1.0).contains(&local.x) || !(0.0..1.0).contains(&local.y) {
+            return None;
+        }
+        let (x, y) = ((local.x * w as f32) as usize, (local.y * h as f32) as usize);
+        let l = *textures.labels.get(view)?.get(y * w + x)?;
+        (l >= 0).then_some(RegionRef {
+            view,
+            region: l as usize,
+        })
+    });
+    if let Some(region) = hovered_region {
+        let detections = state
+            .result
+            .as_ref()
+            .map(|r| &r.output.detections)
+            .or(state.partial.detections.as_deref());
+        let kind = detections
+            .and_then(|d| d.get(view)?.regions.get(region.region))
+            .map(|r| r.kind.name())
+            .unwrap_or("?");
+        let role = match roles.get(&region) {
+            Some(RegionRole::Wall(c)) => format!("wall cluster {c}"),
+            Some(RegionRole::Floor) => "the floor".into(),
+            Some(RegionRole::Ceiling) => "the ceiling".into(),
+            _ => "not used".into(),
+        };
+        response.clone().on_hover_text(format!(
+            "view {view} ({}) · region {} · class {kind} · {role}",
+            loaded.room.views[view].name, region.region
+        ));
+    }
+    response.clicked().then(|| {
+        (
+            hovered_region,
+            ui.input(|i| i.modifiers.command || i.modifiers.shift),
+        )
+    })
 }
