@@ -282,6 +282,44 @@ pub fn run_on_pairs(
     )
 }
 
+/// Runs f3 on a room the reference pipeline has cached (`dust3r_output.npz` and
+/// `plane_detection.json`): its aligned scene and its detector's boxes turned into regions
+/// ([`crate::infer::reference`]), then g1, g2 and assemble.
+pub fn run_on_reference(
+    cache: &crate::io::reference_cache::ReferenceCache,
+    options: &RunOptions,
+    observer: &Observer,
+    cancel: &AtomicBool,
+) -> Result<RunOutput> {
+    let view_count = cache.points_world.len();
+    if view_count < 2 {
+        return Err(Error::Invalid(format!(
+            "{}: {view_count} view(s); reconstruction needs at least 2",
+            cache.dir.display()
+        )));
+    }
+    (observer.progress)(Stage::Pointmaps, 1.0);
+    (observer.progress)(Stage::Detect, 0.0);
+    let detections = crate::infer::reference::detections_from_boxes(cache)?;
+    (observer.progress)(Stage::Detect, 1.0);
+    observer.emit(|| Partial::Detections(detections.clone()));
+    check_cancel(cancel)?;
+    (observer.progress)(Stage::Align, 0.0);
+    let scene = crate::infer::reference::scene_from_cache(cache)?;
+    (observer.progress)(Stage::Align, 1.0);
+    observer.emit(|| Partial::Scene(Box::new(scene.clone())));
+    check_cancel(cancel)?;
+    from_scene(
+        Vec::new(),
+        scene,
+        Vec::new(),
+        detections,
+        options,
+        observer,
+        cancel,
+    )
+}
+
 /// Align (or fuse with known cameras), g1, g2 and assemble.
 fn finish(
     pairs: Vec<PairPrediction>,
@@ -313,6 +351,29 @@ fn finish(
     progress(Stage::Align, 1.0);
     observer.emit(|| Partial::Scene(Box::new(scene.clone())));
     check_cancel(cancel)?;
+    from_scene(
+        pairs,
+        scene,
+        pair_scales,
+        detections,
+        options,
+        observer,
+        cancel,
+    )
+}
+
+/// g1, g2 and assemble on an aligned scene.
+fn from_scene(
+    pairs: Vec<PairPrediction>,
+    scene: AlignedScene,
+    pair_scales: Vec<f64>,
+    detections: Vec<ViewDetections>,
+    options: &RunOptions,
+    observer: &Observer,
+    cancel: &AtomicBool,
+) -> Result<RunOutput> {
+    let progress = observer.progress;
+    let view_count = scene.points_world.len();
     let thresholds = Thresholds::for_scene(scene.scale, median_depth(&scene));
     progress(Stage::Planes, 0.0);
     let fits = (0..view_count)

@@ -1,8 +1,11 @@
 //! f1 (plane regions per view) and f2 (pair pointmaps) behind two traits, so a run can
-//! mix backends. Backends: [`oracle`] (ground truth turned into network-like outputs).
+//! mix backends. Backends: [`oracle`] (ground truth turned into network-like outputs);
+//! [`planes_from_pointmap`] (f1 from a pointmap alone); [`reference`] (the authors' cached
+//! f1/f2 outputs).
 
 pub mod oracle;
 pub mod planes_from_pointmap;
+pub mod reference;
 
 use crate::geom::Intrinsics;
 use crate::model::{PairPrediction, RoomInput, ViewDetections};

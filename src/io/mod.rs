@@ -3,7 +3,9 @@
 pub mod export;
 pub mod gltf;
 pub mod input;
+pub mod npz;
 pub mod pairs_npz;
+pub mod reference_cache;
 pub mod session;
 pub mod structured3d;
 

@@ -23,78 +23,7 @@ pub struct PairsFile {
     pub gt_world_from_cam: Option<Vec<Pose>>,
 }
 
-type Archive = npyz::npz::NpzArchive<std::io::BufReader<std::fs::File>>;
-
-fn open(path: &Path) -> Result<Archive> {
-    npyz::npz::NpzArchive::open(path)
-        .map_err(|e| Error::format(path, format!("not a readable .npz archive: {e}")))
-}
-
-/// Reads array `name` as f64 whatever its numeric dtype; `None` when absent.
-fn read_array(path: &Path, name: &str) -> Result<Option<(Vec<u64>, Vec<f64>)>> {
-    let mut archive = open(path)?;
-    let Some(array) = archive
-        .by_name(name)
-        .map_err(|e| Error::format(path, format!("array `{name}`: {e}")))?
-    else {
-        return Ok(None);
-    };
-    let shape = array.shape().to_vec();
-    if array.order() != npyz::Order::C {
-        return Err(Error::format(
-            path,
-            format!("array `{name}` is in Fortran order; expected C order"),
-        ));
-    }
-    let dtype = array.dtype().descr();
-    let bad = |e: std::io::Error| Error::format(path, format!("array `{name}` ({dtype}): {e}"));
-    let values: Vec<f64> = match dtype.trim_matches('\'').trim_start_matches(['<', '|', '=']) {
-        "f4" => array
-            .into_vec::<f32>()
-            .map_err(bad)?
-            .into_iter()
-            .map(f64::from)
-            .collect(),
-        "f8" => array.into_vec::<f64>().map_err(bad)?,
-        "i8" => array
-            .into_vec::<i64>()
-            .map_err(bad)?
-            .into_iter()
-            .map(|v| v as f64)
-            .collect(),
-        "i4" => array
-            .into_vec::<i32>()
-            .map_err(bad)?
-            .into_iter()
-            .map(f64::from)
-            .collect(),
-        "u8" => array
-            .into_vec::<u64>()
-            .map_err(bad)?
-            .into_iter()
-            .map(|v| v as f64)
-            .collect(),
-        "u4" => array
-            .into_vec::<u32>()
-            .map_err(bad)?
-            .into_iter()
-            .map(f64::from)
-            .collect(),
-        other => {
-            return Err(Error::format(
-                path,
-                format!(
-                    "array `{name}` has dtype {other}; expected little-endian float32/64 or int32/64"
-                ),
-            ));
-        }
-    };
-    Ok(Some((shape, values)))
-}
-
-fn required(path: &Path, name: &str) -> Result<(Vec<u64>, Vec<f64>)> {
-    read_array(path, name)?.ok_or_else(|| Error::format(path, format!("missing array `{name}`")))
-}
+use super::npz::{read_array, required};
 
 /// Reads and checks a `pairs.npz`.
 pub fn read_pairs_npz(path: &Path) -> Result<PairsFile> {

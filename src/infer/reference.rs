@@ -1,0 +1,162 @@
+//! The reference pipeline's cached outputs ([`io::reference_cache`](crate::io::reference_cache))
+//! as a room's f1 and f2 results, so rooms already run through the authors' code open here.
+//!
+//! f2: the cached world pointmaps and camera-to-world poses are the aligned scene as they
+//! are; each view's focal length (not in the cache) is estimated from its pointmap in its
+//! own camera frame (Weiszfeld, principal point at the centre, as DUSt3R does). The scale
+//! is taken as arbitrary: DUSt3R's alignment fixes none.
+//!
+//! f1: the detector gives boxes, g1 needs regions. Each box becomes the confident pixels
+//! inside it that lie on the box's dominant plane: a robust plane fit over the box's points
+//! (inliers within [`BOX_PLANE_TOLERANCE`] of their depth), then every pixel goes to the
+//! box whose plane it lies closest to (relative to its depth), among the boxes that hold it
+//! and within the tolerance. So a wall box's floor pixels go to the floor box, and the
+//! overlap of two wall boxes is split where the walls meet. Regions under
+//! [`MIN_REGION_PIXELS`] pixels are dropped. `commons` and `line` are not used: g1 finds
+//! wall adjacency from the regions.
+
+use glam::DVec3;
+
+use super::NetworkGeometry;
+use super::oracle::MIN_REGION_PIXELS;
+use crate::align::global::estimate_focal;
+use crate::geom::{Intrinsics, RobustPlaneOptions, fit_plane_robust};
+use crate::io::reference_cache::{DETECTIONS_FILE, ReferenceCache};
+use crate::model::{AlignedScene, PlaneRegion, Pointmap, Scale, ViewDetections};
+use crate::{Error, Result};
+
+/// The photo size the reference's boxes are in (Structured3D's perspective views).
+pub const PHOTO_SIZE: (u32, u32) = (1280, 720);
+
+/// Largest distance of a pixel's point from its box's plane, as a fraction of the point's
+/// distance from the camera.
+pub const BOX_PLANE_TOLERANCE: f64 = 0.01;
+
+fn vec3(p: [f32; 3]) -> DVec3 {
+    DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)
+}
+
+/// View `view`'s pointmap in its own camera frame.
+fn camera_frame(cache: &ReferenceCache, view: usize) -> Pointmap {
+    let map = &cache.points_world[view];
+    let cam_from_world = cache.world_from_cam[view].inverse();
+    Pointmap {
+        points: map
+            .points
+            .iter()
+            .map(|&p| cam_from_world.transform_point(vec3(p)).as_vec3().to_array())
+            .collect(),
+        ..map.clone()
+    }
+}
+
+/// The cache's aligned scene: its poses and pointmaps, with focal lengths estimated.
+pub fn scene_from_cache(cache: &ReferenceCache) -> Result<AlignedScene> {
+    let mut intrinsics = Vec::with_capacity(cache.points_world.len());
+    for view in 0..cache.points_world.len() {
+        let cam = camera_frame(cache, view);
+        let focal = estimate_focal(&[&cam]).ok_or_else(|| {
+            Error::Invalid(format!(
+                "{}: view {view} has no confident points in front of its camera to estimate its focal length from",
+                cache.dir.display()
+            ))
+        })?;
+        intrinsics.push(Intrinsics::centred(cam.width, cam.height, focal, focal)?);
+    }
+    Ok(AlignedScene {
+        scale: Scale::Arbitrary,
+        world_from_cam: cache.world_from_cam.clone(),
+        intrinsics,
+        points_world: cache.points_world.clone(),
+    })
+}
+
+/// The plane regions of every view from the cache's boxes (see the module comment).
+pub fn detections_from_boxes(cache: &ReferenceCache) -> Result<Vec<ViewDetections>> {
+    let geometry = NetworkGeometry::for_image(PHOTO_SIZE.0, PHOTO_SIZE.1)?;
+    (0..cache.points_world.len())
+        .map(|view| {
+            let map = camera_frame(cache, view);
+            if (map.width, map.height) != (geometry.width, geometry.height) {
+                return Err(Error::format(
+                    cache.dir.join(DETECTIONS_FILE),
+                    format!(
+                        "view {view}: the pointmap is {}×{}, but the boxes are in {}×{} photos, whose pointmaps are {}×{}",
+                        map.width, map.height, PHOTO_SIZE.0, PHOTO_SIZE.1, geometry.width, geometry.height
+                    ),
+                ));
+            }
+            regions_from_boxes(&map, &cache.detections[view].boxes, &geometry)
+                .map_err(|e| Error::Invalid(format!("{}: view {view}: {e}", cache.dir.display())))
+        })
+        .collect()
+}
+
+fn regions_from_boxes(
+    map: &Pointmap,
+    boxes: &[crate::io::reference_cache::DetectionBox],
+    geometry: &NetworkGeometry,
+) -> Result<ViewDetections> {
+    let (w, h) = (map.width as usize, map.height as usize);
+    // Per pixel: (relative distance to the closest box plane, that box).
+    let mut best: Vec<Option<(f64, usize)>> = vec![None; w * h];
+    for (b, detection) in boxes.iter().enumerate() {
+        let [x1, y1, x2, y2] = detection.rect_px;
+        let to_column = |x: f64| (x * geometry.scale - geometry.crop_x).clamp(0.0, w as f64);
+        let to_row = |y: f64| (y * geometry.scale - geometry.crop_y).clamp(0.0, h as f64);
+        let (c0, c1) = (
+            to_column(x1).floor() as usize,
+            to_column(x2).ceil() as usize,
+        );
+        let (r0, r1) = (to_row(y1).floor() as usize, to_row(y2).ceil() as usize);
+        let inside: Vec<usize> = (r0..r1)
+            .flat_map(|r| (c0..c1).map(move |c| r * w + c))
+            .filter(|&i| map.is_valid(i))
+            .collect();
+        if inside.len() < MIN_REGION_PIXELS {
+            continue;
+        }
+        let points: Vec<DVec3> = inside.iter().map(|&i| vec3(map.points[i])).collect();
+        let mut depths: Vec<f64> = points.iter().map(|p| p.length()).collect();
+        depths.sort_by(f64::total_cmp);
+        let median_depth = depths[depths.len() / 2];
+        let fit = fit_plane_robust(
+            &points,
+            &vec![1.0; points.len()],
+            &RobustPlaneOptions {
+                inlier_threshold: BOX_PLANE_TOLERANCE * median_depth,
+                seed: b as u64,
+                ..RobustPlaneOptions::default()
+            },
+        )?;
+        for (&i, p) in inside.iter().zip(&points) {
+            let relative = fit.plane.signed_distance(*p).abs() / p.length().max(1e-12);
+            if relative < BOX_PLANE_TOLERANCE && best[i].is_none_or(|(d, _)| relative < d) {
+                best[i] = Some((relative, b));
+            }
+        }
+    }
+    let mut pixels: Vec<Vec<u32>> = vec![Vec::new(); boxes.len()];
+    for (i, assigned) in best.iter().enumerate() {
+        if let Some((_, b)) = assigned {
+            pixels[*b].push(i as u32);
+        }
+    }
+    let regions = boxes
+        .iter()
+        .zip(pixels)
+        .filter(|(_, p)| p.len() >= MIN_REGION_PIXELS)
+        .enumerate()
+        .map(|(id, (detection, pixels))| PlaneRegion {
+            id,
+            kind: detection.kind,
+            score: detection.score as f32,
+            pixels,
+        })
+        .collect();
+    Ok(ViewDetections {
+        width: map.width,
+        height: map.height,
+        regions,
+    })
+}

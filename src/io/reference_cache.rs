@@ -1,0 +1,303 @@
+//! The reference pipeline's cached f1/f2 outputs (REFERENCE.md), one folder per room:
+//!
+//! - `dust3r_output.npz`: `pts3d` (N, H, W, 3) float, the fused pointmaps in the world
+//!   frame (OpenCV camera axes, the scene's unit); `poses` (N, 4, 4) camera-to-world;
+//!   `confidence` (N, H, W) bool (DUSt3R's confidence above 3).
+//! - `plane_detection.json`: per image id `"0"`…`"N-1"`: `plane` (walls), `floor` and
+//!   `ceiling` boxes `[x1, y1, x2, y2, score, class]` in photo pixels (1280×720 for
+//!   Structured3D; class 0 wall, 1 floor, 2 ceiling), `commons` `[lc, rc, lb, rb]` (where
+//!   neighbouring walls meet) and `line` `[m, b, score]` (x = m·y + b).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::npz::required;
+use crate::geom::Pose;
+use crate::model::{PlaneKind, Pointmap};
+use crate::{Error, Result};
+
+/// The pointmaps file's name.
+pub const POINTMAPS_FILE: &str = "dust3r_output.npz";
+/// The detections file's name.
+pub const DETECTIONS_FILE: &str = "plane_detection.json";
+
+/// Confidence given to pixels the cache marks confident (DUSt3R's scale, above
+/// [`MIN_CONFIDENCE`](crate::model::MIN_CONFIDENCE)); the others get 1.
+pub const CONFIDENT: f32 = 10.0;
+
+/// One detected box of the NonCuboid detector, photo pixels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DetectionBox {
+    /// Left, top, right, bottom (photo pixels, x1 < x2, y1 < y2).
+    pub rect_px: [f64; 4],
+    /// Detection score.
+    pub score: f64,
+    /// Wall, floor or ceiling (from the box's class).
+    pub kind: PlaneKind,
+}
+
+/// One image's detections.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ImageDetections {
+    /// Walls, floors and ceilings, in the file's order (walls first, by centre x).
+    pub boxes: Vec<DetectionBox>,
+    /// `[lc, rc, lb, rb]` per pair of neighbouring walls (photo pixels); kept for reference,
+    /// g1 finds adjacency from the regions.
+    pub commons: Vec<[f64; 4]>,
+    /// `[m, b, score]` per line, x = m·y + b (photo pixels).
+    pub lines: Vec<[f64; 3]>,
+}
+
+/// A room's cached outputs.
+#[derive(Clone, Debug)]
+pub struct ReferenceCache {
+    /// The folder read.
+    pub dir: PathBuf,
+    /// Per view: the world points (OpenCV axes) with confidence [`CONFIDENT`] or 1.
+    pub points_world: Vec<Pointmap>,
+    /// Per view: camera to world.
+    pub world_from_cam: Vec<Pose>,
+    /// Per view: the detector's boxes.
+    pub detections: Vec<ImageDetections>,
+}
+
+/// The folder of a cache given as the folder or as one of its two files.
+pub fn cache_dir(path: &Path) -> PathBuf {
+    let is_cache_file = path
+        .file_name()
+        .is_some_and(|n| n == POINTMAPS_FILE || n == DETECTIONS_FILE);
+    match (is_cache_file, path.parent()) {
+        (true, Some(parent)) => parent.to_path_buf(),
+        _ => path.to_path_buf(),
+    }
+}
+
+#[derive(Deserialize)]
+struct RawImage {
+    #[serde(default)]
+    plane: Vec<Vec<f64>>,
+    #[serde(default)]
+    floor: Vec<Vec<f64>>,
+    #[serde(default)]
+    ceiling: Vec<Vec<f64>>,
+    #[serde(default)]
+    commons: Vec<Vec<f64>>,
+    #[serde(default)]
+    line: Vec<Vec<f64>>,
+}
+
+fn fixed<const N: usize>(path: &Path, what: &str, values: &[f64]) -> Result<[f64; N]> {
+    let array: [f64; N] = values.try_into().map_err(|_| {
+        Error::format(
+            path,
+            format!("{what}: expected {N} numbers, found {}", values.len()),
+        )
+    })?;
+    if array.iter().any(|v| !v.is_finite()) {
+        return Err(Error::format(
+            path,
+            format!("{what}: {array:?} is not finite"),
+        ));
+    }
+    Ok(array)
+}
+
+fn parse_box(path: &Path, what: &str, values: &[f64], list: PlaneKind) -> Result<DetectionBox> {
+    let [x1, y1, x2, y2, score, class] = fixed::<6>(path, what, values)?;
+    let kind = match class as i64 {
+        0 => PlaneKind::Wall,
+        1 => PlaneKind::Floor,
+        2 => PlaneKind::Ceiling,
+        _ => {
+            return Err(Error::format(
+                path,
+                format!("{what}: class {class}; expected 0 (wall), 1 (floor) or 2 (ceiling)"),
+            ));
+        }
+    };
+    if kind != list {
+        return Err(Error::format(
+            path,
+            format!(
+                "{what}: class {class} ({}) in the {} list",
+                kind.name(),
+                list.name()
+            ),
+        ));
+    }
+    if x2 <= x1 || y2 <= y1 {
+        return Err(Error::format(
+            path,
+            format!("{what}: [{x1}, {y1}, {x2}, {y2}] is empty (expected x1 < x2, y1 < y2)"),
+        ));
+    }
+    Ok(DetectionBox {
+        rect_px: [x1, y1, x2, y2],
+        score,
+        kind,
+    })
+}
+
+/// Reads `plane_detection.json`: the images `"0"`…`"N-1"`, in order.
+pub fn read_detections(path: &Path) -> Result<Vec<ImageDetections>> {
+    let raw: BTreeMap<String, RawImage> = super::read_json(path)?;
+    let mut by_index = BTreeMap::new();
+    for (id, image) in raw {
+        let index: usize = id.parse().map_err(|_| {
+            Error::format(
+                path,
+                format!("image id {id:?} is not a number (expected \"0\", \"1\", …)"),
+            )
+        })?;
+        let mut boxes = Vec::new();
+        for (list, kind) in [
+            (&image.plane, PlaneKind::Wall),
+            (&image.floor, PlaneKind::Floor),
+            (&image.ceiling, PlaneKind::Ceiling),
+        ] {
+            for (k, values) in list.iter().enumerate() {
+                let name = match kind {
+                    PlaneKind::Wall => "plane",
+                    other => other.name(),
+                };
+                boxes.push(parse_box(
+                    path,
+                    &format!("image {id}, {name}[{k}]"),
+                    values,
+                    kind,
+                )?);
+            }
+        }
+        let commons = image
+            .commons
+            .iter()
+            .enumerate()
+            .map(|(k, v)| fixed::<4>(path, &format!("image {id}, commons[{k}]"), v))
+            .collect::<Result<_>>()?;
+        let lines = image
+            .line
+            .iter()
+            .enumerate()
+            .map(|(k, v)| fixed::<3>(path, &format!("image {id}, line[{k}]"), v))
+            .collect::<Result<_>>()?;
+        by_index.insert(
+            index,
+            ImageDetections {
+                boxes,
+                commons,
+                lines,
+            },
+        );
+    }
+    if let Some(missing) = (0..by_index.len()).find(|i| !by_index.contains_key(i)) {
+        return Err(Error::format(
+            path,
+            format!(
+                "{} image(s) but no image \"{missing}\" (expected ids 0…{})",
+                by_index.len(),
+                by_index.len().saturating_sub(1)
+            ),
+        ));
+    }
+    Ok(by_index.into_values().collect())
+}
+
+/// Reads `dust3r_output.npz`: (world pointmaps, camera-to-world poses).
+pub fn read_pointmaps(path: &Path) -> Result<(Vec<Pointmap>, Vec<Pose>)> {
+    let (points_shape, points) = required(path, "pts3d")?;
+    let (pose_shape, poses) = required(path, "poses")?;
+    let (conf_shape, confidence) = required(path, "confidence")?;
+    let [n, h, w, 3] = points_shape[..] else {
+        return Err(Error::format(
+            path,
+            format!("pts3d must have shape (N, H, W, 3), found {points_shape:?}"),
+        ));
+    };
+    if pose_shape != [n, 4, 4] {
+        return Err(Error::format(
+            path,
+            format!("poses must have shape ({n}, 4, 4), found {pose_shape:?}"),
+        ));
+    }
+    if conf_shape != [n, h, w] {
+        return Err(Error::format(
+            path,
+            format!("confidence must have shape ({n}, {h}, {w}), found {conf_shape:?}"),
+        ));
+    }
+    if n < 1 || w < 1 || h < 1 {
+        return Err(Error::format(
+            path,
+            format!("pts3d {points_shape:?} is empty"),
+        ));
+    }
+    let pixels = (h * w) as usize;
+    let mut maps = Vec::with_capacity(n as usize);
+    let mut world_from_cam = Vec::with_capacity(n as usize);
+    for v in 0..n as usize {
+        let xyz = &points[v * pixels * 3..(v + 1) * pixels * 3];
+        let map = Pointmap::new(
+            w as u32,
+            h as u32,
+            xyz.chunks_exact(3)
+                .map(|p| [p[0] as f32, p[1] as f32, p[2] as f32])
+                .collect(),
+            confidence[v * pixels..(v + 1) * pixels]
+                .iter()
+                .map(|&c| if c != 0.0 { CONFIDENT } else { 1.0 })
+                .collect(),
+        )?;
+        map.check_finite(&format!("{}: view {v}", path.display()))?;
+        maps.push(map);
+        let m = &poses[v * 16..(v + 1) * 16];
+        let rows = [
+            [m[0], m[1], m[2], m[3]],
+            [m[4], m[5], m[6], m[7]],
+            [m[8], m[9], m[10], m[11]],
+            [m[12], m[13], m[14], m[15]],
+        ];
+        world_from_cam.push(
+            Pose::from_rows(&rows).map_err(|e| Error::format(path, format!("poses[{v}]: {e}")))?,
+        );
+    }
+    Ok((maps, world_from_cam))
+}
+
+/// Reads a cache folder (or either of its files): both files are needed and must agree
+/// on the number of views.
+pub fn read_reference_cache(path: &Path) -> Result<ReferenceCache> {
+    let dir = cache_dir(path);
+    let pointmaps = dir.join(POINTMAPS_FILE);
+    let detections_path = dir.join(DETECTIONS_FILE);
+    for file in [&pointmaps, &detections_path] {
+        if !file.is_file() {
+            return Err(Error::format(
+                file.clone(),
+                format!(
+                    "missing: a reference cache needs both {POINTMAPS_FILE} (f2) and {DETECTIONS_FILE} (f1) in {}",
+                    dir.display()
+                ),
+            ));
+        }
+    }
+    let (points_world, world_from_cam) = read_pointmaps(&pointmaps)?;
+    let detections = read_detections(&detections_path)?;
+    if detections.len() != points_world.len() {
+        return Err(Error::format(
+            detections_path,
+            format!(
+                "{} image(s), but {POINTMAPS_FILE} has {} view(s)",
+                detections.len(),
+                points_world.len()
+            ),
+        ));
+    }
+    Ok(ReferenceCache {
+        dir,
+        points_world,
+        world_from_cam,
+        detections,
+    })
+}
