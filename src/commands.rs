@@ -9,15 +9,22 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use roomlayout::eval::{PLANE_THRESHOLDS, RoomMetrics, evaluate_room, mean, pose_accuracy};
 use roomlayout::io::export::write_layout;
-use roomlayout::io::structured3d::{find_rooms, read_room, read_single_room, split_multiview};
+use roomlayout::io::input::{InputSource, open_input};
+use roomlayout::io::structured3d::{find_rooms, read_room, split_multiview};
 use roomlayout::model::RoomInput;
-use roomlayout::pipeline::{PoseSource, RunOptions, Stage, run as run_pipeline};
+use roomlayout::pipeline::{
+    Observer, PoseSource, RunOptions, Stage, run as run_pipeline, run_input,
+};
 use serde_json::json;
 
-fn load(input: Option<&Path>) -> anyhow::Result<RoomInput> {
+/// The input of `run`: a room, a `pairs.npz` or a reference cache; the demo room when `None`.
+fn load(input: Option<&Path>) -> anyhow::Result<(RoomInput, InputSource)> {
     match input {
-        Some(path) => Ok(read_single_room(path)?),
-        None => Ok(roomlayout::synth::demo_room()?),
+        Some(path) => {
+            let opened = open_input(path)?;
+            Ok((opened.room, opened.source))
+        }
+        None => Ok((roomlayout::synth::demo_room()?, InputSource::Photos)),
     }
 }
 
@@ -28,7 +35,7 @@ pub fn run(
     out: &Path,
 ) -> anyhow::Result<()> {
     let started = Instant::now();
-    let room = load(input.as_deref())?;
+    let (room, source) = load(input.as_deref())?;
     let spinner = ProgressBar::new_spinner();
     spinner.set_style(
         ProgressStyle::with_template("{spinner} {msg} [{elapsed}]").context("progress template")?,
@@ -37,7 +44,11 @@ pub fn run(
     let progress = |stage: Stage, fraction: f64| {
         spinner.set_message(format!("{}: {:.0} %", stage.name(), 100.0 * fraction));
     };
-    let output = run_pipeline(&room, options, &progress, &AtomicBool::new(false))
+    let observer = Observer {
+        progress: &progress,
+        partial: None,
+    };
+    let output = run_input(&room, &source, options, &observer, &AtomicBool::new(false))
         .with_context(|| format!("reconstructing {}", room.name))?;
     spinner.finish_and_clear();
     write_layout(out, &output.layout, &room, &output.scene, &[])

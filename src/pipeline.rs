@@ -282,6 +282,30 @@ pub fn run_on_pairs(
     )
 }
 
+/// Runs the pipeline on an opened input ([`crate::io::input::open_input`]) from where its
+/// source starts: photos through f1 and f2, pair predictions through alignment, a
+/// reference cache through f3 only.
+pub fn run_input(
+    room: &RoomInput,
+    source: &crate::io::input::InputSource,
+    options: &RunOptions,
+    observer: &Observer,
+    cancel: &AtomicBool,
+) -> Result<RunOutput> {
+    use crate::io::input::InputSource;
+    match source {
+        InputSource::Photos => run_observed(room, options, observer, cancel),
+        InputSource::Pairs(file) => run_on_pairs(
+            file.pairs.clone(),
+            file.view_count,
+            options,
+            observer,
+            cancel,
+        ),
+        InputSource::Reference(cache) => run_on_reference(cache, options, observer, cancel),
+    }
+}
+
 /// Runs f3 on a room the reference pipeline has cached (`dust3r_output.npz` and
 /// `plane_detection.json`): its aligned scene and its detector's boxes turned into regions
 /// ([`crate::infer::reference`]), then g1, g2 and assemble.

@@ -3,6 +3,8 @@
 
 use std::process::Command;
 
+mod common;
+
 fn roomlayout(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_roomlayout"))
         .args(args)
@@ -145,6 +147,55 @@ fn run_on_the_demo_room_exports_readable_files() {
 }
 
 #[test]
+fn run_reads_a_reference_cache_and_a_pairs_file() {
+    let fixtures = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures");
+    let dir = tempfile::tempdir().unwrap();
+    // The authors' cached outputs: f3 only, on their pointmaps and boxes.
+    let out = dir.path().join("reference");
+    let cache = fixtures.join("reference-cache/plane_detection.json");
+    let run = roomlayout(&[
+        "run",
+        cache.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(stdout.contains("reference-cache: 3 views"), "{stdout}");
+    assert!(
+        stdout.contains("layout: 4 wall(s), 1 floor, 1 ceiling"),
+        "{stdout}"
+    );
+    let layout = roomlayout::io::export::read_layout_file(&out.join("layout.json")).unwrap();
+    assert_eq!(layout.cameras.len(), 3);
+    // DUSt3R-style pair predictions: regions from the pointmaps, cameras aligned.
+    let out = dir.path().join("pairs");
+    let pairs = fixtures.join("pairs/two_views.npz");
+    let run = roomlayout(&[
+        "run",
+        pairs.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(String::from_utf8_lossy(&run.stdout).contains("2 views"));
+    // A session is for the viewer and `render`.
+    let session = dir.path().join("s.roomlayout.json");
+    std::fs::write(&session, "{}").unwrap();
+    let run = roomlayout(&["run", session.to_str().unwrap()]);
+    assert!(!run.status.success());
+    assert!(String::from_utf8_lossy(&run.stderr).contains("is a session"));
+}
+
+#[test]
 fn eval_writes_the_report_with_every_key() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("data");
@@ -228,8 +279,7 @@ fn eval_writes_the_report_with_every_key() {
 #[test]
 fn align_reads_the_fixture_pairs_and_reports_pose_errors() {
     let dir = tempfile::tempdir().unwrap();
-    let npz = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/fixtures/pairs/two_views.npz");
+    let npz = common::fixtures().join("pairs/two_views.npz");
     let json = dir.path().join("align.json");
     let align = roomlayout(&[
         "align",

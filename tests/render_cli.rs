@@ -5,6 +5,8 @@
 //! bad arguments refused with the reason.
 #![cfg(feature = "gui")]
 
+mod common;
+
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -222,6 +224,33 @@ fn a_session_is_drawn_with_its_edits() {
         0,
         "cluster {gone} was merged"
     );
+}
+
+/// The viewer's open path (as the window's worker does it) on the authors' cached outputs,
+/// and `render` on them.
+#[test]
+fn a_reference_cache_opens_runs_and_renders() {
+    let cache = common::fixtures().join("reference-cache");
+    let state = roomlayout::app::headless::open_and_run(
+        Some(&cache),
+        &roomlayout::pipeline::RunOptions::default(),
+        &|_, _| {},
+    )
+    .unwrap();
+    assert!(state.error.is_none(), "{:?}", state.error);
+    let result = state.result.as_ref().unwrap();
+    assert_eq!(result.layout.counts(), (4, 1, 1));
+    assert_eq!(state.loaded.as_ref().unwrap().room.views.len(), 3);
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("grid.png");
+    let o = render(&[cache.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for c in result.clusters.cluster_ids() {
+        assert!(
+            count_near(&open(&out), cluster_rgb(c), 6) > 50,
+            "wall cluster {c}"
+        );
+    }
 }
 
 #[test]

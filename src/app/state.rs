@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use crate::edit::{History, apply, apply_all};
-use crate::io::pairs_npz::PairsFile;
+use crate::io::input::InputSource;
 use crate::io::session::{SessionFile, SessionInput, write_session};
 use crate::layout::assemble::assemble;
 use crate::model::AlignedScene;
@@ -21,8 +21,8 @@ pub struct Loaded {
     pub input: SessionInput,
     /// The photos (placeholders for a `pairs.npz`) and any ground truth.
     pub room: Arc<RoomInput>,
-    /// The pair predictions of a `pairs.npz`.
-    pub pairs: Option<Arc<PairsFile>>,
+    /// What the run starts from (photos, pair predictions or a reference cache).
+    pub source: Arc<InputSource>,
 }
 
 /// A finished run with the edits applied.

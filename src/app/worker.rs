@@ -8,13 +8,9 @@ use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::sync::{Arc, Mutex};
 
 use super::state::Loaded;
-use crate::io::input::{InputKind, classify, read_photo_folder};
-use crate::io::pairs_npz::read_pairs_npz;
+use crate::io::input::{InputKind, InputSource, classify, open_input};
 use crate::io::session::{SessionFile, SessionInput, read_session};
-use crate::model::{RoomInput, View};
-use crate::pipeline::{
-    Observer, Partial, RunOptions, RunOutput, Stage, run_observed, run_on_pairs,
-};
+use crate::pipeline::{Observer, Partial, RunOptions, RunOutput, Stage, run_input};
 
 /// A job for the worker.
 pub enum Job {
@@ -85,36 +81,11 @@ pub struct Worker {
 /// Called after every event is sent (egui's `request_repaint`).
 pub type Wake = Arc<dyn Fn() + Send + Sync>;
 
-fn placeholder_room(name: &str, path: &Path, pairs: &crate::io::pairs_npz::PairsFile) -> RoomInput {
-    let (width, height) = pairs
-        .pairs
-        .first()
-        .map(|p| (p.points_first.width, p.points_first.height))
-        .unwrap_or((512, 288));
-    RoomInput {
-        name: name.to_string(),
-        source: Some(path.to_path_buf()),
-        views: (0..pairs.view_count)
-            .map(|v| View {
-                name: format!("view {v}"),
-                image: image::RgbImage::from_pixel(width, height, image::Rgb([150, 150, 150])),
-                intrinsics: None,
-                ground_truth: None,
-            })
-            .collect(),
-        ground_truth: None,
-    }
-}
-
 /// Opens `path` as an input (or a session holding one).
 pub fn open(path: &Path) -> Result<(Loaded, Option<SessionFile>), String> {
     let path = std::fs::canonicalize(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let kind = classify(&path).map_err(|e| e.to_string())?;
     let input = SessionInput::Path { path: path.clone() };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
     match kind {
         InputKind::Session => {
             let session = read_session(&path).map_err(|e| e.to_string())?;
@@ -134,40 +105,13 @@ pub fn open(path: &Path) -> Result<(Loaded, Option<SessionFile>), String> {
             };
             Ok((loaded, Some(session)))
         }
-        InputKind::PairsNpz => {
-            let file = if path.is_dir() {
-                path.join("pairs.npz")
-            } else {
-                path.clone()
-            };
-            let pairs = read_pairs_npz(&file).map_err(|e| e.to_string())?;
-            let room = placeholder_room(&name, &file, &pairs);
+        _ => {
+            let opened = open_input(&path).map_err(|e| e.to_string())?;
             Ok((
                 Loaded {
                     input,
-                    room: Arc::new(room),
-                    pairs: Some(Arc::new(pairs)),
-                },
-                None,
-            ))
-        }
-        InputKind::ReferenceCache => Err(format!(
-            "{}: the reference implementation's cached outputs are recognised but not read yet \
-             (planned with the ONNX backends); open the room's pairs.npz or its Structured3D folder",
-            path.display()
-        )),
-        InputKind::Structured3d | InputKind::PhotoFolder => {
-            let room = if kind == InputKind::Structured3d {
-                crate::io::structured3d::read_single_room(&path)
-            } else {
-                read_photo_folder(&path)
-            }
-            .map_err(|e| e.to_string())?;
-            Ok((
-                Loaded {
-                    input,
-                    room: Arc::new(room),
-                    pairs: None,
+                    room: Arc::new(opened.room),
+                    source: Arc::new(opened.source),
                 },
                 None,
             ))
@@ -181,7 +125,7 @@ pub fn demo() -> Result<Loaded, String> {
     Ok(Loaded {
         input: SessionInput::Demo,
         room: Arc::new(room),
-        pairs: None,
+        source: Arc::new(InputSource::Photos),
     })
 }
 
@@ -192,17 +136,8 @@ pub fn run(
     observer: &Observer,
     cancel: &AtomicBool,
 ) -> Result<RunOutput, String> {
-    match &loaded.pairs {
-        Some(file) => run_on_pairs(
-            file.pairs.clone(),
-            file.view_count,
-            options,
-            observer,
-            cancel,
-        ),
-        None => run_observed(&loaded.room, options, observer, cancel),
-    }
-    .map_err(|e| format!("{}: {e}", loaded.room.name))
+    run_input(&loaded.room, &loaded.source, options, observer, cancel)
+        .map_err(|e| format!("{}: {e}", loaded.room.name))
 }
 
 /// [`run`] reporting to the window: progress with `try_send` (dropped when the window

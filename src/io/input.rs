@@ -122,3 +122,91 @@ pub fn read_photo_folder(dir: &Path) -> Result<RoomInput> {
         ground_truth: None,
     })
 }
+
+/// What an opened input runs on.
+#[derive(Clone, Debug)]
+pub enum InputSource {
+    /// Photos (a photo folder or a Structured3D room): f1 and f2 run on them.
+    Photos,
+    /// DUSt3R pair predictions (`pairs.npz`): regions from the pointmaps, cameras aligned.
+    Pairs(super::pairs_npz::PairsFile),
+    /// The reference pipeline's cached f1/f2 outputs: only f3 runs.
+    Reference(super::reference_cache::ReferenceCache),
+}
+
+/// An input read from disk, ready to run.
+#[derive(Clone, Debug)]
+pub struct OpenedInput {
+    /// What the path held.
+    pub kind: InputKind,
+    /// The photos (grey placeholders where the input has none) and any ground truth.
+    pub room: RoomInput,
+    /// What the run starts from.
+    pub source: InputSource,
+}
+
+/// A room of `count` grey placeholder photos of `width × height` for inputs without photos.
+fn placeholder_room(path: &Path, count: usize, width: u32, height: u32) -> RoomInput {
+    RoomInput {
+        name: path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| path.display().to_string()),
+        source: Some(path.to_path_buf()),
+        views: (0..count)
+            .map(|v| View {
+                name: format!("view {v}"),
+                image: image::RgbImage::from_pixel(width, height, image::Rgb([150, 150, 150])),
+                intrinsics: None,
+                ground_truth: None,
+            })
+            .collect(),
+        ground_truth: None,
+    }
+}
+
+/// Opens `path` as an input: a photo folder, a Structured3D room (or a scene or root with
+/// one room), a `pairs.npz` (or a folder holding one) or a reference cache. A session is
+/// refused here: it names its input, which is opened with this (the viewer does so).
+pub fn open_input(path: &Path) -> Result<OpenedInput> {
+    let kind = classify(path)?;
+    let (room, source) = match kind {
+        InputKind::Session => {
+            return Err(Error::format(
+                path,
+                "is a session: open it with `roomlayout view` or `roomlayout render`, which replay its edits",
+            ));
+        }
+        InputKind::PairsNpz => {
+            let file = if path.is_dir() {
+                path.join("pairs.npz")
+            } else {
+                path.to_path_buf()
+            };
+            let pairs = super::pairs_npz::read_pairs_npz(&file)?;
+            let (width, height) = pairs
+                .pairs
+                .first()
+                .map(|p| (p.points_first.width, p.points_first.height))
+                .unwrap_or((512, 288));
+            (
+                placeholder_room(&file, pairs.view_count, width, height),
+                InputSource::Pairs(pairs),
+            )
+        }
+        InputKind::ReferenceCache => {
+            let cache = super::reference_cache::read_reference_cache(path)?;
+            let (width, height) = crate::infer::reference::PHOTO_SIZE;
+            (
+                placeholder_room(&cache.dir, cache.points_world.len(), width, height),
+                InputSource::Reference(cache),
+            )
+        }
+        InputKind::Structured3d => (
+            super::structured3d::read_single_room(path)?,
+            InputSource::Photos,
+        ),
+        InputKind::PhotoFolder => (read_photo_folder(path)?, InputSource::Photos),
+    };
+    Ok(OpenedInput { kind, room, source })
+}
