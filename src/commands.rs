@@ -28,6 +28,21 @@ fn load(input: Option<&Path>) -> anyhow::Result<(RoomInput, InputSource)> {
     }
 }
 
+/// Chooses the ONNX runtime before a run that needs it and says which (and any warning).
+fn report_runtime(options: &RunOptions) -> anyhow::Result<()> {
+    #[cfg(feature = "onnx")]
+    if let roomlayout::pipeline::Backend::Onnx(models) = &options.backend {
+        let runtime = roomlayout::infer::onnx::runtime(models.options.runtime)?;
+        eprintln!("models run on {}", runtime.active.describe());
+        if let Some(warning) = &runtime.warning {
+            eprintln!("warning: {warning}");
+        }
+    }
+    #[cfg(not(feature = "onnx"))]
+    let _ = options;
+    Ok(())
+}
+
 /// `roomlayout run`.
 pub fn run(
     input: Option<std::path::PathBuf>,
@@ -36,6 +51,7 @@ pub fn run(
 ) -> anyhow::Result<()> {
     let started = Instant::now();
     let (room, source) = load(input.as_deref())?;
+    report_runtime(options)?;
     let spinner = ProgressBar::new_spinner();
     spinner.set_style(
         ProgressStyle::with_template("{spinner} {msg} [{elapsed}]").context("progress template")?,

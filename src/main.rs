@@ -126,6 +126,11 @@ enum Command {
         #[arg(long)]
         no_furniture: bool,
     },
+    /// Print which ONNX runtime is active and which models are configured, each checked.
+    Models {
+        #[command(flatten)]
+        models: ModelArgs,
+    },
     /// Print what a path holds: scenes, rooms, views, image sizes, planes by kind.
     Info {
         /// A Structured3D dataset root, scene or room folder.
@@ -154,12 +159,147 @@ struct PipelineArgs {
     /// Seed of the oracle's noise.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    #[command(flatten)]
+    models: ModelArgs,
+}
+
+/// Where the ONNX models are and how they run (flags, else the environment, else
+/// `$XDG_CONFIG_HOME/roomlayout/models.json`).
+#[derive(clap::Args, Debug, Clone, Default)]
+struct ModelArgs {
+    /// The pointmap network: one graph (img1, img2 → pts3d1, conf1, pts3d2, conf2), or the
+    /// encoder when --pointmap-decoder is given.
+    #[arg(long, env = "ROOMLAYOUT_POINTMAP_MODEL")]
+    pointmap_model: Option<PathBuf>,
+    /// The decoder-and-heads graph of a split pointmap network.
+    #[arg(long, env = "ROOMLAYOUT_POINTMAP_DECODER")]
+    pointmap_decoder: Option<PathBuf>,
+    /// The NonCuboid detector (not decoded yet: regions come from the pointmaps).
+    #[arg(long, env = "ROOMLAYOUT_DETECTOR_MODEL")]
+    detector_model: Option<PathBuf>,
+    /// ONNX runtime: native when found (else tract, with a warning), native, or tract.
+    #[arg(long, value_enum, env = "ROOMLAYOUT_RUNTIME")]
+    runtime: Option<RuntimeArg>,
+    /// Execution provider of the native runtime.
+    #[arg(long, value_enum, env = "ROOMLAYOUT_EXECUTION_PROVIDER")]
+    execution_provider: Option<ProviderArg>,
+    /// Pairs per run of a model with a dynamic batch size.
+    #[arg(long)]
+    batch: Option<usize>,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum RuntimeArg {
+    /// Native ONNX Runtime when found, else tract.
+    Auto,
+    /// Native ONNX Runtime (ORT_DYLIB_PATH, or the onnxruntime Python package).
+    Native,
+    /// tract, pure Rust.
+    Tract,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum ProviderArg {
+    /// The CPU.
+    Cpu,
+    /// CUDA (native runtime with CUDA only).
+    Cuda,
+}
+
+/// `models.json`: the same settings as the flags.
+#[derive(serde::Deserialize, Default, Debug)]
+#[serde(deny_unknown_fields)]
+struct ModelConfig {
+    pointmap_model: Option<PathBuf>,
+    pointmap_decoder: Option<PathBuf>,
+    detector_model: Option<PathBuf>,
+    runtime: Option<RuntimeArg>,
+    execution_provider: Option<ProviderArg>,
+    batch: Option<usize>,
+}
+
+/// The config file's path: `$XDG_CONFIG_HOME/roomlayout/models.json`, else
+/// `~/.config/roomlayout/models.json`.
+fn model_config_path() -> Option<PathBuf> {
+    std::env::var_os("XDG_CONFIG_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".config")))
+        .map(|d| d.join("roomlayout").join("models.json"))
+}
+
+impl ModelArgs {
+    /// Flags (and environment) over the config file.
+    fn resolved(&self) -> anyhow::Result<(ModelArgs, Option<PathBuf>)> {
+        let path = model_config_path().filter(|p| p.is_file());
+        let config: ModelConfig = match &path {
+            Some(p) => roomlayout::io::read_json(p)?,
+            None => ModelConfig::default(),
+        };
+        Ok((
+            ModelArgs {
+                pointmap_model: self.pointmap_model.clone().or(config.pointmap_model),
+                pointmap_decoder: self.pointmap_decoder.clone().or(config.pointmap_decoder),
+                detector_model: self.detector_model.clone().or(config.detector_model),
+                runtime: self.runtime.or(config.runtime),
+                execution_provider: self.execution_provider.or(config.execution_provider),
+                batch: self.batch.or(config.batch),
+            },
+            path,
+        ))
+    }
+
+    fn onnx_options(&self) -> roomlayout::infer::models::OnnxOptions {
+        use roomlayout::infer::models::{ExecutionProvider, OnnxOptions, RuntimeChoice};
+        let defaults = OnnxOptions::default();
+        OnnxOptions {
+            runtime: match self.runtime {
+                None | Some(RuntimeArg::Auto) => RuntimeChoice::Auto,
+                Some(RuntimeArg::Native) => RuntimeChoice::Native,
+                Some(RuntimeArg::Tract) => RuntimeChoice::Tract,
+            },
+            provider: match self.execution_provider {
+                None | Some(ProviderArg::Cpu) => ExecutionProvider::Cpu,
+                Some(ProviderArg::Cuda) => ExecutionProvider::Cuda,
+            },
+            batch: self.batch.unwrap_or(defaults.batch),
+        }
+    }
+
+    /// The ONNX backend's models; an error naming where to set the pointmap model when
+    /// there is none.
+    fn onnx_models(&self) -> anyhow::Result<roomlayout::infer::models::OnnxModels> {
+        use roomlayout::infer::models::{OnnxModels, PointmapModelFiles};
+        let (m, _) = self.resolved()?;
+        let Some(model) = m.pointmap_model.clone() else {
+            anyhow::bail!(
+                "--backend onnx needs a pointmap model: --pointmap-model FILE.onnx, ROOMLAYOUT_POINTMAP_MODEL, or \"pointmap_model\" in {}",
+                model_config_path()
+                    .map(|p| p.display().to_string())
+                    .unwrap_or_else(|| "$XDG_CONFIG_HOME/roomlayout/models.json".into())
+            );
+        };
+        Ok(OnnxModels {
+            pointmap: match m.pointmap_decoder.clone() {
+                Some(decoder) => PointmapModelFiles::Split {
+                    encoder: model,
+                    decoder,
+                },
+                None => PointmapModelFiles::Pair { model },
+            },
+            detector: m.detector_model.clone(),
+            options: m.onnx_options(),
+        })
+    }
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
 enum Backend {
     /// Ground truth of a Structured3D-format room made to look like network output.
     Oracle,
+    /// The real networks as ONNX models (--pointmap-model; regions from the pointmaps).
+    Onnx,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -250,9 +390,12 @@ fn pictures(views: &[RenderView]) -> Vec<roomlayout::app::headless::Picture> {
 }
 
 impl PipelineArgs {
-    fn options(&self) -> RunOptions {
-        let Backend::Oracle = self.backend;
-        RunOptions {
+    fn options(&self) -> anyhow::Result<RunOptions> {
+        Ok(RunOptions {
+            backend: match self.backend {
+                Backend::Oracle => roomlayout::pipeline::Backend::Oracle,
+                Backend::Onnx => roomlayout::pipeline::Backend::Onnx(self.models.onnx_models()?),
+            },
             oracle: OracleOptions {
                 noise: self.noise,
                 seed: self.seed,
@@ -269,7 +412,7 @@ impl PipelineArgs {
                 Merge::Greedy => MergeMethod::Greedy,
                 Merge::Global => MergeMethod::Global,
             },
-        }
+        })
     }
 }
 
@@ -292,6 +435,76 @@ fn parse_shape(text: &str) -> Result<Shape, String> {
             let names: Vec<&str> = Shape::ALL.iter().map(|s| s.name()).collect();
             format!("`{text}`: expected one of {}", names.join(", "))
         })
+}
+
+#[cfg(feature = "onnx")]
+fn models_command(args: &ModelArgs) -> anyhow::Result<()> {
+    use roomlayout::infer::models::PointmapModelFiles;
+    use roomlayout::infer::onnx::pointmap::OnnxPointmapNetwork;
+    let (m, config) = args.resolved()?;
+    println!(
+        "config: {}",
+        match &config {
+            Some(p) => p.display().to_string(),
+            None => format!(
+                "none ({} does not exist)",
+                model_config_path()
+                    .map(|p| p.display().to_string())
+                    .unwrap_or_else(|| "models.json".into())
+            ),
+        }
+    );
+    match roomlayout::infer::onnx::find_native_library() {
+        Ok(Some(p)) => println!("native library: {}", p.display()),
+        Ok(None) => println!(
+            "native library: not found (ORT_DYLIB_PATH unset, no onnxruntime Python package)"
+        ),
+        Err(e) => println!("native library: {e}"),
+    }
+    let options = m.onnx_options();
+    let runtime = roomlayout::infer::onnx::runtime(options.runtime)?;
+    println!("runtime: {}", runtime.active.describe());
+    if let Some(w) = &runtime.warning {
+        println!("  warning: {w}");
+    }
+    let mut failed = 0;
+    match m.pointmap_model.clone() {
+        None => println!(
+            "pointmap model: none (--pointmap-model, ROOMLAYOUT_POINTMAP_MODEL or models.json)"
+        ),
+        Some(model) => {
+            let files = match m.pointmap_decoder.clone() {
+                Some(decoder) => PointmapModelFiles::Split {
+                    encoder: model,
+                    decoder,
+                },
+                None => PointmapModelFiles::Pair { model },
+            };
+            match OnnxPointmapNetwork::load(&files, &options) {
+                Ok(network) => println!("pointmap model: ok, {}", network.describe()),
+                Err(e) => {
+                    failed += 1;
+                    println!("pointmap model: {e}");
+                }
+            }
+        }
+    }
+    match &m.detector_model {
+        None => println!("detector model: none (regions come from the pointmaps)"),
+        Some(p) => println!(
+            "detector model: {} (not decoded yet; regions come from the pointmaps)",
+            p.display()
+        ),
+    }
+    if failed > 0 {
+        bail!("{failed} model(s) cannot be used (above)");
+    }
+    Ok(())
+}
+
+#[cfg(not(feature = "onnx"))]
+fn models_command(_args: &ModelArgs) -> anyhow::Result<()> {
+    bail!("this build has no ONNX backend: rebuild with the default `onnx` feature")
 }
 
 fn synth_command(
@@ -359,12 +572,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             input,
             pipeline,
             out,
-        } => commands::run(input, &pipeline.options(), &out),
+        } => commands::run(input, &pipeline.options()?, &out),
         Command::Eval {
             dataset,
             pipeline,
             json,
-        } => commands::eval(&dataset, &pipeline.options(), json.as_deref()),
+        } => commands::eval(&dataset, &pipeline.options()?, json.as_deref()),
         Command::Align {
             pairs,
             graph,
@@ -402,7 +615,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 BirdseyeStep::AxisAligned => roomlayout::app::birdseye::Step::AxisAligned,
                 BirdseyeStep::Clustered => roomlayout::app::birdseye::Step::Clustered,
             },
-            options: pipeline.options(),
+            options: pipeline.options()?,
         }),
         #[cfg(not(feature = "gui"))]
         Command::Render { .. } => {
@@ -431,6 +644,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             },
         ),
         Command::Info { path } => info_command(path),
+        Command::Models { models } => models_command(&models),
     }
 }
 

@@ -69,11 +69,24 @@ pub enum DetectorSource {
     PlanesFromPointmap,
 }
 
+/// Which networks make f1 and f2 from photos.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum Backend {
+    /// Ground truth made to look like network output (needs a room with ground truth).
+    #[default]
+    Oracle,
+    /// The real networks as ONNX models (feature `onnx`).
+    Onnx(crate::infer::models::OnnxModels),
+}
+
 /// How to run (saved in session files).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default)]
 pub struct RunOptions {
-    /// The oracle's settings (the only f2 backend so far).
+    /// The f1/f2 backend for photos.
+    pub backend: Backend,
+    /// The oracle's settings.
     pub oracle: OracleOptions,
     /// Where the plane regions come from.
     pub detector: DetectorSource,
@@ -86,6 +99,7 @@ pub struct RunOptions {
 impl Default for RunOptions {
     fn default() -> Self {
         RunOptions {
+            backend: Backend::Oracle,
             oracle: OracleOptions::default(),
             detector: DetectorSource::Oracle,
             poses: PoseSource::Align,
@@ -195,6 +209,9 @@ pub fn run_observed(
             room.views.len()
         )));
     }
+    if let Backend::Onnx(models) = &options.backend {
+        return run_onnx(room, models, options, observer, cancel);
+    }
     let oracle = Oracle::new(room, options.oracle)?;
     check_cancel(cancel)?;
     let pair_list = PairGraph::Complete.pairs(room.views.len())?;
@@ -241,6 +258,65 @@ pub fn run_observed(
     )?;
     output.ground_truth = Some(oracle.views);
     Ok(output)
+}
+
+/// [`run_observed`] with the ONNX networks: pair pointmaps from the pointmap model (the
+/// complete symmetrised graph), regions from the pointmaps (the detector model is not
+/// decoded yet), cameras from global alignment.
+#[cfg(feature = "onnx")]
+fn run_onnx(
+    room: &RoomInput,
+    models: &crate::infer::models::OnnxModels,
+    options: &RunOptions,
+    observer: &Observer,
+    cancel: &AtomicBool,
+) -> Result<RunOutput> {
+    if let Some(detector) = &models.detector {
+        return Err(Error::format(
+            detector,
+            "the NonCuboid detector model is not decoded yet; leave out --detector-model to find the regions in the pointmaps",
+        ));
+    }
+    if options.poses == PoseSource::GroundTruth {
+        return Err(Error::Invalid(
+            "--poses gt needs the oracle backend (the ONNX networks give no ground-truth cameras); use --poses align".into(),
+        ));
+    }
+    let progress = observer.progress;
+    progress(Stage::Pointmaps, 0.0);
+    let network =
+        crate::infer::onnx::pointmap::OnnxPointmapNetwork::load(&models.pointmap, &models.options)?;
+    let pair_list = PairGraph::Complete.pairs(room.views.len())?;
+    let pairs =
+        network.predict_pairs(room, &pair_list, &|f| progress(Stage::Pointmaps, f), cancel)?;
+    check_cancel(cancel)?;
+    progress(Stage::Detect, 0.0);
+    let detections = detect_in_pointmaps(&pairs, room.views.len())?;
+    progress(Stage::Detect, 1.0);
+    observer.emit(|| Partial::Detections(detections.clone()));
+    check_cancel(cancel)?;
+    finish(
+        pairs,
+        detections,
+        None,
+        room.views.len(),
+        options,
+        observer,
+        cancel,
+    )
+}
+
+#[cfg(not(feature = "onnx"))]
+fn run_onnx(
+    _room: &RoomInput,
+    _models: &crate::infer::models::OnnxModels,
+    _options: &RunOptions,
+    _observer: &Observer,
+    _cancel: &AtomicBool,
+) -> Result<RunOutput> {
+    Err(Error::Invalid(
+        "this build has no ONNX backend: rebuild with the default `onnx` feature".into(),
+    ))
 }
 
 /// Plane regions of every view from its own pointmap (the first pair it leads).

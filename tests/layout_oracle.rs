@@ -79,6 +79,7 @@ fn planes_from_the_pointmap_alone_find_the_visible_planes() {
             detector: DetectorSource::PlanesFromPointmap,
             poses: PoseSource::GroundTruth,
             merge: MergeMethod::Greedy,
+            ..RunOptions::default()
         };
         let output = run(&room, &run_options, &|_, _| {}, &AtomicBool::new(false)).unwrap();
         let metrics = evaluate_room(&room, &output, true).unwrap();

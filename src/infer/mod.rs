@@ -3,6 +3,9 @@
 //! [`planes_from_pointmap`] (f1 from a pointmap alone); [`reference`] (the authors' cached
 //! f1/f2 outputs).
 
+pub mod models;
+#[cfg(feature = "onnx")]
+pub mod onnx;
 pub mod oracle;
 pub mod planes_from_pointmap;
 pub mod reference;

@@ -1,0 +1,581 @@
+//! (onnx) The pointmap network (DUSt3R / Plane-DUSt3R) as an ONNX model, in either of the
+//! two forms public exporters write:
+//!
+//! - one graph: inputs `img1`, `img2` float32 (B, 3, H, W) and optionally `true_shape1`,
+//!   `true_shape2` int32/int64 (B, 2) = (H, W); outputs `pts3d1`, `pts3d2` float32
+//!   (B, H, W, 3), both in the first camera's frame, and `conf1`, `conf2` float32 (B, H, W),
+//!   DUSt3R's confidence 1 + exp(raw);
+//! - split: an encoder (input `img`, optionally `true_shape`; any outputs, say `feat` and
+//!   `pos`) run once per photo, and a decoder-and-heads graph whose inputs are the
+//!   encoder's outputs with `1` and `2` appended (`feat1`, `feat2`, `pos1`, `pos2`) and whose
+//!   outputs are the four above. Encoding each photo once and reusing it across its pairs
+//!   more than halves a room's time (REFERENCE.md).
+//!
+//! Preprocessing is DUSt3R's: the long edge resized to 512 (Lanczos), a centre crop to
+//! multiples of 16 ([`NetworkGeometry`]), values (x/255 − 0.5)/0.5, channels first. Pairs
+//! run in batches of the model's fixed batch size, or of `batch` when it is dynamic.
+
+use std::borrow::Cow;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use ort::session::{Session, SessionInputValue};
+use ort::value::{Tensor, TensorElementType};
+
+use super::{Found, OnnxOptions, PointmapModelFiles, Port, Runtime, check_ports, runtime};
+use crate::infer::{NetworkGeometry, PointmapNetwork};
+use crate::model::{PairPrediction, Pointmap, RoomInput};
+use crate::{Error, Result};
+
+const HINT: &str = "Export DUSt3R or Plane-DUSt3R with tools/export_pointmap_onnx.py (see the README, \"ONNX models\")";
+
+/// One photo as the network sees it.
+#[derive(Clone, Debug)]
+pub struct NetworkImage {
+    /// Its geometry (size, crop).
+    pub geometry: NetworkGeometry,
+    /// (3, H, W) values (x/255 − 0.5)/0.5.
+    pub chw: Vec<f32>,
+}
+
+/// DUSt3R's preprocessing of one photo.
+pub fn preprocess(photo: &image::RgbImage) -> Result<NetworkImage> {
+    let geometry = NetworkGeometry::for_image(photo.width(), photo.height())?;
+    let resized_w = (photo.width() as f64 * geometry.scale).round() as u32;
+    let resized_h = (photo.height() as f64 * geometry.scale).round() as u32;
+    let resized = image::imageops::resize(
+        photo,
+        resized_w,
+        resized_h,
+        image::imageops::FilterType::Lanczos3,
+    );
+    let (w, h) = (geometry.width as usize, geometry.height as usize);
+    let (x0, y0) = (geometry.crop_x as u32, geometry.crop_y as u32);
+    let mut chw = vec![0f32; 3 * w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let p = resized.get_pixel(x0 + x as u32, y0 + y as u32).0;
+            for c in 0..3 {
+                chw[c * w * h + y * w + x] = (p[c] as f32 / 255.0 - 0.5) / 0.5;
+            }
+        }
+    }
+    Ok(NetworkImage { geometry, chw })
+}
+
+/// A tensor taken out of a run, kept to feed another model.
+#[derive(Clone, Debug)]
+enum Blob {
+    F32(Vec<i64>, Vec<f32>),
+    I32(Vec<i64>, Vec<i32>),
+    I64(Vec<i64>, Vec<i64>),
+}
+
+impl Blob {
+    /// Concatenates batch-1 blobs along the batch axis.
+    fn stack(parts: &[&Blob]) -> Result<Blob> {
+        fn join<T: Clone>(shapes: &[&Vec<i64>], data: Vec<&Vec<T>>) -> (Vec<i64>, Vec<T>) {
+            let mut shape = shapes[0].clone();
+            shape[0] = shapes.len() as i64;
+            (shape, data.into_iter().flatten().cloned().collect())
+        }
+        let mismatch = || {
+            Error::Invalid("pointmap encoder: outputs of different types or sizes per photo".into())
+        };
+        match parts.first() {
+            Some(Blob::F32(..)) => {
+                let mut shapes = Vec::new();
+                let mut data = Vec::new();
+                for p in parts {
+                    let Blob::F32(s, d) = p else {
+                        return Err(mismatch());
+                    };
+                    shapes.push(s);
+                    data.push(d);
+                }
+                if shapes.iter().any(|s| s[1..] != shapes[0][1..]) {
+                    return Err(mismatch());
+                }
+                let (s, d) = join(&shapes, data);
+                Ok(Blob::F32(s, d))
+            }
+            Some(Blob::I32(..)) => {
+                let mut shapes = Vec::new();
+                let mut data = Vec::new();
+                for p in parts {
+                    let Blob::I32(s, d) = p else {
+                        return Err(mismatch());
+                    };
+                    shapes.push(s);
+                    data.push(d);
+                }
+                let (s, d) = join(&shapes, data);
+                Ok(Blob::I32(s, d))
+            }
+            Some(Blob::I64(..)) => {
+                let mut shapes = Vec::new();
+                let mut data = Vec::new();
+                for p in parts {
+                    let Blob::I64(s, d) = p else {
+                        return Err(mismatch());
+                    };
+                    shapes.push(s);
+                    data.push(d);
+                }
+                let (s, d) = join(&shapes, data);
+                Ok(Blob::I64(s, d))
+            }
+            None => Err(Error::Invalid("pointmap encoder: nothing to stack".into())),
+        }
+    }
+
+    fn into_input(self) -> Result<SessionInputValue<'static>> {
+        let bad = |e: ort::Error| Error::Invalid(format!("building a model input: {e}"));
+        Ok(match self {
+            Blob::F32(s, d) => Tensor::from_array((s, d)).map_err(bad)?.into(),
+            Blob::I32(s, d) => Tensor::from_array((s, d)).map_err(bad)?.into(),
+            Blob::I64(s, d) => Tensor::from_array((s, d)).map_err(bad)?.into(),
+        })
+    }
+}
+
+/// `true_shape` of `count` images of `h × w`, in the model's integer type.
+fn true_shape(ty: TensorElementType, count: usize, h: u32, w: u32) -> Blob {
+    let shape = vec![count as i64, 2];
+    match ty {
+        TensorElementType::Int32 => Blob::I32(shape, [h as i32, w as i32].repeat(count)),
+        _ => Blob::I64(shape, [h as i64, w as i64].repeat(count)),
+    }
+}
+
+enum Form {
+    Pair {
+        session: Mutex<Session>,
+        /// `true_shape1`'s type when the model takes it.
+        shape_type: Option<TensorElementType>,
+    },
+    Split {
+        encoder: Mutex<Session>,
+        decoder: Mutex<Session>,
+        shape_type: Option<TensorElementType>,
+        /// The encoder's output names (the decoder takes NAME1 and NAME2).
+        features: Vec<String>,
+    },
+}
+
+/// The pointmap network, loaded.
+pub struct OnnxPointmapNetwork {
+    form: Form,
+    /// Fixed batch size of the model, if any.
+    fixed_batch: Option<usize>,
+    /// Fixed (H, W) of the model, if any.
+    fixed_size: Option<(u32, u32)>,
+    batch: usize,
+    /// The runtime the models run on.
+    pub runtime: &'static Runtime,
+    path: PathBuf,
+}
+
+fn image_ports(first: &str, second: Option<&str>) -> Vec<Port> {
+    let mut ports = vec![Port::float(first, 4)];
+    if let Some(s) = second {
+        ports.push(Port::float(s, 4));
+    }
+    ports
+}
+
+fn output_ports() -> Vec<Port> {
+    vec![
+        Port::float("pts3d1", 4),
+        Port::float("conf1", 3),
+        Port::float("pts3d2", 4),
+        Port::float("conf2", 3),
+    ]
+}
+
+/// A model's fixed batch size and fixed (H, W), where it has them.
+type FixedDims = (Option<usize>, Option<(u32, u32)>);
+
+/// The fixed dims of an image input, checking its channel count.
+fn fixed_dims(path: &Path, name: &str, found: &Found) -> Result<FixedDims> {
+    let dims = &found.1;
+    if dims[1] != -1 && dims[1] != 3 {
+        return Err(Error::format(
+            path,
+            format!(
+                "pointmap model: input `{name}` has {} channels; expected 3 (RGB), shape (B, 3, H, W)",
+                dims[1]
+            ),
+        ));
+    }
+    let batch = (dims[0] > 0).then_some(dims[0] as usize);
+    let size = (dims[2] > 0 && dims[3] > 0).then_some((dims[2] as u32, dims[3] as u32));
+    Ok((batch, size))
+}
+
+impl OnnxPointmapNetwork {
+    /// Loads and checks the model(s).
+    pub fn load(files: &PointmapModelFiles, options: &OnnxOptions) -> Result<Self> {
+        let runtime = runtime(options.runtime)?;
+        let batch = options.batch.max(1);
+        match files {
+            PointmapModelFiles::Pair { model } => {
+                let session = runtime.load(model, "pointmap model", options.provider)?;
+                let mut inputs = image_ports("img1", Some("img2"));
+                inputs.push(Port::shape("true_shape1"));
+                inputs.push(Port::shape("true_shape2"));
+                let found = check_ports(
+                    model,
+                    "pointmap model",
+                    "input",
+                    session.inputs(),
+                    &inputs,
+                    HINT,
+                )?;
+                check_ports(
+                    model,
+                    "pointmap model",
+                    "output",
+                    session.outputs(),
+                    &output_ports(),
+                    HINT,
+                )?;
+                let (fixed_batch, fixed_size) = fixed_dims(model, "img1", &found["img1"])?;
+                Ok(OnnxPointmapNetwork {
+                    form: Form::Pair {
+                        session: Mutex::new(session),
+                        shape_type: found.get("true_shape1").map(|f| f.0),
+                    },
+                    fixed_batch,
+                    fixed_size,
+                    batch,
+                    runtime,
+                    path: model.clone(),
+                })
+            }
+            PointmapModelFiles::Split { encoder, decoder } => {
+                let enc = runtime.load(encoder, "pointmap encoder", options.provider)?;
+                let mut inputs = image_ports("img", None);
+                inputs.push(Port::shape("true_shape"));
+                let found = check_ports(
+                    encoder,
+                    "pointmap encoder",
+                    "input",
+                    enc.inputs(),
+                    &inputs,
+                    HINT,
+                )?;
+                let (fixed_batch, fixed_size) = fixed_dims(encoder, "img", &found["img"])?;
+                let features: Vec<String> =
+                    enc.outputs().iter().map(|o| o.name().to_string()).collect();
+                let dec = runtime.load(decoder, "pointmap decoder", options.provider)?;
+                let expected: Vec<String> = features
+                    .iter()
+                    .flat_map(|f| [format!("{f}1"), format!("{f}2")])
+                    .collect();
+                let names: Vec<&str> = dec.inputs().iter().map(|i| i.name()).collect();
+                if names.len() != expected.len()
+                    || expected.iter().any(|e| !names.contains(&e.as_str()))
+                {
+                    return Err(Error::format(
+                        decoder,
+                        format!(
+                            "pointmap decoder: inputs {names:?}; expected the encoder's outputs with 1 and 2 appended: {expected:?}. {HINT}"
+                        ),
+                    ));
+                }
+                check_ports(
+                    decoder,
+                    "pointmap decoder",
+                    "output",
+                    dec.outputs(),
+                    &output_ports(),
+                    HINT,
+                )?;
+                Ok(OnnxPointmapNetwork {
+                    form: Form::Split {
+                        encoder: Mutex::new(enc),
+                        decoder: Mutex::new(dec),
+                        shape_type: found.get("true_shape").map(|f| f.0),
+                        features,
+                    },
+                    fixed_batch: Some(1).filter(|_| fixed_batch == Some(1)).or(fixed_batch),
+                    fixed_size,
+                    batch,
+                    runtime,
+                    path: decoder.clone(),
+                })
+            }
+        }
+    }
+
+    /// One line for reports: form, batch and size.
+    pub fn describe(&self) -> String {
+        let form = match &self.form {
+            Form::Pair { shape_type, .. } => format!(
+                "one graph{}",
+                if shape_type.is_some() {
+                    " with true_shape"
+                } else {
+                    ""
+                }
+            ),
+            Form::Split { features, .. } => {
+                format!("encoder + decoder (features {})", features.join(", "))
+            }
+        };
+        let batch = match self.fixed_batch {
+            Some(b) => format!("batch {b}"),
+            None => format!("dynamic batch (runs {} pairs at a time)", self.batch),
+        };
+        let size = match self.fixed_size {
+            Some((h, w)) => format!("fixed {w}×{h}"),
+            None => "dynamic size".into(),
+        };
+        format!(
+            "{form}, {batch}, {size}, on {}",
+            self.runtime.active.describe()
+        )
+    }
+
+    fn batch_size(&self) -> usize {
+        self.fixed_batch.unwrap_or(self.batch)
+    }
+
+    fn check_size(&self, view: usize, image: &NetworkImage) -> Result<()> {
+        if let Some((h, w)) = self.fixed_size
+            && (h, w) != (image.geometry.height, image.geometry.width)
+        {
+            return Err(Error::format(
+                &self.path,
+                format!(
+                    "pointmap model: fixed input size {w}×{h}, but view {view} becomes {}×{} (long edge 512, cropped to multiples of 16); export the model with dynamic H and W or use photos of that aspect",
+                    image.geometry.width, image.geometry.height
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Predicts `pairs` of `room`'s views, in batches; `progress(fraction)` after each batch;
+    /// `cancel` is checked between batches.
+    pub fn predict_pairs(
+        &self,
+        room: &RoomInput,
+        pairs: &[(usize, usize)],
+        progress: &dyn Fn(f64),
+        cancel: &AtomicBool,
+    ) -> Result<Vec<PairPrediction>> {
+        let images = room
+            .views
+            .iter()
+            .enumerate()
+            .map(|(v, view)| {
+                let image = preprocess(&view.image).map_err(|e| {
+                    Error::Invalid(format!("{}: view {v} ({}): {e}", room.name, view.name))
+                })?;
+                self.check_size(v, &image)?;
+                Ok(image)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let features = match &self.form {
+            Form::Split {
+                encoder,
+                shape_type,
+                features,
+                ..
+            } => Some(self.encode(&images, encoder, *shape_type, features)?),
+            Form::Pair { .. } => None,
+        };
+        let mut out = Vec::with_capacity(pairs.len());
+        for chunk in pairs.chunks(self.batch_size()) {
+            if cancel.load(Ordering::Relaxed) {
+                return Err(Error::Cancelled);
+            }
+            let (w, h) = (
+                images[chunk[0].0].geometry.width,
+                images[chunk[0].0].geometry.height,
+            );
+            if chunk.iter().any(|&(i, j)| {
+                [i, j]
+                    .iter()
+                    .any(|&v| (images[v].geometry.width, images[v].geometry.height) != (w, h))
+            }) {
+                return Err(Error::Invalid(format!(
+                    "{}: the views' photos have different sizes after preprocessing; a batch needs one size (use photos of one aspect)",
+                    room.name
+                )));
+            }
+            let mut inputs: Vec<(Cow<'static, str>, SessionInputValue<'static>)> = Vec::new();
+            let session = match &self.form {
+                Form::Pair {
+                    session,
+                    shape_type,
+                } => {
+                    for (k, name) in ["img1", "img2"].into_iter().enumerate() {
+                        let data: Vec<f32> = chunk
+                            .iter()
+                            .flat_map(|&(i, j)| {
+                                images[if k == 0 { i } else { j }].chw.iter().copied()
+                            })
+                            .collect();
+                        let blob = Blob::F32(vec![chunk.len() as i64, 3, h as i64, w as i64], data);
+                        inputs.push((name.into(), blob.into_input()?));
+                    }
+                    if let Some(ty) = shape_type {
+                        for name in ["true_shape1", "true_shape2"] {
+                            inputs.push((
+                                name.into(),
+                                true_shape(*ty, chunk.len(), h, w).into_input()?,
+                            ));
+                        }
+                    }
+                    session
+                }
+                Form::Split {
+                    decoder,
+                    features: names,
+                    ..
+                } => {
+                    let encoded = features
+                        .as_ref()
+                        .ok_or_else(|| Error::Invalid("pointmap encoder: no features".into()))?;
+                    for (f, name) in names.iter().enumerate() {
+                        for (k, suffix) in ["1", "2"].into_iter().enumerate() {
+                            let parts: Vec<&Blob> = chunk
+                                .iter()
+                                .map(|&(i, j)| &encoded[if k == 0 { i } else { j }][f])
+                                .collect();
+                            inputs.push((
+                                format!("{name}{suffix}").into(),
+                                Blob::stack(&parts)?.into_input()?,
+                            ));
+                        }
+                    }
+                    decoder
+                }
+            };
+            let mut session = session
+                .lock()
+                .map_err(|_| Error::Invalid("pointmap model: a previous run panicked".into()))?;
+            let outputs = session.run(inputs).map_err(|e| {
+                Error::format(
+                    &self.path,
+                    format!("pointmap model: running pairs {chunk:?}: {e}"),
+                )
+            })?;
+            let take = |name: &str, channels: usize| -> Result<Vec<f32>> {
+                let value = outputs.get(name).ok_or_else(|| {
+                    Error::format(&self.path, format!("pointmap model: no output `{name}`"))
+                })?;
+                let (shape, data) = value.try_extract_tensor::<f32>().map_err(|e| {
+                    Error::format(&self.path, format!("pointmap model: output `{name}`: {e}"))
+                })?;
+                let mut expected = vec![chunk.len() as i64, h as i64, w as i64];
+                if channels > 1 {
+                    expected.push(channels as i64);
+                }
+                if shape.iter().copied().collect::<Vec<i64>>() != expected {
+                    return Err(Error::format(
+                        &self.path,
+                        format!(
+                            "pointmap model: output `{name}` has shape {:?}; expected {expected:?}",
+                            shape.iter().collect::<Vec<_>>()
+                        ),
+                    ));
+                }
+                Ok(data.to_vec())
+            };
+            let (pts1, conf1, pts2, conf2) = (
+                take("pts3d1", 3)?,
+                take("conf1", 1)?,
+                take("pts3d2", 3)?,
+                take("conf2", 1)?,
+            );
+            drop(outputs);
+            let n = (w * h) as usize;
+            for (b, &(i, j)) in chunk.iter().enumerate() {
+                let map = |pts: &[f32], conf: &[f32], which: &str| -> Result<Pointmap> {
+                    let points = pts[b * n * 3..(b + 1) * n * 3]
+                        .chunks_exact(3)
+                        .map(|p| [p[0], p[1], p[2]])
+                        .collect();
+                    let map = Pointmap::new(w, h, points, conf[b * n..(b + 1) * n].to_vec())?;
+                    map.check_finite(&format!(
+                        "{}: pointmap model, pair ({i}, {j}), {which}",
+                        self.path.display()
+                    ))?;
+                    Ok(map)
+                };
+                out.push(PairPrediction {
+                    first: i,
+                    second: j,
+                    points_first: map(&pts1, &conf1, "pts3d1")?,
+                    points_second: map(&pts2, &conf2, "pts3d2")?,
+                });
+            }
+            progress(out.len() as f64 / pairs.len().max(1) as f64);
+        }
+        Ok(out)
+    }
+
+    /// Runs the encoder on every photo once (batch 1): per view, its outputs in order.
+    fn encode(
+        &self,
+        images: &[NetworkImage],
+        encoder: &Mutex<Session>,
+        shape_type: Option<TensorElementType>,
+        names: &[String],
+    ) -> Result<Vec<Vec<Blob>>> {
+        let mut session = encoder
+            .lock()
+            .map_err(|_| Error::Invalid("pointmap encoder: a previous run panicked".into()))?;
+        images
+            .iter()
+            .enumerate()
+            .map(|(v, image)| {
+                let (w, h) = (image.geometry.width, image.geometry.height);
+                let mut inputs: Vec<(Cow<'static, str>, SessionInputValue<'static>)> = vec![(
+                    "img".into(),
+                    Blob::F32(vec![1, 3, h as i64, w as i64], image.chw.clone()).into_input()?,
+                )];
+                if let Some(ty) = shape_type {
+                    inputs.push(("true_shape".into(), true_shape(ty, 1, h, w).into_input()?));
+                }
+                let outputs = session.run(inputs).map_err(|e| {
+                    Error::format(&self.path, format!("pointmap encoder: view {v}: {e}"))
+                })?;
+                names
+                    .iter()
+                    .map(|name| {
+                        let value = outputs.get(name.as_str()).ok_or_else(|| {
+                            Error::Invalid(format!("pointmap encoder: no output `{name}`"))
+                        })?;
+                        let bad = |e: ort::Error| {
+                            Error::Invalid(format!("pointmap encoder: output `{name}`: {e}"))
+                        };
+                        if let Ok((s, d)) = value.try_extract_tensor::<f32>() {
+                            Ok(Blob::F32(s.iter().copied().collect(), d.to_vec()))
+                        } else if let Ok((s, d)) = value.try_extract_tensor::<i32>() {
+                            Ok(Blob::I32(s.iter().copied().collect(), d.to_vec()))
+                        } else {
+                            let (s, d) = value.try_extract_tensor::<i64>().map_err(bad)?;
+                            Ok(Blob::I64(s.iter().copied().collect(), d.to_vec()))
+                        }
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+}
+
+impl PointmapNetwork for OnnxPointmapNetwork {
+    fn predict(&self, room: &RoomInput, first: usize, second: usize) -> Result<PairPrediction> {
+        let mut pairs =
+            self.predict_pairs(room, &[(first, second)], &|_| {}, &AtomicBool::new(false))?;
+        pairs
+            .pop()
+            .ok_or_else(|| Error::Invalid("pointmap model: no prediction".into()))
+    }
+}

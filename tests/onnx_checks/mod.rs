@@ -1,0 +1,247 @@
+#![allow(dead_code, clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+//! The ONNX path on the tiny test models (tools/make_test_models.py), for one runtime:
+//! shared by `onnx_tract.rs` and `onnx_native.rs`, which run in processes of their own
+//! because a process holds one runtime.
+
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+
+use glam::DVec3;
+use roomlayout::infer::PointmapNetwork;
+use roomlayout::infer::models::{OnnxModels, OnnxOptions, PointmapModelFiles, RuntimeChoice};
+use roomlayout::infer::onnx::pointmap::OnnxPointmapNetwork;
+use roomlayout::model::{PlaneKind, RoomInput, View};
+use roomlayout::pipeline::{Backend, Observer, RunOptions, run_observed};
+
+pub fn model(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/models")
+        .join(name)
+}
+
+pub fn options(runtime: RuntimeChoice) -> OnnxOptions {
+    OnnxOptions {
+        runtime,
+        ..OnnxOptions::default()
+    }
+}
+
+fn pair_files() -> PointmapModelFiles {
+    PointmapModelFiles::Pair {
+        model: model("pointmap_pair.onnx"),
+    }
+}
+
+fn split_files() -> PointmapModelFiles {
+    PointmapModelFiles::Split {
+        encoder: model("pointmap_encoder.onnx"),
+        decoder: model("pointmap_decoder.onnx"),
+    }
+}
+
+/// A room of photos with a red channel that varies per pixel and per view.
+pub fn photo_room(width: u32, height: u32, views: usize) -> RoomInput {
+    RoomInput {
+        name: "photos".into(),
+        source: None,
+        views: (0..views)
+            .map(|v| View {
+                name: format!("{v}"),
+                image: image::RgbImage::from_fn(width, height, |x, y| {
+                    image::Rgb([((x * 7 + y * 3 + v as u32 * 40) % 256) as u8, 120, 60])
+                }),
+                intrinsics: None,
+                ground_truth: None,
+            })
+            .collect(),
+        ground_truth: None,
+    }
+}
+
+/// The model is loaded and described; its confidence is 5 + the preprocessed red channel,
+/// which at 512×288 (no resize, no crop) is exactly (r/255 − 0.5)/0.5 of the photo.
+pub fn preprocessing_reaches_the_model(runtime: RuntimeChoice) {
+    let network = OnnxPointmapNetwork::load(&pair_files(), &options(runtime)).unwrap();
+    assert!(
+        network.describe().contains("dynamic batch"),
+        "{}",
+        network.describe()
+    );
+    let room = photo_room(512, 288, 2);
+    let pairs = network
+        .predict_pairs(&room, &[(0, 1), (1, 0)], &|_| {}, &AtomicBool::new(false))
+        .unwrap();
+    assert_eq!(pairs.len(), 2);
+    for p in &pairs {
+        for (view, map) in [(p.first, &p.points_first), (p.second, &p.points_second)] {
+            assert_eq!((map.width, map.height), (512, 288));
+            for (i, c) in map.confidence.iter().enumerate() {
+                let (x, y) = ((i % 512) as u32, (i / 512) as u32);
+                let r = room.views[view].image.get_pixel(x, y).0[0] as f32;
+                let expected = 5.0 + (r / 255.0 - 0.5) / 0.5;
+                assert!(
+                    (c - expected).abs() < 1e-5,
+                    "view {view} ({x}, {y}): {c} vs {expected}"
+                );
+            }
+        }
+    }
+    // The box room: the centre pixel looks at the back wall 4 units away.
+    let centre = pairs[0].points_first.points[144 * 512 + 256];
+    assert!(
+        (centre[2] - 4.0).abs() < 1e-5 && centre[0].abs() < 1e-5,
+        "{centre:?}"
+    );
+    // A 1280×720 photo becomes 512×288; a 520×300 one is resized to 512×295 and cropped to
+    // 512×288 (3 rows off the top): a uniform photo stays uniform through both.
+    for (w, h) in [(1280, 720), (520, 300)] {
+        let mut room = photo_room(w, h, 2);
+        for v in &mut room.views {
+            v.image = image::RgbImage::from_pixel(w, h, image::Rgb([204, 0, 0]));
+        }
+        let p = network.predict(&room, 0, 1).unwrap();
+        assert_eq!((p.points_first.width, p.points_first.height), (512, 288));
+        let expected = 5.0 + (204.0 / 255.0 - 0.5) / 0.5;
+        assert!(
+            p.points_first
+                .confidence
+                .iter()
+                .all(|c| (c - expected).abs() < 2e-3)
+        );
+    }
+}
+
+/// The split form (encoder once per photo, then the decoder per pair) gives what the single
+/// graph gives.
+pub fn split_matches_single(runtime: RuntimeChoice) {
+    let room = photo_room(512, 288, 3);
+    let pairs = [(0, 1), (1, 0), (0, 2), (2, 1)];
+    let single = OnnxPointmapNetwork::load(&pair_files(), &options(runtime))
+        .unwrap()
+        .predict_pairs(&room, &pairs, &|_| {}, &AtomicBool::new(false))
+        .unwrap();
+    let split = OnnxPointmapNetwork::load(&split_files(), &options(runtime)).unwrap();
+    assert!(
+        split.describe().contains("encoder + decoder"),
+        "{}",
+        split.describe()
+    );
+    let split = split
+        .predict_pairs(&room, &pairs, &|_| {}, &AtomicBool::new(false))
+        .unwrap();
+    assert_eq!(single, split);
+}
+
+/// Load → preprocess → run → regions from the pointmaps → align → layout: the test model's
+/// box room (floor, ceiling, three walls) comes out, in its proportions.
+pub fn whole_path(runtime: RuntimeChoice) {
+    let room = photo_room(640, 360, 3);
+    let options = RunOptions {
+        backend: Backend::Onnx(OnnxModels {
+            pointmap: pair_files(),
+            detector: None,
+            options: options(runtime),
+        }),
+        ..RunOptions::default()
+    };
+    let output = run_observed(
+        &room,
+        &options,
+        &Observer {
+            progress: &|_, _| {},
+            partial: None,
+        },
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    assert_eq!(
+        output.layout.counts(),
+        (3, 1, 1),
+        "{:?}",
+        output.layout.counts()
+    );
+    assert_eq!(output.pairs.len(), 6);
+    // The world is a camera's frame (all three cameras coincide): normals into the room.
+    let plane = |kind: PlaneKind, normal: DVec3| {
+        output
+            .layout
+            .planes
+            .iter()
+            .find(|p| p.kind == kind && p.plane.normal.angle_between(normal).to_degrees() < 2.0)
+            .unwrap_or_else(|| {
+                panic!(
+                    "no {kind:?} with normal {normal}: {:?}",
+                    output
+                        .layout
+                        .planes
+                        .iter()
+                        .map(|p| (p.kind, p.plane))
+                        .collect::<Vec<_>>()
+                )
+            })
+            .plane
+    };
+    let floor = plane(PlaneKind::Floor, DVec3::NEG_Y);
+    let ceiling = plane(PlaneKind::Ceiling, DVec3::Y);
+    let left = plane(PlaneKind::Wall, DVec3::X);
+    let right = plane(PlaneKind::Wall, DVec3::NEG_X);
+    let back = plane(PlaneKind::Wall, DVec3::NEG_Z);
+    // Distances from the camera in the model's proportions 1.4 : 1.3 : 2.0 : 2.5 : 4.0.
+    let unit = back.offset.abs() / 4.0;
+    for (p, d) in [(floor, 1.4), (ceiling, 1.3), (left, 2.0), (right, 2.5)] {
+        assert!(
+            (p.offset.abs() / unit - d).abs() < 0.03 * d,
+            "{p:?}: {} vs {d}",
+            p.offset.abs() / unit
+        );
+    }
+}
+
+/// Models with other names, ranks or dtypes, or without an output, are refused with what
+/// was expected and how to fix it.
+pub fn wrong_models_are_refused(runtime: RuntimeChoice) {
+    let inputs = "expected inputs img1 (float32, rank 4), img2 (float32, rank 4)";
+    let outputs = "expected outputs pts3d1 (float32, rank 4), conf1 (float32, rank 3)";
+    let cases = [
+        ("wrong_names.onnx", "unexpected input `x1`", inputs),
+        ("wrong_rank.onnx", "input `img1` has rank 3", inputs),
+        ("wrong_dtype.onnx", "input `img1` is int64", inputs),
+        ("missing_output.onnx", "no output `conf1`", outputs),
+    ];
+    for (name, problem, listing) in cases {
+        let files = PointmapModelFiles::Pair { model: model(name) };
+        let error = match OnnxPointmapNetwork::load(&files, &options(runtime)) {
+            Ok(_) => panic!("{name} was accepted"),
+            Err(e) => e.to_string(),
+        };
+        assert!(
+            error.contains(name) && error.contains(problem),
+            "{name}: {error}"
+        );
+        assert!(error.contains(listing), "{error}");
+        assert!(error.contains("tools/export_pointmap_onnx.py"), "{error}");
+    }
+    let error = match OnnxPointmapNetwork::load(
+        &PointmapModelFiles::Pair {
+            model: model("no-such.onnx"),
+        },
+        &options(runtime),
+    ) {
+        Ok(_) => panic!("a missing file was accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        error.contains("no-such.onnx") && error.contains("no such model file"),
+        "{error}"
+    );
+    // A decoder that does not take the encoder's outputs.
+    let files = PointmapModelFiles::Split {
+        encoder: model("pointmap_encoder.onnx"),
+        decoder: model("pointmap_pair.onnx"),
+    };
+    let error = match OnnxPointmapNetwork::load(&files, &options(runtime)) {
+        Ok(_) => panic!("a mismatched decoder was accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(error.contains("feat1") && error.contains("pos2"), "{error}");
+}
