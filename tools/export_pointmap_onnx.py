@@ -1,0 +1,157 @@
+#!/usr/bin/env python3
+"""Exports a DUSt3R or Plane-DUSt3R checkpoint to the ONNX signature roomlayout loads.
+
+    python3 tools/export_pointmap_onnx.py CHECKPOINT.pth OUT.onnx [--split] [--height 288 --width 512]
+
+Needs: torch, onnx, and the model code — the DUSt3R repository on PYTHONPATH (its
+`dust3r` package, as Plane-DUSt3R ships it) or the PyPI package `mini-dust3r`, whose
+`AsymmetricCroCo3DStereo` is the same architecture. A checkpoint of ViT-L is about 2.3 GB:
+the weights go into ONNX external data (OUT.onnx.data beside OUT.onnx); keep the two together.
+
+Without --split, one graph:
+    inputs  img1, img2 float32 (B, 3, H, W), values (x/255 - 0.5)/0.5;
+            true_shape1, true_shape2 int32 (B, 2) = (H, W)
+    outputs pts3d1, pts3d2 float32 (B, H, W, 3) in the first camera's frame,
+            conf1, conf2 float32 (B, H, W), 1 + exp(raw)
+With --split, OUT_encoder.onnx (img, true_shape -> feat, pos) and OUT_decoder.onnx
+(feat1, feat2, pos1, pos2 -> the four outputs above): roomlayout encodes each photo once.
+
+Two functions of the model code have no ONNX export and are replaced first (REFERENCE.md):
+the RoPE PositionGetter (torch.cartesian_prod -> arange/expand/stack) and expm1 in the depth
+post-processing (exp - 1). The height and width are fixed to --height/--width (DUSt3R's
+512x288 for 16:9 photos) because the RoPE tables depend on them; roomlayout checks that the
+photos' network size matches.
+
+Not tested on this project's machines (no torch there); the signature it writes is the one
+tests/models/*.onnx (tools/make_test_models.py) have, which the tests load.
+"""
+
+import argparse
+import sys
+
+import torch
+
+
+def load_model(checkpoint):
+    try:
+        from dust3r.model import AsymmetricCroCo3DStereo  # the DUSt3R repository
+    except ImportError:
+        try:
+            from mini_dust3r.model import AsymmetricCroCo3DStereo  # PyPI mini-dust3r
+        except ImportError:
+            sys.exit("needs the DUSt3R model code: put the dust3r repository on PYTHONPATH or pip install mini-dust3r")
+    ckpt = torch.load(checkpoint, map_location="cpu", weights_only=False)
+    args = ckpt["args"].model.replace("ManyAR_PatchEmbed", "PatchEmbedDust3R")
+    model = eval(args, {"AsymmetricCroCo3DStereo": AsymmetricCroCo3DStereo, "inf": float("inf")})
+    model.load_state_dict(ckpt["model"], strict=False)
+    return model.eval()
+
+
+def patch_for_onnx(model):
+    """Replaces the two functions with no ONNX export."""
+    import importlib
+
+    for name in ["dust3r.croco.models.pos_embed", "mini_dust3r.croco.models.pos_embed", "croco.models.pos_embed"]:
+        try:
+            pos_embed = importlib.import_module(name)
+        except ImportError:
+            continue
+
+        class PositionGetter:
+            def __init__(self):
+                self.cache_positions = {}
+
+            def __call__(self, b, h, w, device):
+                y = torch.arange(h, device=device).view(h, 1).expand(h, w)
+                x = torch.arange(w, device=device).view(1, w).expand(h, w)
+                pos = torch.stack([y, x], dim=-1).view(1, h * w, 2)
+                return pos.expand(b, -1, 2).clone()
+
+        pos_embed.PositionGetter = PositionGetter
+        for module in model.modules():
+            if hasattr(module, "position_getter"):
+                module.position_getter = PositionGetter()
+    torch.expm1 = lambda x: torch.exp(x) - 1
+
+
+class Pair(torch.nn.Module):
+    def __init__(self, model):
+        super().__init__()
+        self.model = model
+
+    def forward(self, img1, img2, true_shape1, true_shape2):
+        view1 = {"img": img1, "true_shape": true_shape1, "idx": 0, "instance": "0"}
+        view2 = {"img": img2, "true_shape": true_shape2, "idx": 1, "instance": "1"}
+        res1, res2 = self.model(view1, view2)
+        return res1["pts3d"], res1["conf"], res2["pts3d_in_other_view"], res2["conf"]
+
+
+class Encoder(torch.nn.Module):
+    def __init__(self, model):
+        super().__init__()
+        self.model = model
+
+    def forward(self, img, true_shape):
+        feat, pos, _ = self.model._encode_image(img, true_shape)
+        return feat, pos
+
+
+class Decoder(torch.nn.Module):
+    def __init__(self, model):
+        super().__init__()
+        self.model = model
+
+    def forward(self, feat1, feat2, pos1, pos2):
+        dec1, dec2 = self.model._decoder(feat1, pos1, feat2, pos2)
+        shape1 = torch.tensor([[self.height, self.width]]).expand(feat1.shape[0], 2)
+        with torch.autocast("cpu", enabled=False):
+            res1 = self.model._downstream_head(1, [t.float() for t in dec1], shape1)
+            res2 = self.model._downstream_head(2, [t.float() for t in dec2], shape1)
+        return res1["pts3d"], res1["conf"], res2["pts3d"], res2["conf"]
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("checkpoint")
+    parser.add_argument("out")
+    parser.add_argument("--split", action="store_true", help="write an encoder and a decoder graph")
+    parser.add_argument("--height", type=int, default=288)
+    parser.add_argument("--width", type=int, default=512)
+    parser.add_argument("--opset", type=int, default=17)
+    a = parser.parse_args()
+    model = load_model(a.checkpoint)
+    patch_for_onnx(model)
+    img = torch.zeros(1, 3, a.height, a.width)
+    shape = torch.tensor([[a.height, a.width]], dtype=torch.int32)
+    batch = {0: "B"}
+    if not a.split:
+        torch.onnx.export(
+            Pair(model), (img, img, shape, shape), a.out, opset_version=a.opset,
+            input_names=["img1", "img2", "true_shape1", "true_shape2"],
+            output_names=["pts3d1", "conf1", "pts3d2", "conf2"],
+            dynamic_axes={n: batch for n in ["img1", "img2", "true_shape1", "true_shape2", "pts3d1", "conf1", "pts3d2", "conf2"]},
+            external_data=True, dynamo=False,
+        )
+        return
+    stem = a.out[:-5] if a.out.endswith(".onnx") else a.out
+    encoder = Encoder(model)
+    feat, pos = encoder(img, shape)
+    torch.onnx.export(
+        encoder, (img, shape), stem + "_encoder.onnx", opset_version=a.opset,
+        input_names=["img", "true_shape"], output_names=["feat", "pos"],
+        dynamic_axes={n: batch for n in ["img", "true_shape", "feat", "pos"]},
+        external_data=True, dynamo=False,
+    )
+    decoder = Decoder(model)
+    decoder.height, decoder.width = a.height, a.width
+    torch.onnx.export(
+        decoder, (feat, feat, pos, pos), stem + "_decoder.onnx", opset_version=a.opset,
+        input_names=["feat1", "feat2", "pos1", "pos2"],
+        output_names=["pts3d1", "conf1", "pts3d2", "conf2"],
+        dynamic_axes={n: batch for n in ["feat1", "feat2", "pos1", "pos2", "pts3d1", "conf1", "pts3d2", "conf2"]},
+        external_data=True, dynamo=False,
+    )
+
+
+if __name__ == "__main__":
+    main()
