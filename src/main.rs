@@ -174,7 +174,7 @@ struct ModelArgs {
     /// The decoder-and-heads graph of a split pointmap network.
     #[arg(long, env = "ROOMLAYOUT_POINTMAP_DECODER")]
     pointmap_decoder: Option<PathBuf>,
-    /// The NonCuboid detector (not decoded yet: regions come from the pointmaps).
+    /// The NonCuboid plane detector (regions from its boxes; without it, from the pointmaps).
     #[arg(long, env = "ROOMLAYOUT_DETECTOR_MODEL")]
     detector_model: Option<PathBuf>,
     /// ONNX runtime: native when found (else tract, with a warning), native, or tract.
@@ -491,10 +491,13 @@ fn models_command(args: &ModelArgs) -> anyhow::Result<()> {
     }
     match &m.detector_model {
         None => println!("detector model: none (regions come from the pointmaps)"),
-        Some(p) => println!(
-            "detector model: {} (not decoded yet; regions come from the pointmaps)",
-            p.display()
-        ),
+        Some(p) => match roomlayout::infer::onnx::detector::OnnxDetector::load(p, &options) {
+            Ok(_) => println!("detector model: ok, {}", p.display()),
+            Err(e) => {
+                failed += 1;
+                println!("detector model: {e}");
+            }
+        },
     }
     if failed > 0 {
         bail!("{failed} model(s) cannot be used (above)");

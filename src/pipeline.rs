@@ -261,8 +261,8 @@ pub fn run_observed(
 }
 
 /// [`run_observed`] with the ONNX networks: pair pointmaps from the pointmap model (the
-/// complete symmetrised graph), regions from the pointmaps (the detector model is not
-/// decoded yet), cameras from global alignment.
+/// complete symmetrised graph), regions from the detector's boxes on each view's own
+/// pointmap (or from the pointmaps alone without a detector), cameras from global alignment.
 #[cfg(feature = "onnx")]
 fn run_onnx(
     room: &RoomInput,
@@ -271,12 +271,6 @@ fn run_onnx(
     observer: &Observer,
     cancel: &AtomicBool,
 ) -> Result<RunOutput> {
-    if let Some(detector) = &models.detector {
-        return Err(Error::format(
-            detector,
-            "the NonCuboid detector model is not decoded yet; leave out --detector-model to find the regions in the pointmaps",
-        ));
-    }
     if options.poses == PoseSource::GroundTruth {
         return Err(Error::Invalid(
             "--poses gt needs the oracle backend (the ONNX networks give no ground-truth cameras); use --poses align".into(),
@@ -286,12 +280,39 @@ fn run_onnx(
     progress(Stage::Pointmaps, 0.0);
     let network =
         crate::infer::onnx::pointmap::OnnxPointmapNetwork::load(&models.pointmap, &models.options)?;
+    let detector = models
+        .detector
+        .as_ref()
+        .map(|path| crate::infer::onnx::detector::OnnxDetector::load(path, &models.options))
+        .transpose()?;
     let pair_list = PairGraph::Complete.pairs(room.views.len())?;
     let pairs =
         network.predict_pairs(room, &pair_list, &|f| progress(Stage::Pointmaps, f), cancel)?;
     check_cancel(cancel)?;
     progress(Stage::Detect, 0.0);
-    let detections = detect_in_pointmaps(&pairs, room.views.len())?;
+    let detections = match &detector {
+        None => detect_in_pointmaps(&pairs, room.views.len())?,
+        Some(detector) => (0..room.views.len())
+            .map(|v| {
+                let photo = &room.views[v].image;
+                let boxes = detector.detect_boxes(photo)?;
+                let own = pairs.iter().find(|p| p.first == v).ok_or_else(|| {
+                    Error::Invalid(format!(
+                        "view {v} leads no pair; its own pointmap is unknown"
+                    ))
+                })?;
+                let geometry =
+                    crate::infer::NetworkGeometry::for_image(photo.width(), photo.height())?;
+                let regions = crate::infer::reference::regions_from_boxes(
+                    &own.points_first,
+                    &boxes,
+                    &geometry,
+                )?;
+                progress(Stage::Detect, (v + 1) as f64 / room.views.len() as f64);
+                Ok(regions)
+            })
+            .collect::<Result<Vec<_>>>()?,
+    };
     progress(Stage::Detect, 1.0);
     observer.emit(|| Partial::Detections(detections.clone()));
     check_cancel(cancel)?;

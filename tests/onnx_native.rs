@@ -50,3 +50,10 @@ fn wrong_models_are_refused() {
         onnx_checks::wrong_models_are_refused(Native);
     }
 }
+
+#[test]
+fn detector_drives_the_regions() {
+    if native_present() {
+        onnx_checks::detector_drives_the_regions(Native);
+    }
+}

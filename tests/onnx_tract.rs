@@ -25,3 +25,8 @@ fn whole_path() {
 fn wrong_models_are_refused() {
     onnx_checks::wrong_models_are_refused(Tract);
 }
+
+#[test]
+fn detector_drives_the_regions() {
+    onnx_checks::detector_drives_the_regions(Tract);
+}

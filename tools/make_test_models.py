@@ -21,6 +21,12 @@ pointmap_encoder.onnx + pointmap_decoder.onnx (the split variant):
              pos int32 (B, 2) = true_shape
     decoder: feat1, feat2, pos1, pos2 -> pts3d1, conf1, pts3d2, conf2 as above
 
+detector.onnx (NonCuboid's heads at stride 4; the parameter and line heads left out):
+    image               float32 (1, 3, 384, 640), ImageNet-normalised 640x360, zero-padded
+ -> plane_center        float32 (1, 3, 96, 160) logits: walls, floor, ceiling
+    plane_offset, plane_wh  float32 (1, 2, 96, 160), feature pixels
+    with peaks for the box room's back wall, left wall and floor (see detector_graph)
+
 Wrong models, for the error messages: wrong_names.onnx (inputs x1, x2), wrong_rank.onnx
 (img1 of rank 3), wrong_dtype.onnx (img1 int64), missing_output.onnx (no conf2).
 
@@ -166,6 +172,61 @@ def pair_graph(name, a, b, sa, sb):
     )
 
 
+def detector_graph():
+    """NonCuboid's heads for a 640x360 photo padded to 384x640, stride 4 (96x160 maps):
+    peaks (logit 6) for two walls and a floor, ceiling logits -8 + 0 * mean(image); zero
+    offsets; each pixel's box size is its nearest peak's. The boxes, in feature pixels
+    (centre x, centre y, w, h): back wall (86, 46, 108, 64), left wall (16, 45, 32, 90),
+    floor (80, 84, 160, 12): the test pointmap model's back and left walls and floor."""
+    peaks = [(86.0, 46.0, 108.0, 64.0, 0), (16.0, 45.0, 32.0, 90.0, 0), (80.0, 84.0, 160.0, 12.0, 1)]
+    n = []
+    n.append(const("xs_i", list(range(160)), TensorProto.INT64))
+    n.append(const("ys_i", list(range(96)), TensorProto.INT64))
+    n.append(helper.make_node("Cast", ["xs_i"], ["xs0"], to=TensorProto.FLOAT))
+    n.append(helper.make_node("Cast", ["ys_i"], ["ys0"], to=TensorProto.FLOAT))
+    n.append(const("shape_x", [1, 1, 1, 160], TensorProto.INT64))
+    n.append(const("shape_y", [1, 1, 96, 1], TensorProto.INT64))
+    n.append(helper.make_node("Reshape", ["xs0", "shape_x"], ["xs"]))
+    n.append(helper.make_node("Reshape", ["ys0", "shape_y"], ["ys"]))
+    n.append(const("six", [6.0], dims=[]))
+    for k, (px, py, _, _, _) in enumerate(peaks):
+        n.append(const(f"px{k}", [px], dims=[]))
+        n.append(const(f"py{k}", [py], dims=[]))
+        n.append(helper.make_node("Sub", ["xs", f"px{k}"], [f"dx{k}"]))
+        n.append(helper.make_node("Sub", ["ys", f"py{k}"], [f"dy{k}"]))
+        n.append(helper.make_node("Mul", [f"dx{k}", f"dx{k}"], [f"dx2_{k}"]))
+        n.append(helper.make_node("Mul", [f"dy{k}", f"dy{k}"], [f"dy2_{k}"]))
+        n.append(helper.make_node("Add", [f"dx2_{k}", f"dy2_{k}"], [f"d{k}"]))  # (1, 1, 96, 160)
+        n.append(helper.make_node("Sub", ["six", f"d{k}"], [f"g{k}"]))
+    n.append(helper.make_node("Max", ["g0", "g1"], ["wall"]))
+    n.append(helper.make_node("ReduceMean", ["image"], ["mean"], axes=[1, 2, 3], keepdims=1))
+    n.append(const("zero", [0.0], dims=[]))
+    n.append(const("minus8", [-8.0], dims=[]))
+    n.append(helper.make_node("Mul", ["mean", "zero"], ["mean0"]))
+    n.append(helper.make_node("Mul", ["g0", "zero"], ["zeros"]))  # (1, 1, 96, 160)
+    n.append(helper.make_node("Add", ["zeros", "mean0"], ["zeros_m"]))
+    n.append(helper.make_node("Add", ["zeros_m", "minus8"], ["ceiling"]))
+    n.append(helper.make_node("Concat", ["wall", "g2", "ceiling"], ["plane_center"], axis=1))
+    n.append(helper.make_node("Concat", ["zeros", "zeros"], ["plane_offset"], axis=1))
+    # Box size of the nearest peak.
+    for k, (_, _, w, h, _) in enumerate(peaks):
+        n.append(const(f"wh{k}", [w, h], dims=[1, 2, 1, 1]))
+        n.append(helper.make_node("Add", ["zeros", f"wh{k}"], [f"whmap{k}"]))  # (1, 2, 96, 160)
+    n.append(helper.make_node("Less", ["d0", "d1"], ["c01"]))
+    n.append(helper.make_node("Less", ["d0", "d2"], ["c02"]))
+    n.append(helper.make_node("And", ["c01", "c02"], ["near0"]))
+    n.append(helper.make_node("Less", ["d1", "d2"], ["near1"]))
+    n.append(helper.make_node("Where", ["near1", "whmap1", "whmap2"], ["wh12"]))
+    n.append(helper.make_node("Where", ["near0", "whmap0", "wh12"], ["plane_wh"]))
+    head = lambda name, c: helper.make_tensor_value_info(name, TensorProto.FLOAT, [1, c, 96, 160])
+    return helper.make_graph(
+        n,
+        "detector",
+        [helper.make_tensor_value_info("image", TensorProto.FLOAT, [1, 3, 384, 640])],
+        [head("plane_center", 3), head("plane_offset", 2), head("plane_wh", 2)],
+    )
+
+
 def main():
     out = sys.argv[1] if len(sys.argv) > 1 else os.path.join("tests", "models")
     os.makedirs(out, exist_ok=True)
@@ -180,6 +241,8 @@ def main():
     save(encoder, os.path.join(out, "pointmap_encoder.onnx"))
     save(pair_graph("pointmap_decoder", "feat1", "feat2", "pos1", "pos2"),
          os.path.join(out, "pointmap_decoder.onnx"))
+
+    save(detector_graph(), os.path.join(out, "detector.onnx"))
 
     def wrong(name, inputs, outputs):
         nodes = [helper.make_node("Cast", [i.name], [o.name], to=TensorProto.FLOAT) for i, o in zip(inputs, outputs)]

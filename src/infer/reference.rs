@@ -92,7 +92,9 @@ pub fn detections_from_boxes(cache: &ReferenceCache) -> Result<Vec<ViewDetection
         .collect()
 }
 
-fn regions_from_boxes(
+/// The regions of one view from its boxes (photo pixels of the photo `geometry` describes)
+/// on its pointmap in its own camera frame: see the module comment.
+pub(crate) fn regions_from_boxes(
     map: &Pointmap,
     boxes: &[crate::io::reference_cache::DetectionBox],
     geometry: &NetworkGeometry,

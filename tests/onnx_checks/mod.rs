@@ -245,3 +245,67 @@ pub fn wrong_models_are_refused(runtime: RuntimeChoice) {
     };
     assert!(error.contains("feat1") && error.contains("pos2"), "{error}");
 }
+
+/// The detector's heads are decoded into the boxes the test model encodes (feature pixels
+/// × 4 × photo width / 640), and its boxes, not the pointmaps alone, make the regions:
+/// the back and left walls and the floor, no ceiling and no right wall.
+pub fn detector_drives_the_regions(runtime: RuntimeChoice) {
+    use roomlayout::infer::onnx::detector::OnnxDetector;
+    let detector = OnnxDetector::load(&model("detector.onnx"), &options(runtime)).unwrap();
+    let room = photo_room(640, 360, 3);
+    let boxes = detector.detect_boxes(&room.views[0].image).unwrap();
+    let mut found: Vec<(PlaneKind, [f64; 4])> = boxes.iter().map(|b| (b.kind, b.rect_px)).collect();
+    found.sort_by(|a, b| a.1[0].total_cmp(&b.1[0]).then(a.1[1].total_cmp(&b.1[1])));
+    assert_eq!(
+        found,
+        vec![
+            (PlaneKind::Wall, [0.0, 0.0, 128.0, 360.0]),
+            (PlaneKind::Floor, [0.0, 312.0, 640.0, 360.0]),
+            (PlaneKind::Wall, [128.0, 56.0, 560.0, 312.0]),
+        ]
+    );
+    // A 1280×720 photo: the same boxes, twice as large.
+    let big = photo_room(1280, 720, 1);
+    let boxes = detector.detect_boxes(&big.views[0].image).unwrap();
+    assert!(
+        boxes
+            .iter()
+            .any(|b| b.rect_px == [256.0, 112.0, 1120.0, 624.0]),
+        "{boxes:?}"
+    );
+    let run_options = RunOptions {
+        backend: Backend::Onnx(OnnxModels {
+            pointmap: pair_files(),
+            detector: Some(model("detector.onnx")),
+            options: options(runtime),
+        }),
+        ..RunOptions::default()
+    };
+    let output = run_observed(
+        &room,
+        &run_options,
+        &Observer {
+            progress: &|_, _| {},
+            partial: None,
+        },
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    assert_eq!(
+        output.layout.counts(),
+        (2, 1, 0),
+        "{:?}",
+        output.layout.counts()
+    );
+    assert!(output.detections.iter().all(|d| d.regions.len() == 3));
+    // A pointmap model given as the detector is refused with the detector's signature.
+    let error = match OnnxDetector::load(&model("pointmap_pair.onnx"), &options(runtime)) {
+        Ok(_) => panic!("accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        error.contains("unexpected input `img1`")
+            && error.contains("expected inputs image (float32, rank 4)"),
+        "{error}"
+    );
+}

@@ -7,6 +7,7 @@
 //! run time ([`native`]); else tract, pure Rust and CPU only, with a warning. Execution
 //! providers (CUDA) apply to the native runtime only.
 
+pub mod detector;
 pub mod native;
 pub mod pointmap;
 
