@@ -90,3 +90,46 @@ fn planes_from_the_pointmap_alone_find_the_visible_planes() {
     eprintln!("planes from pointmap: {found} of {visible} visible planes ({recall:.3})");
     assert!(recall >= 0.95, "recall {recall}");
 }
+
+/// On noisy pointmaps (the oracle's default noise: 1 % depth noise per pixel, pair
+/// rotations and shifts), the windowed plane fits keep planes_from_pointmap usable.
+#[test]
+fn planes_from_noisy_pointmaps_are_mostly_right() {
+    use roomlayout::pipeline::DetectorSource;
+    let options = SynthOptions {
+        width: 640,
+        height: 360,
+        focal_px: 381.0,
+        ..SynthOptions::default()
+    };
+    let (mut found, mut visible, mut predicted) = (0, 0, 0);
+    for index in 0..8 {
+        let room = generate_scene(14, index, &options)
+            .unwrap()
+            .to_room_input()
+            .unwrap();
+        let run_options = RunOptions {
+            oracle: OracleOptions {
+                noise: 1.0,
+                seed: 1,
+            },
+            detector: DetectorSource::PlanesFromPointmap,
+            poses: PoseSource::GroundTruth,
+            ..RunOptions::default()
+        };
+        let output = run(&room, &run_options, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+        let metrics = evaluate_room(&room, &output, true).unwrap();
+        found += metrics.true_positives[1];
+        visible += metrics.gt_planes;
+        predicted += metrics.predicted_planes;
+    }
+    let (precision, recall) = (
+        found as f64 / predicted as f64,
+        found as f64 / visible as f64,
+    );
+    eprintln!("noisy pointmaps: precision {precision:.3}, recall {recall:.3}");
+    assert!(
+        precision >= 0.7 && recall >= 0.8,
+        "precision {precision}, recall {recall}"
+    );
+}

@@ -13,7 +13,8 @@
 //! agree (5°, 2 % of depth) are merged. Kind by gravity, taken as the camera's up (−y,
 //! photos are upright): a normal within 20° of up is a floor if the plane is below the
 //! camera, within 20° of down a ceiling if above, within 20° of horizontal a wall; anything
-//! else (a slanted surface) is left out.
+//! else (a slanted surface) is left out. Noisy pointmaps take windowed plane fits for their
+//! normals and tolerances scaled by the measured noise ([`planes_from_pointmap`]).
 
 use glam::DVec3;
 
@@ -35,7 +36,106 @@ fn point(map: &Pointmap, i: usize) -> DVec3 {
     DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)
 }
 
+/// Half-width of the window of the plane fits that give normals on noisy pointmaps.
+pub const NOISY_WINDOW: usize = 5;
+/// Smallest region on a noisy map, as a fraction of the map's pixels.
+pub const NOISY_MIN_REGION_FRACTION: f64 = 0.015;
+/// Relative noise (RMS distance to the local plane over the distance from the camera,
+/// median over the map) above which the map counts as noisy.
+pub const NOISY_ABOVE: f64 = 0.0005;
+
+/// Per pixel, the normal of the least-squares plane of the valid points in the
+/// (2 `radius` + 1)² window around it (towards the camera; zero where fewer than half the
+/// window is valid) and that plane's RMS residual over the point's distance from the camera.
+/// Window sums come from integral images, so the cost does not grow with the radius.
+fn window_planes(map: &Pointmap, radius: usize) -> (Vec<DVec3>, Vec<f64>) {
+    let (w, h) = (map.width as usize, map.height as usize);
+    let stride = w + 1;
+    // Integral images of 1, x, y, z, xx, xy, xz, yy, yz, zz.
+    let mut sums = vec![[0f64; 10]; stride * (h + 1)];
+    for y in 0..h {
+        let mut row = [0f64; 10];
+        for x in 0..w {
+            let i = y * w + x;
+            if map.is_valid(i) {
+                let p = point(map, i);
+                let v = [
+                    1.0,
+                    p.x,
+                    p.y,
+                    p.z,
+                    p.x * p.x,
+                    p.x * p.y,
+                    p.x * p.z,
+                    p.y * p.y,
+                    p.y * p.z,
+                    p.z * p.z,
+                ];
+                for k in 0..10 {
+                    row[k] += v[k];
+                }
+            }
+            let above = sums[y * stride + x + 1];
+            let cell = &mut sums[(y + 1) * stride + x + 1];
+            for k in 0..10 {
+                cell[k] = above[k] + row[k];
+            }
+        }
+    }
+    let mut normals = vec![DVec3::ZERO; w * h];
+    let mut residuals = vec![f64::NAN; w * h];
+    let min_count = ((2 * radius + 1) * (2 * radius + 1)) as f64 / 2.0;
+    for y in 0..h {
+        for x in 0..w {
+            let i = y * w + x;
+            if !map.is_valid(i) {
+                continue;
+            }
+            let (x0, x1) = (x.saturating_sub(radius), (x + radius + 1).min(w));
+            let (y0, y1) = (y.saturating_sub(radius), (y + radius + 1).min(h));
+            let mut s = [0f64; 10];
+            for k in 0..10 {
+                s[k] = sums[y1 * stride + x1][k]
+                    - sums[y0 * stride + x1][k]
+                    - sums[y1 * stride + x0][k]
+                    + sums[y0 * stride + x0][k];
+            }
+            let n = s[0];
+            if n < min_count {
+                continue;
+            }
+            let m = DVec3::new(s[1], s[2], s[3]) / n;
+            let c = nalgebra::Matrix3::new(
+                s[4] / n - m.x * m.x,
+                s[5] / n - m.x * m.y,
+                s[6] / n - m.x * m.z,
+                s[5] / n - m.x * m.y,
+                s[7] / n - m.y * m.y,
+                s[8] / n - m.y * m.z,
+                s[6] / n - m.x * m.z,
+                s[8] / n - m.y * m.z,
+                s[9] / n - m.z * m.z,
+            );
+            let eigen = c.symmetric_eigen();
+            let k = eigen.eigenvalues.imin();
+            let v = eigen.eigenvectors.column(k);
+            let Some(normal) = DVec3::new(v[0], v[1], v[2]).try_normalize() else {
+                continue;
+            };
+            let p = point(map, i);
+            normals[i] = if normal.dot(p) > 0.0 { -normal } else { normal };
+            residuals[i] = eigen.eigenvalues[k].max(0.0).sqrt() / p.length().max(1e-12);
+        }
+    }
+    (normals, residuals)
+}
+
 /// Plane regions of one view from its pointmap in its own camera frame (OpenCV axes).
+///
+/// On a noisy pointmap (median relative residual of 5×5 plane fits above [`NOISY_ABOVE`]),
+/// normals come from plane fits over (2 [`NOISY_WINDOW`] + 1)² windows instead of central
+/// differences, and the distance tolerances of growing and merging widen to 3 and 4 times
+/// the measured noise.
 pub fn planes_from_pointmap(map: &Pointmap) -> Result<ViewDetections> {
     map.check_finite("planes from pointmap")?;
     let (w, h) = (map.width as usize, map.height as usize);
@@ -66,6 +166,32 @@ pub fn planes_from_pointmap(map: &Pointmap) -> Result<ViewDetections> {
             }
         }
     }
+    // Noise: the median relative residual of small window fits.
+    let (_, small_residuals) = window_planes(map, STENCIL);
+    let mut finite: Vec<f64> = small_residuals
+        .into_iter()
+        .filter(|r| r.is_finite())
+        .collect();
+    finite.sort_by(f64::total_cmp);
+    let noise = finite.get(finite.len() / 2).copied().unwrap_or(0.0);
+    let noisy = noise > NOISY_ABOVE;
+    // On a noisy map the blended normals along plane boundaries form bands of their own;
+    // bands are thin, planes are not.
+    let min_pixels = if noisy {
+        (NOISY_MIN_REGION_FRACTION * n as f64).ceil() as usize
+    } else {
+        super::oracle::MIN_REGION_PIXELS
+    };
+    let (grow_tolerance, merge_tolerance) = if noisy {
+        let (window_normals, _) = window_planes(map, NOISY_WINDOW);
+        normals = window_normals;
+        (
+            DISTANCE_TOLERANCE.max(3.0 * noise),
+            0.02f64.max(4.0 * noise),
+        )
+    } else {
+        (DISTANCE_TOLERANCE, 0.02)
+    };
     let cos_grow = GROW_ANGLE_DEG.to_radians().cos();
     let mut label = vec![usize::MAX; n];
     let mut regions: Vec<Vec<u32>> = Vec::new();
@@ -105,7 +231,7 @@ pub fn planes_from_pointmap(map: &Pointmap) -> Result<ViewDetections> {
                 }
                 let p = point(map, j);
                 let tolerance =
-                    (DISTANCE_TOLERANCE * p.length()).max(1e-3 * centroid.length().max(1e-9));
+                    (grow_tolerance * p.length()).max(1e-3 * centroid.length().max(1e-9));
                 if normals[j].dot(mean_normal) >= cos_grow
                     && (p - centroid).dot(mean_normal).abs() <= tolerance
                 {
@@ -173,8 +299,8 @@ pub fn planes_from_pointmap(map: &Pointmap) -> Result<ViewDetections> {
                     let (nb, cb, _) = planes[b];
                     let depth = ca.length().max(cb.length());
                     if na.dot(nb) >= cos_merge
-                        && (cb - ca).dot(na).abs() <= 0.02 * depth
-                        && (ca - cb).dot(nb).abs() <= 0.02 * depth
+                        && (cb - ca).dot(na).abs() <= merge_tolerance * depth
+                        && (ca - cb).dot(nb).abs() <= merge_tolerance * depth
                     {
                         let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
                         if ra != rb {
@@ -195,7 +321,7 @@ pub fn planes_from_pointmap(map: &Pointmap) -> Result<ViewDetections> {
     let sin_kind = KIND_TOLERANCE_DEG.to_radians().sin();
     let mut out = Vec::new();
     for (_, mut pixels) in merged {
-        if pixels.len() < super::oracle::MIN_REGION_PIXELS {
+        if pixels.len() < min_pixels {
             continue;
         }
         pixels.sort_unstable();
