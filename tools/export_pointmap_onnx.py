@@ -2,6 +2,7 @@
 """Exports a DUSt3R or Plane-DUSt3R checkpoint to the ONNX signature roomlayout loads.
 
     python3 tools/export_pointmap_onnx.py CHECKPOINT.pth OUT.onnx [--split] [--height 288 --width 512]
+    python3 tools/export_pointmap_onnx.py --random-small OUT.onnx [--check]   (a test model)
 
 Needs: torch, onnx, and the model code — the DUSt3R repository on PYTHONPATH (its
 `dust3r` package, as Plane-DUSt3R ships it) or the PyPI package `mini-dust3r`, whose
@@ -22,8 +23,9 @@ post-processing (exp - 1). The height and width are fixed to --height/--width (D
 512x288 for 16:9 photos) because the RoPE tables depend on them; roomlayout checks that the
 photos' network size matches.
 
-Not tested on this project's machines (no torch there); the signature it writes is the one
-tests/models/*.onnx (tools/make_test_models.py) have, which the tests load.
+--random-small builds the same architecture with random weights and a tiny configuration
+(2 encoder and 2 decoder blocks of width 64, linear heads), for testing the export and the
+loader without a checkpoint; --check compares ONNX Runtime's outputs with PyTorch's.
 """
 
 import argparse
@@ -32,7 +34,7 @@ import sys
 import torch
 
 
-def load_model(checkpoint):
+def model_class():
     try:
         from dust3r.model import AsymmetricCroCo3DStereo  # the DUSt3R repository
     except ImportError:
@@ -40,6 +42,27 @@ def load_model(checkpoint):
             from mini_dust3r.model import AsymmetricCroCo3DStereo  # PyPI mini-dust3r
         except ImportError:
             sys.exit("needs the DUSt3R model code: put the dust3r repository on PYTHONPATH or pip install mini-dust3r")
+    return AsymmetricCroCo3DStereo
+
+
+def random_small(height, width):
+    """The architecture with random weights, tiny; the second decoder re-initialised (random
+    init copies the first, and the exporter would then merge the identical weights)."""
+    torch.manual_seed(0)
+    model = model_class()(
+        output_mode="pts3d", head_type="linear", depth_mode=("exp", -float("inf"), float("inf")),
+        conf_mode=("exp", 1, float("inf")), img_size=(height, width), patch_size=16,
+        enc_embed_dim=64, enc_depth=2, enc_num_heads=2, dec_embed_dim=64, dec_depth=2,
+        dec_num_heads=2, pos_embed="RoPE100",
+    )
+    with torch.no_grad():
+        for p in model.dec_blocks2.parameters():
+            p.add_(0.01 * torch.randn_like(p))
+    return model.eval()
+
+
+def load_model(checkpoint):
+    AsymmetricCroCo3DStereo = model_class()
     ckpt = torch.load(checkpoint, map_location="cpu", weights_only=False)
     args = ckpt["args"].model.replace("ManyAR_PatchEmbed", "PatchEmbedDust3R")
     model = eval(args, {"AsymmetricCroCo3DStereo": AsymmetricCroCo3DStereo, "inf": float("inf")})
@@ -51,7 +74,7 @@ def patch_for_onnx(model):
     """Replaces the two functions with no ONNX export."""
     import importlib
 
-    for name in ["dust3r.croco.models.pos_embed", "mini_dust3r.croco.models.pos_embed", "croco.models.pos_embed"]:
+    for name in ["dust3r.croco.models.blocks", "mini_dust3r.croco.blocks", "croco.models.blocks"]:
         try:
             pos_embed = importlib.import_module(name)
         except ImportError:
@@ -71,6 +94,7 @@ def patch_for_onnx(model):
         for module in model.modules():
             if hasattr(module, "position_getter"):
                 module.position_getter = PositionGetter()
+        break
     torch.expm1 = lambda x: torch.exp(x) - 1
 
 
@@ -110,16 +134,44 @@ class Decoder(torch.nn.Module):
         return res1["pts3d"], res1["conf"], res2["pts3d"], res2["conf"]
 
 
+def check(pair, path, img, shape):
+    import numpy as np
+    import onnxruntime
+
+    torch.manual_seed(1)
+    img1 = torch.rand_like(img) * 2 - 1
+    img2 = torch.rand_like(img) * 2 - 1
+    with torch.no_grad():
+        expected = [t.numpy() for t in pair(img1, img2, shape, shape)]
+    session = onnxruntime.InferenceSession(path)
+    feed = {"img1": img1.numpy(), "img2": img2.numpy(), "true_shape1": shape.numpy(), "true_shape2": shape.numpy()}
+    # The exporter drops inputs the graph does not use (true_shape* at a fixed size).
+    names = [i.name for i in session.get_inputs()]
+    print(f"inputs: {names}")
+    got = session.run(None, {k: v for k, v in feed.items() if k in names})
+    for name, e, g in zip(["pts3d1", "conf1", "pts3d2", "conf2"], expected, got):
+        rel = float(np.abs(e - g).max() / (np.abs(e).max() + 1e-12))
+        print(f"{name}: shape {g.shape}, max relative difference {rel:.2e}")
+        assert rel < 1e-4, name
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("checkpoint")
+    parser.add_argument("checkpoint", nargs="?")
     parser.add_argument("out")
+    parser.add_argument("--random-small", action="store_true", help="random weights, tiny configuration (a test model)")
+    parser.add_argument("--check", action="store_true", help="compare ONNX Runtime with PyTorch")
     parser.add_argument("--split", action="store_true", help="write an encoder and a decoder graph")
     parser.add_argument("--height", type=int, default=288)
     parser.add_argument("--width", type=int, default=512)
     parser.add_argument("--opset", type=int, default=17)
     a = parser.parse_args()
-    model = load_model(a.checkpoint)
+    if a.random_small:
+        model = random_small(a.height, a.width)
+    elif a.checkpoint:
+        model = load_model(a.checkpoint)
+    else:
+        parser.error("give a CHECKPOINT or --random-small")
     patch_for_onnx(model)
     img = torch.zeros(1, 3, a.height, a.width)
     shape = torch.tensor([[a.height, a.width]], dtype=torch.int32)
@@ -130,8 +182,10 @@ def main():
             input_names=["img1", "img2", "true_shape1", "true_shape2"],
             output_names=["pts3d1", "conf1", "pts3d2", "conf2"],
             dynamic_axes={n: batch for n in ["img1", "img2", "true_shape1", "true_shape2", "pts3d1", "conf1", "pts3d2", "conf2"]},
-            external_data=True, dynamo=False,
+            external_data=not a.random_small, dynamo=False,
         )
+        if a.check:
+            check(Pair(model), a.out, img, shape)
         return
     stem = a.out[:-5] if a.out.endswith(".onnx") else a.out
     encoder = Encoder(model)

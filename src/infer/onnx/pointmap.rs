@@ -152,8 +152,9 @@ fn true_shape(ty: TensorElementType, count: usize, h: u32, w: u32) -> Blob {
 enum Form {
     Pair {
         session: Mutex<Session>,
-        /// `true_shape1`'s type when the model takes it.
-        shape_type: Option<TensorElementType>,
+        /// The types of `true_shape1` and `true_shape2`, where the model takes them
+        /// (exporters drop unused inputs, so either may be missing).
+        shape_types: [Option<TensorElementType>; 2],
     },
     Split {
         encoder: Mutex<Session>,
@@ -245,7 +246,10 @@ impl OnnxPointmapNetwork {
                 Ok(OnnxPointmapNetwork {
                     form: Form::Pair {
                         session: Mutex::new(session),
-                        shape_type: found.get("true_shape1").map(|f| f.0),
+                        shape_types: [
+                            found.get("true_shape1").map(|f| f.0),
+                            found.get("true_shape2").map(|f| f.0),
+                        ],
                     },
                     fixed_batch,
                     fixed_size,
@@ -313,12 +317,12 @@ impl OnnxPointmapNetwork {
     /// One line for reports: form, batch and size.
     pub fn describe(&self) -> String {
         let form = match &self.form {
-            Form::Pair { shape_type, .. } => format!(
+            Form::Pair { shape_types, .. } => format!(
                 "one graph{}",
-                if shape_type.is_some() {
-                    " with true_shape"
-                } else {
-                    ""
+                match shape_types {
+                    [Some(_), Some(_)] => " with true_shape",
+                    [None, None] => "",
+                    _ => " with one true_shape",
                 }
             ),
             Form::Split { features, .. } => {
@@ -411,7 +415,7 @@ impl OnnxPointmapNetwork {
             let session = match &self.form {
                 Form::Pair {
                     session,
-                    shape_type,
+                    shape_types,
                 } => {
                     for (k, name) in ["img1", "img2"].into_iter().enumerate() {
                         let data: Vec<f32> = chunk
@@ -423,8 +427,8 @@ impl OnnxPointmapNetwork {
                         let blob = Blob::F32(vec![chunk.len() as i64, 3, h as i64, w as i64], data);
                         inputs.push((name.into(), blob.into_input()?));
                     }
-                    if let Some(ty) = shape_type {
-                        for name in ["true_shape1", "true_shape2"] {
+                    for (name, ty) in ["true_shape1", "true_shape2"].into_iter().zip(shape_types) {
+                        if let Some(ty) = ty {
                             inputs.push((
                                 name.into(),
                                 true_shape(*ty, chunk.len(), h, w).into_input()?,
