@@ -118,8 +118,8 @@ impl Oracle {
                 let (Some(gt), Some(photo_k)) = (&view.ground_truth, &view.intrinsics) else {
                     return Err(Error::Invalid(format!(
                         "room {} view {}: the oracle backend needs ground truth (a Structured3D-format \
-                         room with annotations); photos without them need the ONNX networks (not \
-                         available yet), or open a pairs.npz",
+                         room with annotations); photos without them need the ONNX networks \
+                         (roomlayout run PHOTOS --backend onnx --pointmap-model FILE.onnx), or open a pairs.npz",
                         room.name, view.name
                     )));
                 };
