@@ -29,6 +29,8 @@ enum Command {
     View {
         /// An image folder, a Structured3D room or scene, a pairs.npz, a reference cache or a session.
         path: Option<PathBuf>,
+        #[command(flatten)]
+        pipeline: PipelineArgs,
     },
     /// Reconstruct a room's layout and export layout.json, layout.obj, layout.glb and cloud.ply.
     Run {
@@ -564,9 +566,16 @@ fn info_command(path: PathBuf) -> anyhow::Result<()> {
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
-    match cli.command.unwrap_or(Command::View { path: None }) {
+    let command = match cli.command {
+        Some(command) => command,
+        // No subcommand: the viewer on the demo room, with the default options.
+        None => Cli::try_parse_from(["roomlayout", "view"])?
+            .command
+            .ok_or_else(|| anyhow::anyhow!("no default command"))?,
+    };
+    match command {
         #[cfg(feature = "gui")]
-        Command::View { path } => roomlayout::app::run_viewer(path),
+        Command::View { path, pipeline } => roomlayout::app::run_viewer(path, pipeline.options()?),
         #[cfg(not(feature = "gui"))]
         Command::View { .. } => {
             anyhow::bail!("this build has no viewer: rebuild with the default `gui` feature")

@@ -19,6 +19,7 @@ fn harness(dir: &Path, input: Option<PathBuf>) -> Harness<'static, RoomLayoutApp
         session_path: dir.join("autosave.roomlayout.json"),
         export_dir: dir.join("export"),
         use_storage: false,
+        options: Default::default(),
     };
     Harness::builder()
         .with_size(eframe::egui::vec2(1400.0, 900.0))

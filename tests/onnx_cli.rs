@@ -230,3 +230,44 @@ fn a_missing_or_broken_runtime_library_is_refused_with_the_fix() {
         "{t}"
     );
 }
+
+/// `render` (and so the viewer, which takes the same options) runs photos through the ONNX
+/// networks: the bird's-eye picture of the test models' room.
+#[cfg(feature = "gui")]
+#[test]
+fn photos_render_through_the_onnx_networks() {
+    let dir = tempfile::tempdir().unwrap();
+    let photos = photos(dir.path());
+    let out = dir.path().join("birdseye.png");
+    let o = roomlayout(
+        dir.path(),
+        &[
+            "render",
+            photos.to_str().unwrap(),
+            "--backend",
+            "onnx",
+            "--runtime",
+            "tract",
+            "--pointmap-model",
+            model("pointmap_pair.onnx").to_str().unwrap(),
+            "--detector-model",
+            model("detector.onnx").to_str().unwrap(),
+            "--view",
+            "birdseye",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &[("DISPLAY", "")],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let image = image::open(&out).unwrap().to_rgba8();
+    // Two wall clusters (0 and 1) are drawn in their colours.
+    for c in [0, 1] {
+        let rgb = roomlayout::render::style::cluster_rgb(c);
+        let n = image
+            .pixels()
+            .filter(|p| (0..3).all(|k| (p.0[k] as i32 - rgb[k] as i32).abs() <= 6))
+            .count();
+        assert!(n > 100, "wall cluster {c}: {n} px");
+    }
+}

@@ -40,6 +40,7 @@ fn harness(name: &str) -> Harness<'static, RoomLayoutApp> {
         session_path: work.join("autosave.roomlayout.json"),
         export_dir: work.join("export"),
         use_storage: false,
+        options: Default::default(),
     };
     let mut h = Harness::builder()
         .with_size(WINDOW)

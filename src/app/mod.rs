@@ -88,6 +88,8 @@ impl Default for Settings {
 pub struct AppConfig {
     /// What to open (`None`: the demo room).
     pub input: Option<PathBuf>,
+    /// How to run (the command line's pipeline options; a reopened session brings its own).
+    pub options: crate::pipeline::RunOptions,
     /// Where the session is autosaved.
     pub session_path: PathBuf,
     /// Where exports go.
@@ -107,6 +109,7 @@ impl AppConfig {
             .join("roomlayout");
         AppConfig {
             input,
+            options: crate::pipeline::RunOptions::default(),
             session_path: state_dir.join("autosave.roomlayout.json"),
             export_dir: PathBuf::from("roomlayout-export"),
             use_storage: true,
@@ -298,6 +301,7 @@ impl RoomLayoutApp {
             has_gpu,
             panels: Panels::default(),
         };
+        app.state.options = config.options;
         match config.input {
             Some(path) => app.open(path),
             None => app.open_demo(),
@@ -619,6 +623,25 @@ impl RoomLayoutApp {
         ui.separator();
         ui.collapsing("Settings", |ui| {
             let o = &mut self.state.options;
+            ui.label(match &o.backend {
+                crate::pipeline::Backend::Oracle => {
+                    "backend: oracle (from the command line: view --backend onnx …)".to_string()
+                }
+                crate::pipeline::Backend::Onnx(m) => format!(
+                    "backend: onnx ({}{})",
+                    match &m.pointmap {
+                        crate::infer::models::PointmapModelFiles::Pair { model } =>
+                            model.display().to_string(),
+                        crate::infer::models::PointmapModelFiles::Split { encoder, .. } =>
+                            encoder.display().to_string(),
+                    },
+                    if m.detector.is_some() {
+                        " + detector"
+                    } else {
+                        ""
+                    }
+                ),
+            });
             ui.add(egui::Slider::new(&mut o.oracle.noise, 0.0..=3.0).text("oracle noise"));
             ui.add(egui::DragValue::new(&mut o.oracle.seed).prefix("seed "));
             egui::ComboBox::from_label("cameras")
@@ -980,8 +1003,11 @@ impl eframe::App for RoomLayoutApp {
     }
 }
 
-/// Opens the window (`roomlayout view [PATH]`).
-pub fn run_viewer(input: Option<PathBuf>) -> anyhow::Result<()> {
+/// Opens the window (`roomlayout view [PATH]`) running with `run_options`.
+pub fn run_viewer(
+    input: Option<PathBuf>,
+    run_options: crate::pipeline::RunOptions,
+) -> anyhow::Result<()> {
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_title("roomlayout")
@@ -990,7 +1016,10 @@ pub fn run_viewer(input: Option<PathBuf>) -> anyhow::Result<()> {
         renderer: eframe::Renderer::Wgpu,
         ..Default::default()
     };
-    let config = AppConfig::new(input);
+    let config = AppConfig {
+        options: run_options,
+        ..AppConfig::new(input)
+    };
     eframe::run_native(
         "roomlayout",
         options,

@@ -25,8 +25,7 @@ pub enum ExecutionProvider {
     /// The CPU.
     #[default]
     Cpu,
-    /// An NVIDIA GPU through CUDA (native runtime built with CUDA; falls back to the CPU
-    /// with a warning otherwise).
+    /// An NVIDIA GPU through CUDA: the native runtime built with CUDA (an error on tract).
     Cuda,
 }
 
