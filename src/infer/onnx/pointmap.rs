@@ -73,59 +73,51 @@ enum Blob {
 }
 
 impl Blob {
-    /// Concatenates batch-1 blobs along the batch axis.
+    /// Concatenates batch-1 blobs (one per photo) along the batch axis; they must agree in
+    /// type and in every other dimension.
     fn stack(parts: &[&Blob]) -> Result<Blob> {
-        fn join<T: Clone>(shapes: &[&Vec<i64>], data: Vec<&Vec<T>>) -> (Vec<i64>, Vec<T>) {
-            let mut shape = shapes[0].clone();
-            shape[0] = shapes.len() as i64;
-            (shape, data.into_iter().flatten().cloned().collect())
+        fn join<T: Clone>(parts: Vec<(&Vec<i64>, &Vec<T>)>) -> Result<(Vec<i64>, Vec<T>)> {
+            let (first, _) = parts
+                .first()
+                .ok_or_else(|| Error::Invalid("pointmap encoder: nothing to stack".into()))?;
+            if parts
+                .iter()
+                .any(|(s, _)| s.len() != first.len() || s[1..] != first[1..])
+            {
+                return Err(Error::Invalid(
+                    "pointmap encoder: outputs of different sizes per photo".into(),
+                ));
+            }
+            let mut shape = (*first).clone();
+            shape[0] = parts.len() as i64;
+            Ok((
+                shape,
+                parts
+                    .into_iter()
+                    .flat_map(|(_, d)| d.iter().cloned())
+                    .collect(),
+            ))
         }
-        let mismatch = || {
-            Error::Invalid("pointmap encoder: outputs of different types or sizes per photo".into())
-        };
+        let mismatch =
+            || Error::Invalid("pointmap encoder: outputs of different types per photo".into());
+        // Each arm collects the parts of the first part's type.
+        macro_rules! stack_as {
+            ($variant:ident) => {{
+                let typed = parts
+                    .iter()
+                    .map(|p| match p {
+                        Blob::$variant(s, d) => Ok((s, d)),
+                        _ => Err(mismatch()),
+                    })
+                    .collect::<Result<Vec<_>>>()?;
+                let (s, d) = join(typed)?;
+                Ok(Blob::$variant(s, d))
+            }};
+        }
         match parts.first() {
-            Some(Blob::F32(..)) => {
-                let mut shapes = Vec::new();
-                let mut data = Vec::new();
-                for p in parts {
-                    let Blob::F32(s, d) = p else {
-                        return Err(mismatch());
-                    };
-                    shapes.push(s);
-                    data.push(d);
-                }
-                if shapes.iter().any(|s| s[1..] != shapes[0][1..]) {
-                    return Err(mismatch());
-                }
-                let (s, d) = join(&shapes, data);
-                Ok(Blob::F32(s, d))
-            }
-            Some(Blob::I32(..)) => {
-                let mut shapes = Vec::new();
-                let mut data = Vec::new();
-                for p in parts {
-                    let Blob::I32(s, d) = p else {
-                        return Err(mismatch());
-                    };
-                    shapes.push(s);
-                    data.push(d);
-                }
-                let (s, d) = join(&shapes, data);
-                Ok(Blob::I32(s, d))
-            }
-            Some(Blob::I64(..)) => {
-                let mut shapes = Vec::new();
-                let mut data = Vec::new();
-                for p in parts {
-                    let Blob::I64(s, d) = p else {
-                        return Err(mismatch());
-                    };
-                    shapes.push(s);
-                    data.push(d);
-                }
-                let (s, d) = join(&shapes, data);
-                Ok(Blob::I64(s, d))
-            }
+            Some(Blob::F32(..)) => stack_as!(F32),
+            Some(Blob::I32(..)) => stack_as!(I32),
+            Some(Blob::I64(..)) => stack_as!(I64),
             None => Err(Error::Invalid("pointmap encoder: nothing to stack".into())),
         }
     }
@@ -270,7 +262,15 @@ impl OnnxPointmapNetwork {
                     &inputs,
                     HINT,
                 )?;
-                let (fixed_batch, fixed_size) = fixed_dims(encoder, "img", &found["img"])?;
+                let (encoder_batch, fixed_size) = fixed_dims(encoder, "img", &found["img"])?;
+                if let Some(b) = encoder_batch.filter(|&b| b != 1) {
+                    return Err(Error::format(
+                        encoder,
+                        format!(
+                            "pointmap encoder: fixed batch size {b}; photos are encoded one at a time, so export it with batch 1 or a dynamic batch. {HINT}"
+                        ),
+                    ));
+                }
                 let features: Vec<String> =
                     enc.outputs().iter().map(|o| o.name().to_string()).collect();
                 let dec = runtime.load(decoder, "pointmap decoder", options.provider)?;
@@ -297,6 +297,15 @@ impl OnnxPointmapNetwork {
                     &output_ports(),
                     HINT,
                 )?;
+                // Photos are encoded one at a time; pairs run through the decoder in
+                // batches of its fixed batch size, if it has one.
+                let decoder_batch = dec
+                    .inputs()
+                    .first()
+                    .and_then(|i| i.dtype().tensor_shape())
+                    .and_then(|s| s.first().copied())
+                    .filter(|&b| b > 0)
+                    .map(|b| b as usize);
                 Ok(OnnxPointmapNetwork {
                     form: Form::Split {
                         encoder: Mutex::new(enc),
@@ -304,7 +313,7 @@ impl OnnxPointmapNetwork {
                         shape_type: found.get("true_shape").map(|f| f.0),
                         features,
                     },
-                    fixed_batch: Some(1).filter(|_| fixed_batch == Some(1)).or(fixed_batch),
+                    fixed_batch: decoder_batch,
                     fixed_size,
                     batch,
                     runtime,
