@@ -28,8 +28,18 @@ fn load(input: Option<&Path>) -> anyhow::Result<(RoomInput, InputSource)> {
     }
 }
 
+/// A spinner for one run's stages (`{stage}: {percent}`, with the time elapsed).
+fn stage_spinner() -> anyhow::Result<ProgressBar> {
+    let spinner = ProgressBar::new_spinner();
+    spinner.set_style(
+        ProgressStyle::with_template("{spinner} {msg} [{elapsed}]").context("progress template")?,
+    );
+    spinner.enable_steady_tick(std::time::Duration::from_millis(100));
+    Ok(spinner)
+}
+
 /// Chooses the ONNX runtime before a run that needs it and says which (and any warning).
-fn report_runtime(options: &RunOptions) -> anyhow::Result<()> {
+pub fn report_runtime(options: &RunOptions) -> anyhow::Result<()> {
     #[cfg(feature = "onnx")]
     if let roomlayout::pipeline::Backend::Onnx(models) = &options.backend {
         let runtime = roomlayout::infer::onnx::runtime(models.options.runtime)?;
@@ -52,11 +62,7 @@ pub fn run(
     let started = Instant::now();
     let (room, source) = load(input.as_deref())?;
     report_runtime(options)?;
-    let spinner = ProgressBar::new_spinner();
-    spinner.set_style(
-        ProgressStyle::with_template("{spinner} {msg} [{elapsed}]").context("progress template")?,
-    );
-    spinner.enable_steady_tick(std::time::Duration::from_millis(100));
+    let spinner = stage_spinner()?;
     let progress = |stage: Stage, fraction: f64| {
         spinner.set_message(format!("{}: {:.0} %", stage.name(), 100.0 * fraction));
     };
@@ -381,11 +387,8 @@ pub fn render(args: RenderArgs) -> anyhow::Result<()> {
     let mut settings = roomlayout::app::Settings::default();
     settings.scene.color_mode = args.color_mode;
     settings.step = args.step;
-    let spinner = ProgressBar::new_spinner();
-    spinner.set_style(
-        ProgressStyle::with_template("{spinner} {msg} [{elapsed}]").context("progress template")?,
-    );
-    spinner.enable_steady_tick(std::time::Duration::from_millis(100));
+    report_runtime(&args.options)?;
+    let spinner = stage_spinner()?;
     let progress = |stage: Stage, fraction: f64| {
         spinner.set_message(format!("{}: {:.0} %", stage.name(), 100.0 * fraction));
     };

@@ -575,7 +575,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     };
     match command {
         #[cfg(feature = "gui")]
-        Command::View { path, pipeline } => roomlayout::app::run_viewer(path, pipeline.options()?),
+        Command::View { path, pipeline } => {
+            let options = pipeline.options()?;
+            commands::report_runtime(&options)?;
+            roomlayout::app::run_viewer(path, options)
+        }
         #[cfg(not(feature = "gui"))]
         Command::View { .. } => {
             anyhow::bail!("this build has no viewer: rebuild with the default `gui` feature")

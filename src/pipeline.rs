@@ -296,18 +296,10 @@ fn run_onnx(
             .map(|v| {
                 let photo = &room.views[v].image;
                 let boxes = detector.detect_boxes(photo)?;
-                let own = pairs.iter().find(|p| p.first == v).ok_or_else(|| {
-                    Error::Invalid(format!(
-                        "view {v} leads no pair; its own pointmap is unknown"
-                    ))
-                })?;
+                let own = own_pointmap(&pairs, v)?;
                 let geometry =
                     crate::infer::NetworkGeometry::for_image(photo.width(), photo.height())?;
-                let regions = crate::infer::reference::regions_from_boxes(
-                    &own.points_first,
-                    &boxes,
-                    &geometry,
-                )?;
+                let regions = crate::infer::reference::regions_from_boxes(own, &boxes, &geometry)?;
                 progress(Stage::Detect, (v + 1) as f64 / room.views.len() as f64);
                 Ok(regions)
             })
@@ -340,17 +332,23 @@ fn run_onnx(
     ))
 }
 
+/// View `view`'s pointmap in its own camera frame: from the first pair it leads.
+fn own_pointmap(pairs: &[PairPrediction], view: usize) -> Result<&crate::model::Pointmap> {
+    pairs
+        .iter()
+        .find(|p| p.first == view)
+        .map(|p| &p.points_first)
+        .ok_or_else(|| {
+            Error::Invalid(format!(
+                "view {view} leads no pair; its own pointmap is unknown"
+            ))
+        })
+}
+
 /// Plane regions of every view from its own pointmap (the first pair it leads).
 fn detect_in_pointmaps(pairs: &[PairPrediction], view_count: usize) -> Result<Vec<ViewDetections>> {
     (0..view_count)
-        .map(|v| {
-            let own = pairs.iter().find(|p| p.first == v).ok_or_else(|| {
-                Error::Invalid(format!(
-                    "view {v} leads no pair; its own pointmap is unknown"
-                ))
-            })?;
-            crate::infer::planes_from_pointmap::planes_from_pointmap(&own.points_first)
-        })
+        .map(|v| crate::infer::planes_from_pointmap::planes_from_pointmap(own_pointmap(pairs, v)?))
         .collect()
 }
 
