@@ -4,8 +4,11 @@
 //! typed into the UI shows an error and changes nothing.
 #![cfg(feature = "gui")]
 
+mod common;
+
+use common::settle;
+
 use std::path::{Path, PathBuf};
-use std::time::Duration;
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
@@ -25,19 +28,6 @@ fn harness(dir: &Path, input: Option<PathBuf>) -> Harness<'static, RoomLayoutApp
         .with_size(eframe::egui::vec2(1400.0, 900.0))
         .wgpu()
         .build_eframe(move |cc| RoomLayoutApp::new(cc, config).unwrap())
-}
-
-/// Steps frames until the worker has nothing in flight (at most two minutes).
-fn settle(h: &mut Harness<'static, RoomLayoutApp>) {
-    for _ in 0..2400 {
-        h.step();
-        if !h.state().is_busy() {
-            h.run_steps(3);
-            return;
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    panic!("the worker did not finish");
 }
 
 fn wall_clusters(h: &Harness<'static, RoomLayoutApp>) -> Vec<usize> {

@@ -9,8 +9,11 @@
 //! a little rasteriser noise (splat edges of the software rasteriser vary by a few values).
 #![cfg(feature = "gui")]
 
+mod common;
+
+use common::settle;
+
 use std::path::PathBuf;
-use std::time::Duration;
 
 use eframe::egui;
 use egui_kittest::kittest::Queryable;
@@ -57,19 +60,6 @@ fn harness(name: &str) -> Harness<'static, RoomLayoutApp> {
     h.state_mut().state_mut().status = Some("reconstructed".into());
     h.run_steps(2);
     h
-}
-
-/// Steps frames until the worker has nothing in flight (at most two minutes).
-fn settle(h: &mut Harness<'static, RoomLayoutApp>) {
-    for _ in 0..2400 {
-        h.step();
-        if !h.state().is_busy() {
-            h.run_steps(3);
-            return;
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    panic!("the worker did not finish");
 }
 
 /// Clicks a widget by its label, then takes the pointer off the window so no hover

@@ -33,3 +33,17 @@ pub fn copy_tree(from: &std::path::Path, to: &std::path::Path) {
         }
     }
 }
+
+/// Steps the app's frames until its worker has nothing in flight (at most two minutes).
+#[cfg(feature = "gui")]
+pub fn settle(h: &mut egui_kittest::Harness<'static, roomlayout::app::RoomLayoutApp>) {
+    for _ in 0..2400 {
+        h.step();
+        if !h.state().is_busy() {
+            h.run_steps(3);
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    panic!("the worker did not finish");
+}

@@ -11,7 +11,7 @@ use roomlayout::infer::PointmapNetwork;
 use roomlayout::infer::models::{OnnxModels, OnnxOptions, PointmapModelFiles, RuntimeChoice};
 use roomlayout::infer::onnx::pointmap::OnnxPointmapNetwork;
 use roomlayout::model::{PlaneKind, RoomInput, View};
-use roomlayout::pipeline::{Backend, Observer, RunOptions, run_observed};
+use roomlayout::pipeline::{Backend, Observer, RunOptions, RunOutput, run_observed};
 
 pub fn model(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -37,6 +37,23 @@ fn split_files() -> PointmapModelFiles {
         encoder: model("pointmap_encoder.onnx"),
         decoder: model("pointmap_decoder.onnx"),
     }
+}
+
+/// The whole pipeline on `room` with the test pointmap model (and `detector`, if given).
+fn run_onnx(room: &RoomInput, detector: Option<PathBuf>, runtime: RuntimeChoice) -> RunOutput {
+    let run_options = RunOptions {
+        backend: Backend::Onnx(OnnxModels {
+            pointmap: pair_files(),
+            detector,
+            options: options(runtime),
+        }),
+        ..RunOptions::default()
+    };
+    let observer = Observer {
+        progress: &|_, _| {},
+        partial: None,
+    };
+    run_observed(room, &run_options, &observer, &AtomicBool::new(false)).unwrap()
 }
 
 /// A room of photos with a red channel that varies per pixel and per view.
@@ -136,24 +153,7 @@ pub fn split_matches_single(runtime: RuntimeChoice) {
 /// box room (floor, ceiling, three walls) comes out, in its proportions.
 pub fn whole_path(runtime: RuntimeChoice) {
     let room = photo_room(640, 360, 3);
-    let options = RunOptions {
-        backend: Backend::Onnx(OnnxModels {
-            pointmap: pair_files(),
-            detector: None,
-            options: options(runtime),
-        }),
-        ..RunOptions::default()
-    };
-    let output = run_observed(
-        &room,
-        &options,
-        &Observer {
-            progress: &|_, _| {},
-            partial: None,
-        },
-        &AtomicBool::new(false),
-    )
-    .unwrap();
+    let output = run_onnx(&room, None, runtime);
     assert_eq!(
         output.layout.counts(),
         (3, 1, 1),
@@ -273,24 +273,7 @@ pub fn detector_drives_the_regions(runtime: RuntimeChoice) {
             .any(|b| b.rect_px == [256.0, 112.0, 1120.0, 624.0]),
         "{boxes:?}"
     );
-    let run_options = RunOptions {
-        backend: Backend::Onnx(OnnxModels {
-            pointmap: pair_files(),
-            detector: Some(model("detector.onnx")),
-            options: options(runtime),
-        }),
-        ..RunOptions::default()
-    };
-    let output = run_observed(
-        &room,
-        &run_options,
-        &Observer {
-            progress: &|_, _| {},
-            partial: None,
-        },
-        &AtomicBool::new(false),
-    )
-    .unwrap();
+    let output = run_onnx(&room, Some(model("detector.onnx")), runtime);
     assert_eq!(
         output.layout.counts(),
         (2, 1, 0),
