@@ -8,7 +8,7 @@ use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::sync::{Arc, Mutex};
 
 use super::state::Loaded;
-use crate::io::input::{InputKind, InputSource, classify, open_input};
+use crate::io::input::{InputKind, InputSource, classify, open_as};
 use crate::io::session::{SessionFile, SessionInput, read_session};
 use crate::pipeline::{Observer, Partial, RunOptions, RunOutput, Stage, run_input};
 
@@ -106,7 +106,7 @@ pub fn open(path: &Path) -> Result<(Loaded, Option<SessionFile>), String> {
             Ok((loaded, Some(session)))
         }
         _ => {
-            let opened = open_input(&path).map_err(|e| e.to_string())?;
+            let opened = open_as(&path, kind).map_err(|e| e.to_string())?;
             Ok((
                 Loaded {
                     input,

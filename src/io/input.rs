@@ -169,7 +169,11 @@ fn placeholder_room(path: &Path, count: usize, width: u32, height: u32) -> RoomI
 /// one room), a `pairs.npz` (or a folder holding one) or a reference cache. A session is
 /// refused here: it names its input, which is opened with this (the viewer does so).
 pub fn open_input(path: &Path) -> Result<OpenedInput> {
-    let kind = classify(path)?;
+    open_as(path, classify(path)?)
+}
+
+/// [`open_input`] for a path already classified as `kind`.
+pub fn open_as(path: &Path, kind: InputKind) -> Result<OpenedInput> {
     let (room, source) = match kind {
         InputKind::Session => {
             return Err(Error::format(

@@ -380,18 +380,30 @@ impl OnnxPointmapNetwork {
         progress: &dyn Fn(f64),
         cancel: &AtomicBool,
     ) -> Result<Vec<PairPrediction>> {
-        let images = room
-            .views
-            .iter()
-            .enumerate()
-            .map(|(v, view)| {
-                let image = preprocess(&view.image).map_err(|e| {
-                    Error::Invalid(format!("{}: view {v} ({}): {e}", room.name, view.name))
-                })?;
-                self.check_size(v, &image)?;
-                Ok(image)
-            })
-            .collect::<Result<Vec<_>>>()?;
+        // Only the views the pairs use are preprocessed (and encoded), once each.
+        let mut images = std::collections::BTreeMap::new();
+        for v in pairs.iter().flat_map(|&(i, j)| [i, j]) {
+            if images.contains_key(&v) {
+                continue;
+            }
+            let view = room.views.get(v).ok_or_else(|| {
+                Error::Invalid(format!(
+                    "{}: a pair names view {v}, but the room has {} views",
+                    room.name,
+                    room.views.len()
+                ))
+            })?;
+            let image = preprocess(&view.image).map_err(|e| {
+                Error::Invalid(format!("{}: view {v} ({}): {e}", room.name, view.name))
+            })?;
+            self.check_size(v, &image)?;
+            images.insert(v, image);
+        }
+        let image = |v: usize| {
+            images
+                .get(&v)
+                .ok_or_else(|| Error::Invalid(format!("pointmap model: view {v} not preprocessed")))
+        };
         let features = match &self.form {
             Form::Split {
                 encoder,
@@ -406,19 +418,16 @@ impl OnnxPointmapNetwork {
             if cancel.load(Ordering::Relaxed) {
                 return Err(Error::Cancelled);
             }
-            let (w, h) = (
-                images[chunk[0].0].geometry.width,
-                images[chunk[0].0].geometry.height,
-            );
-            if chunk.iter().any(|&(i, j)| {
-                [i, j]
-                    .iter()
-                    .any(|&v| (images[v].geometry.width, images[v].geometry.height) != (w, h))
-            }) {
-                return Err(Error::Invalid(format!(
-                    "{}: the views' photos have different sizes after preprocessing; a batch needs one size (use photos of one aspect)",
-                    room.name
-                )));
+            let first = image(chunk[0].0)?;
+            let (w, h) = (first.geometry.width, first.geometry.height);
+            for v in chunk.iter().flat_map(|&(i, j)| [i, j]) {
+                let g = image(v)?.geometry;
+                if (g.width, g.height) != (w, h) {
+                    return Err(Error::Invalid(format!(
+                        "{}: the views' photos have different sizes after preprocessing; a batch needs one size (use photos of one aspect)",
+                        room.name
+                    )));
+                }
             }
             let mut inputs: Vec<(Cow<'static, str>, SessionInputValue<'static>)> = Vec::new();
             let session = match &self.form {
@@ -427,12 +436,10 @@ impl OnnxPointmapNetwork {
                     shape_types,
                 } => {
                     for (k, name) in ["img1", "img2"].into_iter().enumerate() {
-                        let data: Vec<f32> = chunk
-                            .iter()
-                            .flat_map(|&(i, j)| {
-                                images[if k == 0 { i } else { j }].chw.iter().copied()
-                            })
-                            .collect();
+                        let mut data = Vec::with_capacity(chunk.len() * 3 * (w * h) as usize);
+                        for &(i, j) in chunk {
+                            data.extend_from_slice(&image(if k == 0 { i } else { j })?.chw);
+                        }
                         let blob = Blob::F32(vec![chunk.len() as i64, 3, h as i64, w as i64], data);
                         inputs.push((name.into(), blob.into_input()?));
                     }
@@ -456,10 +463,17 @@ impl OnnxPointmapNetwork {
                         .ok_or_else(|| Error::Invalid("pointmap encoder: no features".into()))?;
                     for (f, name) in names.iter().enumerate() {
                         for (k, suffix) in ["1", "2"].into_iter().enumerate() {
-                            let parts: Vec<&Blob> = chunk
+                            let parts = chunk
                                 .iter()
-                                .map(|&(i, j)| &encoded[if k == 0 { i } else { j }][f])
-                                .collect();
+                                .map(|&(i, j)| {
+                                    let v = if k == 0 { i } else { j };
+                                    encoded.get(&v).and_then(|e| e.get(f)).ok_or_else(|| {
+                                        Error::Invalid(format!(
+                                            "pointmap encoder: no `{name}` for view {v}"
+                                        ))
+                                    })
+                                })
+                                .collect::<Result<Vec<&Blob>>>()?;
                             inputs.push((
                                 format!("{name}{suffix}").into(),
                                 Blob::stack(&parts)?.into_input()?,
@@ -533,21 +547,20 @@ impl OnnxPointmapNetwork {
         Ok(out)
     }
 
-    /// Runs the encoder on every photo once (batch 1): per view, its outputs in order.
+    /// Runs the encoder on each photo once (batch 1): per view, its outputs in order.
     fn encode(
         &self,
-        images: &[NetworkImage],
+        images: &std::collections::BTreeMap<usize, NetworkImage>,
         encoder: &Mutex<Session>,
         shape_type: Option<TensorElementType>,
         names: &[String],
-    ) -> Result<Vec<Vec<Blob>>> {
+    ) -> Result<std::collections::BTreeMap<usize, Vec<Blob>>> {
         let mut session = encoder
             .lock()
             .map_err(|_| Error::Invalid("pointmap encoder: a previous run panicked".into()))?;
         images
             .iter()
-            .enumerate()
-            .map(|(v, image)| {
+            .map(|(&v, image)| {
                 let (w, h) = (image.geometry.width, image.geometry.height);
                 let mut inputs: Vec<(Cow<'static, str>, SessionInputValue<'static>)> = vec![(
                     "img".into(),
@@ -559,7 +572,7 @@ impl OnnxPointmapNetwork {
                 let outputs = session.run(inputs).map_err(|e| {
                     Error::format(&self.path, format!("pointmap encoder: view {v}: {e}"))
                 })?;
-                names
+                let blobs = names
                     .iter()
                     .map(|name| {
                         let value = outputs.get(name.as_str()).ok_or_else(|| {
@@ -577,7 +590,8 @@ impl OnnxPointmapNetwork {
                             Ok(Blob::I64(s.iter().copied().collect(), d.to_vec()))
                         }
                     })
-                    .collect()
+                    .collect::<Result<Vec<Blob>>>()?;
+                Ok((v, blobs))
             })
             .collect()
     }
