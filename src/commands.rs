@@ -7,9 +7,12 @@ use std::time::Instant;
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
-use roomlayout::eval::{PLANE_THRESHOLDS, RoomMetrics, evaluate_room, mean, pose_accuracy};
+use roomlayout::eval::report::{FailedRoom, RoomOutcome, pool};
+use roomlayout::eval::{
+    PLANE_THRESHOLDS, evaluate_room, ground_truth_plane_count, mean, pose_accuracy,
+};
 use roomlayout::io::export::write_layout;
-use roomlayout::io::input::{InputSource, open_input};
+use roomlayout::io::input::{InputKind, InputSource, open_as, open_input};
 use roomlayout::io::structured3d::{find_rooms, read_room, split_multiview};
 use roomlayout::model::RoomInput;
 use roomlayout::pipeline::{
@@ -17,11 +20,18 @@ use roomlayout::pipeline::{
 };
 use serde_json::json;
 
-/// The input of `run`: a room, a `pairs.npz` or a reference cache; the demo room when `None`.
-fn load(input: Option<&Path>) -> anyhow::Result<(RoomInput, InputSource)> {
+/// The input of `run`: a room, a `pairs.npz` or a reference cache (read as `kind` when
+/// given); the demo room when `None`.
+fn load_as(
+    input: Option<&Path>,
+    kind: Option<InputKind>,
+) -> anyhow::Result<(RoomInput, InputSource)> {
     match input {
         Some(path) => {
-            let opened = open_input(path)?;
+            let opened = match kind {
+                Some(kind) => open_as(path, kind)?,
+                None => open_input(path)?,
+            };
             Ok((opened.room, opened.source))
         }
         None => Ok((roomlayout::synth::demo_room()?, InputSource::Photos)),
@@ -56,11 +66,12 @@ pub fn report_runtime(options: &RunOptions) -> anyhow::Result<()> {
 /// `roomlayout run`.
 pub fn run(
     input: Option<std::path::PathBuf>,
+    input_as: Option<InputKind>,
     options: &RunOptions,
     out: &Path,
 ) -> anyhow::Result<()> {
     let started = Instant::now();
-    let (room, source) = load(input.as_deref())?;
+    let (room, source) = load_as(input.as_deref(), input_as)?;
     report_runtime(options)?;
     let spinner = stage_spinner()?;
     let progress = |stage: Stage, fraction: f64| {
@@ -130,112 +141,122 @@ pub fn eval(dataset: &Path, options: &RunOptions, json_path: Option<&Path>) -> a
         .progress_chars("=> "),
     );
     let poses_given = options.poses == PoseSource::GroundTruth;
-    let results: Vec<(String, Result<RoomMetrics, String>)> = rooms
-        .par_iter()
-        .map(|location| {
-            let result = (|| -> roomlayout::Result<RoomMetrics> {
-                let room = read_room(location)?;
-                let output = run_pipeline(&room, options, &|_, _| {}, &AtomicBool::new(false))?;
-                evaluate_room(&room, &output, poses_given)
-            })();
-            bar.inc(1);
-            (location.name(), result.map_err(|e| e.to_string()))
+    let mut outcomes: Vec<RoomOutcome> = skipped
+        .iter()
+        .map(|s| {
+            RoomOutcome::Failed(FailedRoom {
+                room: s.room.clone(),
+                reason: s.reason.clone(),
+                gt_planes: None,
+                views: None,
+            })
         })
         .collect();
+    outcomes.extend(
+        rooms
+            .par_iter()
+            .map(|location| {
+                let outcome = match read_room(location) {
+                    Err(e) => RoomOutcome::Failed(FailedRoom {
+                        room: location.name(),
+                        reason: e.to_string(),
+                        gt_planes: None,
+                        views: None,
+                    }),
+                    Ok(room) => {
+                        match run_pipeline(&room, options, &|_, _| {}, &AtomicBool::new(false))
+                            .and_then(|output| evaluate_room(&room, &output, poses_given))
+                        {
+                            Ok(m) => RoomOutcome::Evaluated(m),
+                            Err(e) => RoomOutcome::Failed(FailedRoom {
+                                room: location.name(),
+                                reason: e.to_string(),
+                                gt_planes: ground_truth_plane_count(&room).ok(),
+                                views: Some(room.views.len()),
+                            }),
+                        }
+                    }
+                };
+                bar.inc(1);
+                outcome
+            })
+            .collect::<Vec<_>>(),
+    );
     bar.finish_and_clear();
-    let mut failed: Vec<serde_json::Value> = skipped
-        .iter()
-        .map(|s| json!({"room": s.room, "reason": s.reason}))
-        .collect();
-    let mut metrics = Vec::new();
-    for (room, result) in results {
-        match result {
-            Ok(m) => metrics.push(m),
-            Err(reason) => failed.push(json!({"room": room, "reason": reason})),
-        }
-    }
-    let sum = |f: &dyn Fn(&RoomMetrics) -> usize| metrics.iter().map(f).sum::<usize>();
-    let predicted = sum(&|m| m.predicted_planes);
-    let truth = sum(&|m| m.gt_planes);
-    let mut precision = serde_json::Map::new();
-    let mut recall = serde_json::Map::new();
-    for (k, (_, _, key)) in PLANE_THRESHOLDS.iter().enumerate() {
-        let tp = sum(&|m| m.true_positives[k]) as f64;
-        precision.insert(key.to_string(), json!(tp / predicted.max(1) as f64));
-        recall.insert(key.to_string(), json!(tp / truth.max(1) as f64));
-    }
-    let view_mean = |i: usize| {
-        mean(
-            metrics
-                .iter()
-                .flat_map(|m| m.views.iter().map(move |v| v[i])),
-        )
-    };
-    let (rra, rta, maa) = if poses_given {
-        (None, None, None)
-    } else {
-        let errors: Vec<_> = metrics
-            .iter()
-            .flat_map(|m| m.pose_errors.clone().unwrap_or_default())
-            .collect();
-        let (a, b, c) = pose_accuracy(&errors);
-        (Some(a), Some(b), Some(c))
-    };
+    let pooled = pool(&outcomes, poses_given);
     let seconds = started.elapsed().as_secs_f64();
-    let report = json!({
-        "dataset": dataset.display().to_string(),
-        "rooms": metrics.len(),
-        "rooms_failed": failed,
-        "plane_precision": precision,
-        "plane_recall": recall,
-        "re_iou": view_mean(0),
-        "re_pe": view_mean(1),
-        "re_ee": view_mean(2),
-        "re_rmse": view_mean(3),
-        "rra15": rra,
-        "rta15": rta,
-        "maa30": maa,
-        "seconds": seconds,
-        "options": {
-            "noise": options.oracle.noise,
-            "seed": options.oracle.seed,
-            "poses": if poses_given { "gt" } else { "align" },
-            "merge": format!("{:?}", options.merge).to_lowercase(),
-        },
+    let mut report = serde_json::to_value(&pooled).context("serialising the report")?;
+    report["dataset"] = json!(dataset.display().to_string());
+    report["seconds"] = json!(seconds);
+    report["options"] = json!({
+        "noise": options.oracle.noise,
+        "noise_profile": options.oracle.profile,
+        "oracle_errors": options.oracle.overrides,
+        "seed": options.oracle.seed,
+        "detector": options.detector,
+        "poses": if poses_given { "gt" } else { "align" },
+        "merge": format!("{:?}", options.merge).to_lowercase(),
     });
+    let failed = &pooled.rooms_failed;
+    let view_mean = |i: usize| [pooled.re_iou, pooled.re_pe, pooled.re_ee, pooled.re_rmse][i];
+    let (rra, rta, maa) = (pooled.rra15, pooled.rta15, pooled.maa30);
     println!(
         "{}: {} room(s) evaluated, {} failed or skipped, {:.1} s",
         dataset.display(),
-        metrics.len(),
+        pooled.rooms,
         failed.len(),
         seconds
     );
-    println!("{:<14} {:>9} {:>9}", "3D planes", "precision", "recall");
+    println!(
+        "{:<14} {:>9} {:>9}   (evaluated rooms only: {:>9} {:>9})",
+        "3D planes", "precision", "recall", "precision", "recall"
+    );
     for (_, _, key) in PLANE_THRESHOLDS {
+        let get =
+            |m: &std::collections::BTreeMap<String, f64>| m.get(key).copied().unwrap_or(f64::NAN);
         println!(
-            "{:<14} {:>9.4} {:>9.4}",
+            "{:<14} {:>9.4} {:>9.4}   {:>31.4} {:>9.4}",
             key,
-            report["plane_precision"][key].as_f64().unwrap_or(f64::NAN),
-            report["plane_recall"][key].as_f64().unwrap_or(f64::NAN)
+            get(&pooled.plane_precision),
+            get(&pooled.plane_recall),
+            get(&pooled.plane_precision_evaluated_only),
+            get(&pooled.plane_recall_evaluated_only),
         );
     }
+    let nan_note = if pooled.nan_views.values().any(|&n| n > 0) {
+        format!(
+            " (NaN views: re-IoU {}, re-PE {}, re-EE {}, re-RMSE {})",
+            pooled.nan_views["re_iou"],
+            pooled.nan_views["re_pe"],
+            pooled.nan_views["re_ee"],
+            pooled.nan_views["re_rmse"]
+        )
+    } else {
+        String::new()
+    };
     println!(
-        "re-IoU {:.4}  re-PE {:.4}  re-EE {:.2} px  re-RMSE {:.4} m",
+        "re-IoU {:.4}  re-PE {:.4}  re-EE {:.2} px  re-RMSE {:.4} m over {} views{nan_note}",
         view_mean(0),
         view_mean(1),
         view_mean(2),
-        view_mean(3)
+        view_mean(3),
+        pooled.views_evaluated,
+    );
+    let show = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.3}"));
+    println!(
+        "wall ends: mean {} m, median {} m over {} ends; footprint IoU: mean {} over {} rooms",
+        show(pooled.wall_end_error_m.mean),
+        show(pooled.wall_end_error_m.median),
+        pooled.wall_end_error_m.count,
+        show(pooled.footprint_iou.mean),
+        pooled.footprint_iou.count,
     );
     match (rra, rta, maa) {
         (Some(a), Some(b), Some(c)) => println!("RRA@15 {a:.4}  RTA@15 {b:.4}  mAA@30 {c:.4}"),
         _ => println!("poses given: RRA/RTA/mAA not applicable"),
     }
-    for f in &failed {
-        println!(
-            "  failed: {}: {}",
-            f["room"].as_str().unwrap_or("?"),
-            f["reason"].as_str().unwrap_or("?")
-        );
+    for f in failed {
+        println!("  failed: {}: {}", f.room, f.reason);
     }
     if let Some(path) = json_path {
         let bytes = serde_json::to_vec_pretty(&report).context("serialising the report")?;
@@ -251,6 +272,7 @@ pub fn align(
     graph: roomlayout::align::global::PairGraph,
     iterations: usize,
     metric: bool,
+    pinhole: bool,
     json_path: Option<&Path>,
 ) -> anyhow::Result<()> {
     use roomlayout::align::global::{AlignOptions, align as align_pairs};
@@ -274,6 +296,7 @@ pub fn align(
     }
     let options = AlignOptions {
         iterations,
+        pinhole,
         scale: if metric {
             Scale::Metric
         } else {
@@ -420,6 +443,145 @@ pub fn render(args: RenderArgs) -> anyhow::Result<()> {
             image.width(),
             image.height()
         );
+    }
+    Ok(())
+}
+
+/// `roomlayout pairs`: the oracle's predictions of every pair of `graph` as a pairs.npz.
+pub fn write_oracle_pairs(
+    room_path: &Path,
+    out: &Path,
+    graph: roomlayout::align::global::PairGraph,
+    with_focal: bool,
+    detections: Option<&Path>,
+    options: &RunOptions,
+) -> anyhow::Result<()> {
+    use roomlayout::infer::oracle::Oracle;
+    use roomlayout::infer::{PlaneDetector, PointmapNetwork};
+    use roomlayout::io::pairs_npz::{PairsFile, write_pairs_npz};
+    let room = roomlayout::io::structured3d::read_single_room(room_path)?;
+    let oracle = Oracle::new(&room, options.oracle.clone())?;
+    let wanted = graph.pairs(room.views.len())?;
+    let pairs = wanted
+        .par_iter()
+        .map(|&(i, j)| oracle.predict(&room, i, j))
+        .collect::<roomlayout::Result<Vec<_>>>()?;
+    let file = PairsFile {
+        view_count: room.views.len(),
+        pairs,
+        focal_px: with_focal.then(|| oracle.views.iter().map(|v| v.intrinsics.fx).collect()),
+        gt_world_from_cam: Some(oracle.views.iter().map(|v| v.world_from_cam).collect()),
+    };
+    write_pairs_npz(out, &file)?;
+    if let Some(path) = detections {
+        let regions = (0..room.views.len())
+            .map(|v| oracle.detect(&room, v))
+            .collect::<roomlayout::Result<Vec<_>>>()?;
+        let photo_per_network_px = room.views[0].intrinsics.map_or(1.0, |k| {
+            k.width as f64 / oracle.views[0].intrinsics.width as f64
+        });
+        let value =
+            roomlayout::io::reference_cache::detections_json(&regions, photo_per_network_px);
+        let bytes = serde_json::to_vec(&value).context("serialising the detections")?;
+        roomlayout::io::write_atomic(path, &bytes)?;
+        println!("detections written to {}", path.display());
+    }
+    println!(
+        "{}: {} views, {} pairs ({}) written to {}",
+        room.name,
+        file.view_count,
+        file.pairs.len(),
+        options.oracle.describe(),
+        out.display()
+    );
+    Ok(())
+}
+
+/// `roomlayout score`: another tool's planes scored as `eval` scores ours.
+pub fn score(
+    room_path: &Path,
+    layout_path: &Path,
+    poses_given: bool,
+    json_path: Option<&Path>,
+) -> anyhow::Result<()> {
+    use roomlayout::geom::{Plane, Pose};
+    let room = roomlayout::io::structured3d::read_single_room(room_path)?;
+    let text = std::fs::read_to_string(layout_path)
+        .with_context(|| format!("reading {}", layout_path.display()))?;
+    let value: serde_json::Value = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not JSON", layout_path.display()))?;
+    let cameras = value["cameras"]
+        .as_array()
+        .with_context(|| format!("{}: expected a `cameras` list", layout_path.display()))?;
+    let poses = cameras
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            serde_json::from_value::<Pose>(c["world_from_cam"].clone()).with_context(|| {
+                format!(
+                    "{}: cameras[{i}].world_from_cam is not a row-major 4×4 rigid transform",
+                    layout_path.display()
+                )
+            })
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    if poses.len() != room.views.len() {
+        bail!(
+            "{}: {} cameras, but the room {} has {} views",
+            layout_path.display(),
+            poses.len(),
+            room.name,
+            room.views.len()
+        );
+    }
+    let planes = value["planes"]
+        .as_array()
+        .with_context(|| format!("{}: expected a `planes` list", layout_path.display()))?
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let normal: [f64; 3] =
+                serde_json::from_value(p["normal"].clone()).with_context(|| {
+                    format!(
+                        "{}: planes[{i}].normal is not three numbers",
+                        layout_path.display()
+                    )
+                })?;
+            let offset = p["offset"].as_f64().with_context(|| {
+                format!(
+                    "{}: planes[{i}].offset is not a number",
+                    layout_path.display()
+                )
+            })?;
+            Plane::new(glam::DVec3::from_array(normal), offset)
+                .with_context(|| format!("{}: planes[{i}]", layout_path.display()))
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let s = roomlayout::eval::score_planes(&room, &planes, &poses, poses_given)?;
+    let mut precision = serde_json::Map::new();
+    let mut recall = serde_json::Map::new();
+    println!(
+        "{}: {} predicted planes, {} ground-truth planes",
+        layout_path.display(),
+        s.predicted_planes,
+        s.gt_planes
+    );
+    for (k, (_, _, key)) in PLANE_THRESHOLDS.iter().enumerate() {
+        let tp = s.true_positives[k] as f64;
+        let (p, r) = (
+            tp / s.predicted_planes.max(1) as f64,
+            tp / s.gt_planes.max(1) as f64,
+        );
+        println!("{key:<14} precision {p:.4} recall {r:.4}");
+        precision.insert(key.to_string(), json!(p));
+        recall.insert(key.to_string(), json!(r));
+    }
+    if let Some(path) = json_path {
+        let mut report = serde_json::to_value(&s).context("serialising the score")?;
+        report["plane_precision"] = precision.into();
+        report["plane_recall"] = recall.into();
+        let bytes = serde_json::to_vec_pretty(&report).context("serialising the score")?;
+        roomlayout::io::write_atomic(path, &bytes)?;
     }
     Ok(())
 }

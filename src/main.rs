@@ -34,9 +34,13 @@ enum Command {
     },
     /// Reconstruct a room's layout and export layout.json, layout.obj, layout.glb and cloud.ply.
     Run {
-        /// A Structured3D room folder (or a scene/root holding one room); the built-in demo
-        /// room when left out.
+        /// A photo folder, a Structured3D room (or a scene/root holding one room), a
+        /// pairs.npz or a reference cache; the built-in demo room when left out.
         input: Option<PathBuf>,
+        /// Read INPUT as this kind, for a folder that holds more than one (a room folder
+        /// with a pairs.npz in it).
+        #[arg(long, value_enum)]
+        input_as: Option<InputAs>,
         #[command(flatten)]
         pipeline: PipelineArgs,
         /// Output folder.
@@ -53,6 +57,42 @@ enum Command {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    /// Write the oracle's pair predictions of a Structured3D room as a pairs.npz (DUSt3R's
+    /// pairwise output, with the room's cameras as gt_world_from_cam), for other tools.
+    Pairs {
+        /// A Structured3D room folder (or a scene/root holding one room).
+        room: PathBuf,
+        /// The file to write.
+        #[arg(long, default_value = "pairs.npz")]
+        out: PathBuf,
+        /// Pairs to write: complete, swin-K or oneref[-ID] (symmetrised).
+        #[arg(long, default_value = "complete", value_parser = roomlayout::align::global::PairGraph::parse)]
+        graph: roomlayout::align::global::PairGraph,
+        /// Also write the network-resolution focal lengths (a network does not know them).
+        #[arg(long)]
+        with_focal: bool,
+        /// Also write the oracle detector's regions as NonCuboid's boxes
+        /// (plane_detection.json, photo pixels) to this file.
+        #[arg(long)]
+        detections: Option<PathBuf>,
+        #[command(flatten)]
+        pipeline: PipelineArgs,
+    },
+    /// Score a layout made by any tool against a Structured3D room's ground truth, as
+    /// `eval` scores ours: LAYOUT is a layout.json, or any JSON with `cameras` (each with a
+    /// row-major `world_from_cam`, in view order) and `planes` (each with `normal`, `offset`).
+    Score {
+        /// The Structured3D room folder.
+        room: PathBuf,
+        /// The layout to score.
+        layout: PathBuf,
+        /// The layout's cameras are the room's own (no similarity is solved).
+        #[arg(long)]
+        poses_given: bool,
+        /// Write the counts and figures as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
     /// Global alignment of a pairs.npz: cameras, focal lengths and fused pointmaps.
     Align {
         /// DUSt3R-style pair predictions (see the README's formats).
@@ -66,6 +106,10 @@ enum Command {
         /// The network is metric: keep pair scales at 1.
         #[arg(long)]
         metric: bool,
+        /// Keep the world points free instead of on each view's pinhole camera rays
+        /// (DUSt3R's parametrisation, the default).
+        #[arg(long)]
+        free_points: bool,
         /// Write the result as JSON here.
         #[arg(long)]
         json: Option<PathBuf>,
@@ -140,6 +184,31 @@ enum Command {
     },
 }
 
+/// `run --input-as`: what a folder is read as.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum InputAs {
+    /// A folder of photos.
+    Photos,
+    /// A Structured3D dataset root, scene or room.
+    Structured3d,
+    /// DUSt3R's pair predictions (DIR/pairs.npz).
+    Pairs,
+    /// The reference pipeline's cache (dust3r_output.npz, plane_detection.json).
+    Reference,
+}
+
+impl InputAs {
+    fn kind(self) -> roomlayout::io::input::InputKind {
+        use roomlayout::io::input::InputKind;
+        match self {
+            InputAs::Photos => InputKind::PhotoFolder,
+            InputAs::Structured3d => InputKind::Structured3d,
+            InputAs::Pairs => InputKind::PairsNpz,
+            InputAs::Reference => InputKind::ReferenceCache,
+        }
+    }
+}
+
 /// Pipeline options shared by `run` and `eval`.
 #[derive(clap::Args, Debug, Clone)]
 struct PipelineArgs {
@@ -149,9 +218,15 @@ struct PipelineArgs {
     /// Where the plane regions come from: the backend's detector, or the pointmap alone.
     #[arg(long, value_enum, default_value_t = Detector::Backend)]
     detector: Detector,
-    /// Oracle noise level (0 = exact, 1 = default; see the README's noise model).
-    #[arg(long, default_value_t = 1.0)]
-    noise: f64,
+    /// Oracle errors: `realistic` (the default: errs like the real networks), `easy` (the
+    /// earlier mild model), `exact`, a level of the realistic model (`0.5`, `2`), or
+    /// PROFILE:LEVEL (`easy:2`); see docs of the oracle in the README.
+    #[arg(long, default_value = "realistic", value_parser = parse_noise)]
+    noise: (roomlayout::infer::oracle::NoiseProfile, f64),
+    /// Sets one oracle error component to an absolute value, NAME=VALUE (repeatable), e.g.
+    /// `--oracle-error bend_frac=0.05 --oracle-error wild_fraction=0`.
+    #[arg(long = "oracle-error", value_name = "NAME=VALUE", value_parser = parse_oracle_error)]
+    oracle_errors: Vec<(String, f64)>,
     /// Where the cameras come from.
     #[arg(long, value_enum, default_value_t = Poses::Align)]
     poses: Poses,
@@ -391,6 +466,52 @@ fn pictures(views: &[RenderView]) -> Vec<roomlayout::app::headless::Picture> {
     pictures
 }
 
+/// `--noise`: a profile, a level of the realistic profile, or PROFILE:LEVEL.
+fn parse_noise(text: &str) -> Result<(roomlayout::infer::oracle::NoiseProfile, f64), String> {
+    use roomlayout::infer::oracle::NoiseProfile;
+    let (profile, level) = match text.split_once(':') {
+        Some((p, l)) => (p, Some(l)),
+        None => (text, None),
+    };
+    let profile = match profile.trim() {
+        "realistic" => NoiseProfile::Realistic,
+        "easy" => NoiseProfile::Easy,
+        "exact" if level.is_none() => return Ok((NoiseProfile::Realistic, 0.0)),
+        number if level.is_none() => {
+            let level: f64 = number.parse().map_err(|_| {
+                format!(
+                    "{text:?}: expected realistic, easy, exact, a level (e.g. 0.5) or PROFILE:LEVEL"
+                )
+            })?;
+            return check_level(level).map(|l| (NoiseProfile::Realistic, l));
+        }
+        other => return Err(format!("{other:?}: the profiles are realistic and easy")),
+    };
+    let level = match level {
+        None => 1.0,
+        Some(l) => l
+            .trim()
+            .parse()
+            .map_err(|_| format!("{text:?}: the level {l:?} is not a number"))?,
+    };
+    check_level(level).map(|l| (profile, l))
+}
+
+fn check_level(level: f64) -> Result<f64, String> {
+    if level.is_finite() && level >= 0.0 {
+        Ok(level)
+    } else {
+        Err(format!(
+            "the noise level must be a finite number ≥ 0, got {level}"
+        ))
+    }
+}
+
+/// `--oracle-error NAME=VALUE`.
+fn parse_oracle_error(text: &str) -> Result<(String, f64), String> {
+    roomlayout::infer::oracle::errors::parse_override(text).map_err(|e| e.to_string())
+}
+
 impl PipelineArgs {
     fn options(&self) -> anyhow::Result<RunOptions> {
         Ok(RunOptions {
@@ -399,7 +520,9 @@ impl PipelineArgs {
                 Backend::Onnx => roomlayout::pipeline::Backend::Onnx(self.models.onnx_models()?),
             },
             oracle: OracleOptions {
-                noise: self.noise,
+                noise: self.noise.1,
+                profile: self.noise.0,
+                overrides: self.oracle_errors.iter().cloned().collect(),
                 seed: self.seed,
             },
             detector: match self.detector {
@@ -586,9 +709,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Run {
             input,
+            input_as,
             pipeline,
             out,
-        } => commands::run(input, &pipeline.options()?, &out),
+        } => commands::run(
+            input,
+            input_as.map(InputAs::kind),
+            &pipeline.options()?,
+            &out,
+        ),
         Command::Eval {
             dataset,
             pipeline,
@@ -599,8 +728,30 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             graph,
             iters,
             metric,
+            free_points,
             json,
-        } => commands::align(&pairs, graph, iters, metric, json.as_deref()),
+        } => commands::align(&pairs, graph, iters, metric, !free_points, json.as_deref()),
+        Command::Score {
+            room,
+            layout,
+            poses_given,
+            json,
+        } => commands::score(&room, &layout, poses_given, json.as_deref()),
+        Command::Pairs {
+            room,
+            out,
+            graph,
+            with_focal,
+            detections,
+            pipeline,
+        } => commands::write_oracle_pairs(
+            &room,
+            &out,
+            graph,
+            with_focal,
+            detections.as_deref(),
+            &pipeline.options()?,
+        ),
         #[cfg(feature = "gui")]
         Command::Render {
             input,

@@ -212,7 +212,7 @@ pub fn run_observed(
     if let Backend::Onnx(models) = &options.backend {
         return run_onnx(room, models, options, observer, cancel);
     }
-    let oracle = Oracle::new(room, options.oracle)?;
+    let oracle = Oracle::new(room, options.oracle.clone())?;
     check_cancel(cancel)?;
     let pair_list = PairGraph::Complete.pairs(room.views.len())?;
     let done = std::sync::atomic::AtomicUsize::new(0);
@@ -390,6 +390,9 @@ pub fn run_input(
     use crate::io::input::InputSource;
     match source {
         InputSource::Photos => run_observed(room, options, observer, cancel),
+        InputSource::Pairs(file) if options.poses == PoseSource::GroundTruth => {
+            run_on_pairs_with_known_poses(file, options, observer, cancel)
+        }
         InputSource::Pairs(file) => run_on_pairs(
             file.pairs.clone(),
             file.view_count,
@@ -397,8 +400,65 @@ pub fn run_input(
             observer,
             cancel,
         ),
+        InputSource::Reference(cache) if options.poses == PoseSource::GroundTruth => {
+            Err(Error::Invalid(format!(
+                "{}: a reference cache carries its own aligned cameras (dust3r_output.npz poses), \
+                 and no ground truth to replace them; --poses gt does not apply, use --poses align",
+                cache.dir.display()
+            )))
+        }
         InputSource::Reference(cache) => run_on_reference(cache, options, observer, cancel),
     }
+}
+
+/// [`run_on_pairs`] with the file's own `gt_world_from_cam` and `focal_px` as the cameras
+/// (`--poses gt`); a file without them is refused, never silently aligned.
+fn run_on_pairs_with_known_poses(
+    file: &crate::io::pairs_npz::PairsFile,
+    options: &RunOptions,
+    observer: &Observer,
+    cancel: &AtomicBool,
+) -> Result<RunOutput> {
+    let (Some(poses), Some(focal)) = (&file.gt_world_from_cam, &file.focal_px) else {
+        return Err(Error::Invalid(
+            "--poses gt on a pairs.npz needs its gt_world_from_cam (N,4,4) and focal_px arrays, \
+             which this file does not have; use --poses align"
+                .into(),
+        ));
+    };
+    let intrinsics = (0..file.view_count)
+        .map(|v| {
+            let map = file
+                .pairs
+                .iter()
+                .find_map(|p| {
+                    if p.first == v {
+                        Some(&p.points_first)
+                    } else if p.second == v {
+                        Some(&p.points_second)
+                    } else {
+                        None
+                    }
+                })
+                .ok_or_else(|| Error::Invalid(format!("pairs.npz: view {v} is in no pair")))?;
+            crate::geom::Intrinsics::centred(map.width, map.height, focal[v], focal[v])
+        })
+        .collect::<Result<Vec<_>>>()?;
+    (observer.progress)(Stage::Pointmaps, 1.0);
+    (observer.progress)(Stage::Detect, 0.0);
+    let detections = detect_in_pointmaps(&file.pairs, file.view_count)?;
+    (observer.progress)(Stage::Detect, 1.0);
+    observer.emit(|| Partial::Detections(detections.clone()));
+    check_cancel(cancel)?;
+    finish(
+        file.pairs.clone(),
+        detections,
+        Some(poses.iter().copied().zip(intrinsics).collect()),
+        file.view_count,
+        options,
+        observer,
+        cancel,
+    )
 }
 
 /// Runs f3 on a room the reference pipeline has cached (`dust3r_output.npz` and

@@ -4,7 +4,7 @@
 use roomlayout::align::global::{AlignOptions, PairGraph, align};
 use roomlayout::eval::{pose_accuracy, pose_errors};
 use roomlayout::infer::PointmapNetwork;
-use roomlayout::infer::oracle::{Oracle, OracleOptions};
+use roomlayout::infer::oracle::{NoiseProfile, Oracle, OracleOptions};
 use roomlayout::model::{PairPrediction, RoomInput};
 use roomlayout::synth::{SynthOptions, generate_scene};
 
@@ -23,7 +23,7 @@ fn small_room(seed: u64, index: usize, views: std::ops::RangeInclusive<usize>) -
 }
 
 fn predict(room: &RoomInput, noise: f64, graph: PairGraph) -> (Oracle, Vec<PairPrediction>) {
-    let oracle = Oracle::new(room, OracleOptions { noise, seed: 5 }).unwrap();
+    let oracle = Oracle::new(room, OracleOptions::with(NoiseProfile::Easy, noise, 5)).unwrap();
     let pairs = graph
         .pairs(room.views.len())
         .unwrap()

@@ -50,10 +50,7 @@ fn room(footprint: &[(f64, f64)], height: f64, cameras: &[Camera]) -> RoomInput 
 
 fn reconstruct(room: &RoomInput, merge: MergeMethod) -> (RunOutput, RoomMetrics) {
     let options = RunOptions {
-        oracle: OracleOptions {
-            noise: 0.0,
-            seed: 0,
-        },
+        oracle: OracleOptions::exact(0),
         poses: PoseSource::GroundTruth,
         merge,
         ..RunOptions::default()

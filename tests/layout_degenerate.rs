@@ -30,10 +30,7 @@ fn small_room(views: usize) -> RoomInput {
 
 fn exact_run(room: &RoomInput) -> Result<RunOutput> {
     let options = RunOptions {
-        oracle: OracleOptions {
-            noise: 0.0,
-            seed: 0,
-        },
+        oracle: OracleOptions::exact(0),
         ..RunOptions::default()
     };
     run(room, &options, &|_, _| {}, &AtomicBool::new(false))

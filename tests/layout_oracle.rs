@@ -4,7 +4,7 @@
 use std::sync::atomic::AtomicBool;
 
 use roomlayout::eval::evaluate_room;
-use roomlayout::infer::oracle::OracleOptions;
+use roomlayout::infer::oracle::{NoiseProfile, OracleOptions};
 use roomlayout::model::MergeMethod;
 use roomlayout::pipeline::{PoseSource, RunOptions, run};
 use roomlayout::synth::{SynthOptions, generate_scene};
@@ -21,10 +21,7 @@ fn exact_oracle_with_gt_poses_recovers_the_planes() {
                 .to_room_input()
                 .unwrap();
             let run_options = RunOptions {
-                oracle: OracleOptions {
-                    noise: 0.0,
-                    seed: 1,
-                },
+                oracle: OracleOptions::exact(1),
                 poses: PoseSource::GroundTruth,
                 merge,
                 ..RunOptions::default()
@@ -72,10 +69,7 @@ fn planes_from_the_pointmap_alone_find_the_visible_planes() {
             .to_room_input()
             .unwrap();
         let run_options = RunOptions {
-            oracle: OracleOptions {
-                noise: 0.0,
-                seed: 1,
-            },
+            oracle: OracleOptions::exact(1),
             detector: DetectorSource::PlanesFromPointmap,
             poses: PoseSource::GroundTruth,
             merge: MergeMethod::Greedy,
@@ -109,10 +103,7 @@ fn planes_from_noisy_pointmaps_are_mostly_right() {
             .to_room_input()
             .unwrap();
         let run_options = RunOptions {
-            oracle: OracleOptions {
-                noise: 1.0,
-                seed: 1,
-            },
+            oracle: OracleOptions::with(NoiseProfile::Easy, 1.0, 1),
             detector: DetectorSource::PlanesFromPointmap,
             poses: PoseSource::GroundTruth,
             ..RunOptions::default()

@@ -108,14 +108,7 @@ fn write_cache(dir: &Path, seed: u64) -> roomlayout::model::RoomInput {
     .unwrap()
     .to_room_input()
     .unwrap();
-    let oracle = Oracle::new(
-        &room,
-        OracleOptions {
-            noise: 0.0,
-            seed: 0,
-        },
-    )
-    .unwrap();
+    let oracle = Oracle::new(&room, OracleOptions::exact(0)).unwrap();
     let (w, h) = (
         oracle.views[0].intrinsics.width,
         oracle.views[0].intrinsics.height,

@@ -156,10 +156,7 @@ fn the_pipeline_recovers_the_fixture_room_exactly_and_exports_it() {
     let rooms = find_rooms(&common::fixture_room()).unwrap();
     let room = read_room(&rooms[0]).unwrap();
     let options = RunOptions {
-        oracle: OracleOptions {
-            noise: 0.0,
-            seed: 0,
-        },
+        oracle: OracleOptions::exact(0),
         poses: PoseSource::GroundTruth,
         ..RunOptions::default()
     };

@@ -122,6 +122,11 @@ pub struct AlignOptions {
     pub scale: Scale,
     /// Pixel stride of the optimised grid of world points, in both directions.
     pub sample_stride: usize,
+    /// DUSt3R's parametrisation: every round, each view's world points are projected onto
+    /// a pinhole camera (pose, focal, one depth per pixel) fitted to them, so a view's
+    /// points lie on its camera's rays and its camera is read off them. Without it the
+    /// world points stay free and cameras are fitted to them at the end.
+    pub pinhole: bool,
 }
 
 impl Default for AlignOptions {
@@ -130,6 +135,7 @@ impl Default for AlignOptions {
             iterations: 40,
             scale: Scale::Arbitrary,
             sample_stride: 4,
+            pinhole: true,
         }
     }
 }
@@ -216,6 +222,52 @@ pub fn estimate_focal(maps: &[&Pointmap]) -> Option<f64> {
     let base = w.max(h) / (2.0 * 30f64.to_radians().tan());
     Some(f.clamp(0.5 * base, 3.5 * base))
 }
+
+/// Fits a pinhole camera of focal length `focal` (principal point at the image centre) to
+/// world points seen at known pixels: the pose whose rays pass closest to `points`, each
+/// point at `offsets` (pixel centre − principal point) with weight `weights`. Alternates
+/// the depth along each ray (the closest point) and the pose (weighted Procrustes without
+/// scale), from `start`. The focal length stays fixed: with free depths, a free focal
+/// trades against the distance along the optical axis (measured: translation direction
+/// errors tripled). Returns the camera and the points moved onto their rays.
+fn resect(
+    points: &[DVec3],
+    offsets: &[(f64, f64)],
+    weights: &[f64],
+    start: Pose,
+    focal: f64,
+) -> (Pose, Vec<DVec3>) {
+    let mut pose = start;
+    let mut on_rays = points.to_vec();
+    for _ in 0..RESECTION_ITERATIONS {
+        let cam_from_world = pose.inverse();
+        let local: Vec<DVec3> = points
+            .iter()
+            .map(|&p| cam_from_world.transform_point(p))
+            .collect();
+        // Depths along the rays, then the pose that maps the ray points onto the targets.
+        let camera_points: Vec<DVec3> = local
+            .iter()
+            .zip(offsets)
+            .map(|(q, &(du, dv))| {
+                let ray = DVec3::new(du / focal, dv / focal, 1.0);
+                ray * (ray.dot(*q) / ray.length_squared()).max(1e-6)
+            })
+            .collect();
+        match weighted_procrustes(&camera_points, points, weights, false) {
+            Ok(sim) => pose = Pose::new(sim.rotation, sim.translation),
+            Err(_) => break,
+        }
+        on_rays = camera_points
+            .iter()
+            .map(|&p| pose.transform_point(p))
+            .collect();
+    }
+    (pose, on_rays)
+}
+
+/// Inner iterations of [`resect`] per alternation round.
+const RESECTION_ITERATIONS: usize = 4;
 
 /// The chordal L2 mean of weighted rotations (SVD projection of their weighted sum).
 fn mean_rotation(rotations: &[(DMat3, f64)]) -> DMat3 {
@@ -441,6 +493,38 @@ pub fn align_cancellable(
             ]
         })
         .collect();
+    // For the pinhole step: each sample's pixel offset from the image centre, the focal
+    // range (DUSt3R's clip) and a first focal per view (Weiszfeld on its own pointmaps).
+    let offsets: Vec<Vec<(f64, f64)>> = samples
+        .iter()
+        .zip(&sizes)
+        .map(|(list, &(w, h))| {
+            list.iter()
+                .map(|&i| {
+                    let (x, y) = ((i % w as usize) as f64 + 0.5, (i / w as usize) as f64 + 0.5);
+                    (x - w as f64 / 2.0, y - h as f64 / 2.0)
+                })
+                .collect()
+        })
+        .collect();
+    let focal_range: Vec<(f64, f64)> = sizes
+        .iter()
+        .map(|&(w, h)| {
+            let base = w.max(h) as f64 / (2.0 * 30f64.to_radians().tan());
+            (0.5 * base, 3.5 * base)
+        })
+        .collect();
+    let initial_focal: Vec<f64> = (0..view_count)
+        .map(|v| {
+            let own: Vec<&Pointmap> = pairs
+                .iter()
+                .filter(|p| p.first == v)
+                .map(|p| &p.points_first)
+                .collect();
+            estimate_focal(&own).unwrap_or(focal_range[v].0 * 2.0)
+        })
+        .collect();
+    let mut cameras: Vec<Option<Pose>> = vec![None; view_count];
     let mut loss = f64::INFINITY;
     let mut rounds = 0;
     for round in 0..options.iterations.max(1) {
@@ -506,17 +590,61 @@ pub fn align_cancellable(
             })
             .collect();
         world = updated;
+        if options.pinhole {
+            let projected: Vec<(Pose, Vec<DVec3>)> = (0..view_count)
+                .into_par_iter()
+                .map(|v| {
+                    let weights: Vec<f64> = (0..samples[v].len())
+                        .map(|s| {
+                            predictions[v]
+                                .iter()
+                                .map(|pr| {
+                                    let k = if pairs[pr.pair].first == v { 0 } else { 1 };
+                                    sampled[pr.pair][k].1[s] * irls[pr.pair][k][s]
+                                })
+                                .sum()
+                        })
+                        .collect();
+                    let start = cameras[v].unwrap_or_else(|| {
+                        // The first led pair's own-frame points fitted to the world points.
+                        let led = pairs.iter().position(|p| p.first == v).unwrap_or(0);
+                        let (points, base) = &sampled[led][0];
+                        let sim =
+                            weighted_procrustes(points, &world[v], base, true).unwrap_or(sims[led]);
+                        Pose::new(sim.rotation, sim.translation)
+                    });
+                    resect(&world[v], &offsets[v], &weights, start, initial_focal[v])
+                })
+                .collect();
+            for (v, (pose, points)) in projected.into_iter().enumerate() {
+                cameras[v] = Some(pose);
+                world[v] = points;
+            }
+        }
         let (mut weighted, mut count) = (0.0, 0usize);
+        let mut per_pair: Vec<[Vec<f64>; 2]> = Vec::with_capacity(n_pairs);
         for (e, p) in pairs.iter().enumerate() {
+            let mut sides: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
             for (k, view) in [p.first, p.second].into_iter().enumerate() {
                 let (points, base) = &sampled[e][k];
+                sides[k] = (0..points.len())
+                    .map(|s| world[view][s].distance(sims[e].transform_point(points[s])))
+                    .collect();
                 for s in 0..points.len() {
-                    if base[s] <= 0.0 {
-                        continue;
+                    if base[s] > 0.0 {
+                        weighted += base[s] * sides[k][s];
+                        count += 1;
                     }
-                    let r = world[view][s].distance(sims[e].transform_point(points[s]));
-                    weighted += base[s] * r;
-                    count += 1;
+                }
+            }
+            per_pair.push(sides);
+        }
+        // IRLS weights 1/r turn the squared problem into DUSt3R's unsquared distances. (A
+        // Cauchy fall-off beyond 4, 10 or 25 times the median residual made the cameras
+        // worse on the realistic oracle's pairs: 1.12°, 1.01° and 0.99° against 0.97°.)
+        for (e, sides) in per_pair.into_iter().enumerate() {
+            for (k, side) in sides.into_iter().enumerate() {
+                for (s, r) in side.into_iter().enumerate() {
                     irls[e][k][s] = 1.0 / r.max(1e-6);
                 }
             }
@@ -528,26 +656,45 @@ pub fn align_cancellable(
             break;
         }
     }
-    // Cameras from the similarities of the pairs they lead.
+    // Cameras from each view's own-frame predictions (X^{v,v} of the pairs it leads, which
+    // are in camera v's frame by construction) fitted to the view's consensus world
+    // points: a pair's rigid error of X^{j,v} then biases neither camera, whereas the
+    // pair's similarity is a compromise between both of its views.
     let mut world_from_cam = Vec::with_capacity(view_count);
     for v in 0..view_count {
+        if let Some(pose) = cameras[v] {
+            world_from_cam.push(pose);
+            continue;
+        }
         let led: Vec<(usize, f64)> = pairs
             .iter()
             .enumerate()
             .filter(|(_, p)| p.first == v)
             .map(|(e, p)| (e, mean_conf(&p.points_first)))
             .collect();
+        let fits: Vec<(Sim3, f64)> = led
+            .iter()
+            .map(|&(e, w)| {
+                let (points, base) = &sampled[e][0];
+                let weights: Vec<f64> = base.iter().zip(&irls[e][0]).map(|(b, r)| b * r).collect();
+                let own = weighted_procrustes(
+                    points,
+                    &world[v],
+                    &weights,
+                    options.scale == Scale::Arbitrary,
+                )
+                .unwrap_or(sims[e]);
+                (own, w)
+            })
+            .collect();
         let rotation = mean_rotation(
-            &led.iter()
-                .map(|&(e, w)| (sims[e].rotation, w))
+            &fits
+                .iter()
+                .map(|(s, w)| (s.rotation, *w))
                 .collect::<Vec<_>>(),
         );
-        let total: f64 = led.iter().map(|(_, w)| w).sum();
-        let centre = led
-            .iter()
-            .map(|&(e, w)| sims[e].translation * w)
-            .sum::<DVec3>()
-            / total;
+        let total: f64 = fits.iter().map(|(_, w)| w).sum();
+        let centre = fits.iter().map(|(s, w)| s.translation * *w).sum::<DVec3>() / total;
         world_from_cam.push(Pose::new(rotation, centre));
     }
     // Gauge: the root camera is the world frame.
@@ -567,6 +714,9 @@ pub fn align_cancellable(
     // Focal lengths and the fused full-resolution pointmaps.
     let focal_px: Vec<f64> = (0..view_count)
         .map(|v| {
+            if options.pinhole {
+                return Ok(initial_focal[v]);
+            }
             let own: Vec<&Pointmap> = pairs
                 .iter()
                 .filter(|p| p.first == v)

@@ -17,6 +17,7 @@ use std::time::Instant;
 
 use eframe::egui::{self, Color32, Key, KeyboardShortcut, Modifiers, RichText};
 
+use crate::infer::oracle::NoiseProfile;
 use crate::io::session::SessionInput;
 use crate::model::MergeMethod;
 use crate::pipeline::{DetectorSource, PoseSource, Stage};
@@ -642,6 +643,21 @@ impl RoomLayoutApp {
                     }
                 ),
             });
+            egui::ComboBox::from_label("oracle errors")
+                .selected_text(match o.oracle.profile {
+                    NoiseProfile::Realistic => "realistic",
+                    NoiseProfile::Easy => "easy",
+                })
+                .show_ui(ui, |ui| {
+                    ui.selectable_value(
+                        &mut o.oracle.profile,
+                        NoiseProfile::Realistic,
+                        "realistic",
+                    )
+                    .on_hover_text("errs like the real networks (the default)");
+                    ui.selectable_value(&mut o.oracle.profile, NoiseProfile::Easy, "easy")
+                        .on_hover_text("the earlier mild model: 1 % depth noise, 0.5° per pair");
+                });
             ui.add(egui::Slider::new(&mut o.oracle.noise, 0.0..=3.0).text("oracle noise"));
             ui.add(egui::DragValue::new(&mut o.oracle.seed).prefix("seed "));
             egui::ComboBox::from_label("cameras")

@@ -21,6 +21,9 @@
 //!   reported in photo pixels; re-RMSE is the true-depth RMSE in metres (both depths
 //!   clipped at 50 m) over pixels where both have a depth.
 
+pub mod extent;
+pub mod report;
+
 use serde::Serialize;
 
 use crate::geom::{Intrinsics, Plane, Pose};
@@ -62,6 +65,12 @@ pub struct RoomMetrics {
     pub views: Vec<[f64; 4]>,
     /// Per view pair, when poses were estimated.
     pub pose_errors: Option<Vec<PairPoseError>>,
+    /// For every wall matched at 10°/0.15 m whose annotated corners are known: the
+    /// bird's-eye distances of its two ends to them, metres ([`extent`]).
+    pub wall_end_errors_m: Vec<f64>,
+    /// Bird's-eye IoU of the layout's floor polygon with the annotated footprint; `None`
+    /// when the annotation's walls do not close into one.
+    pub footprint_iou: Option<f64>,
 }
 
 /// Similarity from the prediction's world to the ground truth's, and its scale.
@@ -124,6 +133,17 @@ pub fn count_plane_matches(
     angle_deg: f64,
     distance: f64,
 ) -> usize {
+    plane_matches(predicted, truth, angle_deg, distance).len()
+}
+
+/// One-to-one plane matches under `(angle_deg, distance)`, as (predicted, truth) indices,
+/// best (smallest normalised cost) first.
+pub fn plane_matches(
+    predicted: &[Plane],
+    truth: &[Plane],
+    angle_deg: f64,
+    distance: f64,
+) -> Vec<(usize, usize)> {
     let mut candidates = Vec::new();
     for (p, a) in predicted.iter().enumerate() {
         for (g, b) in truth.iter().enumerate() {
@@ -141,12 +161,12 @@ pub fn count_plane_matches(
     }
     candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
     let (mut used_p, mut used_g) = (vec![false; predicted.len()], vec![false; truth.len()]);
-    let mut matches = 0;
+    let mut matches = Vec::new();
     for (_, p, g) in candidates {
         if !used_p[p] && !used_g[g] {
             used_p[p] = true;
             used_g[g] = true;
-            matches += 1;
+            matches.push((p, g));
         }
     }
     matches
@@ -411,32 +431,8 @@ pub fn pose_accuracy(errors: &[PairPoseError]) -> (f64, f64, f64) {
     (rra, rta, maa)
 }
 
-/// Evaluates one room's run against its ground truth.
-pub fn evaluate_room(
-    room: &RoomInput,
-    output: &RunOutput,
-    poses_given: bool,
-) -> Result<RoomMetrics> {
-    // The run's re-rendered ground truth when it has one, else rendered here.
-    let rendered;
-    let truth_views: &[OracleView] = match &output.ground_truth {
-        Some(views) => views,
-        None => {
-            rendered = Oracle::new(
-                room,
-                OracleOptions {
-                    noise: 0.0,
-                    seed: 0,
-                },
-            )?
-            .views;
-            &rendered
-        }
-    };
-    let gt = room
-        .ground_truth
-        .as_ref()
-        .ok_or_else(|| Error::Invalid(format!("eval: room {} has no ground truth", room.name)))?;
+/// Room plane ids covering at least [`MIN_REGION_PIXELS`] pixels of some view, sorted.
+fn visible_plane_ids(truth_views: &[OracleView]) -> Vec<u32> {
     let mut visible: Vec<u32> = Vec::new();
     for view in truth_views {
         let mut counts = vec![0usize; view.kinds.len()];
@@ -455,12 +451,88 @@ pub fn evaluate_room(
     }
     visible.sort_unstable();
     visible.dedup();
+    visible
+}
+
+/// How many ground-truth planes of `room` count (as in [`evaluate_room`]), for a room whose
+/// run failed and counts with nothing found.
+pub fn ground_truth_plane_count(room: &RoomInput) -> Result<usize> {
+    Ok(visible_plane_ids(&Oracle::new(room, OracleOptions::exact(0))?.views).len())
+}
+
+/// Plane precision/recall counts of a layout made elsewhere (any tool's planes and
+/// cameras, world frame), scored exactly as [`evaluate_room`] scores ours.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PlaneScore {
+    /// Ground-truth planes visible in some view.
+    pub gt_planes: usize,
+    /// Predicted planes.
+    pub predicted_planes: usize,
+    /// True positives at each of [`PLANE_THRESHOLDS`].
+    pub true_positives: [usize; 4],
+}
+
+/// Scores `planes` (world frame of `world_from_cam`, in its unit) against `room`'s
+/// visible ground-truth planes, after the same camera-based similarity as [`evaluate_room`]
+/// (none when `poses_given`).
+pub fn score_planes(
+    room: &RoomInput,
+    planes: &[Plane],
+    world_from_cam: &[Pose],
+    poses_given: bool,
+) -> Result<PlaneScore> {
+    let truth_views = Oracle::new(room, OracleOptions::exact(0))?.views;
+    let gt = room
+        .ground_truth
+        .as_ref()
+        .ok_or_else(|| Error::Invalid(format!("eval: room {} has no ground truth", room.name)))?;
+    let visible = visible_plane_ids(&truth_views);
     let gt_planes: Vec<Plane> = gt
         .planes
         .iter()
         .filter(|p| visible.contains(&p.id))
         .map(|p| p.plane)
         .collect();
+    let true_poses: Vec<Pose> = truth_views.iter().map(|v| v.world_from_cam).collect();
+    let (gt_from_pred, scale) = gt_from_prediction(world_from_cam, &true_poses, poses_given)?;
+    let predicted: Vec<Plane> = planes
+        .iter()
+        .map(|p| plane_to_gt(p, &gt_from_pred, scale))
+        .collect();
+    Ok(PlaneScore {
+        gt_planes: gt_planes.len(),
+        predicted_planes: predicted.len(),
+        true_positives: PLANE_THRESHOLDS
+            .map(|(a, d, _)| count_plane_matches(&predicted, &gt_planes, a, d)),
+    })
+}
+
+/// Evaluates one room's run against its ground truth.
+pub fn evaluate_room(
+    room: &RoomInput,
+    output: &RunOutput,
+    poses_given: bool,
+) -> Result<RoomMetrics> {
+    // The run's re-rendered ground truth when it has one, else rendered here.
+    let rendered;
+    let truth_views: &[OracleView] = match &output.ground_truth {
+        Some(views) => views,
+        None => {
+            rendered = Oracle::new(room, OracleOptions::exact(0))?.views;
+            &rendered
+        }
+    };
+    let gt = room
+        .ground_truth
+        .as_ref()
+        .ok_or_else(|| Error::Invalid(format!("eval: room {} has no ground truth", room.name)))?;
+    let visible = visible_plane_ids(truth_views);
+    let gt_visible: Vec<&crate::model::RoomPlane> = gt
+        .planes
+        .iter()
+        .filter(|p| visible.contains(&p.id))
+        .collect();
+    let gt_planes: Vec<Plane> = gt_visible.iter().map(|p| p.plane).collect();
     let true_poses: Vec<Pose> = truth_views.iter().map(|v| v.world_from_cam).collect();
     let (gt_from_pred, scale) =
         gt_from_prediction(&output.scene.world_from_cam, &true_poses, poses_given)?;
@@ -472,6 +544,13 @@ pub fn evaluate_room(
         .collect();
     let true_positives =
         PLANE_THRESHOLDS.map(|(a, d, _)| count_plane_matches(&predicted, &gt_planes, a, d));
+    let (angle, distance, _) = PLANE_THRESHOLDS[1];
+    let matched: Vec<(usize, u32)> = plane_matches(&predicted, &gt_planes, angle, distance)
+        .into_iter()
+        .map(|(p, g)| (p, gt_visible[g].id))
+        .collect();
+    let (wall_end_errors_m, footprint_iou) =
+        extent::room_extent(&output.layout, gt, &matched, &gt_from_pred, scale);
     let views = truth_views
         .iter()
         .enumerate()
@@ -497,6 +576,8 @@ pub fn evaluate_room(
         true_positives,
         views,
         pose_errors: (!poses_given).then(|| pose_errors(&output.scene.world_from_cam, &true_poses)),
+        wall_end_errors_m,
+        footprint_iou,
     })
 }
 

@@ -58,12 +58,66 @@ pub fn classify(path: &Path) -> Result<InputKind> {
              pairs .npz, a reference cache or a *.roomlayout.json session",
         ));
     }
-    if has_child(path, "dust3r_output.npz") || has_child(path, "plane_detection.json") {
-        return Ok(InputKind::ReferenceCache);
+    let reference = has_child(path, "dust3r_output.npz") || has_child(path, "plane_detection.json");
+    let pairs = has_child(path, "pairs.npz");
+    let others = folder_kind(path)?;
+    let found: Vec<InputKind> = [
+        reference.then_some(InputKind::ReferenceCache),
+        pairs.then_some(InputKind::PairsNpz),
+        others,
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    match found.as_slice() {
+        [] => Ok(InputKind::PhotoFolder),
+        [one] => Ok(*one),
+        several => Err(Error::format(
+            path,
+            format!(
+                "is ambiguous: it holds {}; say which to read: the file itself (DIR/pairs.npz, \
+                 DIR/dust3r_output.npz), or `run --input-as {}` for the folder",
+                several
+                    .iter()
+                    .map(|k| k.describe())
+                    .collect::<Vec<_>>()
+                    .join(" and "),
+                several
+                    .iter()
+                    .map(|k| k.flag_name())
+                    .collect::<Vec<_>>()
+                    .join("|"),
+            ),
+        )),
     }
-    if has_child(path, "pairs.npz") {
-        return Ok(InputKind::PairsNpz);
+}
+
+impl InputKind {
+    /// What the kind is, in words.
+    pub fn describe(self) -> &'static str {
+        match self {
+            InputKind::Session => "a session",
+            InputKind::PairsNpz => "a pairs.npz",
+            InputKind::ReferenceCache => "a reference cache",
+            InputKind::Structured3d => "a Structured3D room",
+            InputKind::PhotoFolder => "photos",
+        }
     }
+
+    /// The kind's name for `--input-as`.
+    pub fn flag_name(self) -> &'static str {
+        match self {
+            InputKind::Session => "session",
+            InputKind::PairsNpz => "pairs",
+            InputKind::ReferenceCache => "reference",
+            InputKind::Structured3d => "structured3d",
+            InputKind::PhotoFolder => "photos",
+        }
+    }
+}
+
+/// A folder's Structured3D content or photos, if any.
+fn folder_kind(path: &Path) -> Result<Option<InputKind>> {
     let is_structured3d = has_child(path, "2D_rendering")
         || has_child(path, "perspective")
         || has_child(path, "annotation_3d.json")
@@ -72,9 +126,13 @@ pub fn classify(path: &Path) -> Result<InputKind> {
             .filter_map(|e| e.ok())
             .any(|e| e.file_name().to_string_lossy().starts_with("scene_"));
     if is_structured3d {
-        return Ok(InputKind::Structured3d);
+        return Ok(Some(InputKind::Structured3d));
     }
-    Ok(InputKind::PhotoFolder)
+    let has_photos = std::fs::read_dir(path)
+        .map_err(|e| Error::io(path, e))?
+        .filter_map(|e| e.ok())
+        .any(|e| is_photo(&e.path()));
+    Ok(has_photos.then_some(InputKind::PhotoFolder))
 }
 
 /// Reads a folder of photos (`*.jpg|*.jpeg|*.png`, sorted by name; at least two) as a

@@ -6,6 +6,8 @@
 
 use std::path::Path;
 
+use npyz::WriterBuilder;
+
 use crate::geom::Pose;
 use crate::model::{PairPrediction, Pointmap};
 use crate::{Error, Result};
@@ -140,4 +142,118 @@ pub fn read_pairs_npz(path: &Path) -> Result<PairsFile> {
         focal_px,
         gt_world_from_cam,
     })
+}
+
+fn npz_array<T: npyz::Serialize + npyz::AutoSerialize + Copy>(
+    npz: &mut npyz::npz::NpzWriter<std::io::BufWriter<std::fs::File>>,
+    path: &Path,
+    name: &str,
+    shape: &[u64],
+    values: impl IntoIterator<Item = T>,
+) -> Result<()> {
+    let fail = |e: std::io::Error| Error::format(path, format!("writing {name}: {e}"));
+    let mut array = npz
+        .array::<T>(name, Default::default())
+        .map_err(fail)?
+        .default_dtype()
+        .shape(shape)
+        .begin_nd()
+        .map_err(fail)?;
+    array.extend(values).map_err(fail)?;
+    array.finish().map_err(fail)
+}
+
+/// Writes `file` as a `pairs.npz` that [`read_pairs_npz`] and `numpy.load` read: indices
+/// as int64, points and confidences as float32, `focal_px` and `gt_world_from_cam` (row
+/// major 4×4) when known. Written to a temporary file beside `path`, then renamed.
+pub fn write_pairs_npz(path: &Path, file: &PairsFile) -> Result<()> {
+    let Some(first) = file.pairs.first() else {
+        return Err(Error::format(path, "no pairs to write"));
+    };
+    let (w, h) = (first.points_first.width, first.points_first.height);
+    if let Some(bad) = file.pairs.iter().find(|p| {
+        (p.points_first.width, p.points_first.height) != (w, h)
+            || (p.points_second.width, p.points_second.height) != (w, h)
+    }) {
+        return Err(Error::format(
+            path,
+            format!(
+                "pair ({}, {}) is not {w}×{h} like the first; a pairs.npz holds one size",
+                bad.first, bad.second
+            ),
+        ));
+    }
+    let parent = path.parent().unwrap_or(Path::new("."));
+    std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
+    let temporary = parent.join(format!(
+        ".{}.tmp{}",
+        path.file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        std::process::id()
+    ));
+    {
+        let handle = std::fs::File::create(&temporary).map_err(|e| Error::io(&temporary, e))?;
+        let mut npz = npyz::npz::NpzWriter::new(std::io::BufWriter::new(handle));
+        let p = file.pairs.len() as u64;
+        let (hw3, hw) = ([p, h as u64, w as u64, 3], [p, h as u64, w as u64]);
+        npz_array(
+            &mut npz,
+            path,
+            "view1_idx",
+            &[p],
+            file.pairs.iter().map(|e| e.first as i64),
+        )?;
+        npz_array(
+            &mut npz,
+            path,
+            "view2_idx",
+            &[p],
+            file.pairs.iter().map(|e| e.second as i64),
+        )?;
+        for (name, pick) in [("pred1_pts3d", true), ("pred2_pts3d", false)] {
+            let values = file.pairs.iter().flat_map(|e| {
+                let map = if pick {
+                    &e.points_first
+                } else {
+                    &e.points_second
+                };
+                map.points.iter().flatten().copied()
+            });
+            npz_array(&mut npz, path, name, &hw3, values)?;
+        }
+        for (name, pick) in [("pred1_conf", true), ("pred2_conf", false)] {
+            let values = file.pairs.iter().flat_map(|e| {
+                let map = if pick {
+                    &e.points_first
+                } else {
+                    &e.points_second
+                };
+                map.confidence.iter().copied()
+            });
+            npz_array(&mut npz, path, name, &hw, values)?;
+        }
+        if let Some(focal) = &file.focal_px {
+            npz_array(
+                &mut npz,
+                path,
+                "focal_px",
+                &[focal.len() as u64],
+                focal.iter().copied(),
+            )?;
+        }
+        if let Some(poses) = &file.gt_world_from_cam {
+            let values = poses
+                .iter()
+                .flat_map(|pose| pose.to_rows().into_iter().flatten());
+            npz_array(
+                &mut npz,
+                path,
+                "gt_world_from_cam",
+                &[poses.len() as u64, 4, 4],
+                values,
+            )?;
+        }
+    }
+    std::fs::rename(&temporary, path).map_err(|e| Error::io(path, e))
 }

@@ -301,3 +301,79 @@ pub fn read_reference_cache(path: &Path) -> Result<ReferenceCache> {
         detections,
     })
 }
+
+/// The regions of every view as NonCuboid's cached boxes (`plane_detection.json`): each
+/// region's bounding box in photo pixels (network pixels × `photo_per_network_px`), walls
+/// sorted by centre x, floors and ceilings by score (the reference uses the first), and
+/// `commons` `[lc, rc, lb, rb]` around each pair of neighbouring walls' shared columns
+/// (8 photo pixels either side). Occlusion lines are not known here (`line` is empty).
+pub fn detections_json(
+    detections: &[crate::model::ViewDetections],
+    photo_per_network_px: f64,
+) -> serde_json::Value {
+    let mut images = serde_json::Map::new();
+    for (v, view) in detections.iter().enumerate() {
+        let w = view.width.max(1);
+        let boxed = |kind: PlaneKind| -> Vec<[f64; 5]> {
+            let mut boxes: Vec<[f64; 5]> = view
+                .regions
+                .iter()
+                .filter(|r| r.kind == kind && !r.pixels.is_empty())
+                .map(|r| {
+                    let (mut x1, mut y1, mut x2, mut y2) = (u32::MAX, u32::MAX, 0, 0);
+                    for &i in &r.pixels {
+                        let (x, y) = (i % w, i / w);
+                        x1 = x1.min(x);
+                        y1 = y1.min(y);
+                        x2 = x2.max(x + 1);
+                        y2 = y2.max(y + 1);
+                    }
+                    let s = photo_per_network_px;
+                    [
+                        x1 as f64 * s,
+                        y1 as f64 * s,
+                        x2 as f64 * s,
+                        y2 as f64 * s,
+                        r.score as f64,
+                    ]
+                })
+                .collect();
+            if kind == PlaneKind::Wall {
+                boxes.sort_by(|a, b| (a[0] + a[2]).total_cmp(&(b[0] + b[2])));
+            } else {
+                boxes.sort_by(|a, b| b[4].total_cmp(&a[4]));
+            }
+            boxes
+        };
+        let mut lists = serde_json::Map::new();
+        let walls = boxed(PlaneKind::Wall);
+        for (name, kind, class) in [
+            ("plane", PlaneKind::Wall, 0.0),
+            ("floor", PlaneKind::Floor, 1.0),
+            ("ceiling", PlaneKind::Ceiling, 2.0),
+        ] {
+            let list: Vec<serde_json::Value> = boxed(kind)
+                .iter()
+                .map(|b| serde_json::json!([b[0], b[1], b[2], b[3], b[4], class]))
+                .collect();
+            lists.insert(name.into(), list.into());
+        }
+        let margin = 8.0;
+        let commons: Vec<serde_json::Value> = walls
+            .windows(2)
+            .map(|pair| {
+                let (a, b) = (pair[0][2].min(pair[1][0]), pair[0][2].max(pair[1][0]));
+                serde_json::json!([
+                    (a - margin).max(0.0),
+                    b + margin,
+                    (a - margin).max(0.0),
+                    b + margin
+                ])
+            })
+            .collect();
+        lists.insert("commons".into(), commons.into());
+        lists.insert("line".into(), serde_json::json!([]));
+        images.insert(v.to_string(), lists.into());
+    }
+    serde_json::Value::Object(images)
+}

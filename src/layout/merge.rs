@@ -143,10 +143,25 @@ impl Compatibility<'_> {
     }
 
     /// Two segments of one view may only be one wall when they touch (a detection split
-    /// in two); otherwise the same-image exclusion holds.
+    /// in two), or when they lie on one line (within half the merge proximity) and no
+    /// wall of another class crosses the gap between them (one wall seen as two regions,
+    /// with an occluder or a band of low confidence between); otherwise the same-image
+    /// exclusion holds.
     fn same_view_allowed(&self, a: &SegmentSteps, b: &SegmentSteps) -> bool {
-        a.region.view != b.region.view
+        if a.region.view != b.region.view
             || Self::touching(a.extent, b.extent, self.thresholds.intersection_margin)
+        {
+            return true;
+        }
+        a.orientation == b.orientation
+            && (a.position - b.position).abs() < 0.5 * self.thresholds.merge_proximity
+            && !self.crossed(
+                a.orientation,
+                a.direction,
+                (a.position + b.position) / 2.0,
+                a.extent,
+                b.extent,
+            )
     }
 }
 
@@ -585,12 +600,19 @@ mod tests {
 
     #[test]
     fn global_cut_beats_greedy_order_on_a_conflict() {
-        // A and C: one view, 1 m apart on one line (two walls). B, another view, touches
-        // A by 5 cm and overlaps C by 50 cm: it belongs with C.
+        // A and C: one view, 1 m apart on one line, with a wall of the other class
+        // crossing between them (two walls). B, another view, touches A by 5 cm and
+        // overlaps C by 50 cm: it belongs with C.
+        let mut crossing_wall = segment(2, 0, (1.0, 3.0));
+        crossing_wall.orientation = Orientation::AlongZ;
+        crossing_wall.direction = DVec2::Y;
+        crossing_wall.snapped = [DVec2::new(1.5, 1.0), DVec2::new(1.5, 3.0)];
+        crossing_wall.position = 1.5;
         let segments = vec![
             segment(0, 0, (0.0, 1.0)),
             segment(1, 0, (0.95, 2.5)),
             segment(0, 1, (2.0, 3.0)),
+            crossing_wall,
         ];
         let t = Thresholds::metric();
         let greedy = greedy(&segments, &t);
@@ -601,8 +623,24 @@ mod tests {
         // The minimum cut separates A, the weaker link.
         assert_ne!(global[0], global[1]);
         assert_eq!(global[1], global[2]);
-        // Same view, not touching: never together.
+        // Same view, not touching, the gap crossed: never together.
         assert_ne!(global[0], global[2]);
+    }
+
+    #[test]
+    fn one_view_seeing_one_wall_as_two_regions_gives_one_wall() {
+        // One view, two regions 1 m apart on one line, nothing crossing between them.
+        let segments = vec![segment(0, 0, (0.0, 1.0)), segment(0, 1, (2.0, 3.0))];
+        let t = Thresholds::metric();
+        for clusters in [greedy(&segments, &t), global(&segments, &t)] {
+            assert_eq!(clusters[0], clusters[1]);
+        }
+        // 15 cm apart across the line (a niche, a pillar): still two.
+        let mut apart = segments.clone();
+        apart[1].position = 2.15;
+        for clusters in [greedy(&apart, &t), global(&apart, &t)] {
+            assert_ne!(clusters[0], clusters[1]);
+        }
     }
 
     #[test]

@@ -5,7 +5,8 @@
 //! centre instead). Gravity comes from the floor and ceiling fits of all views
 //! ([`estimate_up`]); floor and ceiling regions whose normal is off gravity by more than
 //! the tolerance, and wall regions that are not vertical within it, are rejected with a
-//! reason. Walls become segments: their inliers' extent along the wall, with an end moved
+//! reason; a region whose plane is clearly of another kind (a "floor" that is vertical)
+//! takes its plane's kind, as detectors get kinds wrong. Walls become segments: their inliers' extent along the wall, with an end moved
 //! to the corner where the view shows the wall meeting another one (their shared image
 //! boundary lies on the two planes' intersection line).
 
@@ -230,7 +231,23 @@ pub fn single_view(
                 continue;
             }
         };
+        let mut fitted = fitted;
         let along_up = fitted.plane.normal.dot(up);
+        // A detector gets kinds wrong (a wall called floor): a region whose plane is
+        // clearly of another kind takes the kind of its plane (horizontal facing up:
+        // floor; facing down: ceiling; vertical: wall).
+        let geometric = if along_up >= cos_tol {
+            Some(PlaneKind::Floor)
+        } else if -along_up >= cos_tol {
+            Some(PlaneKind::Ceiling)
+        } else if along_up.abs() <= sin_tol {
+            Some(PlaneKind::Wall)
+        } else {
+            None
+        };
+        if let Some(kind) = geometric {
+            fitted.kind = kind;
+        }
         let off_deg = |c: f64| c.clamp(-1.0, 1.0).acos().to_degrees();
         match fitted.kind {
             PlaneKind::Floor if along_up >= cos_tol => out.floors.push(fitted),

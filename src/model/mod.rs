@@ -18,4 +18,5 @@ pub use pointmap::{
 pub use raster::{DepthMap, NO_PLANE, PlaneLabels};
 pub use room::{
     PlaneKind, RoomGroundTruth, RoomInput, RoomPlane, Scale, View, ViewGroundTruth, ViewPlane,
+    WallEnds,
 };

@@ -115,6 +115,18 @@ pub struct RoomGroundTruth {
     pub planes: Vec<RoomPlane>,
     /// Unit vector against gravity in the world frame (Structured3D: +z).
     pub world_up: DVec3,
+    /// Each wall's two floor corners (world, metres), where the annotation's junctions
+    /// give them: the extreme junctions along the wall that lie on the wall and the floor.
+    pub wall_ends: Vec<WallEnds>,
+}
+
+/// The annotated floor corners of one wall.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WallEnds {
+    /// The wall's plane id in the annotation.
+    pub id: u32,
+    /// Its two ends on the floor, world frame, metres.
+    pub ends: [DVec3; 2],
 }
 
 /// One plane of a room's annotated layout.

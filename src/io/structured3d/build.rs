@@ -10,8 +10,8 @@ use super::files::{Annotation3d, CameraPose, LayoutJson, parse_kind, s3d_cam_to_
 use super::{CAMERA_POSE_FILE, DEPTH_FILE, LAYOUT_FILE, RGB_FILES};
 use crate::geom::{Intrinsics, Plane, fill_polygon};
 use crate::model::{
-    DepthMap, NO_PLANE, PlaneLabels, RoomGroundTruth, RoomInput, RoomPlane, View, ViewGroundTruth,
-    ViewPlane,
+    DepthMap, NO_PLANE, PlaneKind, PlaneLabels, RoomGroundTruth, RoomInput, RoomPlane, View,
+    ViewGroundTruth, ViewPlane, WallEnds,
 };
 use crate::{Error, Result};
 
@@ -141,6 +141,82 @@ pub fn room_planes(
         .collect()
 }
 
+/// Junctions (metres) closer than this to a plane lie on it.
+const ON_PLANE_M: f64 = 0.02;
+
+/// Each wall's floor corners. From the annotation's topology where its matrices fit
+/// (`planeLineMatrix` planes × lines, `lineJunctionMatrix` lines × junctions): the two
+/// junctions of the line the wall shares with a floor. Otherwise from geometry: the
+/// junctions on both the wall and a floor, used only when there are exactly two (coplanar
+/// walls share a plane equation, so more would be ambiguous). Walls without two ends are
+/// left out.
+fn wall_ends(annotation: &Annotation3d, planes: &[RoomPlane]) -> Vec<WallEnds> {
+    let junctions: Vec<DVec3> = annotation
+        .junctions
+        .iter()
+        .map(|j| DVec3::from_array(j.coordinate) / 1000.0)
+        .collect();
+    let matrix = |value: &serde_json::Value, rows: usize, cols: usize| -> Option<Vec<Vec<f64>>> {
+        let m: Vec<Vec<f64>> = serde_json::from_value(value.clone()).ok()?;
+        (m.len() == rows && m.iter().all(|r| r.len() == cols)).then_some(m)
+    };
+    let topology = matrix(
+        &annotation.plane_line_matrix,
+        annotation.planes.len(),
+        annotation.lines.len(),
+    )
+    .zip(matrix(
+        &annotation.line_junction_matrix,
+        annotation.lines.len(),
+        junctions.len(),
+    ));
+    let position = |id: u32| annotation.planes.iter().position(|p| p.id == id);
+    let floors: Vec<&RoomPlane> = planes
+        .iter()
+        .filter(|p| p.kind == PlaneKind::Floor)
+        .collect();
+    planes
+        .iter()
+        .filter(|p| p.kind == PlaneKind::Wall)
+        .filter_map(|wall| {
+            let ends: Vec<DVec3> = match &topology {
+                Some((plane_line, line_junction)) => {
+                    let w = position(wall.id)?;
+                    let floor_rows: Vec<usize> =
+                        floors.iter().filter_map(|f| position(f.id)).collect();
+                    let line = (0..annotation.lines.len()).find(|&l| {
+                        plane_line[w][l] != 0.0
+                            && floor_rows.iter().any(|&f| plane_line[f][l] != 0.0)
+                    })?;
+                    (0..junctions.len())
+                        .filter(|&j| line_junction[line][j] != 0.0)
+                        .map(|j| junctions[j])
+                        .collect()
+                }
+                None => junctions
+                    .iter()
+                    .copied()
+                    .filter(|&j| {
+                        wall.plane.signed_distance(j).abs() < ON_PLANE_M
+                            && floors
+                                .iter()
+                                .any(|f| f.plane.signed_distance(j).abs() < ON_PLANE_M)
+                    })
+                    .collect(),
+            };
+            match ends.as_slice() {
+                [a, b] if a.is_finite() && b.is_finite() && a.distance(*b) > ON_PLANE_M => {
+                    Some(WallEnds {
+                        id: wall.id,
+                        ends: [*a, *b],
+                    })
+                }
+                _ => None,
+            }
+        })
+        .collect()
+}
+
 /// Builds a room from its parsed files: the room's world planes from the annotation,
 /// and per view the intrinsics, `world_from_cam`, planes, labels, plane depth and depth.
 pub fn build_room(
@@ -163,6 +239,7 @@ pub fn build_room(
         source: None,
         views,
         ground_truth: Some(RoomGroundTruth {
+            wall_ends: wall_ends(annotation, &planes),
             planes,
             world_up: DVec3::Z,
         }),

@@ -9,35 +9,35 @@
 //! multiplied by a per-pair scale drawn log-uniformly from [0.5, 2] (an arbitrary scale,
 //! also at noise 0).
 //!
-//! ## Noise model (`level` L ≥ 0; 0 = exact, 1 = the default)
-//! - depth: every point is scaled along its ray by `1 + ε`, ε ~ N(0, (0.01 L)²);
-//! - per pair: X^{j,i} is rotated about camera i by an angle ~ N(0, (0.5° L)²) about a
-//!   random axis and shifted by N(0, (0.01 L · median depth)²) per axis;
-//! - confidence `1 + exp(raw)`: raw = 2.5 inside planes, 0.3 on pixels next to a label
-//!   boundary (masked, as DUSt3R is unsure there), minus up to 0.3 L at random; unlabelled
-//!   pixels get confidence 1 and point (0, 0, 0);
-//! - masks: each boundary pixel takes its neighbour's label with probability
-//!   min(0.25 L, 0.9);
-//! - missed detections: a region is dropped with probability min(0.04 L, 0.5), or
-//!   min(0.16 L, 0.9) when smaller than 300 pixels;
-//! - split detections: a wall region is cut at a random column (35–65 % of its width)
-//!   into two regions with probability min(0.08 L, 0.5);
-//! - scores: 1 − 0.1 L · U(0, 1).
+//! ## Errors
+//! What the oracle gets wrong is its [`ErrorModel`]: named components (bending, boundary
+//! bleeding, per-pair re-prediction of X^{i,i}, implied focal error, per-pair rigid error
+//! of X^{j,i}, wild pixels, per-pixel noise; and NonCuboid-like detector errors), from a
+//! [`NoiseProfile`] scaled by the noise level, with single components overridden. Every
+//! pixel gets a point (pixels without a layout plane take the nearest plane along their
+//! ray). The confidence is computed from the perturbed points alone
+//! ([`pointmap::raw_confidence`]): the labels are no input to it.
 //!
 //! Everything random is drawn from generators seeded by `(seed, view)` or
 //! `(seed, first, second)`, so results do not depend on call order or threads.
+
+mod detector;
+pub mod errors;
+pub mod pointmap;
+
+use std::collections::BTreeMap;
 
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+pub use errors::{ErrorModel, NoiseProfile};
+
 use super::{NetworkGeometry, PlaneDetector, PointmapNetwork};
 use crate::geom::{Intrinsics, Pose};
 use crate::io::structured3d::plane_depth_at;
-use crate::model::{
-    NO_PLANE, PairPrediction, PlaneKind, PlaneRegion, Pointmap, RoomInput, ViewDetections,
-};
+use crate::model::{NO_PLANE, PairPrediction, PlaneKind, Pointmap, RoomInput, ViewDetections};
 use crate::{Error, Result};
 
 /// Regions smaller than this (network pixels) are not reported by the oracle detector,
@@ -45,11 +45,19 @@ use crate::{Error, Result};
 pub const MIN_REGION_PIXELS: usize = 16;
 
 /// Settings of the oracle.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default)]
 pub struct OracleOptions {
-    /// Noise level (0 = exact; 1 = default; see the module docs).
+    /// Noise level: every magnitude and probability of the profile times this (0 = exact
+    /// input, 1 = the profile as documented).
     pub noise: f64,
+    /// Which error magnitudes the level scales. Sessions written before profiles existed
+    /// were made with the easy one.
+    #[serde(default = "NoiseProfile::before_profiles")]
+    pub profile: NoiseProfile,
+    /// Components set to an absolute value after scaling (name → value; see
+    /// [`errors::COMPONENTS`]).
+    pub overrides: BTreeMap<String, f64>,
     /// Seed of every random draw.
     pub seed: u64,
 }
@@ -58,8 +66,63 @@ impl Default for OracleOptions {
     fn default() -> Self {
         OracleOptions {
             noise: 1.0,
+            profile: NoiseProfile::Realistic,
+            overrides: BTreeMap::new(),
             seed: 0,
         }
+    }
+}
+
+impl OracleOptions {
+    /// Exact input (no error at all).
+    pub fn exact(seed: u64) -> Self {
+        OracleOptions {
+            noise: 0.0,
+            seed,
+            ..OracleOptions::default()
+        }
+    }
+
+    /// `profile` at `level`.
+    pub fn with(profile: NoiseProfile, level: f64, seed: u64) -> Self {
+        OracleOptions {
+            noise: level,
+            profile,
+            seed,
+            ..OracleOptions::default()
+        }
+    }
+
+    /// The error model these options give (level, profile, overrides); an invalid level or
+    /// override is an error.
+    pub fn error_model(&self) -> Result<ErrorModel> {
+        if !(self.noise.is_finite() && self.noise >= 0.0) {
+            return Err(Error::Invalid(format!(
+                "oracle noise level must be a finite number ≥ 0, got {}",
+                self.noise
+            )));
+        }
+        self.profile
+            .model()
+            .scaled(self.noise)
+            .with_overrides(&self.overrides)
+    }
+
+    /// A short description: `realistic ×1`, `easy ×0.5`, `exact`, with overrides.
+    pub fn describe(&self) -> String {
+        let mut text = if self.noise == 0.0 && self.overrides.is_empty() {
+            "exact".to_string()
+        } else {
+            let profile = match self.profile {
+                NoiseProfile::Realistic => "realistic",
+                NoiseProfile::Easy => "easy",
+            };
+            format!("{profile} ×{}", self.noise)
+        };
+        for (name, value) in &self.overrides {
+            text.push_str(&format!(", {name}={value}"));
+        }
+        text
     }
 }
 
@@ -74,6 +137,14 @@ pub struct OracleView {
     pub labels: Vec<u16>,
     /// Exact occlusion-free plane points, camera frame (OpenCV, metres); zero where unlabelled.
     pub points_cam: Vec<DVec3>,
+    /// Exact points of every pixel (camera frame, metres): unlabelled pixels take the
+    /// nearest labelled pixel's plane along their ray, as a network answers everywhere.
+    pub filled_cam: Vec<DVec3>,
+    /// Per pixel, the distance to the nearest label boundary (pixels, capped at 255):
+    /// where boundary bleeding mixes depths.
+    pub boundary_distance_px: Vec<u8>,
+    /// The view's own depth-bending field (factor per pixel), the same in every pair.
+    pub bend: Vec<f64>,
     /// The kind of each of the view's ground-truth planes.
     pub kinds: Vec<PlaneKind>,
     /// The room plane id of each of the view's ground-truth planes.
@@ -85,6 +156,8 @@ pub struct OracleView {
 pub struct Oracle {
     /// Settings.
     pub options: OracleOptions,
+    /// The error model the settings give.
+    pub errors: ErrorModel,
     /// Per view, the re-rendered ground truth at the network resolution.
     pub views: Vec<OracleView>,
 }
@@ -103,18 +176,15 @@ fn gaussian(rng: &mut impl Rng) -> f64 {
 }
 
 impl Oracle {
-    /// Re-renders every view of `room`; fails if a view has no ground truth or intrinsics.
+    /// Re-renders every view of `room`; fails if a view has no ground truth, no intrinsics
+    /// or no labelled pixel, or if the options are invalid.
     pub fn new(room: &RoomInput, options: OracleOptions) -> Result<Oracle> {
-        if !(options.noise.is_finite() && options.noise >= 0.0) {
-            return Err(Error::Invalid(format!(
-                "oracle noise level must be a finite number ≥ 0, got {}",
-                options.noise
-            )));
-        }
+        let errors = options.error_model()?;
         let views = room
             .views
             .par_iter()
-            .map(|view| {
+            .enumerate()
+            .map(|(index, view)| {
                 let (Some(gt), Some(photo_k)) = (&view.ground_truth, &view.intrinsics) else {
                     return Err(Error::Invalid(format!(
                         "room {} view {}: the oracle backend needs ground truth (a Structured3D-format \
@@ -125,9 +195,9 @@ impl Oracle {
                 };
                 let geometry = NetworkGeometry::for_image(photo_k.width, photo_k.height)?;
                 let k = geometry.intrinsics(photo_k);
-                let n = (k.width * k.height) as usize;
-                let mut labels = vec![NO_PLANE; n];
-                let mut points_cam = vec![DVec3::ZERO; n];
+                let (w, h) = (k.width as usize, k.height as usize);
+                let mut labels = vec![NO_PLANE; w * h];
+                let mut points_cam = vec![DVec3::ZERO; w * h];
                 for row in 0..k.height {
                     for column in 0..k.width {
                         let (u, v) = geometry.to_photo(column as f64 + 0.5, row as f64 + 0.5);
@@ -143,17 +213,40 @@ impl Oracle {
                         }
                     }
                 }
-                Ok(OracleView {
+                let mut oracle_view = OracleView {
                     intrinsics: k,
                     world_from_cam: gt.world_from_cam,
+                    boundary_distance_px: pointmap::boundary_distance(&labels, w, h, u8::MAX),
                     labels,
                     points_cam,
+                    filled_cam: Vec::new(),
+                    bend: Vec::new(),
                     kinds: gt.planes.iter().map(|p| p.kind).collect(),
                     plane_ids: gt.planes.iter().map(|p| p.id).collect(),
-                })
+                };
+                let planes: Vec<_> = gt.planes.iter().map(|p| p.plane_cam).collect();
+                oracle_view.filled_cam =
+                    pointmap::fill_unlabelled(&oracle_view, &planes).ok_or_else(|| {
+                        Error::Invalid(format!(
+                            "room {} view {}: no pixel shows a layout plane; the oracle has nothing to predict",
+                            room.name, view.name
+                        ))
+                    })?;
+                let mut rng =
+                    ChaCha8Rng::seed_from_u64(mix(options.seed, index as u64 + 1, 0xBE4D));
+                oracle_view.bend = if errors.bend_frac > 0.0 {
+                    pointmap::bend_field(w, h, errors.bend_frac, &mut rng)
+                } else {
+                    vec![1.0; w * h]
+                };
+                Ok(oracle_view)
             })
             .collect::<Result<Vec<_>>>()?;
-        Ok(Oracle { options, views })
+        Ok(Oracle {
+            options,
+            errors,
+            views,
+        })
     }
 
     fn view(&self, view: usize) -> Result<&OracleView> {
@@ -165,34 +258,7 @@ impl Oracle {
         })
     }
 
-    /// Whether pixel `i` of `view` touches a pixel of another label (4-neighbourhood).
-    fn on_boundary(view: &OracleView, i: usize) -> Option<u16> {
-        let (w, h) = (
-            view.intrinsics.width as usize,
-            view.intrinsics.height as usize,
-        );
-        let (x, y) = (i % w, i / w);
-        let here = view.labels[i];
-        let mut neighbours = [None; 4];
-        if x > 0 {
-            neighbours[0] = Some(i - 1);
-        }
-        if x + 1 < w {
-            neighbours[1] = Some(i + 1);
-        }
-        if y > 0 {
-            neighbours[2] = Some(i - w);
-        }
-        if y + 1 < h {
-            neighbours[3] = Some(i + w);
-        }
-        neighbours
-            .into_iter()
-            .flatten()
-            .map(|j| view.labels[j])
-            .find(|&l| l != here)
-    }
-
+    /// One prediction of `view_index`, moved by `cam_from_view` and scaled by `scale`.
     fn pointmap(
         &self,
         view_index: usize,
@@ -201,27 +267,14 @@ impl Oracle {
         rng: &mut ChaCha8Rng,
     ) -> Result<Pointmap> {
         let view = self.view(view_index)?;
-        let level = self.options.noise;
-        let n = view.labels.len();
-        let mut points = Vec::with_capacity(n);
-        let mut confidence = Vec::with_capacity(n);
-        for i in 0..n {
-            if view.labels[i] == NO_PLANE {
-                points.push([0.0; 3]);
-                confidence.push(1.0);
-                continue;
-            }
-            let depth_factor = 1.0 + 0.01 * level * gaussian(rng);
-            let p = cam_from_view.transform_point(view.points_cam[i] * depth_factor) * scale;
-            points.push([p.x as f32, p.y as f32, p.z as f32]);
-            let mut raw = if Self::on_boundary(view, i).is_some() {
-                0.3
-            } else {
-                2.5
-            };
-            raw -= 0.3 * level * rng.random::<f64>();
-            confidence.push((1.0 + raw.exp()) as f32);
-        }
+        let (own, confidence) = pointmap::predict_view(view, &self.errors, rng);
+        let points = own
+            .iter()
+            .map(|&p| {
+                let q = cam_from_view.transform_point(p) * scale;
+                [q.x as f32, q.y as f32, q.z as f32]
+            })
+            .collect();
         Pointmap::new(
             view.intrinsics.width,
             view.intrinsics.height,
@@ -242,12 +295,11 @@ impl PointmapNetwork for Oracle {
         let mut rng =
             ChaCha8Rng::seed_from_u64(mix(self.options.seed, first as u64 + 1, second as u64 + 1));
         let scale = rng.random_range(0.5f64.ln()..2.0f64.ln()).exp();
-        let level = self.options.noise;
         let first_from_second = a.world_from_cam.inverse().compose(&b.world_from_cam);
-        // The pair's perturbation of X^{second,first}.
+        // The pair's rigid error of X^{second,first}, about camera `first`.
         let axis = DVec3::new(gaussian(&mut rng), gaussian(&mut rng), gaussian(&mut rng))
             .normalize_or(DVec3::Y);
-        let angle = (0.5 * level * gaussian(&mut rng)).to_radians();
+        let angle = (self.errors.pair_rotation_deg * gaussian(&mut rng)).to_radians();
         let mut depths: Vec<f64> = b
             .points_cam
             .iter()
@@ -257,7 +309,7 @@ impl PointmapNetwork for Oracle {
         depths.sort_by(f64::total_cmp);
         let median_depth = depths.get(depths.len() / 2).copied().unwrap_or(1.0);
         let shift = DVec3::new(gaussian(&mut rng), gaussian(&mut rng), gaussian(&mut rng))
-            * (0.01 * level * median_depth);
+            * (self.errors.pair_shift_frac * median_depth);
         let perturbation = Pose::new(glam::DMat3::from_axis_angle(axis, angle), shift);
         let points_first = self.pointmap(first, &Pose::IDENTITY, scale, &mut rng)?;
         let points_second = self.pointmap(
@@ -278,77 +330,8 @@ impl PointmapNetwork for Oracle {
 impl PlaneDetector for Oracle {
     fn detect(&self, _room: &RoomInput, view_index: usize) -> Result<ViewDetections> {
         let view = self.view(view_index)?;
-        let level = self.options.noise;
         let mut rng =
             ChaCha8Rng::seed_from_u64(mix(self.options.seed, view_index as u64 + 1, 0xDE7EC7));
-        let mut labels = view.labels.clone();
-        if level > 0.0 {
-            let flip = (0.25 * level).min(0.9);
-            for (i, label) in labels.iter_mut().enumerate() {
-                if view.labels[i] == NO_PLANE {
-                    continue;
-                }
-                if let Some(other) = Self::on_boundary(view, i)
-                    && other != NO_PLANE
-                    && rng.random_bool(flip)
-                {
-                    *label = other;
-                }
-            }
-        }
-        let width = view.intrinsics.width;
-        let mut by_label: Vec<Vec<u32>> = vec![Vec::new(); view.kinds.len()];
-        for (i, &l) in labels.iter().enumerate() {
-            if let Some(pixels) = by_label.get_mut(l as usize) {
-                pixels.push(i as u32);
-            }
-        }
-        let mut regions = Vec::new();
-        for (label, pixels) in by_label.into_iter().enumerate() {
-            if pixels.len() < MIN_REGION_PIXELS {
-                continue;
-            }
-            let kind = view.kinds[label];
-            let miss = if pixels.len() < 300 { 0.16 } else { 0.04 };
-            if level > 0.0
-                && rng.random_bool((miss * level).min(if pixels.len() < 300 { 0.9 } else { 0.5 }))
-            {
-                continue;
-            }
-            let score = (1.0 - 0.1 * level * rng.random::<f64>()) as f32;
-            let split =
-                kind == PlaneKind::Wall && level > 0.0 && rng.random_bool((0.08 * level).min(0.5));
-            if split {
-                let (lo, hi) = pixels.iter().fold((u32::MAX, 0), |(lo, hi), &p| {
-                    let x = p % width;
-                    (lo.min(x), hi.max(x))
-                });
-                let cut = lo + ((hi - lo) as f64 * rng.random_range(0.35..0.65)) as u32;
-                let (left, right): (Vec<u32>, Vec<u32>) =
-                    pixels.iter().partition(|&&p| p % width < cut);
-                for part in [left, right] {
-                    if part.len() >= MIN_REGION_PIXELS {
-                        regions.push(PlaneRegion {
-                            id: regions.len(),
-                            kind,
-                            score,
-                            pixels: part,
-                        });
-                    }
-                }
-            } else {
-                regions.push(PlaneRegion {
-                    id: regions.len(),
-                    kind,
-                    score,
-                    pixels,
-                });
-            }
-        }
-        Ok(ViewDetections {
-            width,
-            height: view.intrinsics.height,
-            regions,
-        })
+        Ok(detector::detect(view, &self.errors, &mut rng))
     }
 }
