@@ -46,13 +46,18 @@ fn count_near(image: &RgbaImage, rgb: [u8; 3], tolerance: i32) -> usize {
 }
 
 /// The demo room's wall clusters, as the same run finds them in-process.
+/// The demo's wall clusters on the easy oracle (these tests check drawing, not the
+/// pipeline: on realistic input a small cluster can hide behind another wall).
 fn demo_wall_clusters() -> Vec<usize> {
-    let state = roomlayout::app::headless::open_and_run(
-        None,
-        &roomlayout::pipeline::RunOptions::default(),
-        &|_, _| {},
-    )
-    .unwrap();
+    let options = roomlayout::pipeline::RunOptions {
+        oracle: roomlayout::infer::oracle::OracleOptions::with(
+            roomlayout::infer::oracle::NoiseProfile::Easy,
+            1.0,
+            0,
+        ),
+        ..Default::default()
+    };
+    let state = roomlayout::app::headless::open_and_run(None, &options, &|_, _| {}).unwrap();
     state.result.unwrap().clusters.cluster_ids()
 }
 
@@ -69,6 +74,8 @@ fn every_view_of_the_demo_room_without_a_display() {
         "800x500",
         "--scale",
         "1.5",
+        "--noise",
+        "easy",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let stdout = String::from_utf8_lossy(&o.stdout);

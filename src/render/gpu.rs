@@ -16,8 +16,10 @@ use wgpu::util::DeviceExt;
 
 /// Colours of views available to the shader (more views repeat the last).
 pub const VIEW_COLORS: usize = 32;
-/// Colours of plane slots available to the shader (more slots repeat the last).
-pub const SLOT_COLORS: usize = 1024;
+/// Colours of plane slots available to the shader (more slots repeat the last). With the
+/// view colours and the camera block the uniform buffer stays within 16 KiB, the uniform
+/// binding limit of downlevel adapters (1024 slots made 16 992 bytes and failed there).
+pub const SLOT_COLORS: usize = 960;
 /// The offscreen depth format.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 

@@ -1,7 +1,7 @@
 // roomlayout's point, line and blit shaders (render/gpu.rs).
 
 const VIEW_COLORS: u32 = 32u;
-const SLOT_COLORS: u32 = 1024u;
+const SLOT_COLORS: u32 = 960u;
 
 struct Uniforms {
     clip_from_world: mat4x4<f32>,
@@ -13,7 +13,7 @@ struct Uniforms {
     _pad0: u32,
     _pad1: u32,
     view_colors: array<vec4<f32>, 32>,
-    slot_colors: array<vec4<f32>, 1024>,
+    slot_colors: array<vec4<f32>, 960>,
 };
 
 @group(0) @binding(0) var<uniform> u: Uniforms;

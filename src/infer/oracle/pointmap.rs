@@ -314,13 +314,14 @@ mod tests {
 
     #[test]
     fn confidence_drops_at_a_kink_and_towards_the_corners() {
-        // Two walls meeting in a crease in front of the camera: z = 2 + |x − 32| · 0.1.
+        // Two planes meeting in a crease in front of the camera (inverse depth linear in
+        // the pixel on either side: 1/z = 0.5 − 0.004 |x − 32|).
         let (w, h) = (64, 36);
         let k = crate::geom::Intrinsics::centred(w as u32, h as u32, 40.0, 40.0).unwrap();
         let points: Vec<DVec3> = (0..w * h)
             .map(|i| {
                 let (x, y) = ((i % w) as f64 + 0.5, (i / w) as f64 + 0.5);
-                k.ray(x, y) * (2.0 + (x - 32.0).abs() * 0.1)
+                k.ray(x, y) / (0.5 - 0.004 * (x - 32.0).abs())
             })
             .collect();
         let mut rng = ChaCha8Rng::seed_from_u64(2);
