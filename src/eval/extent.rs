@@ -78,7 +78,7 @@ pub fn polygon_iou(a: &[DVec2], b: &[DVec2]) -> f64 {
     }
     let (pa, pb) = (polygon(a), polygon(b));
     let union = pa.union(&pb).unsigned_area();
-    if !(union > 0.0) {
+    if union.is_nan() || union <= 0.0 {
         return 0.0;
     }
     pa.intersection(&pb).unsigned_area() / union

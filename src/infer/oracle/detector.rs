@@ -14,10 +14,10 @@ const NONE: u32 = u32::MAX;
 fn neighbours(i: usize, w: usize, h: usize) -> impl Iterator<Item = usize> {
     let (x, y) = (i % w, i / w);
     [
-        (x > 0).then(|| i - 1),
-        (x + 1 < w).then(|| i + 1),
-        (y > 0).then(|| i - w),
-        (y + 1 < h).then(|| i + w),
+        (x > 0).then_some(i.wrapping_sub(1)),
+        (x + 1 < w).then_some(i + 1),
+        (y > 0).then_some(i.wrapping_sub(w)),
+        (y + 1 < h).then_some(i + w),
     ]
     .into_iter()
     .flatten()
@@ -75,8 +75,7 @@ pub(super) fn detect(
     let mut group: Vec<usize> = (0..view.kinds.len()).collect();
     if model.merge_prob > 0.0 {
         let mut contacts = std::collections::BTreeMap::<(u16, u16), usize>::new();
-        for i in 0..n {
-            let a = labels[i];
+        for (i, &a) in labels.iter().enumerate() {
             if a == NO_PLANE || view.kinds[a as usize] != PlaneKind::Wall {
                 continue;
             }
