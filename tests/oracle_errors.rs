@@ -37,11 +37,13 @@ fn confidence_is_a_function_of_the_points_alone() {
     let room = room(41, 0);
     // Without wild pixels and jitter the confidence of X^{i,i} is exactly the published
     // function of the predicted points (in their own frame, any scale).
-    let mut options = OracleOptions::default();
-    options.overrides = BTreeMap::from([
-        ("wild_fraction".to_string(), 0.0),
-        ("confidence_jitter".to_string(), 0.0),
-    ]);
+    let options = OracleOptions {
+        overrides: BTreeMap::from([
+            ("wild_fraction".to_string(), 0.0),
+            ("confidence_jitter".to_string(), 0.0),
+        ]),
+        ..OracleOptions::default()
+    };
     let oracle = Oracle::new(&room, options).unwrap();
     let pair = oracle.predict(&room, 0, 1).unwrap();
     let map = &pair.points_first;
@@ -230,8 +232,10 @@ fn the_detector_errs_like_noncuboid() {
 #[test]
 fn bad_settings_are_refused() {
     let room = room(44, 0);
-    let mut options = OracleOptions::default();
-    options.overrides.insert("no_such_error".into(), 1.0);
+    let options = OracleOptions {
+        overrides: BTreeMap::from([("no_such_error".to_string(), 1.0)]),
+        ..OracleOptions::default()
+    };
     let err = Oracle::new(&room, options).unwrap_err().to_string();
     assert!(err.contains("unknown oracle error component"), "{err}");
     let err = Oracle::new(

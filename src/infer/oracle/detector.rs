@@ -37,18 +37,19 @@ pub(super) fn detect(
     let mut labels = view.labels.clone();
     // Boundary pixels that take a neighbour's label.
     if model.boundary_flip_prob > 0.0 {
-        for i in 0..n {
-            if view.labels[i] == NO_PLANE {
+        for (i, label) in labels.iter_mut().enumerate() {
+            let here = view.labels[i];
+            if here == NO_PLANE {
                 continue;
             }
             let other = neighbours(i, w, h)
                 .map(|j| view.labels[j])
-                .find(|&l| l != view.labels[i]);
+                .find(|&l| l != here);
             if let Some(other) = other
                 && other != NO_PLANE
                 && rng.random_bool(model.boundary_flip_prob)
             {
-                labels[i] = other;
+                *label = other;
             }
         }
     }
