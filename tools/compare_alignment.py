@@ -45,7 +45,9 @@ def relative_errors(predicted, truth):
     return out
 
 
-def dust3r_align(data, niter):
+def dust3r_scene(data, niter):
+    """DUSt3R's PointCloudOptimizer run on a pairs.npz's arrays (init mst, Adam lr 0.01,
+    cosine schedule); returns the optimised scene and the seconds it took."""
     import torch
     from mini_dust3r.cloud_opt import GlobalAlignerMode, global_aligner
 
@@ -65,9 +67,12 @@ def dust3r_align(data, niter):
     started = time.perf_counter()
     scene = global_aligner(result, device="cpu", mode=GlobalAlignerMode.PointCloudOptimizer, verbose=False)
     scene.compute_global_alignment(init="mst", niter=niter, schedule="cosine", lr=0.01)
-    seconds = time.perf_counter() - started
-    poses = scene.get_im_poses().detach().cpu().numpy()
-    return poses, seconds
+    return scene, time.perf_counter() - started
+
+
+def dust3r_align(data, niter):
+    scene, seconds = dust3r_scene(data, niter)
+    return scene.get_im_poses().detach().cpu().numpy(), seconds
 
 
 def roomlayout_align(binary, path):

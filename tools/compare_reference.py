@@ -25,7 +25,6 @@ justacar/Plane-DUSt3R (--plane-dust3r DIR, holding plane_merge_planedust3r.py an
 
 import argparse
 import json
-import math
 import os
 import subprocess
 import sys
@@ -34,6 +33,8 @@ import time
 import numpy as np
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from compare_alignment import dust3r_scene, relative_errors  # noqa: E402
 
 KEYS = ["5deg_0.10m", "10deg_0.15m", "15deg_0.20m", "30deg_0.40m"]
 
@@ -43,37 +44,12 @@ def run(cmd, **kw):
 
 
 def rotation_errors(poses, truth):
-    out = []
-    n = len(truth)
-    for i in range(n):
-        for j in range(i + 1, n):
-            a = np.linalg.inv(poses[i]) @ poses[j]
-            b = np.linalg.inv(truth[i]) @ truth[j]
-            r = a[:3, :3].T @ b[:3, :3]
-            out.append(math.degrees(math.acos(max(-1.0, min(1.0, (np.trace(r) - 1) / 2)))))
-    return out
+    return [rot for rot, _ in relative_errors(poses, truth)]
 
 
 def dust3r_alignment(pairs, niter):
-    import torch
-    from mini_dust3r.cloud_opt import GlobalAlignerMode, global_aligner
-
-    i1, i2 = pairs["view1_idx"].astype(np.int64), pairs["view2_idx"].astype(np.int64)
-    h, w = pairs["pred1_pts3d"].shape[1:3]
-    shape = torch.tensor([[h, w]] * len(i1))
-    result = {
-        "view1": {"idx": i1.tolist(), "true_shape": shape},
-        "view2": {"idx": i2.tolist(), "true_shape": shape},
-        "pred1": {"pts3d": torch.from_numpy(pairs["pred1_pts3d"]).float(),
-                  "conf": torch.from_numpy(pairs["pred1_conf"]).float()},
-        "pred2": {"pts3d_in_other_view": torch.from_numpy(pairs["pred2_pts3d"]).float(),
-                  "conf": torch.from_numpy(pairs["pred2_conf"]).float()},
-    }
-    torch.manual_seed(0)
-    started = time.perf_counter()
-    scene = global_aligner(result, device="cpu", mode=GlobalAlignerMode.PointCloudOptimizer, verbose=False)
-    scene.compute_global_alignment(init="mst", niter=niter, schedule="cosine", lr=0.01)
-    seconds = time.perf_counter() - started
+    """DUSt3R's alignment of the pairs as the authors' cache (dust3r_output.npz)."""
+    scene, seconds = dust3r_scene(pairs, niter)
     return {
         "pts3d": np.stack([p.detach().cpu().numpy() for p in scene.get_pts3d()]).astype(np.float32),
         "poses": scene.get_im_poses().detach().cpu().numpy().astype(np.float32),
