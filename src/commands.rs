@@ -270,14 +270,11 @@ pub fn eval(dataset: &Path, options: &RunOptions, json_path: Option<&Path>) -> a
 pub fn align(
     path: &Path,
     graph: roomlayout::align::global::PairGraph,
-    iterations: usize,
-    metric: bool,
-    pinhole: bool,
+    options: roomlayout::align::global::AlignOptions,
     json_path: Option<&Path>,
 ) -> anyhow::Result<()> {
-    use roomlayout::align::global::{AlignOptions, align as align_pairs};
+    use roomlayout::align::global::align as align_pairs;
     use roomlayout::eval::pose_errors;
-    use roomlayout::model::Scale;
     let file = roomlayout::io::pairs_npz::read_pairs_npz(path)?;
     let wanted = graph.pairs(file.view_count)?;
     let mut pairs = Vec::with_capacity(wanted.len());
@@ -294,16 +291,6 @@ pub fn align(
             })?;
         pairs.push(pair.clone());
     }
-    let options = AlignOptions {
-        iterations,
-        pinhole,
-        scale: if metric {
-            Scale::Metric
-        } else {
-            Scale::Arbitrary
-        },
-        ..AlignOptions::default()
-    };
     let started = Instant::now();
     let alignment = align_pairs(&pairs, file.view_count, &options)
         .with_context(|| format!("aligning {}", path.display()))?;

@@ -6,9 +6,10 @@ use std::process::ExitCode;
 use anyhow::{Context, bail};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use roomlayout::align::global::AlignOptions;
 use roomlayout::infer::oracle::OracleOptions;
 use roomlayout::io::structured3d;
-use roomlayout::model::MergeMethod;
+use roomlayout::model::{MergeMethod, Scale};
 use roomlayout::pipeline::{DetectorSource, PoseSource, RunOptions};
 use roomlayout::synth::{self, Shape, SynthOptions};
 
@@ -110,6 +111,10 @@ enum Command {
         /// (DUSt3R's parametrisation, the default).
         #[arg(long)]
         free_points: bool,
+        /// Adam iterations of the refinement in DUSt3R's parametrisation after the
+        /// alternation (0 skips it).
+        #[arg(long, default_value_t = 0)]
+        refine_iterations: usize,
         /// Write the result as JSON here.
         #[arg(long)]
         json: Option<PathBuf>,
@@ -233,6 +238,10 @@ struct PipelineArgs {
     /// Wall clustering: the paper's greedy Algorithm 1 or the global minimum-cut partition.
     #[arg(long, value_enum, default_value_t = Merge::Greedy)]
     merge: Merge,
+    /// Adam iterations of the alignment's refinement in DUSt3R's parametrisation (cameras,
+    /// focal lengths and pair similarities; depths in closed form); 0 skips it.
+    #[arg(long, default_value_t = roomlayout::align::global::AlignOptions::default().refine_iterations)]
+    refine_iterations: usize,
     /// Seed of the oracle's noise.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -537,6 +546,7 @@ impl PipelineArgs {
                 Merge::Greedy => MergeMethod::Greedy,
                 Merge::Global => MergeMethod::Global,
             },
+            refine_iterations: self.refine_iterations,
         })
     }
 }
@@ -729,8 +739,24 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             iters,
             metric,
             free_points,
+            refine_iterations,
             json,
-        } => commands::align(&pairs, graph, iters, metric, !free_points, json.as_deref()),
+        } => commands::align(
+            &pairs,
+            graph,
+            AlignOptions {
+                iterations: iters,
+                pinhole: !free_points,
+                refine_iterations,
+                scale: if metric {
+                    Scale::Metric
+                } else {
+                    Scale::Arbitrary
+                },
+                ..AlignOptions::default()
+            },
+            json.as_deref(),
+        ),
         Command::Score {
             room,
             layout,

@@ -94,6 +94,9 @@ pub struct RunOptions {
     pub poses: PoseSource,
     /// Wall clustering method.
     pub merge: MergeMethod,
+    /// Adam iterations of the alignment's refinement in DUSt3R's parametrisation
+    /// ([`AlignOptions::refine_iterations`]; 0 skips it).
+    pub refine_iterations: usize,
 }
 
 impl Default for RunOptions {
@@ -104,6 +107,7 @@ impl Default for RunOptions {
             detector: DetectorSource::Oracle,
             poses: PoseSource::Align,
             merge: MergeMethod::Greedy,
+            refine_iterations: AlignOptions::default().refine_iterations,
         }
     }
 }
@@ -520,7 +524,10 @@ fn finish(
             let alignment = crate::align::global::align_cancellable(
                 &pairs,
                 view_count,
-                &AlignOptions::default(),
+                &AlignOptions {
+                    refine_iterations: options.refine_iterations,
+                    ..AlignOptions::default()
+                },
                 cancel,
             )?;
             let scales = alignment.pair_scales.clone();

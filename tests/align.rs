@@ -67,6 +67,61 @@ fn exact_pairs_give_exact_relative_poses_and_focal() {
 }
 
 #[test]
+fn the_refinement_keeps_exact_pairs_exact_and_puts_every_point_on_its_ray() {
+    let room = small_room(31, 1, 4..=4);
+    let (oracle, pairs) = predict(&room, 0.0, PairGraph::Complete);
+    let options = AlignOptions {
+        refine_iterations: 60,
+        ..AlignOptions::default()
+    };
+    let alignment = align(&pairs, room.views.len(), &options).unwrap();
+    let truth: Vec<_> = oracle.views.iter().map(|v| v.world_from_cam).collect();
+    for error in pose_errors(&alignment.scene.world_from_cam, &truth) {
+        assert!(error.rotation_deg < 0.1, "{error:?}");
+        assert!(error.translation_deg < 0.5, "{error:?}");
+    }
+    for (f, view) in alignment.focal_px.iter().zip(&oracle.views) {
+        assert!(
+            (f / view.intrinsics.fx - 1.0).abs() < 0.005,
+            "focal {f} vs {}",
+            view.intrinsics.fx
+        );
+    }
+    // The refinement's loss smooths each distance by 1e-4 of the median depth (about 0.5 mm
+    // here), so a perfect fit still reads about that much.
+    assert!(alignment.final_loss < 3e-3, "loss {}", alignment.final_loss);
+    // Each confident world point projects back onto its own pixel through its camera.
+    let scene = &alignment.scene;
+    for v in 0..room.views.len() {
+        let (map, k) = (&scene.points_world[v], &scene.intrinsics[v]);
+        let cam_from_world = scene.world_from_cam[v].inverse();
+        let mut checked = 0;
+        for i in (0..map.len()).step_by(97) {
+            if !map.is_valid(i) {
+                continue;
+            }
+            let p = map.points[i];
+            let q = cam_from_world.transform_point(glam::DVec3::new(
+                p[0] as f64,
+                p[1] as f64,
+                p[2] as f64,
+            ));
+            let (u, w) = (k.fx * q.x / q.z + k.cx, k.fy * q.y / q.z + k.cy);
+            let (x, y) = (
+                (i as u32 % map.width) as f64 + 0.5,
+                (i as u32 / map.width) as f64 + 0.5,
+            );
+            assert!(
+                (u - x).abs() < 0.01 && (w - y).abs() < 0.01,
+                "view {v} pixel {i}: ({u}, {w}) for ({x}, {y})"
+            );
+            checked += 1;
+        }
+        assert!(checked > 100, "view {v}: {checked} points checked");
+    }
+}
+
+#[test]
 fn default_noise_keeps_every_pair_within_15_degrees_over_20_rooms() {
     let mut errors = Vec::new();
     for index in 0..20 {

@@ -24,6 +24,7 @@ justacar/Plane-DUSt3R (--plane-dust3r DIR, holding plane_merge_planedust3r.py an
 """
 
 import argparse
+import hashlib
 import json
 import os
 import subprocess
@@ -79,7 +80,15 @@ def main():
     parser.add_argument("--seed", default="0")
     parser.add_argument("--niter", type=int, default=150)
     parser.add_argument("--json", help="write the per-room figures here")
+    parser.add_argument("--reuse-alignment", action="store_true",
+                        help="reuse a room's DUSt3R alignment from an earlier run in the same --work "
+                             "when it was made from byte-identical pairs (checked by SHA-256); its "
+                             "recorded seconds are reported")
+    parser.add_argument("--threads", type=int, default=0, help="torch threads (0: torch's default)")
     args = parser.parse_args()
+    if args.threads > 0:
+        import torch
+        torch.set_num_threads(args.threads)
     sys.path.insert(0, args.plane_dust3r)
     from plane_merge_planedust3r import plane_merge  # the authors' f3
 
@@ -129,10 +138,25 @@ def main():
                 record(method, os.path.join(out, "layout.json"), time.perf_counter() - started)
             except subprocess.CalledProcessError as e:
                 failed(method, e.stderr.strip().splitlines()[-1:] or e)
-        cache, ga_seconds = dust3r_alignment(pairs, args.niter)
         cache_dir = os.path.join(work, "reference")
         os.makedirs(cache_dir, exist_ok=True)
-        np.savez(os.path.join(cache_dir, "dust3r_output.npz"), **cache)
+        with open(pairs_path, "rb") as f:
+            pairs_digest = hashlib.sha256(f.read()).hexdigest()
+        stamp_path = os.path.join(cache_dir, "alignment_stamp.json")
+        stamp = None
+        if args.reuse_alignment and os.path.exists(stamp_path):
+            with open(stamp_path) as f:
+                stamp = json.load(f)
+            if stamp.get("pairs_sha256") != pairs_digest or stamp.get("niter") != args.niter:
+                stamp = None
+        if stamp is not None:
+            cache = dict(np.load(os.path.join(cache_dir, "dust3r_output.npz")))
+            ga_seconds = stamp["seconds"]
+        else:
+            cache, ga_seconds = dust3r_alignment(pairs, args.niter)
+            np.savez(os.path.join(cache_dir, "dust3r_output.npz"), **cache)
+            with open(stamp_path, "w") as f:
+                json.dump({"pairs_sha256": pairs_digest, "niter": args.niter, "seconds": ga_seconds}, f)
         os.replace(os.path.join(work, "plane_detection.json"), os.path.join(cache_dir, "plane_detection.json"))
         with open(os.path.join(cache_dir, "plane_detection.json")) as f:
             detection = json.load(f)

@@ -23,7 +23,7 @@ use glam::{DMat3, DVec3};
 use nalgebra::Matrix3;
 use rayon::prelude::*;
 
-use super::{check_pair_shapes, fuse_view};
+use super::{check_pair_shapes, fuse_view, refine};
 use crate::geom::{Intrinsics, Pose, Sim3, weighted_procrustes};
 use crate::model::{AlignedScene, PairPrediction, Pointmap, Scale};
 use crate::{Error, Result};
@@ -127,6 +127,12 @@ pub struct AlignOptions {
     /// points lie on its camera's rays and its camera is read off them. Without it the
     /// world points stay free and cameras are fitted to them at the end.
     pub pinhole: bool,
+    /// Adam iterations of the refinement in DUSt3R's parametrisation after the
+    /// alternation (cameras, focal lengths and pair similarities on the sampled pixels,
+    /// depths in closed form; see `align::refine`); 0 (the default) skips it. On the
+    /// realistic oracle's pairs it moved the cameras by less than their error and did not
+    /// improve the layouts (README, alignment).
+    pub refine_iterations: usize,
 }
 
 impl Default for AlignOptions {
@@ -136,6 +142,7 @@ impl Default for AlignOptions {
             scale: Scale::Arbitrary,
             sample_stride: 4,
             pinhole: true,
+            refine_iterations: 0,
         }
     }
 }
@@ -697,22 +704,8 @@ pub fn align_cancellable(
         let centre = fits.iter().map(|(s, w)| s.translation * *w).sum::<DVec3>() / total;
         world_from_cam.push(Pose::new(rotation, centre));
     }
-    // Gauge: the root camera is the world frame.
-    let world_from_root = world_from_cam[root];
-    let root_from_world = world_from_root.inverse();
-    for pose in &mut world_from_cam {
-        *pose = root_from_world.compose(pose);
-    }
-    let aligned: Vec<Sim3> = sims
-        .iter()
-        .map(|s| Sim3 {
-            scale: s.scale,
-            rotation: root_from_world.rotation * s.rotation,
-            translation: root_from_world.transform_point(s.translation),
-        })
-        .collect();
-    // Focal lengths and the fused full-resolution pointmaps.
-    let focal_px: Vec<f64> = (0..view_count)
+    // Focal lengths.
+    let mut focal_px: Vec<f64> = (0..view_count)
         .map(|v| {
             if options.pinhole {
                 return Ok(initial_focal[v]);
@@ -729,11 +722,76 @@ pub fn align_cancellable(
             })
         })
         .collect::<Result<_>>()?;
+    // DUSt3R's parametrisation: cameras, focal lengths and pair similarities refined
+    // together on the sampled predictions ([`refine`]).
+    if options.refine_iterations > 0 {
+        if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+            return Err(Error::Cancelled);
+        }
+        let sides: Vec<refine::Side> = pairs
+            .iter()
+            .enumerate()
+            .flat_map(|(e, p)| {
+                let [
+                    (first_points, first_weights),
+                    (second_points, second_weights),
+                ] = &sampled[e];
+                [
+                    refine::Side {
+                        pair: e,
+                        view: p.first,
+                        points: first_points,
+                        weights: first_weights,
+                    },
+                    refine::Side {
+                        pair: e,
+                        view: p.second,
+                        points: second_points,
+                        weights: second_weights,
+                    },
+                ]
+            })
+            .collect();
+        let (refined, refined_loss) = refine::refine(
+            &offsets,
+            &sides,
+            refine::Cameras {
+                world_from_cam,
+                focal_px,
+                world_from_pair: sims,
+            },
+            refine::RefineSettings {
+                iterations: options.refine_iterations,
+                free_scale: options.scale == Scale::Arbitrary,
+            },
+        );
+        world_from_cam = refined.world_from_cam;
+        focal_px = refined.focal_px;
+        sims = refined.world_from_pair;
+        loss = refined_loss;
+    }
+    // Gauge: the root camera is the world frame.
+    let world_from_root = world_from_cam[root];
+    let root_from_world = world_from_root.inverse();
+    for pose in &mut world_from_cam {
+        *pose = root_from_world.compose(pose);
+    }
+    let aligned: Vec<Sim3> = sims
+        .iter()
+        .map(|s| Sim3 {
+            scale: s.scale,
+            rotation: root_from_world.rotation * s.rotation,
+            translation: root_from_world.transform_point(s.translation),
+        })
+        .collect();
     let intrinsics: Vec<Intrinsics> = sizes
         .iter()
         .zip(&focal_px)
         .map(|(&(w, h), &f)| Intrinsics::centred(w, h, f, f))
         .collect::<Result<_>>()?;
+    // The full-resolution pointmaps: with the pinhole step or the refinement, on the
+    // cameras' rays (DUSt3R's depth maps: a pair's rigid error of X^{v,j} then moves the
+    // view's points along the rays only), else the predictions' confidence-weighted mean.
     let points_world = (0..view_count)
         .into_par_iter()
         .map(|v| {
@@ -741,7 +799,17 @@ pub fn align_cancellable(
                 .iter()
                 .map(|pr| (pr.map, aligned[pr.pair]))
                 .collect();
-            fuse_view(sizes[v].0, sizes[v].1, &with_similarity)
+            if options.pinhole || options.refine_iterations > 0 {
+                refine::pinhole_pointmap(
+                    sizes[v].0,
+                    sizes[v].1,
+                    &world_from_cam[v],
+                    focal_px[v],
+                    &with_similarity,
+                )
+            } else {
+                fuse_view(sizes[v].0, sizes[v].1, &with_similarity)
+            }
         })
         .collect::<Result<Vec<_>>>()?;
     Ok(Alignment {

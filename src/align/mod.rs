@@ -5,6 +5,7 @@
 //! finds the cameras too.
 
 pub mod global;
+mod refine;
 
 use glam::DVec3;
 use nalgebra::{DMatrix, DVector};
