@@ -154,6 +154,20 @@ fn solve_depths(
         .collect()
 }
 
+/// Every side's points mapped into the world by its pair's similarity.
+fn mapped_targets(sides: &[Side], state: &Cameras) -> Vec<Vec<DVec3>> {
+    sides
+        .par_iter()
+        .map(|side| {
+            let sim = state.world_from_pair[side.pair];
+            side.points
+                .iter()
+                .map(|&x| sim.transform_point(x))
+                .collect()
+        })
+        .collect()
+}
+
 /// The loss and its gradients at fixed depths.
 struct Evaluation {
     /// Σ w ρ over all sides (not normalised).
@@ -248,18 +262,7 @@ pub(super) fn refine(
         .collect();
     let mut reweight: Vec<Vec<f64>> = sides.iter().map(|s| vec![1.0; s.points.len()]).collect();
     // Initial depths: the targets' mean depth along each ray with unit reweighting.
-    let targets_of = |state: &Cameras| -> Vec<Vec<DVec3>> {
-        sides
-            .par_iter()
-            .map(|side| {
-                let sim = state.world_from_pair[side.pair];
-                side.points
-                    .iter()
-                    .map(|&x| sim.transform_point(x))
-                    .collect()
-            })
-            .collect()
-    };
+    let targets_of = |state: &Cameras| mapped_targets(sides, state);
     let depths_of = |state: &Cameras,
                      targets: &[Vec<DVec3>],
                      reweight: &[Vec<f64>],
@@ -445,16 +448,15 @@ mod tests {
         state: &Cameras,
         depths: &[Vec<f64>],
     ) -> f64 {
-        let targets: Vec<Vec<DVec3>> = sides
-            .iter()
-            .map(|s| {
-                s.points
-                    .iter()
-                    .map(|&x| state.world_from_pair[s.pair].transform_point(x))
-                    .collect()
-            })
-            .collect();
-        evaluate(offsets, sides, state, &targets, depths, 1e-3).loss
+        evaluate(
+            offsets,
+            sides,
+            state,
+            &mapped_targets(sides, state),
+            depths,
+            1e-3,
+        )
+        .loss
     }
 
     #[test]
@@ -524,15 +526,7 @@ mod tests {
                 })
                 .collect(),
         };
-        let targets: Vec<Vec<DVec3>> = sides
-            .iter()
-            .map(|s| {
-                s.points
-                    .iter()
-                    .map(|&x| state.world_from_pair[s.pair].transform_point(x))
-                    .collect()
-            })
-            .collect();
+        let targets = mapped_targets(&sides, &state);
         let analytic = evaluate(&offsets, &sides, &state, &targets, &depths, 1e-3);
         let h = 1e-6;
         let check = |numeric: f64, exact: f64, what: &str| {
@@ -542,48 +536,24 @@ mod tests {
                 "{what}: numeric {numeric}, analytic {exact}"
             );
         };
-        for v in 0..2 {
-            for axis in 0..7 {
-                let moved = |sign: f64| {
-                    let mut s = state.clone();
-                    let mut step = [0.0; 7];
-                    step[axis] = sign * h;
-                    let pose = &mut s.world_from_cam[v];
-                    pose.rotation =
-                        exp_rotation(DVec3::new(step[0], step[1], step[2])) * pose.rotation;
-                    pose.translation += DVec3::new(step[3], step[4], step[5]);
-                    s.focal_px[v] *= step[6].exp();
-                    loss_at(&offsets, &sides, &s, &depths)
-                };
-                let numeric = (moved(1.0) - moved(-1.0)) / (2.0 * h);
-                let g = analytic.camera[v];
-                let exact = [
-                    g.rotation.x,
-                    g.rotation.y,
-                    g.rotation.z,
-                    g.translation.x,
-                    g.translation.y,
-                    g.translation.z,
-                    g.log,
-                ][axis];
-                check(numeric, exact, &format!("camera {v} parameter {axis}"));
+        // Each of the 7 parameters of each camera (is_pair false) and pair, moved by ±h.
+        let apply = |s: &mut Cameras, is_pair: bool, index: usize, step: [f64; 7]| {
+            let turn = exp_rotation(DVec3::new(step[0], step[1], step[2]));
+            let shift = DVec3::new(step[3], step[4], step[5]);
+            if is_pair {
+                let sim = &mut s.world_from_pair[index];
+                sim.rotation = turn * sim.rotation;
+                sim.translation += shift;
+                sim.scale *= step[6].exp();
+            } else {
+                let pose = &mut s.world_from_cam[index];
+                pose.rotation = turn * pose.rotation;
+                pose.translation += shift;
+                s.focal_px[index] *= step[6].exp();
             }
-        }
-        for e in 0..2 {
-            for axis in 0..7 {
-                let moved = |sign: f64| {
-                    let mut s = state.clone();
-                    let mut step = [0.0; 7];
-                    step[axis] = sign * h;
-                    let sim = &mut s.world_from_pair[e];
-                    sim.rotation =
-                        exp_rotation(DVec3::new(step[0], step[1], step[2])) * sim.rotation;
-                    sim.translation += DVec3::new(step[3], step[4], step[5]);
-                    sim.scale *= step[6].exp();
-                    loss_at(&offsets, &sides, &s, &depths)
-                };
-                let numeric = (moved(1.0) - moved(-1.0)) / (2.0 * h);
-                let g = analytic.pair[e];
+        };
+        for (is_pair, grads) in [(false, &analytic.camera), (true, &analytic.pair)] {
+            for (index, g) in grads.iter().enumerate() {
                 let exact = [
                     g.rotation.x,
                     g.rotation.y,
@@ -592,8 +562,23 @@ mod tests {
                     g.translation.y,
                     g.translation.z,
                     g.log,
-                ][axis];
-                check(numeric, exact, &format!("pair {e} parameter {axis}"));
+                ];
+                for axis in 0..7 {
+                    let moved = |sign: f64| {
+                        let mut s = state.clone();
+                        let mut step = [0.0; 7];
+                        step[axis] = sign * h;
+                        apply(&mut s, is_pair, index, step);
+                        loss_at(&offsets, &sides, &s, &depths)
+                    };
+                    let numeric = (moved(1.0) - moved(-1.0)) / (2.0 * h);
+                    let what = if is_pair { "pair" } else { "camera" };
+                    check(
+                        numeric,
+                        exact[axis],
+                        &format!("{what} {index} parameter {axis}"),
+                    );
+                }
             }
         }
     }

@@ -482,28 +482,70 @@ pub fn score_planes(
     poses_given: bool,
 ) -> Result<PlaneScore> {
     let truth_views = Oracle::new(room, OracleOptions::exact(0))?.views;
+    let compared = compare_planes(room, &truth_views, planes, world_from_cam, poses_given)?;
+    Ok(PlaneScore {
+        gt_planes: compared.gt_planes.len(),
+        predicted_planes: compared.predicted.len(),
+        true_positives: compared.true_positives(),
+    })
+}
+
+/// A run's planes beside the ground truth's visible ones, in the ground truth's frame.
+struct ComparedPlanes<'a> {
+    /// The room's ground truth.
+    gt: &'a crate::model::RoomGroundTruth,
+    /// The visible ground-truth planes.
+    gt_visible: Vec<&'a crate::model::RoomPlane>,
+    /// Their planes, in the same order.
+    gt_planes: Vec<Plane>,
+    /// The predicted planes mapped by `gt_from_pred` and `scale`.
+    predicted: Vec<Plane>,
+    /// The prediction-to-ground-truth similarity ([`gt_from_prediction`]).
+    gt_from_pred: Pose,
+    /// Its scale.
+    scale: f64,
+}
+
+impl ComparedPlanes<'_> {
+    fn true_positives(&self) -> [usize; 4] {
+        PLANE_THRESHOLDS
+            .map(|(a, d, _)| count_plane_matches(&self.predicted, &self.gt_planes, a, d))
+    }
+}
+
+/// Maps `planes` (world of `world_from_cam`) into the ground truth's frame with the
+/// camera-based similarity and lists the ground-truth planes some view sees.
+fn compare_planes<'a>(
+    room: &'a RoomInput,
+    truth_views: &[OracleView],
+    planes: &[Plane],
+    world_from_cam: &[Pose],
+    poses_given: bool,
+) -> Result<ComparedPlanes<'a>> {
     let gt = room
         .ground_truth
         .as_ref()
         .ok_or_else(|| Error::Invalid(format!("eval: room {} has no ground truth", room.name)))?;
-    let visible = visible_plane_ids(&truth_views);
-    let gt_planes: Vec<Plane> = gt
+    let visible = visible_plane_ids(truth_views);
+    let gt_visible: Vec<&crate::model::RoomPlane> = gt
         .planes
         .iter()
         .filter(|p| visible.contains(&p.id))
-        .map(|p| p.plane)
         .collect();
+    let gt_planes: Vec<Plane> = gt_visible.iter().map(|p| p.plane).collect();
     let true_poses: Vec<Pose> = truth_views.iter().map(|v| v.world_from_cam).collect();
     let (gt_from_pred, scale) = gt_from_prediction(world_from_cam, &true_poses, poses_given)?;
     let predicted: Vec<Plane> = planes
         .iter()
         .map(|p| plane_to_gt(p, &gt_from_pred, scale))
         .collect();
-    Ok(PlaneScore {
-        gt_planes: gt_planes.len(),
-        predicted_planes: predicted.len(),
-        true_positives: PLANE_THRESHOLDS
-            .map(|(a, d, _)| count_plane_matches(&predicted, &gt_planes, a, d)),
+    Ok(ComparedPlanes {
+        gt,
+        gt_visible,
+        gt_planes,
+        predicted,
+        gt_from_pred,
+        scale,
     })
 }
 
@@ -522,35 +564,24 @@ pub fn evaluate_room(
             &rendered
         }
     };
-    let gt = room
-        .ground_truth
-        .as_ref()
-        .ok_or_else(|| Error::Invalid(format!("eval: room {} has no ground truth", room.name)))?;
-    let visible = visible_plane_ids(truth_views);
-    let gt_visible: Vec<&crate::model::RoomPlane> = gt
-        .planes
-        .iter()
-        .filter(|p| visible.contains(&p.id))
-        .collect();
-    let gt_planes: Vec<Plane> = gt_visible.iter().map(|p| p.plane).collect();
-    let true_poses: Vec<Pose> = truth_views.iter().map(|v| v.world_from_cam).collect();
-    let (gt_from_pred, scale) =
-        gt_from_prediction(&output.scene.world_from_cam, &true_poses, poses_given)?;
-    let predicted: Vec<Plane> = output
-        .layout
-        .planes
-        .iter()
-        .map(|p| plane_to_gt(&p.plane, &gt_from_pred, scale))
-        .collect();
-    let true_positives =
-        PLANE_THRESHOLDS.map(|(a, d, _)| count_plane_matches(&predicted, &gt_planes, a, d));
+    let layout_planes: Vec<Plane> = output.layout.planes.iter().map(|p| p.plane).collect();
+    let compared = compare_planes(
+        room,
+        truth_views,
+        &layout_planes,
+        &output.scene.world_from_cam,
+        poses_given,
+    )?;
+    let true_positives = compared.true_positives();
     let (angle, distance, _) = PLANE_THRESHOLDS[1];
-    let matched: Vec<(usize, u32)> = plane_matches(&predicted, &gt_planes, angle, distance)
-        .into_iter()
-        .map(|(p, g)| (p, gt_visible[g].id))
-        .collect();
+    let matched: Vec<(usize, u32)> =
+        plane_matches(&compared.predicted, &compared.gt_planes, angle, distance)
+            .into_iter()
+            .map(|(p, g)| (p, compared.gt_visible[g].id))
+            .collect();
+    let (gt_from_pred, scale) = (compared.gt_from_pred, compared.scale);
     let (wall_end_errors_m, footprint_iou) =
-        extent::room_extent(&output.layout, gt, &matched, &gt_from_pred, scale);
+        extent::room_extent(&output.layout, compared.gt, &matched, &gt_from_pred, scale);
     let views = truth_views
         .iter()
         .enumerate()
@@ -571,11 +602,14 @@ pub fn evaluate_room(
         .collect();
     Ok(RoomMetrics {
         room: room.name.clone(),
-        gt_planes: gt_planes.len(),
-        predicted_planes: predicted.len(),
+        gt_planes: compared.gt_planes.len(),
+        predicted_planes: compared.predicted.len(),
         true_positives,
         views,
-        pose_errors: (!poses_given).then(|| pose_errors(&output.scene.world_from_cam, &true_poses)),
+        pose_errors: (!poses_given).then(|| {
+            let true_poses: Vec<Pose> = truth_views.iter().map(|v| v.world_from_cam).collect();
+            pose_errors(&output.scene.world_from_cam, &true_poses)
+        }),
         wall_end_errors_m,
         footprint_iou,
     })
