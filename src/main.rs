@@ -115,6 +115,10 @@ enum Command {
         /// alternation (0 skips it).
         #[arg(long, default_value_t = 0)]
         refine_iterations: usize,
+        /// Pointmaps on the cameras' rays (DUSt3R's depth maps) instead of the predictions'
+        /// mean (they are written to --json only as cameras; see the README).
+        #[arg(long)]
+        points_on_rays: bool,
         /// Write the result as JSON here.
         #[arg(long)]
         json: Option<PathBuf>,
@@ -242,6 +246,10 @@ struct PipelineArgs {
     /// focal lengths and pair similarities; depths in closed form); 0 skips it.
     #[arg(long, default_value_t = roomlayout::align::global::AlignOptions::default().refine_iterations)]
     refine_iterations: usize,
+    /// The aligned pointmaps on the cameras' rays (DUSt3R's depth maps) instead of the
+    /// predictions' mean; see "Global alignment" in the README for when it helps.
+    #[arg(long)]
+    points_on_rays: bool,
     /// Seed of the oracle's noise.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -547,6 +555,7 @@ impl PipelineArgs {
                 Merge::Global => MergeMethod::Global,
             },
             refine_iterations: self.refine_iterations,
+            points_on_rays: self.points_on_rays,
         })
     }
 }
@@ -740,6 +749,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             metric,
             free_points,
             refine_iterations,
+            points_on_rays,
             json,
         } => commands::align(
             &pairs,
@@ -748,6 +758,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 iterations: iters,
                 pinhole: !free_points,
                 refine_iterations,
+                points_on_rays,
                 scale: if metric {
                     Scale::Metric
                 } else {

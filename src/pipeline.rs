@@ -97,6 +97,8 @@ pub struct RunOptions {
     /// Adam iterations of the alignment's refinement in DUSt3R's parametrisation
     /// ([`AlignOptions::refine_iterations`]; 0 skips it).
     pub refine_iterations: usize,
+    /// Pointmaps on the cameras' rays ([`AlignOptions::points_on_rays`]).
+    pub points_on_rays: bool,
 }
 
 impl Default for RunOptions {
@@ -108,6 +110,7 @@ impl Default for RunOptions {
             poses: PoseSource::Align,
             merge: MergeMethod::Greedy,
             refine_iterations: AlignOptions::default().refine_iterations,
+            points_on_rays: AlignOptions::default().points_on_rays,
         }
     }
 }
@@ -526,6 +529,7 @@ fn finish(
                 view_count,
                 &AlignOptions {
                     refine_iterations: options.refine_iterations,
+                    points_on_rays: options.points_on_rays,
                     ..AlignOptions::default()
                 },
                 cancel,

@@ -72,6 +72,7 @@ fn the_refinement_keeps_exact_pairs_exact_and_puts_every_point_on_its_ray() {
     let (oracle, pairs) = predict(&room, 0.0, PairGraph::Complete);
     let options = AlignOptions {
         refine_iterations: 60,
+        points_on_rays: true,
         ..AlignOptions::default()
     };
     let alignment = align(&pairs, room.views.len(), &options).unwrap();
@@ -90,7 +91,9 @@ fn the_refinement_keeps_exact_pairs_exact_and_puts_every_point_on_its_ray() {
     // The refinement's loss smooths each distance by 1e-4 of the median depth (about 0.5 mm
     // here), so a perfect fit still reads about that much.
     assert!(alignment.final_loss < 3e-3, "loss {}", alignment.final_loss);
-    // Each confident world point projects back onto its own pixel through its camera.
+    // Each confident world point projects back onto its own pixel through its camera (to
+    // 0.3 px at the corners, 300 px from the centre: the rays are the network's own
+    // directions, which the refined focal length reproduces to about 0.1 %).
     let scene = &alignment.scene;
     for v in 0..room.views.len() {
         let (map, k) = (&scene.points_world[v], &scene.intrinsics[v]);
@@ -112,7 +115,7 @@ fn the_refinement_keeps_exact_pairs_exact_and_puts_every_point_on_its_ray() {
                 (i as u32 / map.width) as f64 + 0.5,
             );
             assert!(
-                (u - x).abs() < 0.01 && (w - y).abs() < 0.01,
+                (u - x).abs() < 0.3 && (w - y).abs() < 0.3,
                 "view {v} pixel {i}: ({u}, {w}) for ({x}, {y})"
             );
             checked += 1;

@@ -133,6 +133,12 @@ pub struct AlignOptions {
     /// realistic oracle's pairs it moved the cameras by less than their error and did not
     /// improve the layouts (README, alignment).
     pub refine_iterations: usize,
+    /// The full-resolution pointmaps on the cameras' rays, as DUSt3R's depth maps (each
+    /// pixel's depth fitted to all its predictions), instead of the predictions' mean. Off
+    /// by default: the pinhole step assumes pixel centres at u + 0.5 − W/2, DUSt3R's
+    /// networks put them at u − W/2, and on such pointmaps the rays bend the planes by
+    /// tenths of a degree (README, "Global alignment").
+    pub points_on_rays: bool,
 }
 
 impl Default for AlignOptions {
@@ -143,6 +149,7 @@ impl Default for AlignOptions {
             sample_stride: 4,
             pinhole: true,
             refine_iterations: 0,
+            points_on_rays: false,
         }
     }
 }
@@ -789,9 +796,9 @@ pub fn align_cancellable(
         .zip(&focal_px)
         .map(|(&(w, h), &f)| Intrinsics::centred(w, h, f, f))
         .collect::<Result<_>>()?;
-    // The full-resolution pointmaps: with the pinhole step or the refinement, on the
+    // The full-resolution pointmaps: the predictions' confidence-weighted mean, or on the
     // cameras' rays (DUSt3R's depth maps: a pair's rigid error of X^{v,j} then moves the
-    // view's points along the rays only), else the predictions' confidence-weighted mean.
+    // view's points along the rays only).
     let points_world = (0..view_count)
         .into_par_iter()
         .map(|v| {
@@ -799,12 +806,18 @@ pub fn align_cancellable(
                 .iter()
                 .map(|pr| (pr.map, aligned[pr.pair]))
                 .collect();
-            if options.pinhole || options.refine_iterations > 0 {
+            if options.points_on_rays {
+                let own: Vec<&Pointmap> = pairs
+                    .iter()
+                    .filter(|p| p.first == v)
+                    .map(|p| &p.points_first)
+                    .collect();
                 refine::pinhole_pointmap(
                     sizes[v].0,
                     sizes[v].1,
                     &world_from_cam[v],
                     focal_px[v],
+                    &own,
                     &with_similarity,
                 )
             } else {

@@ -368,44 +368,63 @@ pub(super) fn refine(
 }
 
 /// A view's full-resolution world pointmap on its camera's rays: per pixel, the depth
-/// along the ray through the pixel centre that best agrees with the pair predictions of
-/// the pixel mapped into the world (confidence-weighted least squares, then one
-/// reweighting by the inverse distance), as DUSt3R's depth maps are. Confidence is the
-/// predictions' mean, as in [`super::fuse_view`]; pixels no prediction makes confident get
-/// the point at the origin and confidence 1 (below the confidence floor).
+/// along the pixel's ray that best agrees with the pair predictions of the pixel mapped
+/// into the world (confidence-weighted least squares, then one reweighting by the inverse
+/// distance), as DUSt3R's depth maps are. The ray is the network's own: the
+/// confidence-weighted mean direction of the view's own-frame predictions `own` (X^{v,v}
+/// of the pairs the view leads, camera frame), turned into the world by
+/// `world_from_cam`, so that neither a focal error nor the network's pixel-centre
+/// convention (DUSt3R puts pixel u at u − W/2, not u + 0.5 − W/2) moves the points; where
+/// no own prediction is confident, the ray through the pixel centre with `focal_px`.
+/// Confidence is the predictions' mean, as in [`super::fuse_view`]; pixels no prediction
+/// makes confident get the point at the origin and confidence 1 (below the floor).
 pub(super) fn pinhole_pointmap(
     width: u32,
     height: u32,
     world_from_cam: &Pose,
     focal_px: f64,
+    own: &[&crate::model::Pointmap],
     predictions: &[(&crate::model::Pointmap, Sim3)],
 ) -> crate::Result<crate::model::Pointmap> {
     let n = width as usize * height as usize;
     let mut points = vec![[0.0f32; 3]; n];
     let mut confidence = vec![1.0f32; n];
     let mut targets: Vec<(DVec3, f64)> = Vec::with_capacity(predictions.len());
+    let to_dvec = |p: [f32; 3]| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64);
     for i in 0..n {
         targets.clear();
         for (map, world_from_pair) in predictions {
             if map.is_valid(i) {
-                let p = map.points[i];
-                let x = DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64);
-                targets.push((world_from_pair.transform_point(x), map.confidence[i] as f64));
+                targets.push((
+                    world_from_pair.transform_point(to_dvec(map.points[i])),
+                    map.confidence[i] as f64,
+                ));
             }
         }
         if targets.is_empty() {
             continue;
         }
-        let (x, y) = (
-            (i % width as usize) as f64 + 0.5,
-            (i / width as usize) as f64 + 0.5,
-        );
-        let q = world_from_cam.rotation
-            * DVec3::new(
+        let mut direction = DVec3::ZERO;
+        for map in own {
+            let x = to_dvec(map.points[i]);
+            if map.is_valid(i) && x.z > 0.0 {
+                direction += x.normalize() * map.confidence[i] as f64;
+            }
+        }
+        let direction = if direction.length_squared() > 0.0 {
+            direction / direction.z
+        } else {
+            let (x, y) = (
+                (i % width as usize) as f64 + 0.5,
+                (i / width as usize) as f64 + 0.5,
+            );
+            DVec3::new(
                 (x - width as f64 / 2.0) / focal_px,
                 (y - height as f64 / 2.0) / focal_px,
                 1.0,
-            );
+            )
+        };
+        let q = world_from_cam.rotation * direction;
         let c = world_from_cam.translation;
         let solve = |weight: &dyn Fn(DVec3, f64) -> f64| {
             let (mut num, mut den) = (0.0, 0.0);
