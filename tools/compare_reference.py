@@ -82,7 +82,7 @@ def main():
     parser.add_argument("--json", help="write the per-room figures here")
     parser.add_argument("--reuse-alignment", action="store_true",
                         help="reuse a room's DUSt3R alignment from an earlier run in the same --work "
-                             "when it was made from byte-identical pairs (checked by SHA-256); its "
+                             "when it was made from identical pair arrays (checked by SHA-256); its "
                              "recorded seconds are reported")
     parser.add_argument("--threads", type=int, default=0, help="torch threads (0: torch's default)")
     args = parser.parse_args()
@@ -140,8 +140,12 @@ def main():
                 failed(method, e.stderr.strip().splitlines()[-1:] or e)
         cache_dir = os.path.join(work, "reference")
         os.makedirs(cache_dir, exist_ok=True)
-        with open(pairs_path, "rb") as f:
-            pairs_digest = hashlib.sha256(f.read()).hexdigest()
+        # The digest of the arrays, not of the file: a zip records its write time.
+        digest = hashlib.sha256()
+        for key in sorted(pairs):
+            digest.update(key.encode())
+            digest.update(np.ascontiguousarray(pairs[key]).tobytes())
+        pairs_digest = digest.hexdigest()
         stamp_path = os.path.join(cache_dir, "alignment_stamp.json")
         stamp = None
         if args.reuse_alignment and os.path.exists(stamp_path):
