@@ -115,10 +115,6 @@ enum Command {
         /// alternation (0 skips it).
         #[arg(long, default_value_t = 0)]
         refine_iterations: usize,
-        /// Pointmaps on the cameras' rays (DUSt3R's depth maps) instead of the predictions'
-        /// mean (they are written to --json only as cameras; see the README).
-        #[arg(long)]
-        points_on_rays: bool,
         /// Write the result as JSON here.
         #[arg(long)]
         json: Option<PathBuf>,
@@ -749,7 +745,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             metric,
             free_points,
             refine_iterations,
-            points_on_rays,
             json,
         } => commands::align(
             &pairs,
@@ -758,7 +753,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 iterations: iters,
                 pinhole: !free_points,
                 refine_iterations,
-                points_on_rays,
                 scale: if metric {
                     Scale::Metric
                 } else {
