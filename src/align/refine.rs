@@ -66,7 +66,7 @@ const LR_LOG_SCALE: f64 = 1e-3;
 const EPS_RELATIVE: f64 = 1e-4;
 
 /// Adam moments of one block of parameters.
-#[derive(Clone, Default)]
+#[derive(Clone)]
 struct Adam {
     first: Vec<f64>,
     second: Vec<f64>,
@@ -326,20 +326,22 @@ pub(super) fn refine(
         };
         let camera_step = adam_cameras.step(&flatten(&camera_grads), t, schedule);
         let pair_step = adam_pairs.step(&flatten(&pair_grads), t, schedule);
+        // One block of 7 Adam steps: the left rotation increment and the translation (the
+        // log factor is applied by the caller).
+        let rigid_step = |s: &[f64], rotation: &mut DMat3, translation: &mut DVec3| {
+            *rotation = exp_rotation(-LR_ROTATION_RAD * DVec3::new(s[0], s[1], s[2])) * *rotation;
+            *translation -= LR_TRANSLATION * scene_depth * DVec3::new(s[3], s[4], s[5]);
+        };
         for v in 0..views {
             let s = &camera_step[7 * v..7 * v + 7];
             let pose = &mut state.world_from_cam[v];
-            let turn = exp_rotation(-LR_ROTATION_RAD * DVec3::new(s[0], s[1], s[2]));
-            pose.rotation = turn * pose.rotation;
-            pose.translation -= LR_TRANSLATION * scene_depth * DVec3::new(s[3], s[4], s[5]);
+            rigid_step(s, &mut pose.rotation, &mut pose.translation);
             state.focal_px[v] *= (-LR_LOG_FOCAL * s[6]).exp();
         }
         for e in 0..pairs {
             let s = &pair_step[7 * e..7 * e + 7];
             let sim = &mut state.world_from_pair[e];
-            let turn = exp_rotation(-LR_ROTATION_RAD * DVec3::new(s[0], s[1], s[2]));
-            sim.rotation = turn * sim.rotation;
-            sim.translation -= LR_TRANSLATION * scene_depth * DVec3::new(s[3], s[4], s[5]);
+            rigid_step(s, &mut sim.rotation, &mut sim.translation);
             if settings.free_scale {
                 sim.scale *= (-LR_LOG_SCALE * s[6]).exp();
             }
