@@ -33,24 +33,34 @@ fn predict(room: &RoomInput, noise: f64, graph: PairGraph) -> (Oracle, Vec<PairP
     (oracle, pairs)
 }
 
+/// Every relative pose within 0.1° (rotation) and 0.5° (translation direction) and every
+/// focal length within 0.5 % of the oracle's cameras.
+fn assert_exact_cameras(
+    alignment: &roomlayout::align::global::Alignment,
+    oracle: &Oracle,
+    what: &str,
+) {
+    let truth: Vec<_> = oracle.views.iter().map(|v| v.world_from_cam).collect();
+    for error in pose_errors(&alignment.scene.world_from_cam, &truth) {
+        assert!(error.rotation_deg < 0.1, "{what}: {error:?}");
+        assert!(error.translation_deg < 0.5, "{what}: {error:?}");
+    }
+    for (f, view) in alignment.focal_px.iter().zip(&oracle.views) {
+        assert!(
+            (f / view.intrinsics.fx - 1.0).abs() < 0.005,
+            "{what}: focal {f} vs {}",
+            view.intrinsics.fx
+        );
+    }
+}
+
 #[test]
 fn exact_pairs_give_exact_relative_poses_and_focal() {
     for index in 0..4 {
         let room = small_room(31, index, 3..=5);
         let (oracle, pairs) = predict(&room, 0.0, PairGraph::Complete);
         let alignment = align(&pairs, room.views.len(), &AlignOptions::default()).unwrap();
-        let truth: Vec<_> = oracle.views.iter().map(|v| v.world_from_cam).collect();
-        for error in pose_errors(&alignment.scene.world_from_cam, &truth) {
-            assert!(error.rotation_deg < 0.1, "room {index}: {error:?}");
-            assert!(error.translation_deg < 0.5, "room {index}: {error:?}");
-        }
-        for (f, view) in alignment.focal_px.iter().zip(&oracle.views) {
-            assert!(
-                (f / view.intrinsics.fx - 1.0).abs() < 0.005,
-                "focal {f} vs {}",
-                view.intrinsics.fx
-            );
-        }
+        assert_exact_cameras(&alignment, &oracle, &format!("room {index}"));
         // The root camera is the world frame; the pair scales are normalised.
         let root = alignment
             .scene
@@ -76,18 +86,7 @@ fn the_refinement_keeps_exact_pairs_exact_and_puts_every_point_on_its_ray() {
         ..AlignOptions::default()
     };
     let alignment = align(&pairs, room.views.len(), &options).unwrap();
-    let truth: Vec<_> = oracle.views.iter().map(|v| v.world_from_cam).collect();
-    for error in pose_errors(&alignment.scene.world_from_cam, &truth) {
-        assert!(error.rotation_deg < 0.1, "{error:?}");
-        assert!(error.translation_deg < 0.5, "{error:?}");
-    }
-    for (f, view) in alignment.focal_px.iter().zip(&oracle.views) {
-        assert!(
-            (f / view.intrinsics.fx - 1.0).abs() < 0.005,
-            "focal {f} vs {}",
-            view.intrinsics.fx
-        );
-    }
+    assert_exact_cameras(&alignment, &oracle, "refined");
     // The refinement's loss smooths each distance by 1e-4 of the median depth (about 0.5 mm
     // here), so a perfect fit still reads about that much.
     assert!(alignment.final_loss < 3e-3, "loss {}", alignment.final_loss);
