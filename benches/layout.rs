@@ -13,7 +13,8 @@ use roomlayout::layout::assemble::assemble;
 use roomlayout::layout::merge::merge;
 use roomlayout::layout::single_view::{estimate_up, fit_regions, single_view};
 use roomlayout::model::MergeMethod;
-use roomlayout::pipeline::{RunOptions, run};
+use roomlayout::model::RunOptions;
+use roomlayout::pipeline::run;
 use roomlayout::synth::{SynthOptions, generate_scene};
 
 fn f3(c: &mut Criterion) {

@@ -9,7 +9,7 @@ use std::time::Duration;
 use criterion::{Criterion, criterion_group, criterion_main};
 use roomlayout::app::Tab;
 use roomlayout::app::headless::{Picture, PictureOptions, open_and_run, render_pictures};
-use roomlayout::pipeline::RunOptions;
+use roomlayout::model::RunOptions;
 
 fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("render command");

@@ -6,15 +6,16 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use glam::DVec3;
 use rayon::prelude::*;
 
+use crate::align::PairGraph;
 use crate::align::fuse_with_known_poses;
-use crate::align::global::{AlignOptions, PairGraph};
-use crate::infer::oracle::{Oracle, OracleOptions};
+use crate::align::global::AlignOptions;
+use crate::infer::oracle::Oracle;
 use crate::infer::{PlaneDetector, PointmapNetwork};
 use crate::layout::single_view::{estimate_up, fit_regions, single_view};
 use crate::layout::{Thresholds, assemble::assemble, merge::merge};
 use crate::model::{
-    AlignedScene, Clusters, Layout, MergeMethod, PairPrediction, RoomInput, ViewDetections,
-    ViewPlanes,
+    AlignedScene, Backend, Clusters, DetectorSource, Layout, PairPrediction, PoseSource, RoomInput,
+    RunOptions, ViewDetections, ViewPlanes,
 };
 use crate::{Error, Result};
 
@@ -45,72 +46,6 @@ impl Stage {
             Stage::Planes => "per-view planes",
             Stage::Merge => "merge walls",
             Stage::Assemble => "assemble",
-        }
-    }
-}
-
-/// Where the cameras come from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum PoseSource {
-    /// The dataset's cameras (the paper's "GT pose" ablation).
-    GroundTruth,
-    /// Global alignment of the pair pointmaps.
-    Align,
-}
-
-/// Where the plane regions (f1) come from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum DetectorSource {
-    /// The oracle's regions (the dataset's masks).
-    Oracle,
-    /// Regions found in each view's own pointmap ([`planes_from_pointmap`](crate::infer::planes_from_pointmap)).
-    PlanesFromPointmap,
-}
-
-/// Which networks make f1 and f2 from photos.
-#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case", tag = "kind")]
-pub enum Backend {
-    /// Ground truth made to look like network output (needs a room with ground truth).
-    #[default]
-    Oracle,
-    /// The real networks as ONNX models (feature `onnx`).
-    Onnx(crate::infer::models::OnnxModels),
-}
-
-/// How to run (saved in session files).
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default)]
-pub struct RunOptions {
-    /// The f1/f2 backend for photos.
-    pub backend: Backend,
-    /// The oracle's settings.
-    pub oracle: OracleOptions,
-    /// Where the plane regions come from.
-    pub detector: DetectorSource,
-    /// Where the cameras come from.
-    pub poses: PoseSource,
-    /// Wall clustering method.
-    pub merge: MergeMethod,
-    /// Adam iterations of the alignment's refinement in DUSt3R's parametrisation
-    /// ([`AlignOptions::refine_iterations`]; 0 skips it).
-    pub refine_iterations: usize,
-    /// Pointmaps on the cameras' rays ([`AlignOptions::points_on_rays`]).
-    pub points_on_rays: bool,
-}
-
-impl Default for RunOptions {
-    fn default() -> Self {
-        RunOptions {
-            backend: Backend::Oracle,
-            oracle: OracleOptions::default(),
-            detector: DetectorSource::Oracle,
-            poses: PoseSource::Align,
-            merge: MergeMethod::Greedy,
-            refine_iterations: AlignOptions::default().refine_iterations,
-            points_on_rays: AlignOptions::default().points_on_rays,
         }
     }
 }
@@ -273,7 +208,7 @@ pub fn run_observed(
 #[cfg(feature = "onnx")]
 fn run_onnx(
     room: &RoomInput,
-    models: &crate::infer::models::OnnxModels,
+    models: &crate::model::OnnxModels,
     options: &RunOptions,
     observer: &Observer,
     cancel: &AtomicBool,
@@ -305,7 +240,7 @@ fn run_onnx(
                 let boxes = detector.detect_boxes(photo)?;
                 let own = own_pointmap(&pairs, v)?;
                 let geometry =
-                    crate::infer::NetworkGeometry::for_image(photo.width(), photo.height())?;
+                    crate::model::NetworkGeometry::for_image(photo.width(), photo.height())?;
                 let regions = crate::infer::reference::regions_from_boxes(own, &boxes, &geometry)?;
                 progress(Stage::Detect, (v + 1) as f64 / room.views.len() as f64);
                 Ok(regions)
@@ -329,7 +264,7 @@ fn run_onnx(
 #[cfg(not(feature = "onnx"))]
 fn run_onnx(
     _room: &RoomInput,
-    _models: &crate::infer::models::OnnxModels,
+    _models: &crate::model::OnnxModels,
     _options: &RunOptions,
     _observer: &Observer,
     _cancel: &AtomicBool,
@@ -472,7 +407,7 @@ fn run_on_pairs_with_known_poses(
 /// `plane_detection.json`): its aligned scene and its detector's boxes turned into regions
 /// ([`crate::infer::reference`]), then g1, g2 and assemble.
 pub fn run_on_reference(
-    cache: &crate::io::reference_cache::ReferenceCache,
+    cache: &crate::model::ReferenceCache,
     options: &RunOptions,
     observer: &Observer,
     cancel: &AtomicBool,
@@ -621,4 +556,17 @@ pub fn median_depth(scene: &AlignedScene) -> f64 {
     }
     distances.sort_by(f64::total_cmp);
     distances[distances.len() / 2]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The run settings' alignment defaults are the alignment's own.
+    #[test]
+    fn run_options_default_to_the_alignment_defaults() {
+        let (run, align) = (RunOptions::default(), AlignOptions::default());
+        assert_eq!(run.refine_iterations, align.refine_iterations);
+        assert_eq!(run.points_on_rays, align.points_on_rays);
+    }
 }

@@ -155,3 +155,16 @@ fn a_bad_path_shows_an_error_and_keeps_the_room() {
     assert!(error.contains("broken.roomlayout.json"), "{error}");
     assert_eq!(wall_clusters(&h), clusters);
 }
+
+/// The window is opened with the icon of `assets/icon.png`: 256×256 RGBA, transparent
+/// outside its rounded corners, opaque inside.
+#[test]
+fn the_window_carries_the_icon() {
+    let options = roomlayout::app::native_options().unwrap();
+    let icon = options.viewport.icon.expect("the viewport has an icon");
+    assert_eq!((icon.width, icon.height), (256, 256));
+    assert_eq!(icon.rgba.len(), 256 * 256 * 4);
+    let alpha = |x: usize, y: usize| icon.rgba[(y * 256 + x) * 4 + 3];
+    assert_eq!(alpha(0, 0), 0, "the corner is outside the rounded square");
+    assert_eq!(alpha(128, 128), 255);
+}

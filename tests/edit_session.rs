@@ -11,8 +11,9 @@ use roomlayout::edit::{History, apply, apply_all};
 use roomlayout::io::input::{InputKind, classify, read_photo_folder};
 use roomlayout::io::session::{SessionFile, SessionInput, read_session, write_session};
 use roomlayout::layout::assemble::assemble;
+use roomlayout::model::RunOptions;
 use roomlayout::model::{Edit, PlaneKind};
-use roomlayout::pipeline::{RunOptions, run};
+use roomlayout::pipeline::run;
 
 fn demo_run() -> roomlayout::pipeline::RunOutput {
     let room = roomlayout::synth::demo_room().unwrap();

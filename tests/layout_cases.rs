@@ -7,9 +7,10 @@ use std::sync::atomic::AtomicBool;
 use glam::{DVec2, DVec3};
 use roomlayout::eval::{RoomMetrics, evaluate_room};
 use roomlayout::geom::{Intrinsics, Pose};
-use roomlayout::infer::oracle::OracleOptions;
+use roomlayout::model::OracleOptions;
 use roomlayout::model::{MergeMethod, Orientation, PlaneKind, RoomInput};
-use roomlayout::pipeline::{PoseSource, RunOptions, RunOutput, run};
+use roomlayout::model::{PoseSource, RunOptions};
+use roomlayout::pipeline::{RunOutput, run};
 use roomlayout::synth::{RoomGeometry, SceneParts, Shape, build_scene, camera_looking_at};
 
 /// A camera: (eye, target), footprint frame, metres.

@@ -4,13 +4,14 @@
 use std::sync::atomic::AtomicBool;
 
 use roomlayout::align::fuse_with_known_poses;
-use roomlayout::infer::oracle::OracleOptions;
 use roomlayout::layout::Thresholds;
 use roomlayout::layout::assemble::assemble;
 use roomlayout::layout::merge::merge;
 use roomlayout::layout::single_view::{RegionFit, fit_regions};
+use roomlayout::model::OracleOptions;
+use roomlayout::model::RunOptions;
 use roomlayout::model::{MergeMethod, PlaneKind, PlaneRegion, RoomInput, Scale, ViewDetections};
-use roomlayout::pipeline::{RunOptions, RunOutput, run};
+use roomlayout::pipeline::{RunOutput, run};
 use roomlayout::synth::{SynthOptions, generate_scene};
 use roomlayout::{Error, Result};
 

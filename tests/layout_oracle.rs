@@ -4,9 +4,10 @@
 use std::sync::atomic::AtomicBool;
 
 use roomlayout::eval::evaluate_room;
-use roomlayout::infer::oracle::{NoiseProfile, OracleOptions};
 use roomlayout::model::MergeMethod;
-use roomlayout::pipeline::{PoseSource, RunOptions, run};
+use roomlayout::model::{NoiseProfile, OracleOptions};
+use roomlayout::model::{PoseSource, RunOptions};
+use roomlayout::pipeline::run;
 use roomlayout::synth::{SynthOptions, generate_scene};
 
 #[test]
@@ -55,7 +56,7 @@ fn exact_oracle_with_gt_poses_recovers_the_planes() {
 
 #[test]
 fn planes_from_the_pointmap_alone_find_the_visible_planes() {
-    use roomlayout::pipeline::DetectorSource;
+    use roomlayout::model::DetectorSource;
     let options = SynthOptions {
         width: 640,
         height: 360,
@@ -89,7 +90,7 @@ fn planes_from_the_pointmap_alone_find_the_visible_planes() {
 /// rotations and shifts), the windowed plane fits keep planes_from_pointmap usable.
 #[test]
 fn planes_from_noisy_pointmaps_are_mostly_right() {
-    use roomlayout::pipeline::DetectorSource;
+    use roomlayout::model::DetectorSource;
     let options = SynthOptions {
         width: 640,
         height: 360,

@@ -7,7 +7,7 @@
 
 mod onnx_checks;
 
-use roomlayout::infer::models::RuntimeChoice::Native;
+use roomlayout::model::RuntimeChoice::Native;
 
 fn native_present() -> bool {
     let found = roomlayout::infer::onnx::find_native_library()

@@ -4,7 +4,7 @@
 
 mod onnx_checks;
 
-use roomlayout::infer::models::RuntimeChoice::Tract;
+use roomlayout::model::RuntimeChoice::Tract;
 
 #[test]
 fn preprocessing_reaches_the_model() {

@@ -6,12 +6,14 @@ use std::collections::BTreeMap;
 
 use glam::DVec3;
 use rand::SeedableRng;
-use roomlayout::align::global::{AlignOptions, PairGraph, align};
+use roomlayout::align::PairGraph;
+use roomlayout::align::global::{AlignOptions, align};
 use roomlayout::eval::pose_errors;
+use roomlayout::infer::oracle::Oracle;
 use roomlayout::infer::oracle::pointmap::raw_confidence;
-use roomlayout::infer::oracle::{NoiseProfile, Oracle, OracleOptions};
 use roomlayout::infer::{PlaneDetector, PointmapNetwork};
 use roomlayout::model::{NO_PLANE, PlaneKind, RoomInput};
+use roomlayout::model::{NoiseProfile, OracleOptions};
 use roomlayout::synth::{SynthOptions, generate_scene};
 
 fn room(seed: u64, index: usize) -> RoomInput {

@@ -13,11 +13,13 @@ use std::sync::atomic::AtomicBool;
 use glam::DVec3;
 use npyz::WriterBuilder;
 use roomlayout::infer::PlaneDetector;
-use roomlayout::infer::oracle::{Oracle, OracleOptions};
+use roomlayout::infer::oracle::Oracle;
 use roomlayout::io::input::{InputKind, classify};
 use roomlayout::io::reference_cache::{CONFIDENT, read_reference_cache};
+use roomlayout::model::OracleOptions;
+use roomlayout::model::RunOptions;
 use roomlayout::model::{NO_PLANE, PlaneKind};
-use roomlayout::pipeline::{Observer, RunOptions, RunOutput, run_on_reference};
+use roomlayout::pipeline::{Observer, RunOutput, run_on_reference};
 
 fn run(dir: &Path) -> RunOutput {
     let cache = read_reference_cache(dir).unwrap();

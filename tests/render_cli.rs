@@ -49,9 +49,9 @@ fn count_near(image: &RgbaImage, rgb: [u8; 3], tolerance: i32) -> usize {
 /// The demo's wall clusters on the easy oracle (these tests check drawing, not the
 /// pipeline: on realistic input a small cluster can hide behind another wall).
 fn demo_wall_clusters() -> Vec<usize> {
-    let options = roomlayout::pipeline::RunOptions {
-        oracle: roomlayout::infer::oracle::OracleOptions::with(
-            roomlayout::infer::oracle::NoiseProfile::Easy,
+    let options = roomlayout::model::RunOptions {
+        oracle: roomlayout::model::OracleOptions::with(
+            roomlayout::model::NoiseProfile::Easy,
             1.0,
             0,
         ),
@@ -190,7 +190,7 @@ fn the_camera_option_turns_the_3d_view() {
 fn a_session_is_drawn_with_its_edits() {
     let state = roomlayout::app::headless::open_and_run(
         None,
-        &roomlayout::pipeline::RunOptions::default(),
+        &roomlayout::model::RunOptions::default(),
         &|_, _| {},
     )
     .unwrap();
@@ -240,7 +240,7 @@ fn a_reference_cache_opens_runs_and_renders() {
     let cache = common::fixtures().join("reference-cache");
     let state = roomlayout::app::headless::open_and_run(
         Some(&cache),
-        &roomlayout::pipeline::RunOptions::default(),
+        &roomlayout::model::RunOptions::default(),
         &|_, _| {},
     )
     .unwrap();

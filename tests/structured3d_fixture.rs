@@ -151,8 +151,9 @@ fn info_summarises_the_fixture() {
 
 #[test]
 fn the_pipeline_recovers_the_fixture_room_exactly_and_exports_it() {
-    use roomlayout::infer::oracle::OracleOptions;
-    use roomlayout::pipeline::{PoseSource, RunOptions, run};
+    use roomlayout::model::OracleOptions;
+    use roomlayout::model::{PoseSource, RunOptions};
+    use roomlayout::pipeline::run;
     let rooms = find_rooms(&common::fixture_room()).unwrap();
     let room = read_room(&rooms[0]).unwrap();
     let options = RunOptions {

@@ -20,9 +20,9 @@
 //! each view's own-frame pointmaps.
 
 use glam::{DMat3, DVec3};
-use nalgebra::Matrix3;
 use rayon::prelude::*;
 
+use super::camera::{estimate_focal, mean_rotation, pinhole_pointmap, resect};
 use super::{check_pair_shapes, fuse_view, refine};
 use crate::geom::{Intrinsics, Pose, Sim3, weighted_procrustes};
 use crate::model::{AlignedScene, PairPrediction, Pointmap, Scale};
@@ -30,88 +30,6 @@ use crate::{Error, Result};
 
 /// The alternation stops when the loss changes by less than this fraction in a round.
 const CONVERGED_RELATIVE_CHANGE: f64 = 1e-4;
-
-/// Which view pairs to use (all symmetrised: both orders of each pair).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PairGraph {
-    /// Every ordered pair.
-    Complete,
-    /// Each view with the next K views (cyclically).
-    SlidingWindow(usize),
-    /// One reference view with every other.
-    OneReference(usize),
-}
-
-impl PairGraph {
-    /// Parses `complete`, `swin-K` or `oneref` / `oneref-ID`.
-    pub fn parse(text: &str) -> std::result::Result<PairGraph, String> {
-        if text == "complete" {
-            return Ok(PairGraph::Complete);
-        }
-        if let Some(k) = text.strip_prefix("swin-") {
-            let k: usize = k
-                .parse()
-                .map_err(|_| format!("`{text}`: expected swin-K with K a whole number"))?;
-            if k == 0 {
-                return Err(format!("`{text}`: K must be at least 1"));
-            }
-            return Ok(PairGraph::SlidingWindow(k));
-        }
-        if text == "oneref" {
-            return Ok(PairGraph::OneReference(0));
-        }
-        if let Some(id) = text.strip_prefix("oneref-") {
-            return id
-                .parse()
-                .map(PairGraph::OneReference)
-                .map_err(|_| format!("`{text}`: expected oneref-ID with ID a view index"));
-        }
-        Err(format!(
-            "`{text}`: expected complete, swin-K or oneref[-ID]"
-        ))
-    }
-
-    /// The ordered pairs of the graph over `n` views.
-    pub fn pairs(&self, n: usize) -> Result<Vec<(usize, usize)>> {
-        let mut pairs = Vec::new();
-        match *self {
-            PairGraph::Complete => {
-                for i in 0..n {
-                    for j in 0..n {
-                        if i != j {
-                            pairs.push((i, j));
-                        }
-                    }
-                }
-            }
-            PairGraph::SlidingWindow(k) => {
-                for i in 0..n {
-                    for step in 1..=k.min(n.saturating_sub(1)) {
-                        let j = (i + step) % n;
-                        for p in [(i, j), (j, i)] {
-                            if !pairs.contains(&p) {
-                                pairs.push(p);
-                            }
-                        }
-                    }
-                }
-            }
-            PairGraph::OneReference(r) => {
-                if r >= n {
-                    return Err(Error::Invalid(format!(
-                        "oneref-{r}: there are only {n} views"
-                    )));
-                }
-                for j in (0..n).filter(|&j| j != r) {
-                    pairs.push((r, j));
-                    pairs.push((j, r));
-                }
-            }
-        }
-        pairs.sort_unstable();
-        Ok(pairs)
-    }
-}
 
 /// Settings of [`align`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -171,140 +89,6 @@ pub struct Alignment {
 
 fn to_dvec(p: [f32; 3]) -> DVec3 {
     DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)
-}
-
-/// Weiszfeld focal estimate from a camera-frame pointmap (principal point at the centre):
-/// the f minimising Σ w ‖(pixel − c) − f · (x/z, y/z)‖, started from the closed-form
-/// least-squares value and refined by 10 reweightings; clipped like DUSt3R to
-/// [0.5, 3.5] × max(W, H) / (2 tan 30°).
-pub fn estimate_focal(maps: &[&Pointmap]) -> Option<f64> {
-    let first = maps.first()?;
-    let (w, h) = (first.width as f64, first.height as f64);
-    /// (pixel − principal point, normalised camera coordinates, weight).
-    struct FocalSample {
-        du: f64,
-        dv: f64,
-        qx: f64,
-        qy: f64,
-        weight: f64,
-    }
-    let mut samples: Vec<FocalSample> = Vec::new();
-    for map in maps {
-        for i in (0..map.len()).step_by(3) {
-            if !map.is_valid(i) {
-                continue;
-            }
-            let p = to_dvec(map.points[i]);
-            if p.z <= 1e-9 {
-                continue;
-            }
-            let (x, y) = (
-                (i as u32 % map.width) as f64 + 0.5,
-                (i as u32 / map.width) as f64 + 0.5,
-            );
-            samples.push(FocalSample {
-                du: x - w / 2.0,
-                dv: y - h / 2.0,
-                qx: p.x / p.z,
-                qy: p.y / p.z,
-                weight: (map.confidence[i] as f64).ln(),
-            });
-        }
-    }
-    if samples.is_empty() {
-        return None;
-    }
-    let solve = |current: Option<f64>| {
-        let (mut num, mut den) = (0.0, 0.0);
-        for s in &samples {
-            let wt = match current {
-                None => s.weight,
-                Some(f) => {
-                    let r = ((s.du - f * s.qx).powi(2) + (s.dv - f * s.qy).powi(2)).sqrt();
-                    s.weight / r.max(1e-6)
-                }
-            };
-            num += wt * (s.du * s.qx + s.dv * s.qy);
-            den += wt * (s.qx * s.qx + s.qy * s.qy);
-        }
-        (den > 0.0).then(|| num / den)
-    };
-    let mut f = solve(None)?;
-    for _ in 0..10 {
-        f = solve(Some(f)).unwrap_or(f);
-    }
-    let base = w.max(h) / (2.0 * 30f64.to_radians().tan());
-    Some(f.clamp(0.5 * base, 3.5 * base))
-}
-
-/// Fits a pinhole camera of focal length `focal` (principal point at the image centre) to
-/// world points seen at known pixels: the pose whose rays pass closest to `points`, each
-/// point at `offsets` (pixel centre − principal point) with weight `weights`. Alternates
-/// the depth along each ray (the closest point) and the pose (weighted Procrustes without
-/// scale), from `start`. The focal length stays fixed: with free depths, a free focal
-/// trades against the distance along the optical axis (measured: translation direction
-/// errors tripled). Returns the camera and the points moved onto their rays.
-fn resect(
-    points: &[DVec3],
-    offsets: &[(f64, f64)],
-    weights: &[f64],
-    start: Pose,
-    focal: f64,
-) -> (Pose, Vec<DVec3>) {
-    let mut pose = start;
-    let mut on_rays = points.to_vec();
-    for _ in 0..RESECTION_ITERATIONS {
-        let cam_from_world = pose.inverse();
-        let local: Vec<DVec3> = points
-            .iter()
-            .map(|&p| cam_from_world.transform_point(p))
-            .collect();
-        // Depths along the rays, then the pose that maps the ray points onto the targets.
-        let camera_points: Vec<DVec3> = local
-            .iter()
-            .zip(offsets)
-            .map(|(q, &(du, dv))| {
-                let ray = DVec3::new(du / focal, dv / focal, 1.0);
-                ray * (ray.dot(*q) / ray.length_squared()).max(1e-6)
-            })
-            .collect();
-        match weighted_procrustes(&camera_points, points, weights, false) {
-            Ok(sim) => pose = Pose::new(sim.rotation, sim.translation),
-            Err(_) => break,
-        }
-        on_rays = camera_points
-            .iter()
-            .map(|&p| pose.transform_point(p))
-            .collect();
-    }
-    (pose, on_rays)
-}
-
-/// Inner iterations of [`resect`] per alternation round.
-const RESECTION_ITERATIONS: usize = 4;
-
-/// The chordal L2 mean of weighted rotations (SVD projection of their weighted sum).
-fn mean_rotation(rotations: &[(DMat3, f64)]) -> DMat3 {
-    let mut sum = Matrix3::<f64>::zeros();
-    for (r, w) in rotations {
-        let c = r.to_cols_array();
-        sum += Matrix3::from_column_slice(&c) * *w;
-    }
-    let svd = sum.svd(true, true);
-    match (svd.u, svd.v_t) {
-        (Some(u), Some(v_t)) => {
-            let mut d = Matrix3::<f64>::identity();
-            if (u * v_t).determinant() < 0.0 {
-                d[(2, 2)] = -1.0;
-            }
-            let r = u * d * v_t;
-            DMat3::from_cols_slice(r.as_slice())
-        }
-        _ => rotations
-            .first()
-            .map(|(r, _)| *r)
-            .unwrap_or(DMat3::IDENTITY),
-    }
 }
 
 struct Prediction<'a> {
@@ -812,7 +596,7 @@ pub fn align_cancellable(
                     .filter(|p| p.first == v)
                     .map(|p| &p.points_first)
                     .collect();
-                refine::pinhole_pointmap(
+                pinhole_pointmap(
                     sizes[v].0,
                     sizes[v].1,
                     &world_from_cam[v],

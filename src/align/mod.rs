@@ -4,8 +4,12 @@
 //! pair's unknown scale is solved, as one linear least-squares problem. [`global::align`]
 //! finds the cameras too.
 
+pub mod camera;
 pub mod global;
+mod graph;
 mod refine;
+
+pub use graph::PairGraph;
 
 use glam::DVec3;
 use nalgebra::{DMatrix, DVector};

@@ -62,7 +62,7 @@ fn distance_to_segment(p: egui::Pos2, a: egui::Pos2, b: egui::Pos2) -> f32 {
 }
 
 /// Draws the panel; `box_start` keeps a Shift+drag between frames.
-pub fn show(
+pub fn birdseye_ui(
     ui: &mut egui::Ui,
     state: &AppState,
     step: &mut Step,

@@ -12,7 +12,8 @@ use super::panels::{self, Panels};
 use super::state::AppState;
 use super::worker;
 use super::{Settings, Tab};
-use crate::pipeline::{Observer, RunOptions, Stage};
+use crate::model::RunOptions;
+use crate::pipeline::{Observer, Stage};
 use crate::render::headless::Headless;
 
 /// What to draw: one panel, or all four in the app's 2×2 grid.
@@ -153,9 +154,9 @@ pub fn render_pictures(
         let image = gpu.render_ui(&ctx, options.size_pt, options.scale, 3, |ui| {
             egui::CentralPanel::default_margins().show(ui, |ui| match picture {
                 Picture::Panel(tab) => {
-                    panels::panel(ui, tab, &mut panels, state, &mut settings, true)
+                    panels::panel_ui(ui, tab, &mut panels, state, &mut settings, true)
                 }
-                Picture::Grid => panels::grid(ui, &mut panels, state, &mut settings, true),
+                Picture::Grid => panels::grid_ui(ui, &mut panels, state, &mut settings, true),
             });
         })?;
         images.push(image);

@@ -22,7 +22,7 @@ pub struct Panels {
 }
 
 /// Draws all four panels in a 2×2 grid, each with its name.
-pub fn grid(
+pub fn grid_ui(
     ui: &mut egui::Ui,
     panels: &mut Panels,
     state: &mut AppState,
@@ -42,13 +42,13 @@ pub fn grid(
         );
         child.set_clip_rect(rect);
         child.label(RichText::new(t.name()).strong());
-        panel(&mut child, t, panels, state, settings, has_gpu);
+        panel_ui(&mut child, t, panels, state, settings, has_gpu);
     }
     ui.allocate_rect(full, egui::Sense::hover());
 }
 
 /// Draws one panel of the central area and applies what was clicked in it to `state`.
-pub fn panel(
+pub fn panel_ui(
     ui: &mut egui::Ui,
     tab: Tab,
     panels: &mut Panels,
@@ -59,7 +59,7 @@ pub fn panel(
     match tab {
         Tab::Views => {
             if let Some((region, toggle)) =
-                views::show(ui, &mut panels.textures, state, &mut settings.views_zoom)
+                views::views_ui(ui, &mut panels.textures, state, &mut settings.views_zoom)
             {
                 match region {
                     Some(r) => state.select_segment(r, toggle),
@@ -68,7 +68,7 @@ pub fn panel(
             }
         }
         Tab::Birdseye => {
-            match birdseye::show(ui, state, &mut settings.step, &mut panels.box_start) {
+            match birdseye::birdseye_ui(ui, state, &mut settings.step, &mut panels.box_start) {
                 Some(birdseye::Picked::Click(Some(r), toggle)) => state.select_segment(r, toggle),
                 Some(birdseye::Picked::Click(None, toggle)) => state.select_cluster(None, toggle),
                 Some(birdseye::Picked::Boxed(regions)) => state.select_segments(&regions, false),
@@ -103,7 +103,7 @@ pub fn panel(
             });
             let settings = settings.scene.clone();
             if let Some((cluster, toggle)) =
-                scene3d::show(ui, which, &mut panels.scene, &settings, state, has_gpu)
+                scene3d::scene_ui(ui, which, &mut panels.scene, &settings, state, has_gpu)
             {
                 state.select_cluster(cluster, toggle);
                 if let (Some(c), Some(r)) = (cluster, &state.result) {

@@ -241,7 +241,7 @@ pub fn pick_wall(
 }
 
 /// Draws one 3D panel; returns a clicked wall cluster (with whether Ctrl/Shift was held).
-pub fn show(
+pub fn scene_ui(
     ui: &mut egui::Ui,
     which: Scene3d,
     data: &mut SceneData,

@@ -11,8 +11,9 @@ use crate::io::input::InputSource;
 use crate::io::session::{SessionFile, SessionInput, write_session};
 use crate::layout::assemble::assemble;
 use crate::model::AlignedScene;
+use crate::model::RunOptions;
 use crate::model::{Clusters, Edit, Layout, RegionRef, RoomInput, ViewDetections, ViewPlanes};
-use crate::pipeline::{Partial, RunOptions, RunOutput};
+use crate::pipeline::{Partial, RunOutput};
 
 /// An opened input, ready to run.
 #[derive(Clone)]

@@ -7,7 +7,7 @@ use eframe::egui::{
 };
 
 use super::state::AppState;
-use crate::infer::NetworkGeometry;
+use crate::model::NetworkGeometry;
 use crate::model::{RegionRef, ViewDetections};
 use crate::render::style::{RegionRole, region_roles, role_rgb};
 
@@ -177,7 +177,7 @@ impl ViewTextures {
 pub type RegionClick = (Option<RegionRef>, bool);
 
 /// Draws the panel; returns a click on a region.
-pub fn show(
+pub fn views_ui(
     ui: &mut egui::Ui,
     textures: &mut ViewTextures,
     state: &AppState,
@@ -219,7 +219,9 @@ pub fn show(
                 ui.horizontal(|ui| {
                     for (view, texture) in row.iter().cloned() {
                         if let Some(click) = ui
-                            .vertical(|ui| photo(ui, view, &texture, textures, state, &roles, zoom))
+                            .vertical(|ui| {
+                                photo_ui(ui, view, &texture, textures, state, &roles, zoom)
+                            })
                             .inner
                         {
                             clicked = Some(click);
@@ -232,7 +234,7 @@ pub fn show(
 }
 
 /// One photo with its label and region overlay; returns a click on it.
-fn photo(
+fn photo_ui(
     ui: &mut egui::Ui,
     view: usize,
     photo: &TextureHandle,

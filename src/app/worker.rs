@@ -10,7 +10,8 @@ use std::sync::{Arc, Mutex};
 use super::state::Loaded;
 use crate::io::input::{InputKind, InputSource, classify, open_as};
 use crate::io::session::{SessionFile, SessionInput, read_session};
-use crate::pipeline::{Observer, Partial, RunOptions, RunOutput, Stage, run_input};
+use crate::model::RunOptions;
+use crate::pipeline::{Observer, Partial, RunOutput, Stage, run_input};
 
 /// A job for the worker.
 pub enum Job {

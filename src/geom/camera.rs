@@ -1,6 +1,7 @@
 use glam::{DMat3, DVec2, DVec3};
 use serde::{Deserialize, Serialize};
 
+use super::Plane;
 use crate::{Error, Result};
 
 /// Pinhole intrinsics of an image of `width × height` pixels: focal lengths and
@@ -107,6 +108,15 @@ impl Intrinsics {
     pub fn horizontal_fov_deg(&self) -> f64 {
         2.0 * (self.width as f64 / 2.0 / self.fx).atan().to_degrees()
     }
+}
+
+/// Z-depth in the plane's unit at which the ray through continuous pixel `(u, v)` meets
+/// `plane_cam` (camera frame), if it meets it in front of the camera.
+pub fn plane_depth_at(intrinsics: &Intrinsics, plane_cam: &Plane, u: f64, v: f64) -> Option<f64> {
+    // Inverse depth = −(n/d) · K⁻¹[u, v, 1].
+    let ray = intrinsics.ray(u, v);
+    let depth = -plane_cam.offset / plane_cam.normal.dot(ray);
+    (depth.is_finite() && depth > 0.0).then_some(depth)
 }
 
 #[cfg(test)]

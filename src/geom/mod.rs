@@ -8,7 +8,7 @@ mod pose;
 mod procrustes;
 mod raster;
 
-pub use camera::Intrinsics;
+pub use camera::{Intrinsics, plane_depth_at};
 pub use fit::{
     RobustPlaneFit, RobustPlaneOptions, fit_plane_robust, fit_plane_weighted, in_plane_spread,
 };

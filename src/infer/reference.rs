@@ -17,16 +17,14 @@
 
 use glam::DVec3;
 
-use super::NetworkGeometry;
 use super::oracle::MIN_REGION_PIXELS;
-use crate::align::global::estimate_focal;
+use crate::align::camera::estimate_focal;
 use crate::geom::{Intrinsics, RobustPlaneOptions, fit_plane_robust};
-use crate::io::reference_cache::{DETECTIONS_FILE, ReferenceCache};
-use crate::model::{AlignedScene, PlaneRegion, Pointmap, Scale, ViewDetections};
+use crate::model::{
+    AlignedScene, DETECTIONS_FILE, DetectionBox, NetworkGeometry, PlaneRegion, Pointmap,
+    REFERENCE_PHOTO_SIZE, ReferenceCache, Scale, ViewDetections,
+};
 use crate::{Error, Result};
-
-/// The photo size the reference's boxes are in (Structured3D's perspective views).
-pub const PHOTO_SIZE: (u32, u32) = (1280, 720);
 
 /// Largest distance of a pixel's point from its box's plane, as a fraction of the point's
 /// distance from the camera.
@@ -73,7 +71,7 @@ pub fn scene_from_cache(cache: &ReferenceCache) -> Result<AlignedScene> {
 
 /// The plane regions of every view from the cache's boxes (see the module comment).
 pub fn detections_from_boxes(cache: &ReferenceCache) -> Result<Vec<ViewDetections>> {
-    let geometry = NetworkGeometry::for_image(PHOTO_SIZE.0, PHOTO_SIZE.1)?;
+    let geometry = NetworkGeometry::for_image(REFERENCE_PHOTO_SIZE.0, REFERENCE_PHOTO_SIZE.1)?;
     (0..cache.points_world.len())
         .map(|view| {
             let map = camera_frame(cache, view);
@@ -82,7 +80,7 @@ pub fn detections_from_boxes(cache: &ReferenceCache) -> Result<Vec<ViewDetection
                     cache.dir.join(DETECTIONS_FILE),
                     format!(
                         "view {view}: the pointmap is {}×{}, but the boxes are in {}×{} photos, whose pointmaps are {}×{}",
-                        map.width, map.height, PHOTO_SIZE.0, PHOTO_SIZE.1, geometry.width, geometry.height
+                        map.width, map.height, REFERENCE_PHOTO_SIZE.0, REFERENCE_PHOTO_SIZE.1, geometry.width, geometry.height
                     ),
                 ));
             }
@@ -96,7 +94,7 @@ pub fn detections_from_boxes(cache: &ReferenceCache) -> Result<Vec<ViewDetection
 /// on its pointmap in its own camera frame: see the module comment.
 pub(crate) fn regions_from_boxes(
     map: &Pointmap,
-    boxes: &[crate::io::reference_cache::DetectionBox],
+    boxes: &[DetectionBox],
     geometry: &NetworkGeometry,
 ) -> Result<ViewDetections> {
     let (w, h) = (map.width as usize, map.height as usize);

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use super::write_atomic;
 use crate::geom::{Intrinsics, Pose};
-use crate::infer::NetworkGeometry;
+use crate::model::NetworkGeometry;
 use crate::model::{
     AlignedScene, Edit, Layout, PlaneKind, RegionRef, RoomInput, Scale, WallGeometry,
 };

@@ -189,7 +189,7 @@ pub enum InputSource {
     /// DUSt3R pair predictions (`pairs.npz`): regions from the pointmaps, cameras aligned.
     Pairs(super::pairs_npz::PairsFile),
     /// The reference pipeline's cached f1/f2 outputs: only f3 runs.
-    Reference(super::reference_cache::ReferenceCache),
+    Reference(crate::model::ReferenceCache),
 }
 
 /// An input read from disk, ready to run.
@@ -258,7 +258,7 @@ pub fn open_as(path: &Path, kind: InputKind) -> Result<OpenedInput> {
         }
         InputKind::ReferenceCache => {
             let cache = super::reference_cache::read_reference_cache(path)?;
-            let (width, height) = crate::infer::reference::PHOTO_SIZE;
+            let (width, height) = crate::model::REFERENCE_PHOTO_SIZE;
             (
                 placeholder_room(&cache.dir, cache.points_world.len(), width, height),
                 InputSource::Reference(cache),

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{read_json, write_atomic};
 use crate::model::Edit;
-use crate::pipeline::RunOptions;
+use crate::model::RunOptions;
 use crate::{Error, Result};
 
 /// The `format` value of a session file.

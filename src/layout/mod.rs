@@ -3,6 +3,7 @@
 
 pub mod assemble;
 pub mod merge;
+mod min_cut;
 pub mod render;
 pub mod single_view;
 

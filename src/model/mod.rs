@@ -3,8 +3,12 @@
 
 mod edit;
 mod layout;
+mod network;
+mod onnx_models;
+mod options;
 mod pointmap;
 mod raster;
+mod reference;
 mod room;
 
 pub use edit::Edit;
@@ -12,10 +16,18 @@ pub use layout::{
     Clusters, FittedPlane, Layout, LayoutJunction, LayoutLine, LayoutPlane, MergeMethod,
     Orientation, RegionRef, RejectedRegion, SegmentSteps, ViewPlanes, WallGeometry, WallSegment,
 };
+pub use network::{NETWORK_LONG_EDGE, NetworkGeometry, REFERENCE_PHOTO_SIZE};
+pub use onnx_models::{
+    ExecutionProvider, OnnxModels, OnnxOptions, PointmapModelFiles, RuntimeChoice,
+};
+pub use options::{Backend, DetectorSource, NoiseProfile, OracleOptions, PoseSource, RunOptions};
 pub use pointmap::{
     AlignedScene, MIN_CONFIDENCE, PairPrediction, PlaneRegion, Pointmap, ViewDetections,
 };
 pub use raster::{DepthMap, NO_PLANE, PlaneLabels};
+pub use reference::{
+    DETECTIONS_FILE, DetectionBox, ImageDetections, POINTMAPS_FILE, ReferenceCache,
+};
 pub use room::{
     PlaneKind, RoomGroundTruth, RoomInput, RoomPlane, Scale, View, ViewGroundTruth, ViewPlane,
     WallEnds,

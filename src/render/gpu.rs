@@ -216,11 +216,13 @@ impl Renderer {
     pub fn new(device: &wgpu::Device, color_format: wgpu::TextureFormat) -> Self {
         let scene = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("roomlayout scene"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("scene.wgsl").into()),
+            source: wgpu::ShaderSource::Wgsl(
+                include_str!("../../assets/shaders/scene.wgsl").into(),
+            ),
         });
         let blit = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("roomlayout blit"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("blit.wgsl").into()),
+            source: wgpu::ShaderSource::Wgsl(include_str!("../../assets/shaders/blit.wgsl").into()),
         });
         let uniform_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("roomlayout uniforms"),

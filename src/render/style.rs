@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use glam::{DVec3, Vec3};
 
 use super::gpu::{LineVertex, Palette, PointVertex};
-use crate::infer::NetworkGeometry;
+use crate::model::NetworkGeometry;
 use crate::model::{
     AlignedScene, Clusters, Layout, PlaneKind, RegionRef, RoomInput, ViewDetections,
 };

@@ -10,8 +10,8 @@ use geo::{Area, BooleanOps, Coord, InteriorPoint, LineString, MultiPolygon, Poly
 use glam::{DVec2, DVec3};
 
 use super::scene::RoomGeometry;
-use crate::geom::{Intrinsics, Plane, Pose};
-use crate::io::structured3d::{LayoutJson, LayoutJunction, LayoutPlane, plane_depth_at};
+use crate::geom::{Intrinsics, Plane, Pose, plane_depth_at};
+use crate::io::structured3d::{LayoutJson, LayoutJunction, LayoutPlane};
 
 /// Camera-frame z below which geometry is clipped away (metres).
 const NEAR_M: f64 = 0.01;

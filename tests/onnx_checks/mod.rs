@@ -8,10 +8,11 @@ use std::sync::atomic::AtomicBool;
 
 use glam::DVec3;
 use roomlayout::infer::PointmapNetwork;
-use roomlayout::infer::models::{OnnxModels, OnnxOptions, PointmapModelFiles, RuntimeChoice};
 use roomlayout::infer::onnx::pointmap::OnnxPointmapNetwork;
+use roomlayout::model::{Backend, RunOptions};
+use roomlayout::model::{OnnxModels, OnnxOptions, PointmapModelFiles, RuntimeChoice};
 use roomlayout::model::{PlaneKind, RoomInput, View};
-use roomlayout::pipeline::{Backend, Observer, RunOptions, RunOutput, run_observed};
+use roomlayout::pipeline::{Observer, RunOutput, run_observed};
 
 pub fn model(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

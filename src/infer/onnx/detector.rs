@@ -21,8 +21,7 @@ use ort::session::Session;
 use ort::value::Tensor;
 
 use super::{OnnxOptions, Port, check_ports, runtime};
-use crate::io::reference_cache::DetectionBox;
-use crate::model::PlaneKind;
+use crate::model::{DetectionBox, PlaneKind};
 use crate::{Error, Result};
 
 /// Input width and height (640×360 padded to 384 rows).

@@ -17,7 +17,7 @@ use std::sync::OnceLock;
 use ort::session::Session;
 use ort::value::{TensorElementType, ValueType};
 
-pub use crate::infer::models::{ExecutionProvider, OnnxOptions, PointmapModelFiles, RuntimeChoice};
+pub use crate::model::{ExecutionProvider, OnnxOptions, PointmapModelFiles, RuntimeChoice};
 use crate::{Error, Result};
 
 /// The runtime in use.

@@ -24,7 +24,8 @@ use ort::session::{Session, SessionInputValue};
 use ort::value::{Tensor, TensorElementType};
 
 use super::{Found, OnnxOptions, PointmapModelFiles, Port, Runtime, check_ports, runtime};
-use crate::infer::{NetworkGeometry, PointmapNetwork};
+use crate::infer::PointmapNetwork;
+use crate::model::NetworkGeometry;
 use crate::model::{PairPrediction, Pointmap, RoomInput};
 use crate::{Error, Result};
 

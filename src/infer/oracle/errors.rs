@@ -9,34 +9,8 @@
 
 use std::collections::BTreeMap;
 
+use crate::model::{NoiseProfile, OracleOptions};
 use crate::{Error, Result};
-
-/// Which set of error magnitudes the oracle starts from.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum NoiseProfile {
-    /// Errs like the real networks (bending, bleeding, per-pair re-prediction, focal and
-    /// rigid errors of degrees, confident wild pixels; NonCuboid-like detections).
-    #[default]
-    Realistic,
-    /// The earlier mild model: 1 % independent depth noise, 0.5° per pair, exact planes.
-    Easy,
-}
-
-impl NoiseProfile {
-    /// The profile a session written before profiles existed was made with.
-    pub fn before_profiles() -> NoiseProfile {
-        NoiseProfile::Easy
-    }
-
-    /// The profile's magnitudes at level 1.
-    pub fn model(self) -> ErrorModel {
-        match self {
-            NoiseProfile::Realistic => ErrorModel::REALISTIC,
-            NoiseProfile::Easy => ErrorModel::EASY,
-        }
-    }
-}
 
 /// Every error component of the oracle at one setting. Magnitudes are standard deviations
 /// (or maxima, where said) of what the component draws; probabilities are per item.
@@ -112,6 +86,30 @@ pub const COMPONENTS: [&str; 19] = [
     "wrong_kind_prob",
     "score_drop",
 ];
+
+impl ErrorModel {
+    /// `profile`'s magnitudes at level 1.
+    pub fn of_profile(profile: NoiseProfile) -> ErrorModel {
+        match profile {
+            NoiseProfile::Realistic => ErrorModel::REALISTIC,
+            NoiseProfile::Easy => ErrorModel::EASY,
+        }
+    }
+
+    /// The error model `options` give (level, profile, overrides); an invalid level or
+    /// override is an error.
+    pub fn for_options(options: &OracleOptions) -> Result<ErrorModel> {
+        if !(options.noise.is_finite() && options.noise >= 0.0) {
+            return Err(Error::Invalid(format!(
+                "oracle noise level must be a finite number ≥ 0, got {}",
+                options.noise
+            )));
+        }
+        ErrorModel::of_profile(options.profile)
+            .scaled(options.noise)
+            .with_overrides(&options.overrides)
+    }
+}
 
 impl ErrorModel {
     /// No error at all.

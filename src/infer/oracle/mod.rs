@@ -25,106 +25,24 @@ mod detector;
 pub mod errors;
 pub mod pointmap;
 
-use std::collections::BTreeMap;
-
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-pub use errors::{ErrorModel, NoiseProfile};
+pub use errors::ErrorModel;
 
-use super::{NetworkGeometry, PlaneDetector, PointmapNetwork};
-use crate::geom::{Intrinsics, Pose};
-use crate::io::structured3d::plane_depth_at;
-use crate::model::{NO_PLANE, PairPrediction, PlaneKind, Pointmap, RoomInput, ViewDetections};
+use super::{PlaneDetector, PointmapNetwork};
+use crate::geom::{Intrinsics, Pose, plane_depth_at};
+use crate::model::NetworkGeometry;
+use crate::model::{
+    NO_PLANE, OracleOptions, PairPrediction, PlaneKind, Pointmap, RoomInput, ViewDetections,
+};
 use crate::{Error, Result};
 
 /// Regions smaller than this (network pixels) are not reported by the oracle detector,
 /// and ground-truth planes smaller than this in every view do not count as visible.
 pub const MIN_REGION_PIXELS: usize = 16;
-
-/// Settings of the oracle.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default)]
-pub struct OracleOptions {
-    /// Noise level: every magnitude and probability of the profile times this (0 = exact
-    /// input, 1 = the profile as documented).
-    pub noise: f64,
-    /// Which error magnitudes the level scales. Sessions written before profiles existed
-    /// were made with the easy one.
-    #[serde(default = "NoiseProfile::before_profiles")]
-    pub profile: NoiseProfile,
-    /// Components set to an absolute value after scaling (name → value; see
-    /// [`errors::COMPONENTS`]).
-    pub overrides: BTreeMap<String, f64>,
-    /// Seed of every random draw.
-    pub seed: u64,
-}
-
-impl Default for OracleOptions {
-    fn default() -> Self {
-        OracleOptions {
-            noise: 1.0,
-            profile: NoiseProfile::Realistic,
-            overrides: BTreeMap::new(),
-            seed: 0,
-        }
-    }
-}
-
-impl OracleOptions {
-    /// Exact input (no error at all).
-    pub fn exact(seed: u64) -> Self {
-        OracleOptions {
-            noise: 0.0,
-            seed,
-            ..OracleOptions::default()
-        }
-    }
-
-    /// `profile` at `level`.
-    pub fn with(profile: NoiseProfile, level: f64, seed: u64) -> Self {
-        OracleOptions {
-            noise: level,
-            profile,
-            seed,
-            ..OracleOptions::default()
-        }
-    }
-
-    /// The error model these options give (level, profile, overrides); an invalid level or
-    /// override is an error.
-    pub fn error_model(&self) -> Result<ErrorModel> {
-        if !(self.noise.is_finite() && self.noise >= 0.0) {
-            return Err(Error::Invalid(format!(
-                "oracle noise level must be a finite number ≥ 0, got {}",
-                self.noise
-            )));
-        }
-        self.profile
-            .model()
-            .scaled(self.noise)
-            .with_overrides(&self.overrides)
-    }
-
-    /// A short description: `realistic ×1`, `easy ×0.5`, `exact`, with overrides.
-    pub fn describe(&self) -> String {
-        let mut text = if self.noise == 0.0 && self.overrides.is_empty() {
-            "exact".to_string()
-        } else {
-            let profile = match self.profile {
-                NoiseProfile::Realistic => "realistic",
-                NoiseProfile::Easy => "easy",
-            };
-            format!("{profile} ×{}", self.noise)
-        };
-        for (name, value) in &self.overrides {
-            text.push_str(&format!(", {name}={value}"));
-        }
-        text
-    }
-}
 
 /// One view at the network resolution.
 #[derive(Clone, Debug)]
@@ -179,7 +97,7 @@ impl Oracle {
     /// Re-renders every view of `room`; fails if a view has no ground truth, no intrinsics
     /// or no labelled pixel, or if the options are invalid.
     pub fn new(room: &RoomInput, options: OracleOptions) -> Result<Oracle> {
-        let errors = options.error_model()?;
+        let errors = ErrorModel::for_options(&options)?;
         let views = room
             .views
             .par_iter()

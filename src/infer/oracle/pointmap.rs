@@ -71,7 +71,7 @@ pub(super) fn fill_unlabelled(
             let source_depth = view.points_cam[source].z;
             let (u, v) = ((i % w) as f64 + 0.5, (i / w) as f64 + 0.5);
             let plane = &planes[view.labels[source] as usize];
-            let z = crate::io::structured3d::plane_depth_at(k, plane, u, v)
+            let z = crate::geom::plane_depth_at(k, plane, u, v)
                 .filter(|&z| z < 3.0 * source_depth)
                 .unwrap_or(source_depth);
             k.ray(u, v) * z

@@ -8,7 +8,7 @@ use rayon::prelude::*;
 
 use super::files::{Annotation3d, CameraPose, LayoutJson, parse_kind, s3d_cam_to_opencv};
 use super::{CAMERA_POSE_FILE, DEPTH_FILE, LAYOUT_FILE, RGB_FILES};
-use crate::geom::{Intrinsics, Plane, fill_polygon};
+use crate::geom::{Intrinsics, Plane, fill_polygon, plane_depth_at};
 use crate::model::{
     DepthMap, NO_PLANE, PlaneKind, PlaneLabels, RoomGroundTruth, RoomInput, RoomPlane, View,
     ViewGroundTruth, ViewPlane, WallEnds,
@@ -356,15 +356,6 @@ pub fn view_planes(layout: &LayoutJson, layout_path: &Path) -> Result<Vec<ViewPl
             })
         })
         .collect()
-}
-
-/// Z-depth in the plane's unit at which the ray through continuous pixel `(u, v)` meets
-/// `plane_cam` (camera frame), if it meets it in front of the camera.
-pub fn plane_depth_at(intrinsics: &Intrinsics, plane_cam: &Plane, u: f64, v: f64) -> Option<f64> {
-    // Inverse depth = −(n/d) · K⁻¹[u, v, 1].
-    let ray = intrinsics.ray(u, v);
-    let depth = -plane_cam.offset / plane_cam.normal.dot(ray);
-    (depth.is_finite() && depth > 0.0).then_some(depth)
 }
 
 /// Rasterises the visible polygons into per-pixel labels (where polygons overlap, the

@@ -15,8 +15,8 @@ mod write;
 use std::path::{Path, PathBuf};
 
 pub use build::{
-    DepthMillimetres, ViewFiles, build_room, plane_depth_at, render_plane_labels_and_depth,
-    room_planes, view_planes,
+    DepthMillimetres, ViewFiles, build_room, render_plane_labels_and_depth, room_planes,
+    view_planes,
 };
 pub use files::{
     Annotation3d, AnnotationPlane, CameraPose, Junction3d, LayoutJson, LayoutJunction, LayoutPlane,

@@ -1,5 +1,5 @@
 //! Which ONNX models to run and how: plain settings (saved in sessions), known to every
-//! build; running them needs the `onnx` feature ([`crate::infer::onnx`]).
+//! build; running them needs the `onnx` feature (`crate::infer::onnx`).
 
 use std::path::PathBuf;
 

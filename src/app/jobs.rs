@@ -1,0 +1,219 @@
+//! Background jobs (open, run) and the open/export actions: what the app hands the
+//! worker and what it does with the answers.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use super::RoomLayoutApp;
+use super::state::AppState;
+use super::worker::{Event, Job};
+use crate::io::session::{SESSION_SUFFIX, SessionInput};
+use crate::pipeline::Stage;
+
+/// Progress of the run in flight, per stage.
+#[derive(Default)]
+pub(super) struct RunProgress {
+    pub(super) started: Option<Instant>,
+    pub(super) stages: Vec<(Stage, f64, Instant)>,
+}
+
+impl RunProgress {
+    pub(super) fn update(&mut self, stage: Stage, fraction: f64) {
+        match self.stages.iter_mut().find(|s| s.0 == stage) {
+            Some(s) => s.1 = s.1.max(fraction),
+            None => self.stages.push((stage, fraction, Instant::now())),
+        }
+    }
+}
+
+impl RoomLayoutApp {
+    /// Hands a job to the worker; an error when the worker is gone.
+    fn submit(&mut self, job: Job) -> Option<u64> {
+        match self.worker.submit(job) {
+            Ok(n) => Some(n),
+            Err(e) => {
+                self.state.error = Some(e);
+                None
+            }
+        }
+    }
+
+    /// Opens a path in the background; the current room stays until it has opened.
+    pub fn open(&mut self, path: PathBuf) {
+        self.open_text = path.display().to_string();
+        self.run_job = None;
+        self.open_job = self.submit(Job::Open(path));
+        self.run_after_open = true;
+    }
+
+    /// Opens the demo room.
+    pub fn open_demo(&mut self) {
+        self.run_job = None;
+        self.open_job = self.submit(Job::Demo);
+        self.run_after_open = true;
+    }
+
+    /// Runs the pipeline on the open input.
+    pub fn start_run(&mut self) {
+        let Some(loaded) = self.state.loaded.clone() else {
+            self.state.error = Some("nothing to run: open an input first".into());
+            return;
+        };
+        self.progress = RunProgress {
+            started: Some(Instant::now()),
+            stages: Vec::new(),
+        };
+        self.state.partial = Default::default();
+        self.run_job = self.submit(Job::Run {
+            loaded,
+            options: self.state.options.clone(),
+        });
+    }
+
+    /// Cancels the open or run in flight.
+    pub(super) fn cancel(&mut self) {
+        if self.run_job.take().is_some() || self.open_job.take().is_some() {
+            self.worker.cancel();
+            self.state.status = Some("cancelled".into());
+        }
+    }
+
+    /// Puts `path` first in the recent inputs.
+    fn remember(&mut self, path: &Path) {
+        self.settings.recent.retain(|p| p != path);
+        self.settings.recent.insert(0, path.to_path_buf());
+        self.settings.recent.truncate(10);
+    }
+
+    /// Takes the worker's events: opened inputs, progress, stage outputs, results, errors.
+    pub(super) fn handle_events(&mut self) {
+        while let Some(event) = self.worker.poll() {
+            match event {
+                Event::Opened {
+                    job,
+                    loaded,
+                    session,
+                } if Some(job) == self.open_job => {
+                    self.open_job = None;
+                    if let SessionInput::Path { path } = &loaded.input {
+                        let path = path.clone();
+                        self.remember(&path);
+                    }
+                    let reopened = session.is_some();
+                    self.state.set_loaded(loaded, session.map(|s| *s));
+                    if reopened {
+                        self.state.status = Some("session reopened".into());
+                    }
+                    if self.run_after_open {
+                        self.start_run();
+                    }
+                }
+                Event::Progress {
+                    job,
+                    stage,
+                    fraction,
+                } if Some(job) == self.run_job => {
+                    self.progress.update(stage, fraction);
+                }
+                Event::Partial { job, partial } if Some(job) == self.run_job => {
+                    self.state.take_partial(partial);
+                }
+                Event::Finished { job, output } if Some(job) == self.run_job => {
+                    self.run_job = None;
+                    let seconds = self
+                        .progress
+                        .started
+                        .map(|s| s.elapsed().as_secs_f64())
+                        .unwrap_or(0.0);
+                    self.state.set_output(*output);
+                    if self.state.error.is_none() {
+                        self.state.status = Some(format!("reconstructed in {seconds:.1} s"));
+                    }
+                }
+                Event::Failed { job, message }
+                    if Some(job) == self.open_job || Some(job) == self.run_job =>
+                {
+                    if Some(job) == self.open_job {
+                        self.open_job = None;
+                    } else {
+                        self.run_job = None;
+                    }
+                    self.state.error = Some(message);
+                }
+                _ => {} // Events of cancelled or replaced jobs.
+            }
+        }
+    }
+
+    /// The value, or the error shown in the status bar.
+    pub(super) fn report<T>(&mut self, result: Result<T, String>) -> Option<T> {
+        match result {
+            Ok(v) => Some(v),
+            Err(e) => {
+                self.state.error = Some(e);
+                None
+            }
+        }
+    }
+
+    /// Runs an edit (or undo/redo) on the state, shows its error, and autosaves after it.
+    pub(super) fn after_edit(&mut self, edit: impl FnOnce(&mut AppState) -> Result<(), String>) {
+        let result = edit(&mut self.state);
+        if self.report(result).is_some()
+            && let Err(e) = self.state.autosave()
+        {
+            self.state.error = Some(format!("autosave: {e}"));
+        }
+    }
+
+    /// Opens the path typed in the side bar, or one picked in a dialog when none is typed.
+    pub(super) fn open_typed_or_picked(&mut self) {
+        let typed = self.open_text.trim().to_string();
+        if !typed.is_empty() {
+            self.open(PathBuf::from(typed));
+        } else if let Some(path) = rfd::FileDialog::new()
+            .set_title("Open a photo folder, Structured3D room, pairs.npz or session")
+            .pick_folder()
+        {
+            self.open(path);
+        }
+    }
+
+    /// Exports the layout to the folder typed in the side bar.
+    pub(super) fn export(&mut self) {
+        self.state.export_dir = PathBuf::from(self.export_text.trim());
+        if let Some(dir) = self.report(self.state.export()) {
+            self.state.status = Some(format!("exported to {}", dir.display()));
+        }
+    }
+
+    /// Saves the session (input, settings, edits) as `<room><SESSION_SUFFIX>` in the
+    /// export folder.
+    pub(super) fn save_session(&mut self) {
+        let path = self.state.export_dir.join(format!(
+            "{}{}",
+            self.state
+                .loaded
+                .as_ref()
+                .map(|l| sanitize(&l.room.name))
+                .unwrap_or_else(|| "room".into()),
+            SESSION_SUFFIX
+        ));
+        if self.report(self.state.save_session(&path)).is_some() {
+            self.state.status = Some(format!("session saved to {}", path.display()));
+        }
+    }
+}
+
+/// A file-name-safe form of a room name.
+fn sanitize(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}

@@ -1,0 +1,363 @@
+//! The side bar: what is open, how to run it, the run's progress, the selection and its
+//! edits, and export.
+
+use eframe::egui::{self, Color32, Key, RichText};
+
+use super::RoomLayoutApp;
+use super::menu::{Action, shortcut_text};
+use crate::model::{DetectorSource, MergeMethod, NoiseProfile, PoseSource};
+use crate::pipeline::Stage;
+
+impl RoomLayoutApp {
+    /// A button that fires `action`, its tooltip naming the shortcut.
+    fn button_ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        label: &str,
+        action: Action,
+        enabled: bool,
+        tip: &str,
+    ) {
+        let text = format!("{tip} ({})", shortcut_text(ui.ctx(), action));
+        if ui
+            .add_enabled(enabled, egui::Button::new(label))
+            .on_hover_text(text)
+            .clicked()
+        {
+            self.act(ui.ctx(), action);
+        }
+    }
+
+    /// The side bar: input, run settings, progress, selection and edits, export.
+    pub(super) fn side_bar_ui(&mut self, ui: &mut egui::Ui) {
+        ui.heading("roomlayout");
+        let name = self.state.loaded.as_ref().map(|l| l.room.name.clone());
+        ui.label(match &name {
+            Some(n) => format!("input: {n}"),
+            None => "no input".into(),
+        });
+        ui.horizontal(|ui| {
+            let label = ui.label("path");
+            let field = ui
+                .add(
+                    egui::TextEdit::singleline(&mut self.open_text)
+                        .hint_text("folder, pairs.npz or session")
+                        .desired_width(150.0)
+                        .id_salt("open path"),
+                )
+                .labelled_by(label.id);
+            let enter = field.lost_focus() && ui.input(|i| i.key_pressed(Key::Enter));
+            if ui
+                .button("Open")
+                .on_hover_text(format!(
+                    "open the typed path, or pick a folder when empty ({}); files can also be dropped on the window",
+                    shortcut_text(ui.ctx(), Action::Open)
+                ))
+                .clicked()
+                || enter
+            {
+                self.act(ui.ctx(), Action::Open);
+            }
+        });
+        ui.horizontal(|ui| {
+            self.button_ui(
+                ui,
+                "Demo room",
+                Action::OpenDemo,
+                true,
+                "open the built-in synthetic room",
+            );
+            let recent = self.settings.recent.clone();
+            ui.menu_button("Recent", |ui| {
+                if recent.is_empty() {
+                    ui.label("nothing yet");
+                }
+                for p in recent {
+                    if ui.button(p.display().to_string()).clicked() {
+                        self.open(p);
+                        ui.close();
+                    }
+                }
+            });
+        });
+        ui.separator();
+        ui.collapsing("Settings", |ui| {
+            let o = &mut self.state.options;
+            ui.label(match &o.backend {
+                crate::model::Backend::Oracle => {
+                    "backend: oracle (from the command line: view --backend onnx …)".to_string()
+                }
+                crate::model::Backend::Onnx(m) => format!(
+                    "backend: onnx ({}{})",
+                    match &m.pointmap {
+                        crate::model::PointmapModelFiles::Pair { model } =>
+                            model.display().to_string(),
+                        crate::model::PointmapModelFiles::Split { encoder, .. } =>
+                            encoder.display().to_string(),
+                    },
+                    if m.detector.is_some() {
+                        " + detector"
+                    } else {
+                        ""
+                    }
+                ),
+            });
+            egui::ComboBox::from_label("oracle errors")
+                .selected_text(match o.oracle.profile {
+                    NoiseProfile::Realistic => "realistic",
+                    NoiseProfile::Easy => "easy",
+                })
+                .show_ui(ui, |ui| {
+                    ui.selectable_value(
+                        &mut o.oracle.profile,
+                        NoiseProfile::Realistic,
+                        "realistic",
+                    )
+                    .on_hover_text("errs like the real networks (the default)");
+                    ui.selectable_value(&mut o.oracle.profile, NoiseProfile::Easy, "easy")
+                        .on_hover_text("the earlier mild model: 1 % depth noise, 0.5° per pair");
+                });
+            ui.add(egui::Slider::new(&mut o.oracle.noise, 0.0..=3.0).text("oracle noise"));
+            ui.add(egui::DragValue::new(&mut o.oracle.seed).prefix("seed "));
+            egui::ComboBox::from_label("cameras")
+                .selected_text(match o.poses {
+                    PoseSource::Align => "global alignment",
+                    PoseSource::GroundTruth => "ground truth",
+                })
+                .show_ui(ui, |ui| {
+                    ui.selectable_value(&mut o.poses, PoseSource::Align, "global alignment");
+                    ui.selectable_value(&mut o.poses, PoseSource::GroundTruth, "ground truth");
+                });
+            egui::ComboBox::from_label("regions")
+                .selected_text(match o.detector {
+                    DetectorSource::Oracle => "oracle",
+                    DetectorSource::PlanesFromPointmap => "from the pointmap",
+                })
+                .show_ui(ui, |ui| {
+                    ui.selectable_value(&mut o.detector, DetectorSource::Oracle, "oracle");
+                    ui.selectable_value(
+                        &mut o.detector,
+                        DetectorSource::PlanesFromPointmap,
+                        "from the pointmap",
+                    );
+                });
+            egui::ComboBox::from_label("wall merge")
+                .selected_text(match o.merge {
+                    MergeMethod::Greedy => "greedy",
+                    MergeMethod::Global => "global",
+                })
+                .show_ui(ui, |ui| {
+                    ui.selectable_value(&mut o.merge, MergeMethod::Greedy, "greedy");
+                    ui.selectable_value(&mut o.merge, MergeMethod::Global, "global");
+                });
+        });
+        ui.horizontal(|ui| {
+            let busy = self.run_job.is_some();
+            let has_input = self.state.loaded.is_some();
+            self.button_ui(
+                ui,
+                "Run",
+                Action::Run,
+                has_input && !busy,
+                "run the pipeline",
+            );
+            self.button_ui(ui, "Cancel", Action::Cancel, self.is_busy(), "cancel");
+        });
+        if self.open_job.is_some() {
+            ui.horizontal(|ui| {
+                ui.spinner();
+                ui.label("opening…");
+            });
+        }
+        if self.run_job.is_some() {
+            let order = [
+                Stage::Pointmaps,
+                Stage::Detect,
+                Stage::Align,
+                Stage::Planes,
+                Stage::Merge,
+                Stage::Assemble,
+            ];
+            for stage in order {
+                let (fraction, started) = self
+                    .progress
+                    .stages
+                    .iter()
+                    .find(|s| s.0 == stage)
+                    .map(|s| (s.1, Some(s.2)))
+                    .unwrap_or((0.0, None));
+                let eta = match started {
+                    Some(t) if fraction > 0.02 && fraction < 1.0 => {
+                        let e = t.elapsed().as_secs_f64();
+                        format!(" · {:.1} s left", e * (1.0 - fraction) / fraction)
+                    }
+                    Some(_) if fraction >= 1.0 => " · done".into(),
+                    _ => String::new(),
+                };
+                ui.add(
+                    egui::ProgressBar::new(fraction as f32)
+                        .text(format!("{}{eta}", stage.name()))
+                        .desired_width(230.0),
+                );
+            }
+            ui.ctx()
+                .request_repaint_after(std::time::Duration::from_millis(100));
+        }
+        ui.separator();
+        self.edit_bar_ui(ui);
+        ui.separator();
+        ui.horizontal(|ui| {
+            ui.label("export to");
+            ui.add(
+                egui::TextEdit::singleline(&mut self.export_text)
+                    .desired_width(150.0)
+                    .id_salt("export dir"),
+            );
+            if ui.button("…").on_hover_text("pick a folder").clicked()
+                && let Some(dir) = rfd::FileDialog::new().pick_folder()
+            {
+                self.export_text = dir.display().to_string();
+            }
+        });
+        ui.horizontal(|ui| {
+            let can_export = self.state.result.is_some();
+            self.button_ui(
+                ui,
+                "Export",
+                Action::Export,
+                can_export,
+                "export the corrected layout",
+            );
+            self.button_ui(
+                ui,
+                "Save session",
+                Action::SaveSession,
+                self.state.loaded.is_some(),
+                "save the session into the export folder",
+            );
+        });
+        ui.label(RichText::new(format!("autosave: {}", self.state.session_path.display())).small());
+    }
+
+    /// The edit controls for the selection, and undo/redo.
+    fn edit_bar_ui(&mut self, ui: &mut egui::Ui) {
+        ui.label(RichText::new("Walls").strong());
+        let Some(result) = &self.state.result else {
+            ui.label("run the pipeline to edit walls");
+            return;
+        };
+        let (walls, floors, ceilings) = result.layout.counts();
+        ui.label(format!(
+            "{walls} walls, {floors} floor, {ceilings} ceiling; {} lines, {} junctions",
+            result.layout.lines.len(),
+            result.layout.junctions.len()
+        ));
+        let ids = result.clusters.cluster_ids();
+        let counts: Vec<(usize, usize)> = ids
+            .iter()
+            .map(|c| {
+                (
+                    *c,
+                    result
+                        .clusters
+                        .segments
+                        .iter()
+                        .filter(|s| s.cluster == *c)
+                        .count(),
+                )
+            })
+            .collect();
+        let mut clicked = None;
+        egui::ScrollArea::vertical()
+            .max_height(180.0)
+            .id_salt("clusters")
+            .show(ui, |ui| {
+                for (c, n) in &counts {
+                    let rgb = crate::render::style::cluster_rgb(*c);
+                    let selected = self.state.selection.clusters.contains(c);
+                    ui.horizontal(|ui| {
+                        let (swatch, _) =
+                            ui.allocate_exact_size(egui::vec2(12.0, 12.0), egui::Sense::hover());
+                        ui.painter().rect_filled(
+                            swatch,
+                            2.0,
+                            Color32::from_rgb(rgb[0], rgb[1], rgb[2]),
+                        );
+                        if ui
+                            .selectable_label(
+                                selected,
+                                format!("wall cluster {c} · {n} segment(s)"),
+                            )
+                            .on_hover_text("click selects, Ctrl+click adds to the selection")
+                            .clicked()
+                        {
+                            clicked =
+                                Some((*c, ui.input(|i| i.modifiers.command || i.modifiers.shift)));
+                        }
+                    });
+                }
+            });
+        if let Some((c, toggle)) = clicked {
+            self.state.select_cluster(Some(c), toggle);
+        }
+        let segment = self.state.selection.segment;
+        ui.label(match segment {
+            Some(s) => format!("segment: view {} region {}", s.view, s.region),
+            None => "segment: none (click one)".into(),
+        });
+        ui.horizontal_wrapped(|ui| {
+            let two = self.state.selection.clusters.len() >= 2;
+            self.button_ui(
+                ui,
+                "Merge",
+                Action::Merge,
+                two,
+                "merge the selected clusters",
+            );
+            self.button_ui(
+                ui,
+                "Split",
+                Action::Split,
+                segment.is_some(),
+                "split the selected segment out",
+            );
+            self.button_ui(
+                ui,
+                "Not a wall",
+                Action::NotWall,
+                segment.is_some(),
+                "drop the selected segment",
+            );
+        });
+        ui.horizontal(|ui| {
+            egui::ComboBox::from_id_salt("move target")
+                .selected_text(match self.move_target {
+                    Some(c) => format!("cluster {c}"),
+                    None => "move to…".into(),
+                })
+                .show_ui(ui, |ui| {
+                    for c in &ids {
+                        ui.selectable_value(
+                            &mut self.move_target,
+                            Some(*c),
+                            format!("cluster {c}"),
+                        );
+                    }
+                });
+            let can_move = segment.is_some() && self.move_target.is_some();
+            self.button_ui(
+                ui,
+                "Move",
+                Action::Move,
+                can_move,
+                "move the selected segment into the chosen cluster",
+            );
+        });
+        ui.horizontal(|ui| {
+            let (u, r) = (self.state.history.can_undo(), self.state.history.can_redo());
+            self.button_ui(ui, "Undo", Action::Undo, u, "undo");
+            self.button_ui(ui, "Redo", Action::Redo, r, "redo");
+            ui.label(format!("{} edit(s)", self.state.history.applied().len()));
+        });
+    }
+}

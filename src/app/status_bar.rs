@@ -1,0 +1,23 @@
+//! The status bar at the bottom of the window.
+
+use eframe::egui::{self, Color32};
+
+use super::RoomLayoutApp;
+
+impl RoomLayoutApp {
+    /// The bottom bar: the last error (dismissable) or status.
+    pub(super) fn status_bar_ui(&mut self, ui: &mut egui::Ui) {
+        egui::Panel::bottom("status").show(ui, |ui| {
+            ui.horizontal(|ui| {
+                if let Some(error) = self.state.error.clone() {
+                    ui.colored_label(Color32::from_rgb(255, 110, 110), format!("error: {error}"));
+                    if ui.small_button("×").on_hover_text("dismiss").clicked() {
+                        self.state.error = None;
+                    }
+                } else if let Some(status) = &self.state.status {
+                    ui.label(status);
+                }
+            });
+        });
+    }
+}

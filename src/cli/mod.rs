@@ -1,0 +1,74 @@
+//! The command line: one file per subcommand, each holding its arguments next to its
+//! body; [`options`] holds the argument groups several subcommands share.
+
+mod align;
+mod eval;
+mod info;
+mod models;
+mod options;
+mod pairs;
+mod render;
+mod run;
+mod score;
+mod synth;
+mod view;
+
+use clap::{Parser, Subcommand};
+
+/// Room layout from a few unposed photos (after Plane-DUSt3R): floor, ceiling, walls,
+/// their lines and junctions. Without a subcommand, opens the viewer.
+#[derive(Parser, Debug)]
+#[command(name = "roomlayout", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Open the desktop viewer/editor on PATH, or on the built-in demo room.
+    View(view::ViewArgs),
+    /// Reconstruct a room's layout and export layout.json, layout.obj, layout.glb and cloud.ply.
+    Run(run::RunArgs),
+    /// Evaluate on every room of a Structured3D-format dataset.
+    Eval(eval::EvalArgs),
+    /// Write the oracle's pair predictions of a Structured3D room as a pairs.npz (DUSt3R's
+    /// pairwise output, with the room's cameras as gt_world_from_cam), for other tools.
+    Pairs(pairs::PairsArgs),
+    /// Score a layout made by any tool against a Structured3D room's ground truth, as
+    /// `eval` scores ours: LAYOUT is a layout.json, or any JSON with `cameras` (each with a
+    /// row-major `world_from_cam`, in view order) and `planes` (each with `normal`, `offset`).
+    Score(score::ScoreArgs),
+    /// Global alignment of a pairs.npz: cameras, focal lengths and fused pointmaps.
+    Align(align::AlignArgs),
+    /// Render the app's panels of a reconstruction to PNG, with no window or display.
+    Render(render::RenderArgs),
+    /// Generate synthetic rooms with exact ground truth in the Structured3D format.
+    Synth(synth::SynthArgs),
+    /// Print which ONNX runtime is active and which models are configured, each checked.
+    Models(models::ModelsArgs),
+    /// Print what a path holds: scenes, rooms, views, image sizes, planes by kind.
+    Info(info::InfoArgs),
+}
+
+/// Runs the parsed command line; no subcommand opens the viewer on the demo room.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    let command = match cli.command {
+        Some(command) => command,
+        None => Cli::try_parse_from(["roomlayout", "view"])?
+            .command
+            .ok_or_else(|| anyhow::anyhow!("no default command"))?,
+    };
+    match command {
+        Command::View(args) => view::view(args),
+        Command::Run(args) => run::run(args),
+        Command::Eval(args) => eval::eval(args),
+        Command::Pairs(args) => pairs::pairs(args),
+        Command::Score(args) => score::score(args),
+        Command::Align(args) => align::align(args),
+        Command::Render(args) => render::render(args),
+        Command::Synth(args) => synth::synth(args),
+        Command::Models(args) => models::models(args),
+        Command::Info(args) => info::info(args),
+    }
+}

@@ -1,0 +1,133 @@
+//! `roomlayout run`: one room's layout, exported.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use anyhow::Context;
+use roomlayout::eval::{evaluate_room, mean};
+use roomlayout::io::export::write_layout;
+use roomlayout::io::input::{InputKind, InputSource, open_as, open_input};
+use roomlayout::model::{PoseSource, RoomInput};
+use roomlayout::pipeline::{Observer, Stage, run_input};
+
+use super::options::{PipelineArgs, report_runtime, stage_spinner};
+
+/// The arguments of `run`.
+#[derive(clap::Args, Debug)]
+pub(super) struct RunArgs {
+    /// A photo folder, a Structured3D room (or a scene/root holding one room), a
+    /// pairs.npz or a reference cache; the built-in demo room when left out.
+    input: Option<PathBuf>,
+    /// Read INPUT as this kind, for a folder that holds more than one (a room folder
+    /// with a pairs.npz in it).
+    #[arg(long, value_enum)]
+    input_as: Option<InputAs>,
+    #[command(flatten)]
+    pipeline: PipelineArgs,
+    /// Output folder.
+    #[arg(long, default_value = "roomlayout-out")]
+    out: PathBuf,
+}
+
+/// `run --input-as`: what a folder is read as.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum InputAs {
+    /// A folder of photos.
+    Photos,
+    /// A Structured3D dataset root, scene or room.
+    Structured3d,
+    /// DUSt3R's pair predictions (DIR/pairs.npz).
+    Pairs,
+    /// The reference pipeline's cache (dust3r_output.npz, plane_detection.json).
+    Reference,
+}
+
+impl InputAs {
+    fn kind(self) -> InputKind {
+        match self {
+            InputAs::Photos => InputKind::PhotoFolder,
+            InputAs::Structured3d => InputKind::Structured3d,
+            InputAs::Pairs => InputKind::PairsNpz,
+            InputAs::Reference => InputKind::ReferenceCache,
+        }
+    }
+}
+
+/// The input of `run`: a room, a `pairs.npz` or a reference cache (read as `kind` when
+/// given); the demo room when `None`.
+fn load_as(
+    input: Option<&Path>,
+    kind: Option<InputKind>,
+) -> anyhow::Result<(RoomInput, InputSource)> {
+    match input {
+        Some(path) => {
+            let opened = match kind {
+                Some(kind) => open_as(path, kind)?,
+                None => open_input(path)?,
+            };
+            Ok((opened.room, opened.source))
+        }
+        None => Ok((roomlayout::synth::demo_room()?, InputSource::Photos)),
+    }
+}
+
+/// Reconstructs the input, exports the layout and prints a summary (and, with ground
+/// truth, the room's scores).
+pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
+    let options = &args.pipeline.options()?;
+    let out = args.out.as_path();
+    let started = Instant::now();
+    let (room, source) = load_as(args.input.as_deref(), args.input_as.map(InputAs::kind))?;
+    report_runtime(options)?;
+    let spinner = stage_spinner()?;
+    let progress = |stage: Stage, fraction: f64| {
+        spinner.set_message(format!("{}: {:.0} %", stage.name(), 100.0 * fraction));
+    };
+    let observer = Observer {
+        progress: &progress,
+        partial: None,
+    };
+    let output = run_input(&room, &source, options, &observer, &AtomicBool::new(false))
+        .with_context(|| format!("reconstructing {}", room.name))?;
+    spinner.finish_and_clear();
+    write_layout(out, &output.layout, &room, &output.scene, &[])
+        .with_context(|| format!("exporting to {}", out.display()))?;
+    let (walls, floors, ceilings) = output.layout.counts();
+    println!("{}: {} views", room.name, room.views.len());
+    println!(
+        "layout: {walls} wall(s), {floors} floor, {ceilings} ceiling; {} lines, {} junctions; {} wall segments in {} clusters ({:?} merge)",
+        output.layout.lines.len(),
+        output.layout.junctions.len(),
+        output.clusters.segments.len(),
+        output.clusters.cluster_ids().len(),
+        output.clusters.method
+    );
+    for view in &output.views {
+        for rejected in &view.rejected {
+            println!(
+                "  view {} region {} not used: {}",
+                rejected.region.view, rejected.region.region, rejected.reason
+            );
+        }
+    }
+    if room.ground_truth.is_some() {
+        let metrics = evaluate_room(&room, &output, options.poses == PoseSource::GroundTruth)?;
+        let tp = metrics.true_positives[1] as f64;
+        println!(
+            "against ground truth: plane precision {:.3}, recall {:.3} (10°, 0.15 m); re-IoU {:.4}, re-PE {:.4}, re-EE {:.2} px, re-RMSE {:.3} m",
+            tp / metrics.predicted_planes.max(1) as f64,
+            tp / metrics.gt_planes.max(1) as f64,
+            mean(metrics.views.iter().map(|v| v[0])),
+            mean(metrics.views.iter().map(|v| v[1])),
+            mean(metrics.views.iter().map(|v| v[2])),
+            mean(metrics.views.iter().map(|v| v[3])),
+        );
+    }
+    println!(
+        "wrote {}/layout.json, layout.obj, layout.glb, cloud.ply in {:.2} s",
+        out.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}

@@ -1,0 +1,108 @@
+//! `roomlayout score`: a layout made by any tool scored against a room's ground truth.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, bail};
+use roomlayout::eval::PLANE_THRESHOLDS;
+use roomlayout::geom::{Plane, Pose};
+use serde_json::json;
+
+/// The arguments of `score`.
+#[derive(clap::Args, Debug)]
+pub(super) struct ScoreArgs {
+    /// The Structured3D room folder.
+    room: PathBuf,
+    /// The layout to score.
+    layout: PathBuf,
+    /// The layout's cameras are the room's own (no similarity is solved).
+    #[arg(long)]
+    poses_given: bool,
+    /// Write the counts and figures as JSON here.
+    #[arg(long)]
+    json: Option<PathBuf>,
+}
+
+/// Another tool's planes scored as `eval` scores ours.
+pub(super) fn score(args: ScoreArgs) -> anyhow::Result<()> {
+    let (room_path, layout_path) = (args.room.as_path(), args.layout.as_path());
+    let (poses_given, json_path) = (args.poses_given, args.json.as_deref());
+    let room = roomlayout::io::structured3d::read_single_room(room_path)?;
+    let text = std::fs::read_to_string(layout_path)
+        .with_context(|| format!("reading {}", layout_path.display()))?;
+    let value: serde_json::Value = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not JSON", layout_path.display()))?;
+    let cameras = value["cameras"]
+        .as_array()
+        .with_context(|| format!("{}: expected a `cameras` list", layout_path.display()))?;
+    let poses = cameras
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            serde_json::from_value::<Pose>(c["world_from_cam"].clone()).with_context(|| {
+                format!(
+                    "{}: cameras[{i}].world_from_cam is not a row-major 4×4 rigid transform",
+                    layout_path.display()
+                )
+            })
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    if poses.len() != room.views.len() {
+        bail!(
+            "{}: {} cameras, but the room {} has {} views",
+            layout_path.display(),
+            poses.len(),
+            room.name,
+            room.views.len()
+        );
+    }
+    let planes = value["planes"]
+        .as_array()
+        .with_context(|| format!("{}: expected a `planes` list", layout_path.display()))?
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let normal: [f64; 3] =
+                serde_json::from_value(p["normal"].clone()).with_context(|| {
+                    format!(
+                        "{}: planes[{i}].normal is not three numbers",
+                        layout_path.display()
+                    )
+                })?;
+            let offset = p["offset"].as_f64().with_context(|| {
+                format!(
+                    "{}: planes[{i}].offset is not a number",
+                    layout_path.display()
+                )
+            })?;
+            Plane::new(glam::DVec3::from_array(normal), offset)
+                .with_context(|| format!("{}: planes[{i}]", layout_path.display()))
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let s = roomlayout::eval::score_planes(&room, &planes, &poses, poses_given)?;
+    let mut precision = serde_json::Map::new();
+    let mut recall = serde_json::Map::new();
+    println!(
+        "{}: {} predicted planes, {} ground-truth planes",
+        layout_path.display(),
+        s.predicted_planes,
+        s.gt_planes
+    );
+    for (k, (_, _, key)) in PLANE_THRESHOLDS.iter().enumerate() {
+        let tp = s.true_positives[k] as f64;
+        let (p, r) = (
+            tp / s.predicted_planes.max(1) as f64,
+            tp / s.gt_planes.max(1) as f64,
+        );
+        println!("{key:<14} precision {p:.4} recall {r:.4}");
+        precision.insert(key.to_string(), json!(p));
+        recall.insert(key.to_string(), json!(r));
+    }
+    if let Some(path) = json_path {
+        let mut report = serde_json::to_value(&s).context("serialising the score")?;
+        report["plane_precision"] = precision.into();
+        report["plane_recall"] = recall.into();
+        let bytes = serde_json::to_vec_pretty(&report).context("serialising the score")?;
+        roomlayout::io::write_atomic(path, &bytes)?;
+    }
+    Ok(())
+}

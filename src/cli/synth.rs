@@ -1,0 +1,102 @@
+//! `roomlayout synth`: synthetic rooms with exact ground truth, in the Structured3D format.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressStyle};
+use roomlayout::synth::{self, Shape, SynthOptions};
+
+use super::options::parse_size;
+
+/// The arguments of `synth`.
+#[derive(clap::Args, Debug)]
+pub(super) struct SynthArgs {
+    /// Output dataset root (scene_00000, scene_00001, … are written inside).
+    #[arg(long)]
+    out: PathBuf,
+    /// Number of scenes (one room each).
+    #[arg(long, default_value_t = 1)]
+    scenes: usize,
+    /// Seed: the same seed gives the same files.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Views per room: N or MIN..MAX.
+    #[arg(long, default_value = "2..5", value_parser = synth::parse_view_range)]
+    views: std::ops::RangeInclusive<usize>,
+    /// Image size WIDTHxHEIGHT.
+    #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+    size: (u32, u32),
+    /// Focal length in pixels (fx = fy).
+    #[arg(long, default_value_t = 762.0)]
+    focal: f64,
+    /// Footprints to draw from, comma-separated: rectangle,l,u,t,z,cross,stair.
+    #[arg(long, value_delimiter = ',', value_parser = parse_shape)]
+    shapes: Option<Vec<Shape>>,
+    /// Leave the rooms unfurnished.
+    #[arg(long)]
+    no_furniture: bool,
+}
+
+/// Writes the scenes, one room each, with a progress bar.
+pub(super) fn synth(args: SynthArgs) -> anyhow::Result<()> {
+    let SynthArgs {
+        out,
+        scenes,
+        seed,
+        views,
+        size,
+        focal,
+        shapes,
+        no_furniture,
+    } = args;
+    let options = SynthOptions {
+        views,
+        width: size.0,
+        height: size.1,
+        focal_px: focal,
+        furniture: !no_furniture,
+        shapes: shapes.unwrap_or_else(|| Shape::ALL.to_vec()),
+    };
+    let bar = ProgressBar::new(scenes as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} synth [{bar:40}] {pos}/{len} scenes, {elapsed} elapsed, ETA {eta} {msg}",
+        )
+        .context("progress bar template")?
+        .progress_chars("=> "),
+    );
+    let started = std::time::Instant::now();
+    let mut views = 0;
+    for index in 0..scenes {
+        let scene = synth::generate_scene(seed, index, &options)
+            .with_context(|| format!("generating scene {index}"))?;
+        scene
+            .write(&out)
+            .with_context(|| format!("writing {}", out.join(&scene.scene_name).display()))?;
+        views += scene.views.len();
+        bar.set_message(format!(
+            "last: {} ({}, {} views)",
+            scene.scene_name,
+            scene.shape.name(),
+            scene.views.len()
+        ));
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    println!(
+        "wrote {scenes} scene(s), {views} view(s) to {} in {:.1} s",
+        out.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+fn parse_shape(text: &str) -> Result<Shape, String> {
+    Shape::ALL
+        .into_iter()
+        .find(|s| s.name() == text.to_lowercase())
+        .ok_or_else(|| {
+            let names: Vec<&str> = Shape::ALL.iter().map(|s| s.name()).collect();
+            format!("`{text}`: expected one of {}", names.join(", "))
+        })
+}

@@ -1,0 +1,28 @@
+//! `roomlayout view`: the desktop viewer/editor.
+
+use std::path::PathBuf;
+
+use super::options::PipelineArgs;
+
+/// The arguments of `view`.
+#[derive(clap::Args, Debug)]
+pub(super) struct ViewArgs {
+    /// An image folder, a Structured3D room or scene, a pairs.npz, a reference cache or a session.
+    path: Option<PathBuf>,
+    #[command(flatten)]
+    pipeline: PipelineArgs,
+}
+
+/// Opens the viewer on the path, or on the built-in demo room.
+#[cfg(feature = "gui")]
+pub(super) fn view(args: ViewArgs) -> anyhow::Result<()> {
+    let options = args.pipeline.options()?;
+    super::options::report_runtime(&options)?;
+    roomlayout::app::run_viewer(args.path, options)
+}
+
+/// This build has no viewer.
+#[cfg(not(feature = "gui"))]
+pub(super) fn view(_args: ViewArgs) -> anyhow::Result<()> {
+    anyhow::bail!("this build has no viewer: rebuild with the default `gui` feature")
+}

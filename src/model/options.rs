@@ -1,0 +1,158 @@
+//! How to run: the settings of a run, saved in session files and read by the pipeline,
+//! the app and the command line.
+
+use std::collections::BTreeMap;
+
+use super::{MergeMethod, OnnxModels};
+
+/// Where the cameras come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PoseSource {
+    /// The dataset's cameras (the paper's "GT pose" ablation).
+    GroundTruth,
+    /// Global alignment of the pair pointmaps.
+    Align,
+}
+
+/// Where the plane regions (f1) come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DetectorSource {
+    /// The oracle's regions (the dataset's masks).
+    Oracle,
+    /// Regions found in each view's own pointmap ([`planes_from_pointmap`](crate::infer::planes_from_pointmap)).
+    PlanesFromPointmap,
+}
+
+/// Which networks make f1 and f2 from photos.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum Backend {
+    /// Ground truth made to look like network output (needs a room with ground truth).
+    #[default]
+    Oracle,
+    /// The real networks as ONNX models (feature `onnx`).
+    Onnx(OnnxModels),
+}
+
+/// How to run (saved in session files).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct RunOptions {
+    /// The f1/f2 backend for photos.
+    pub backend: Backend,
+    /// The oracle's settings.
+    pub oracle: OracleOptions,
+    /// Where the plane regions come from.
+    pub detector: DetectorSource,
+    /// Where the cameras come from.
+    pub poses: PoseSource,
+    /// Wall clustering method.
+    pub merge: MergeMethod,
+    /// Adam iterations of the alignment's refinement in DUSt3R's parametrisation
+    /// ([`AlignOptions::refine_iterations`](crate::align::global::AlignOptions::refine_iterations); 0 skips it).
+    pub refine_iterations: usize,
+    /// Pointmaps on the cameras' rays ([`AlignOptions::points_on_rays`](crate::align::global::AlignOptions::points_on_rays)).
+    pub points_on_rays: bool,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            backend: Backend::Oracle,
+            oracle: OracleOptions::default(),
+            detector: DetectorSource::Oracle,
+            poses: PoseSource::Align,
+            merge: MergeMethod::Greedy,
+            refine_iterations: 0,
+            points_on_rays: false,
+        }
+    }
+}
+
+/// Settings of the oracle.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct OracleOptions {
+    /// Noise level: every magnitude and probability of the profile times this (0 = exact
+    /// input, 1 = the profile as documented).
+    pub noise: f64,
+    /// Which error magnitudes the level scales. Sessions written before profiles existed
+    /// were made with the easy one.
+    #[serde(default = "NoiseProfile::before_profiles")]
+    pub profile: NoiseProfile,
+    /// Components set to an absolute value after scaling (name → value; see
+    /// [`COMPONENTS`](crate::infer::oracle::errors::COMPONENTS)).
+    pub overrides: BTreeMap<String, f64>,
+    /// Seed of every random draw.
+    pub seed: u64,
+}
+
+impl Default for OracleOptions {
+    fn default() -> Self {
+        OracleOptions {
+            noise: 1.0,
+            profile: NoiseProfile::Realistic,
+            overrides: BTreeMap::new(),
+            seed: 0,
+        }
+    }
+}
+
+impl OracleOptions {
+    /// Exact input (no error at all).
+    pub fn exact(seed: u64) -> Self {
+        OracleOptions {
+            noise: 0.0,
+            seed,
+            ..OracleOptions::default()
+        }
+    }
+
+    /// `profile` at `level`.
+    pub fn with(profile: NoiseProfile, level: f64, seed: u64) -> Self {
+        OracleOptions {
+            noise: level,
+            profile,
+            seed,
+            ..OracleOptions::default()
+        }
+    }
+
+    /// A short description: `realistic ×1`, `easy ×0.5`, `exact`, with overrides.
+    pub fn describe(&self) -> String {
+        let mut text = if self.noise == 0.0 && self.overrides.is_empty() {
+            "exact".to_string()
+        } else {
+            let profile = match self.profile {
+                NoiseProfile::Realistic => "realistic",
+                NoiseProfile::Easy => "easy",
+            };
+            format!("{profile} ×{}", self.noise)
+        };
+        for (name, value) in &self.overrides {
+            text.push_str(&format!(", {name}={value}"));
+        }
+        text
+    }
+}
+
+/// Which set of error magnitudes the oracle starts from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NoiseProfile {
+    /// Errs like the real networks (bending, bleeding, per-pair re-prediction, focal and
+    /// rigid errors of degrees, confident wild pixels; NonCuboid-like detections).
+    #[default]
+    Realistic,
+    /// The earlier mild model: 1 % independent depth noise, 0.5° per pair, exact planes.
+    Easy,
+}
+
+impl NoiseProfile {
+    /// The profile a session written before profiles existed was made with.
+    pub fn before_profiles() -> NoiseProfile {
+        NoiseProfile::Easy
+    }
+}
