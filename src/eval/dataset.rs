@@ -186,6 +186,7 @@ mod tests {
 
     #[test]
     fn a_folder_without_rooms_is_an_error_and_cancel_stops() {
+        // An empty folder is no dataset: the listing's error, naming the folder.
         let dir = tempfile::tempdir().unwrap();
         let none = |_: usize, _: usize| {};
         let error = evaluate_dataset(
@@ -195,7 +196,12 @@ mod tests {
             &AtomicBool::new(false),
         )
         .unwrap_err();
-        assert!(error.to_string().contains("no rooms found"), "{error}");
+        let message = error.to_string();
+        assert!(
+            message.contains("not a Structured3D dataset")
+                && message.contains(&dir.path().display().to_string()),
+            "{message}"
+        );
         let options = SynthOptions {
             views: 2..=2,
             width: 160,
