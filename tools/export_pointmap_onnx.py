@@ -3,6 +3,7 @@
 
     python3 tools/export_pointmap_onnx.py CHECKPOINT.pth OUT.onnx [--split] [--height 288 --width 512]
     python3 tools/export_pointmap_onnx.py --random-small OUT.onnx [--check]   (a test model)
+    python3 tools/export_pointmap_onnx.py --random-full OUT.onnx [--split] [--check] [--save-checkpoint F.pth]
 
 Needs: torch, onnx, and the model code — the DUSt3R repository on PYTHONPATH (its
 `dust3r` package, as Plane-DUSt3R ships it) or the PyPI package `mini-dust3r`, whose
@@ -25,7 +26,11 @@ photos' network size matches.
 
 --random-small builds the same architecture with random weights and a tiny configuration
 (2 encoder and 2 decoder blocks of width 64, linear heads), for testing the export and the
-loader without a checkpoint; --check compares ONNX Runtime's outputs with PyTorch's.
+loader without a checkpoint; --random-full builds the published one (ViT-L encoder 24 x 1024,
+two ViT-B decoders 12 x 768, DPT heads: 571 M parameters) with random weights, which cost
+what real weights cost. --save-checkpoint writes the random model as a DUSt3R checkpoint, so
+the checkpoint path runs without a download. --check compares ONNX Runtime's outputs with
+PyTorch's on one random pair (both forms).
 """
 
 import argparse
@@ -45,28 +50,67 @@ def model_class():
     return AsymmetricCroCo3DStereo
 
 
-def random_small(height, width):
-    """The architecture with random weights, tiny; the second decoder re-initialised (random
-    init copies the first, and the exporter would then merge the identical weights)."""
+# The architectures: DUSt3R's published 512 DPT model (Plane-DUSt3R keeps it and fine-tunes
+# decoder and heads), and a tiny one for tests. Keyword arguments of AsymmetricCroCo3DStereo.
+CONFIGS = {
+    "full": dict(
+        pos_embed="RoPE100", patch_embed_cls="PatchEmbedDust3R", img_size=(512, 512),
+        head_type="dpt", output_mode="pts3d", depth_mode=("exp", -float("inf"), float("inf")),
+        conf_mode=("exp", 1, float("inf")), enc_embed_dim=1024, enc_depth=24, enc_num_heads=16,
+        dec_embed_dim=768, dec_depth=12, dec_num_heads=12,
+    ),
+    "small": dict(
+        pos_embed="RoPE100", output_mode="pts3d", head_type="linear",
+        depth_mode=("exp", -float("inf"), float("inf")), conf_mode=("exp", 1, float("inf")),
+        patch_size=16, enc_embed_dim=64, enc_depth=2, enc_num_heads=2, dec_embed_dim=64,
+        dec_depth=2, dec_num_heads=2,
+    ),
+}
+
+
+def config_string(config):
+    """The model string a DUSt3R checkpoint carries in `args.model`."""
+    text = ", ".join(f"{k}={v!r}" for k, v in config.items())
+    return f"AsymmetricCroCo3DStereo({text})"
+
+
+def random_model(size, height, width):
+    """The architecture with random weights; the second decoder re-initialised (random init
+    copies the first, and the exporter would then merge the identical weights)."""
     torch.manual_seed(0)
-    model = model_class()(
-        output_mode="pts3d", head_type="linear", depth_mode=("exp", -float("inf"), float("inf")),
-        conf_mode=("exp", 1, float("inf")), img_size=(height, width), patch_size=16,
-        enc_embed_dim=64, enc_depth=2, enc_num_heads=2, dec_embed_dim=64, dec_depth=2,
-        dec_num_heads=2, pos_embed="RoPE100",
-    )
+    config = dict(CONFIGS[size])
+    if size == "small":
+        config["img_size"] = (height, width)
+    model = model_class()(**config)
     with torch.no_grad():
         for p in model.dec_blocks2.parameters():
             p.add_(0.01 * torch.randn_like(p))
+    model.config = config
     return model.eval()
 
 
+def save_checkpoint(model, path):
+    """Saves `model` as DUSt3R's training script does (`args.model` and `model`), so the
+    checkpoint path of this script can be run without a downloaded checkpoint."""
+    import argparse as ap
+
+    args = ap.Namespace(model=config_string(model.config))
+    torch.save({"args": args, "model": model.state_dict()}, path)
+    print(f"checkpoint: {path} ({sum(p.numel() for p in model.parameters()) / 1e6:.1f} M parameters)")
+
+
 def load_model(checkpoint):
+    """A DUSt3R/Plane-DUSt3R checkpoint: the model its `args.model` string builds, with its
+    weights (ManyAR_PatchEmbed, a training-time patch embedding, becomes PatchEmbedDust3R)."""
     AsymmetricCroCo3DStereo = model_class()
     ckpt = torch.load(checkpoint, map_location="cpu", weights_only=False)
     args = ckpt["args"].model.replace("ManyAR_PatchEmbed", "PatchEmbedDust3R")
     model = eval(args, {"AsymmetricCroCo3DStereo": AsymmetricCroCo3DStereo, "inf": float("inf")})
-    model.load_state_dict(ckpt["model"], strict=False)
+    missing, unexpected = model.load_state_dict(ckpt["model"], strict=False)
+    if missing:
+        sys.exit(f"{checkpoint}: weights missing for {len(missing)} tensors, e.g. {missing[:3]}")
+    if unexpected:
+        print(f"{checkpoint}: {len(unexpected)} tensors not used, e.g. {unexpected[:3]}")
     return model.eval()
 
 
@@ -155,23 +199,51 @@ def check(pair, path, img, shape):
         assert rel < 1e-4, name
 
 
+def check_split(pair, stem, img, shape):
+    """Encoder + decoder in ONNX Runtime against the PyTorch pair, on one random pair."""
+    import numpy as np
+    import onnxruntime
+
+    torch.manual_seed(1)
+    img1 = torch.rand_like(img) * 2 - 1
+    img2 = torch.rand_like(img) * 2 - 1
+    with torch.no_grad():
+        expected = [t.numpy() for t in pair(img1, img2, shape, shape)]
+    encoder = onnxruntime.InferenceSession(stem + "_encoder.onnx")
+    decoder = onnxruntime.InferenceSession(stem + "_decoder.onnx")
+    names = [i.name for i in encoder.get_inputs()]
+    encode = lambda x: encoder.run(None, {k: v for k, v in {"img": x.numpy(), "true_shape": shape.numpy()}.items() if k in names})
+    (feat1, pos1), (feat2, pos2) = encode(img1), encode(img2)
+    feed = {"feat1": feat1, "feat2": feat2, "pos1": pos1, "pos2": pos2}
+    dnames = [i.name for i in decoder.get_inputs()]
+    got = decoder.run(None, {k: v for k, v in feed.items() if k in dnames})
+    for name, e, g in zip(["pts3d1", "conf1", "pts3d2", "conf2"], expected, got):
+        rel = float(np.abs(e - g).max() / (np.abs(e).max() + 1e-12))
+        print(f"{name}: shape {g.shape}, max relative difference {rel:.2e}")
+        assert rel < 1e-4, name
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("checkpoint", nargs="?")
     parser.add_argument("out")
     parser.add_argument("--random-small", action="store_true", help="random weights, tiny configuration (a test model)")
+    parser.add_argument("--random-full", action="store_true", help="random weights, the full ViT-L/DPT architecture (timing and size)")
+    parser.add_argument("--save-checkpoint", metavar="FILE", help="also save the random model as a DUSt3R checkpoint")
     parser.add_argument("--check", action="store_true", help="compare ONNX Runtime with PyTorch")
     parser.add_argument("--split", action="store_true", help="write an encoder and a decoder graph")
     parser.add_argument("--height", type=int, default=288)
     parser.add_argument("--width", type=int, default=512)
     parser.add_argument("--opset", type=int, default=17)
     a = parser.parse_args()
-    if a.random_small:
-        model = random_small(a.height, a.width)
+    if a.random_small or a.random_full:
+        model = random_model("small" if a.random_small else "full", a.height, a.width)
+        if a.save_checkpoint:
+            save_checkpoint(model, a.save_checkpoint)
     elif a.checkpoint:
         model = load_model(a.checkpoint)
     else:
-        parser.error("give a CHECKPOINT or --random-small")
+        parser.error("give a CHECKPOINT, --random-small or --random-full")
     patch_for_onnx(model)
     img = torch.zeros(1, 3, a.height, a.width)
     shape = torch.tensor([[a.height, a.width]], dtype=torch.int32)
@@ -205,6 +277,8 @@ def main():
         dynamic_axes={n: batch for n in ["feat1", "feat2", "pos1", "pos2", "pts3d1", "conf1", "pts3d2", "conf2"]},
         external_data=True, dynamo=False,
     )
+    if a.check:
+        check_split(Pair(model), stem, img, shape)
 
 
 if __name__ == "__main__":

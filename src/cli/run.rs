@@ -1,6 +1,7 @@
 //! `roomlayout run`: one room's layout, exported.
 
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
@@ -81,15 +82,23 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
     let (room, source) = load_as(args.input.as_deref(), args.input_as.map(InputAs::kind))?;
     report_runtime(options)?;
     let spinner = stage_spinner()?;
+    let first_reports: Mutex<Vec<(Stage, Instant)>> = Mutex::new(Vec::new());
     let progress = |stage: Stage, fraction: f64| {
         spinner.set_message(format!("{}: {:.0} %", stage.name(), 100.0 * fraction));
+        if let Ok(mut seen) = first_reports.lock()
+            && !seen.iter().any(|(s, _)| *s == stage)
+        {
+            seen.push((stage, Instant::now()));
+        }
     };
     let observer = Observer {
         progress: &progress,
         partial: None,
     };
+    let run_started = Instant::now();
     let output = run_input(&room, &source, options, &observer, &AtomicBool::new(false))
         .with_context(|| format!("reconstructing {}", room.name))?;
+    let run_finished = Instant::now();
     spinner.finish_and_clear();
     write_layout(out, &output.layout, &room, &output.scene, &[])
         .with_context(|| format!("exporting to {}", out.display()))?;
@@ -124,10 +133,34 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
             mean(metrics.views.iter().map(|v| v[3])),
         );
     }
+    let seen = first_reports.into_inner().unwrap_or_default();
+    println!(
+        "time by stage: {}",
+        stage_times(run_started, &seen, run_finished)
+    );
     println!(
         "wrote {}/layout.json, layout.obj, layout.glb, cloud.ply in {:.2} s",
         out.display(),
         started.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// `detect planes 0.12 s, pair pointmaps 40.3 s, …`: each stage from its first progress
+/// report to the next stage's (the first from the run's start; the last to its end).
+fn stage_times(started: Instant, first_reports: &[(Stage, Instant)], finished: Instant) -> String {
+    first_reports
+        .iter()
+        .enumerate()
+        .map(|(k, (stage, at))| {
+            let from = if k == 0 { started } else { *at };
+            let to = first_reports.get(k + 1).map_or(finished, |(_, next)| *next);
+            format!(
+                "{} {:.2} s",
+                stage.name(),
+                to.duration_since(from).as_secs_f64()
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }
