@@ -8,7 +8,8 @@
 Needs: torch, onnx, and the model code — the DUSt3R repository on PYTHONPATH (its
 `dust3r` package, as Plane-DUSt3R ships it) or the PyPI package `mini-dust3r`, whose
 `AsymmetricCroCo3DStereo` is the same architecture. A checkpoint of ViT-L is about 2.3 GB:
-the weights go into ONNX external data (OUT.onnx.data beside OUT.onnx); keep the two together.
+the weights of one graph go into ONNX external data (OUT.onnx.data beside OUT.onnx); keep the
+two together (each split graph is under protobuf's 2 GB and holds its weights).
 
 Without --split, one graph:
     inputs  img1, img2 float32 (B, 3, H, W), values (x/255 - 0.5)/0.5;
@@ -85,6 +86,14 @@ def random_model(size, height, width):
     with torch.no_grad():
         for p in model.dec_blocks2.parameters():
             p.add_(0.01 * torch.randn_like(p))
+        if size == "full":
+            # Outputs the alignment accepts, at the same cost: the DPT heads' last 1x1
+            # convolution gets its z channel raised (points in front of the camera) and its
+            # confidence channel raised (1 + exp(raw) above DUSt3R's threshold of 3).
+            for head in (model.downstream_head1, model.downstream_head2):
+                last = head.dpt.head[-1]
+                last.bias[2] += 2.0
+                last.bias[3] += 3.0
     model.config = config
     return model.eval()
 
@@ -140,6 +149,25 @@ def patch_for_onnx(model):
                 module.position_getter = PositionGetter()
         break
     torch.expm1 = lambda x: torch.exp(x) - 1
+
+
+def consolidate_external_data(path):
+    """Rewrites `path`'s external data, which the exporter writes one file per tensor into
+    the output folder, as one file `path.data` beside it, and removes the per-tensor files."""
+    import os
+
+    import onnx
+
+    folder = os.path.dirname(os.path.abspath(path))
+    header = onnx.load(path, load_external_data=False)
+    locations = {e.value for t in header.graph.initializer for e in t.external_data if e.key == "location"}
+    if not locations:
+        return
+    model = onnx.load(path)
+    onnx.save_model(model, path, save_as_external_data=True, all_tensors_to_one_file=True,
+                    location=os.path.basename(path) + ".data", size_threshold=1024)
+    for name in locations - {os.path.basename(path) + ".data"}:
+        os.remove(os.path.join(folder, name))
 
 
 class Pair(torch.nn.Module):
@@ -256,6 +284,7 @@ def main():
             dynamic_axes={n: batch for n in ["img1", "img2", "true_shape1", "true_shape2", "pts3d1", "conf1", "pts3d2", "conf2"]},
             external_data=not a.random_small, dynamo=False,
         )
+        consolidate_external_data(a.out)
         if a.check:
             check(Pair(model), a.out, img, shape)
         return

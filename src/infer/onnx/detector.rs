@@ -10,7 +10,7 @@
 //! Decoding: sigmoid on the centre map, a peak is a pixel that is the maximum of its 7×7
 //! window, the top 20 peaks over all classes, score thresholds wall/floor/ceiling
 //! 0.5/0.3/0.3 (Plane-DUSt3R's), box = (peak + offset ± wh/2) × 4 in the 640×360 input,
-//! scaled to the photo; box NMS at IoU 0.5 within a class and 0.9 across classes. The boxes
+//! scaled to the photo (each axis by its own factor); box NMS at IoU 0.5 within a class and 0.9 across classes. The boxes
 //! become regions as the reference cache's do ([`crate::infer::reference`]): each box's
 //! pixels on its dominant plane of the view's pointmap.
 
@@ -77,13 +77,14 @@ fn iou(a: &[f64; 4], b: &[f64; 4]) -> f64 {
 }
 
 /// Decodes the heads (each (C, `height`, `width`), row-major) into boxes in the pixels of
-/// a photo `photo_width` wide (the input is 640 wide), best first.
+/// a `photo_width × photo_height` photo, best first. The photo was stretched to the
+/// input's 640×360 content whatever its aspect, so each axis has its own factor.
 pub fn decode(
     center_logits: &[f32],
     offset: &[f32],
     wh: &[f32],
     (width, height): (usize, usize),
-    photo_width: u32,
+    (photo_width, photo_height): (u32, u32),
 ) -> Vec<DetectionBox> {
     let plane = width * height;
     let scores: Vec<f32> = center_logits
@@ -112,7 +113,8 @@ pub fn decode(
     }
     peaks.sort_by(|a, b| b.0.total_cmp(&a.0));
     peaks.truncate(TOP_PLANES);
-    let to_photo = STRIDE * photo_width as f64 / INPUT_SIZE.0 as f64;
+    let to_photo_x = STRIDE * photo_width as f64 / INPUT_SIZE.0 as f64;
+    let to_photo_y = STRIDE * photo_height as f64 / CONTENT_HEIGHT as f64;
     let mut kept: Vec<DetectionBox> = Vec::new();
     for (score, class, x, y) in peaks {
         let i = y * width + x;
@@ -123,10 +125,10 @@ pub fn decode(
             continue;
         }
         let rect = [
-            (cx - w / 2.0) * to_photo,
-            (cy - h / 2.0) * to_photo,
-            (cx + w / 2.0) * to_photo,
-            (cy + h / 2.0) * to_photo,
+            (cx - w / 2.0) * to_photo_x,
+            (cy - h / 2.0) * to_photo_y,
+            (cx + w / 2.0) * to_photo_x,
+            (cy + h / 2.0) * to_photo_y,
         ];
         let kind = [PlaneKind::Wall, PlaneKind::Floor, PlaneKind::Ceiling][class];
         let suppressed = kept.iter().any(|k| {
@@ -234,7 +236,7 @@ impl OnnxDetector {
             &offset,
             &wh,
             (width, height),
-            photo.width(),
+            (photo.width(), photo.height()),
         ))
     }
 }
@@ -256,7 +258,7 @@ mod tests {
         let offset = vec![0.0f32; 2 * plane];
         let mut wh = vec![4.0f32; 2 * plane];
         wh[plane..].iter_mut().for_each(|v| *v = 2.0);
-        let boxes = decode(&center, &offset, &wh, (w, h), 1280);
+        let boxes = decode(&center, &offset, &wh, (w, h), (1280, 720));
         assert_eq!(boxes.len(), 2, "{boxes:?}");
         assert_eq!(boxes[0].kind, PlaneKind::Wall);
         // Centre (5, 5) ± (2, 1) feature px, × 4 stride × 2 (1280 / 640).
@@ -273,6 +275,39 @@ mod tests {
         center[5 * w + 13] = 3.5; // 8 px away: a peak of its own
         let offset = vec![0.0f32; 2 * plane];
         let wh = vec![30.0f32; 2 * plane]; // boxes of 30: IoU well above 0.5
-        assert_eq!(decode(&center, &offset, &wh, (w, h), 640).len(), 1);
+        assert_eq!(decode(&center, &offset, &wh, (w, h), (640, 360)).len(), 1);
+    }
+
+    /// One wall peak at feature (40, 45) with a box of 20 × 30 feature px, decoded for
+    /// photos of three aspects: 16:9, 4:3 and portrait. The photo is stretched to 640×360,
+    /// so x scales by width / 640 and y by height / 360, each on its own.
+    #[test]
+    fn boxes_scale_each_axis_by_its_own_factor() {
+        let (w, h) = (160, 96);
+        let plane = w * h;
+        let mut center = vec![-10.0f32; 3 * plane];
+        center[45 * w + 40] = 4.0;
+        let offset = vec![0.0f32; 2 * plane];
+        let mut wh = vec![20.0f32; 2 * plane];
+        wh[plane..].iter_mut().for_each(|v| *v = 30.0);
+        // In the 640×360 input: x 120..200, y 120..240.
+        for ((pw, ph), expected) in [
+            ((1280, 720), [240.0, 240.0, 400.0, 480.0]),
+            ((1024, 768), [192.0, 256.0, 320.0, 512.0]),
+            (
+                (720, 1280),
+                [135.0, 426.666_666_666_666_7, 225.0, 853.333_333_333_333_4],
+            ),
+        ] {
+            let boxes = decode(&center, &offset, &wh, (w, h), (pw, ph));
+            assert_eq!(boxes.len(), 1);
+            for (got, want) in boxes[0].rect_px.iter().zip(expected) {
+                assert!(
+                    (got - want).abs() < 1e-9,
+                    "{pw}×{ph}: {:?}",
+                    boxes[0].rect_px
+                );
+            }
+        }
     }
 }
