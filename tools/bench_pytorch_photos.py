@@ -5,7 +5,7 @@ photo folder (PyPI mini-dust3r, batch 1) and DUSt3R's global alignment on the re
 DUSt3R checkpoint (for the published architecture with random weights, the one
 tools/full_models.sh saves), so it costs what the real network costs.
 
-    python3 tools/bench_pytorch_photos.py CHECKPOINT.pth PHOTO_DIR [--graph complete] [--niter 150] [--threads N]
+    python3 tools/bench_pytorch_photos.py CHECKPOINT.pth PHOTO_DIR [--graph complete] [--niter 150] [--threads N] [--device cuda]
 
 Prints one line per stage and a JSON summary on the last line.
 """
@@ -38,6 +38,7 @@ def main():
     parser.add_argument("--graph", default="complete", help="DUSt3R scene graph: complete, swin-K, oneref-ID")
     parser.add_argument("--niter", type=int, default=150, help="alignment iterations (150 as Plane-DUSt3R's evaluation)")
     parser.add_argument("--threads", type=int, default=0, help="torch threads (0: torch's default)")
+    parser.add_argument("--device", default="cpu", help="cpu or cuda")
     a = parser.parse_args()
     if a.threads:
         torch.set_num_threads(a.threads)
@@ -47,19 +48,19 @@ def main():
     from mini_dust3r.utils.image import load_images
 
     started = time.perf_counter()
-    model = load_model(a.checkpoint)
+    model = load_model(a.checkpoint).to(a.device)
     load_s = time.perf_counter() - started
     print(f"load model: {load_s:.1f} s")
     images = load_images(a.photos, size=512, verbose=False)
     pairs = make_pairs(images, scene_graph=a.graph, symmetrize=True)
     started = time.perf_counter()
     with torch.no_grad():
-        output = inference(pairs, model, "cpu", batch_size=1, verbose=False)
+        output = inference(pairs, model, a.device, batch_size=1, verbose=False)
     inference_s = time.perf_counter() - started
     print(f"inference: {len(pairs)} pairs in {inference_s:.1f} s ({inference_s / len(pairs):.2f} s a pair)")
     torch.manual_seed(0)
     started = time.perf_counter()
-    scene = global_aligner(output, device="cpu", mode=GlobalAlignerMode.PointCloudOptimizer, verbose=False)
+    scene = global_aligner(output, device=a.device, mode=GlobalAlignerMode.PointCloudOptimizer, verbose=False)
     scene.compute_global_alignment(init="mst", niter=a.niter, schedule="cosine", lr=0.01)
     align_s = time.perf_counter() - started
     print(f"global alignment: {a.niter} iterations in {align_s:.1f} s")
@@ -72,6 +73,7 @@ def main():
         "total_s": inference_s + align_s,
         "peak_rss_gib": peak_rss_gib(),
         "threads": torch.get_num_threads(),
+        "device": a.device,
     }
     print(json.dumps(summary))
 
