@@ -3,17 +3,23 @@
 first pair of a photo folder (DUSt3R's preprocessing, mini-dust3r's load_images), the
 relative point difference |X_q - X| / |X| over all pixels of both outputs (median, 95th
 percentile), and the confidences' median relative difference. With two layout.json files
-(fp32 and quantized runs of `roomlayout run`) it also prints each camera's rotation change
-relative to the first camera.
+(fp32 and quantized runs of `roomlayout run`) it also prints the change of the
+relative rotation of every view pair (as compare_alignment.py measures pose errors).
 
     python3 tools/compare_quantized.py ENC.onnx DEC.onnx ENC_Q.onnx DEC_Q.onnx PHOTO_DIR [A/layout.json B/layout.json]
+    python3 tools/compare_quantized.py --cameras A/layout.json B/layout.json
 """
 
 import json
 import sys
 
+import os
+
 import numpy as np
 import onnxruntime as ort
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from compare_alignment import relative_errors  # noqa: E402
 
 
 def run(encoder, decoder, img1, img2):
@@ -26,12 +32,10 @@ def run(encoder, decoder, img1, img2):
     return dec.run(None, {"feat1": f1, "feat2": f2, "pos1": p1, "pos2": p2})
 
 
-def rotation_deg(a, b):
-    r = np.array(a)[:3, :3].T @ np.array(b)[:3, :3]
-    return float(np.degrees(np.arccos(np.clip((np.trace(r) - 1) / 2, -1, 1))))
-
-
 def main():
+    if len(sys.argv) == 4 and sys.argv[1] == "--cameras":
+        print_camera_change(*sys.argv[2:4])
+        return
     enc, dec, enc_q, dec_q, photos = sys.argv[1:6]
     from mini_dust3r.utils.image import load_images
 
@@ -48,12 +52,19 @@ def main():
     print(f"points: median relative difference {np.median(rel):.4f}, 95th percentile {np.percentile(rel, 95):.4f}")
     print(f"confidence: median relative difference {np.median(conf):.4f}")
     if len(sys.argv) > 7:
-        a, b = (json.load(open(p)) for p in sys.argv[6:8])
-        # Relative to the first camera, so that the two runs' world frames need not agree.
-        rel = lambda cams, i: np.linalg.inv(np.array(cams[0]["world_from_cam"])) @ np.array(cams[i]["world_from_cam"])
-        changes = [rotation_deg(rel(a["cameras"], i), rel(b["cameras"], i)) for i in range(1, len(a["cameras"]))]
-        print("camera rotation change relative to camera 0, degrees: " + ", ".join(f"{c:.2f}" for c in changes))
+        print_camera_change(*sys.argv[6:8])
 
+
+def print_camera_change(fp32_layout, quantized_layout):
+    """The change of every view pair's relative rotation between two runs' cameras."""
+    changes = [rot for rot, _ in relative_errors(camera_poses(quantized_layout), camera_poses(fp32_layout))]
+    print(f"camera rotation change over all view pairs, degrees: mean {np.mean(changes):.2f}, "
+          f"min {min(changes):.2f}, max {max(changes):.2f}")
+
+
+def camera_poses(layout_json):
+    with open(layout_json) as f:
+        return np.array([np.array(c["world_from_cam"], dtype=float) for c in json.load(f)["cameras"]])
 
 if __name__ == "__main__":
     main()
