@@ -206,49 +206,54 @@ class Decoder(torch.nn.Module):
         return res1["pts3d"], res1["conf"], res2["pts3d"], res2["conf"]
 
 
-def check(pair, path, img, shape):
-    import numpy as np
-    import onnxruntime
-
+def random_pair_outputs(pair, img, shape):
+    """A random image pair and PyTorch's four outputs on it."""
     torch.manual_seed(1)
     img1 = torch.rand_like(img) * 2 - 1
     img2 = torch.rand_like(img) * 2 - 1
     with torch.no_grad():
         expected = [t.numpy() for t in pair(img1, img2, shape, shape)]
-    session = onnxruntime.InferenceSession(path)
-    feed = {"img1": img1.numpy(), "img2": img2.numpy(), "true_shape1": shape.numpy(), "true_shape2": shape.numpy()}
-    # The exporter drops inputs the graph does not use (true_shape* at a fixed size).
-    names = [i.name for i in session.get_inputs()]
-    print(f"inputs: {names}")
-    got = session.run(None, {k: v for k, v in feed.items() if k in names})
+    return img1, img2, expected
+
+
+def compare(expected, got):
+    """Prints and asserts the largest relative difference of each output."""
+    import numpy as np
+
     for name, e, g in zip(["pts3d1", "conf1", "pts3d2", "conf2"], expected, got):
         rel = float(np.abs(e - g).max() / (np.abs(e).max() + 1e-12))
         print(f"{name}: shape {g.shape}, max relative difference {rel:.2e}")
         assert rel < 1e-4, name
+
+
+def feed_of(session, values):
+    """The values a session takes (the exporter drops inputs a fixed-size graph does not use)."""
+    names = [i.name for i in session.get_inputs()]
+    return {k: v for k, v in values.items() if k in names}
+
+
+def check(pair, path, img, shape):
+    """The one graph in ONNX Runtime against the PyTorch pair, on one random pair."""
+    import onnxruntime
+
+    img1, img2, expected = random_pair_outputs(pair, img, shape)
+    session = onnxruntime.InferenceSession(path)
+    print(f"inputs: {[i.name for i in session.get_inputs()]}")
+    feed = {"img1": img1.numpy(), "img2": img2.numpy(), "true_shape1": shape.numpy(), "true_shape2": shape.numpy()}
+    compare(expected, session.run(None, feed_of(session, feed)))
 
 
 def check_split(pair, stem, img, shape):
     """Encoder + decoder in ONNX Runtime against the PyTorch pair, on one random pair."""
-    import numpy as np
     import onnxruntime
 
-    torch.manual_seed(1)
-    img1 = torch.rand_like(img) * 2 - 1
-    img2 = torch.rand_like(img) * 2 - 1
-    with torch.no_grad():
-        expected = [t.numpy() for t in pair(img1, img2, shape, shape)]
+    img1, img2, expected = random_pair_outputs(pair, img, shape)
     encoder = onnxruntime.InferenceSession(stem + "_encoder.onnx")
     decoder = onnxruntime.InferenceSession(stem + "_decoder.onnx")
-    names = [i.name for i in encoder.get_inputs()]
-    encode = lambda x: encoder.run(None, {k: v for k, v in {"img": x.numpy(), "true_shape": shape.numpy()}.items() if k in names})
+    encode = lambda x: encoder.run(None, feed_of(encoder, {"img": x.numpy(), "true_shape": shape.numpy()}))
     (feat1, pos1), (feat2, pos2) = encode(img1), encode(img2)
     feed = {"feat1": feat1, "feat2": feat2, "pos1": pos1, "pos2": pos2}
-    dnames = [i.name for i in decoder.get_inputs()]
-    got = decoder.run(None, {k: v for k, v in feed.items() if k in dnames})
-    for name, e, g in zip(["pts3d1", "conf1", "pts3d2", "conf2"], expected, got):
-        rel = float(np.abs(e - g).max() / (np.abs(e).max() + 1e-12))
-        print(f"{name}: shape {g.shape}, max relative difference {rel:.2e}")
-        assert rel < 1e-4, name
+    compare(expected, decoder.run(None, feed_of(decoder, feed)))
 
 
 def main():

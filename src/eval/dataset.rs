@@ -126,19 +126,24 @@ mod tests {
     use super::*;
     use crate::synth::{Shape, SynthOptions, generate_scene};
 
+    /// Unfurnished rectangular two-view rooms of `width × height` photos.
+    fn small_rooms(width: u32, height: u32, focal_px: f64) -> SynthOptions {
+        SynthOptions {
+            views: 2..=2,
+            width,
+            height,
+            focal_px,
+            furniture: false,
+            shapes: vec![Shape::Rectangle],
+        }
+    }
+
     /// Two small synthetic rooms and one room whose only view is broken: two rooms
     /// evaluated, the broken one counted as failed with its reason, progress per room.
     #[test]
     fn every_room_is_evaluated_or_counted_with_its_reason() {
         let dir = tempfile::tempdir().unwrap();
-        let options = SynthOptions {
-            views: 2..=2,
-            width: 320,
-            height: 180,
-            focal_px: 190.0,
-            furniture: false,
-            shapes: vec![Shape::Rectangle],
-        };
+        let options = small_rooms(320, 180, 190.0);
         for index in 0..3 {
             generate_scene(7, index, &options)
                 .unwrap()
@@ -202,14 +207,7 @@ mod tests {
                 && message.contains(&dir.path().display().to_string()),
             "{message}"
         );
-        let options = SynthOptions {
-            views: 2..=2,
-            width: 160,
-            height: 96,
-            focal_px: 95.0,
-            furniture: false,
-            shapes: vec![Shape::Rectangle],
-        };
+        let options = small_rooms(160, 96, 95.0);
         generate_scene(1, 0, &options)
             .unwrap()
             .write(dir.path())
