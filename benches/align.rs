@@ -10,12 +10,12 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
-use roomlayout::align::PairGraph;
 use roomlayout::align::global::{AlignOptions, align};
 use roomlayout::geom::{Intrinsics, Pose};
 use roomlayout::infer::PointmapNetwork;
 use roomlayout::infer::oracle::Oracle;
 use roomlayout::model::OracleOptions;
+use roomlayout::model::PairGraph;
 use roomlayout::model::PairPrediction;
 use roomlayout::synth::{RoomGeometry, SceneParts, Shape, build_scene, camera_looking_at};
 

@@ -6,7 +6,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::align::PairGraph;
 use crate::align::fuse_with_known_poses;
 use crate::align::global::AlignOptions;
 use crate::infer::oracle::Oracle;
@@ -156,7 +155,7 @@ pub fn run_observed(
     }
     let oracle = Oracle::new(room, options.oracle.clone())?;
     check_cancel(cancel)?;
-    let pair_list = PairGraph::Complete.pairs(room.views.len())?;
+    let pair_list = options.pairs.pairs(room.views.len())?;
     let done = std::sync::atomic::AtomicUsize::new(0);
     let pairs = pair_list
         .par_iter()
@@ -202,8 +201,8 @@ pub fn run_observed(
     Ok(output)
 }
 
-/// [`run_observed`] with the ONNX networks: pair pointmaps from the pointmap model (the
-/// complete symmetrised graph), regions from the detector's boxes on each view's own
+/// [`run_observed`] with the ONNX networks: pair pointmaps from the pointmap model (on the
+/// pairs of `options.pairs`), regions from the detector's boxes on each view's own
 /// pointmap (or from the pointmaps alone without a detector), cameras from global alignment.
 #[cfg(feature = "onnx")]
 fn run_onnx(
@@ -227,7 +226,7 @@ fn run_onnx(
         .as_ref()
         .map(|path| crate::infer::onnx::detector::OnnxDetector::load(path, &models.options))
         .transpose()?;
-    let pair_list = PairGraph::Complete.pairs(room.views.len())?;
+    let pair_list = options.pairs.pairs(room.views.len())?;
     let pairs =
         network.predict_pairs(room, &pair_list, &|f| progress(Stage::Pointmaps, f), cancel)?;
     check_cancel(cancel)?;

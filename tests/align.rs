@@ -1,11 +1,11 @@
 //! Global alignment on pair pointmaps from synthetic rooms.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers may fail loudly
 
-use roomlayout::align::PairGraph;
 use roomlayout::align::global::{AlignOptions, align};
 use roomlayout::eval::{pose_accuracy, pose_errors};
 use roomlayout::infer::PointmapNetwork;
 use roomlayout::infer::oracle::Oracle;
+use roomlayout::model::PairGraph;
 use roomlayout::model::{NoiseProfile, OracleOptions};
 use roomlayout::model::{PairPrediction, RoomInput};
 use roomlayout::synth::{SynthOptions, generate_scene};

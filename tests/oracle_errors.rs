@@ -6,12 +6,12 @@ use std::collections::BTreeMap;
 
 use glam::DVec3;
 use rand::SeedableRng;
-use roomlayout::align::PairGraph;
 use roomlayout::align::global::{AlignOptions, align};
 use roomlayout::eval::pose_errors;
 use roomlayout::infer::oracle::Oracle;
 use roomlayout::infer::oracle::pointmap::raw_confidence;
 use roomlayout::infer::{PlaneDetector, PointmapNetwork};
+use roomlayout::model::PairGraph;
 use roomlayout::model::{NO_PLANE, PlaneKind, RoomInput};
 use roomlayout::model::{NoiseProfile, OracleOptions};
 use roomlayout::synth::{SynthOptions, generate_scene};

@@ -6,10 +6,7 @@
 
 pub mod camera;
 pub mod global;
-mod graph;
 mod refine;
-
-pub use graph::PairGraph;
 
 use glam::DVec3;
 use nalgebra::{DMatrix, DVector};

@@ -4,9 +4,9 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context;
-use roomlayout::align::PairGraph;
 use roomlayout::align::global::{AlignOptions, align as align_pairs};
 use roomlayout::eval::{mean, pose_accuracy, pose_errors};
+use roomlayout::model::PairGraph;
 use roomlayout::model::Scale;
 use serde_json::json;
 

@@ -28,6 +28,11 @@ pub(super) struct PipelineArgs {
     /// Where the cameras come from.
     #[arg(long, value_enum, default_value_t = Poses::Align)]
     poses: Poses,
+    /// Which view pairs the pointmap network runs on: `auto` (complete up to 8 photos, else
+    /// each photo with its next 3), `complete`, `swin-K` (each with its next K, cyclically)
+    /// or `oneref[-ID]` (one reference with every other); both orders of each pair.
+    #[arg(long, default_value = "auto", value_parser = roomlayout::model::PairGraph::parse)]
+    graph: roomlayout::model::PairGraph,
     /// Wall clustering: the paper's greedy Algorithm 1 or the global minimum-cut partition.
     #[arg(long, value_enum, default_value_t = Merge::Greedy)]
     merge: Merge,
@@ -69,6 +74,10 @@ pub(super) struct ModelArgs {
     /// Pairs per run of a model with a dynamic batch size.
     #[arg(long)]
     pub(super) batch: Option<usize>,
+    /// Split graphs: encode the next photo on a second thread while the decoder runs (each
+    /// on half the cores); slower on 2 cores, meant for many cores or a GPU.
+    #[arg(long)]
+    pub(super) overlap_encoder: bool,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
@@ -101,6 +110,7 @@ struct ModelConfig {
     runtime: Option<RuntimeArg>,
     execution_provider: Option<ProviderArg>,
     batch: Option<usize>,
+    overlap_encoder: Option<bool>,
 }
 
 /// The config file's path: `$XDG_CONFIG_HOME/roomlayout/models.json`, else
@@ -128,6 +138,7 @@ impl ModelArgs {
                 runtime: self.runtime.or(config.runtime),
                 execution_provider: self.execution_provider.or(config.execution_provider),
                 batch: self.batch.or(config.batch),
+                overlap_encoder: self.overlap_encoder || config.overlap_encoder.unwrap_or(false),
             },
             path,
         ))
@@ -147,6 +158,7 @@ impl ModelArgs {
                 Some(ProviderArg::Cuda) => ExecutionProvider::Cuda,
             },
             batch: self.batch.unwrap_or(defaults.batch),
+            overlap_encoder: self.overlap_encoder,
         }
     }
 
@@ -276,6 +288,7 @@ impl PipelineArgs {
                 Poses::Gt => PoseSource::GroundTruth,
                 Poses::Align => PoseSource::Align,
             },
+            pairs: self.graph,
             merge: match self.merge {
                 Merge::Greedy => MergeMethod::Greedy,
                 Merge::Global => MergeMethod::Global,

@@ -4,10 +4,10 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use rayon::prelude::*;
-use roomlayout::align::PairGraph;
 use roomlayout::infer::oracle::Oracle;
 use roomlayout::infer::{PlaneDetector, PointmapNetwork};
 use roomlayout::io::pairs_npz::{PairsFile, write_pairs_npz};
+use roomlayout::model::PairGraph;
 
 use super::options::PipelineArgs;
 

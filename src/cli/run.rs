@@ -143,7 +143,19 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
         out.display(),
         started.elapsed().as_secs_f64()
     );
+    if let Some(peak_gib) = peak_memory_gib() {
+        println!("peak memory: {peak_gib:.2} GiB");
+    }
     Ok(())
+}
+
+/// This process's peak resident memory so far (Linux's `VmHWM`), GiB; `None` where
+/// `/proc/self/status` does not say.
+fn peak_memory_gib() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / (1024.0 * 1024.0))
 }
 
 /// `detect planes 0.12 s, pair pointmaps 40.3 s, …`: each stage from its first progress

@@ -2,6 +2,7 @@
 //! accessors and validation, so io can read and write them and every stage can own them.
 
 mod edit;
+mod graph;
 mod layout;
 mod network;
 mod onnx_models;
@@ -12,6 +13,7 @@ mod reference;
 mod room;
 
 pub use edit::Edit;
+pub use graph::{AUTO_COMPLETE_MAX_VIEWS, AUTO_WINDOW, PairGraph};
 pub use layout::{
     Clusters, FittedPlane, Layout, LayoutJunction, LayoutLine, LayoutPlane, MergeMethod,
     Orientation, RegionRef, RejectedRegion, SegmentSteps, ViewPlanes, WallGeometry, WallSegment,

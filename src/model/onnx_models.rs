@@ -57,6 +57,10 @@ pub struct OnnxOptions {
     pub provider: ExecutionProvider,
     /// Pairs per run when the model's batch size is dynamic.
     pub batch: usize,
+    /// Split graphs: encode the next photo on a second thread while the decoder runs, each
+    /// session on half the cores. Off by default: on a 2-core CPU the two sessions contend
+    /// and the run is slower (docs/benchmarks.md).
+    pub overlap_encoder: bool,
 }
 
 impl Default for OnnxOptions {
@@ -65,6 +69,7 @@ impl Default for OnnxOptions {
             runtime: RuntimeChoice::Auto,
             provider: ExecutionProvider::Cpu,
             batch: 2,
+            overlap_encoder: false,
         }
     }
 }

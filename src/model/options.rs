@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use super::{MergeMethod, OnnxModels};
+use super::{MergeMethod, OnnxModels, PairGraph};
 
 /// Where the cameras come from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -48,6 +48,8 @@ pub struct RunOptions {
     pub detector: DetectorSource,
     /// Where the cameras come from.
     pub poses: PoseSource,
+    /// Which view pairs the pointmap network runs on (and the alignment uses).
+    pub pairs: PairGraph,
     /// Wall clustering method.
     pub merge: MergeMethod,
     /// Adam iterations of the alignment's refinement in DUSt3R's parametrisation
@@ -64,6 +66,7 @@ impl Default for RunOptions {
             oracle: OracleOptions::default(),
             detector: DetectorSource::Oracle,
             poses: PoseSource::Align,
+            pairs: PairGraph::Auto,
             merge: MergeMethod::Greedy,
             refine_iterations: 0,
             points_on_rays: false,

@@ -133,21 +133,87 @@ pub fn preprocessing_reaches_the_model(runtime: RuntimeChoice) {
 /// graph gives.
 pub fn split_matches_single(runtime: RuntimeChoice) {
     let room = photo_room(512, 288, 3);
-    let pairs = [(0, 1), (1, 0), (0, 2), (2, 1)];
+    // (1, 0) needs no photo beyond the first pair's, so the split form decodes it before
+    // (1, 2); the results still come back in this order.
+    let pairs = [(0, 1), (1, 2), (1, 0), (2, 0)];
     let single = OnnxPointmapNetwork::load(&pair_files(), &options(runtime))
         .unwrap()
         .predict_pairs(&room, &pairs, &|_| {}, &AtomicBool::new(false))
         .unwrap();
-    let split = OnnxPointmapNetwork::load(&split_files(), &options(runtime)).unwrap();
+    // Without and with the encoder on its own thread: the same predictions, progress and
+    // cancelling.
+    for overlap_encoder in [false, true] {
+        let split = OnnxPointmapNetwork::load(
+            &split_files(),
+            &OnnxOptions {
+                overlap_encoder,
+                ..options(runtime)
+            },
+        )
+        .unwrap();
+        split_form_checks(&split, &room, &pairs, &single);
+    }
+}
+
+fn split_form_checks(
+    split: &OnnxPointmapNetwork,
+    room: &RoomInput,
+    pairs: &[(usize, usize)],
+    single: &[roomlayout::model::PairPrediction],
+) {
     assert!(
         split.describe().contains("encoder + decoder"),
         "{}",
         split.describe()
     );
-    let split = split
-        .predict_pairs(&room, &pairs, &|_| {}, &AtomicBool::new(false))
+    let fractions = std::sync::Mutex::new(Vec::new());
+    let predictions = split
+        .predict_pairs(
+            room,
+            pairs,
+            &|f| fractions.lock().unwrap().push(f),
+            &AtomicBool::new(false),
+        )
         .unwrap();
-    assert_eq!(single, split);
+    assert_eq!(single, predictions);
+    let order: Vec<(usize, usize)> = predictions.iter().map(|p| (p.first, p.second)).collect();
+    assert_eq!(order, pairs);
+    // One report per network run: 3 encodings and 2 batches of 2 pairs, rising to 1.
+    let fractions = fractions.into_inner().unwrap();
+    assert_eq!(fractions.len(), 5, "{fractions:?}");
+    assert!(fractions.windows(2).all(|w| w[0] < w[1]), "{fractions:?}");
+    assert_eq!(fractions.last(), Some(&1.0));
+
+    // Cancelled before it starts: nothing runs, and the error says so.
+    let cancelled = split.predict_pairs(room, pairs, &|_| {}, &AtomicBool::new(true));
+    assert!(
+        matches!(cancelled, Err(roomlayout::Error::Cancelled)),
+        "{cancelled:?}"
+    );
+    // Cancelled after the first encoding: nothing more is reported.
+    let cancel = AtomicBool::new(false);
+    let runs = std::sync::atomic::AtomicUsize::new(0);
+    let cancelled = split.predict_pairs(
+        room,
+        pairs,
+        &|_| {
+            runs.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+            cancel.store(true, std::sync::atomic::Ordering::SeqCst);
+        },
+        &cancel,
+    );
+    assert!(
+        matches!(cancelled, Err(roomlayout::Error::Cancelled)),
+        "{cancelled:?}"
+    );
+    assert_eq!(runs.load(std::sync::atomic::Ordering::SeqCst), 1);
+    // A pair naming a view the room lacks is refused with the view named.
+    let bad = split.predict_pairs(room, &[(0, 7)], &|_| {}, &AtomicBool::new(false));
+    let message = bad.unwrap_err().to_string();
+    assert!(
+        message.contains("view 7") && message.contains("3 views"),
+        "{message}"
+    );
 }
 
 /// Load → preprocess → run → regions from the pointmaps → align → layout: the test model's

@@ -150,7 +150,7 @@ impl OnnxDetector {
     /// Loads and checks the model.
     pub fn load(path: &Path, options: &OnnxOptions) -> Result<Self> {
         let runtime = runtime(options.runtime)?;
-        let session = runtime.load(path, "detector model", options.provider)?;
+        let session = runtime.load(path, "detector model", options.provider, None)?;
         check_ports(
             path,
             "detector model",

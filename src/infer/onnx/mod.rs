@@ -170,13 +170,25 @@ pub fn runtime(choice: RuntimeChoice) -> Result<&'static Runtime> {
 }
 
 impl Runtime {
-    /// Loads the model at `path` (`what` names it in errors) on `provider`.
-    pub fn load(&self, path: &Path, what: &str, provider: ExecutionProvider) -> Result<Session> {
+    /// Loads the model at `path` (`what` names it in errors) on `provider`, with
+    /// `intra_threads` threads per operator when given (else the runtime's default).
+    pub fn load(
+        &self,
+        path: &Path,
+        what: &str,
+        provider: ExecutionProvider,
+        intra_threads: Option<usize>,
+    ) -> Result<Session> {
         if !path.is_file() {
             return Err(Error::format(path, format!("{what}: no such model file")));
         }
         let failed = |e: String| Error::format(path, format!("{what}: {e}"));
         let mut builder = Session::builder(&self.environment).map_err(|e| failed(e.to_string()))?;
+        if let Some(threads) = intra_threads {
+            builder = builder
+                .with_intra_threads(threads)
+                .map_err(|e| failed(format!("setting {threads} threads: {e}")))?;
+        }
         if provider == ExecutionProvider::Cuda {
             if matches!(self.active, ActiveRuntime::Tract) {
                 return Err(failed(

@@ -16,6 +16,7 @@
 //! run in batches of the model's fixed batch size, or of `batch` when it is dynamic.
 
 use std::borrow::Cow;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -166,6 +167,8 @@ pub struct OnnxPointmapNetwork {
     /// Fixed (H, W) of the model, if any.
     fixed_size: Option<(u32, u32)>,
     batch: usize,
+    /// Split form: the encoder runs on a thread of its own, beside the decoder.
+    overlap_encoder: bool,
     /// The runtime the models run on.
     pub runtime: &'static Runtime,
     path: PathBuf,
@@ -215,7 +218,7 @@ impl OnnxPointmapNetwork {
         let batch = options.batch.max(1);
         match files {
             PointmapModelFiles::Pair { model } => {
-                let session = runtime.load(model, "pointmap model", options.provider)?;
+                let session = runtime.load(model, "pointmap model", options.provider, None)?;
                 let mut inputs = image_ports("img1", Some("img2"));
                 inputs.push(Port::shape("true_shape1"));
                 inputs.push(Port::shape("true_shape2"));
@@ -247,12 +250,17 @@ impl OnnxPointmapNetwork {
                     fixed_batch,
                     fixed_size,
                     batch,
+                    overlap_encoder: false,
                     runtime,
                     path: model.clone(),
                 })
             }
             PointmapModelFiles::Split { encoder, decoder } => {
-                let enc = runtime.load(encoder, "pointmap encoder", options.provider)?;
+                // Overlapped, the encoder and the decoder each get half the cores.
+                let threads = options.overlap_encoder.then(|| {
+                    std::thread::available_parallelism().map_or(1, |n| (n.get() / 2).max(1))
+                });
+                let enc = runtime.load(encoder, "pointmap encoder", options.provider, threads)?;
                 let mut inputs = image_ports("img", None);
                 inputs.push(Port::shape("true_shape"));
                 let found = check_ports(
@@ -274,7 +282,7 @@ impl OnnxPointmapNetwork {
                 }
                 let features: Vec<String> =
                     enc.outputs().iter().map(|o| o.name().to_string()).collect();
-                let dec = runtime.load(decoder, "pointmap decoder", options.provider)?;
+                let dec = runtime.load(decoder, "pointmap decoder", options.provider, threads)?;
                 let expected: Vec<String> = features
                     .iter()
                     .flat_map(|f| [format!("{f}1"), format!("{f}2")])
@@ -317,6 +325,7 @@ impl OnnxPointmapNetwork {
                     fixed_batch: decoder_batch,
                     fixed_size,
                     batch,
+                    overlap_encoder: options.overlap_encoder,
                     runtime,
                     path: decoder.clone(),
                 })
@@ -372,8 +381,14 @@ impl OnnxPointmapNetwork {
         Ok(())
     }
 
-    /// Predicts `pairs` of `room`'s views, in batches; `progress(fraction)` after each batch;
-    /// `cancel` is checked between batches.
+    /// Predicts `pairs` of `room`'s views (results in the order of `pairs`), in batches;
+    /// `progress(fraction)` after each network run (an encoding or a batch of pairs);
+    /// `cancel` is checked before each run.
+    ///
+    /// The split form encodes each photo once, in the order the pairs first need them, and
+    /// decodes each pair once its two photos are encoded. With `overlap_encoder` the encoder
+    /// runs on a thread of its own, so the encoding of the next photo overlaps the decoding
+    /// of the last pairs; without it, every photo is encoded first.
     pub fn predict_pairs(
         &self,
         room: &RoomInput,
@@ -381,8 +396,67 @@ impl OnnxPointmapNetwork {
         progress: &dyn Fn(f64),
         cancel: &AtomicBool,
     ) -> Result<Vec<PairPrediction>> {
-        // Only the views the pairs use are preprocessed (and encoded), once each.
-        let mut images = std::collections::BTreeMap::new();
+        let images = self.preprocess_views(room, pairs)?;
+        match &self.form {
+            Form::Pair {
+                session,
+                shape_types,
+            } => {
+                let mut out = Vec::with_capacity(pairs.len());
+                for chunk in pairs.chunks(self.batch_size()) {
+                    if cancel.load(Ordering::Relaxed) {
+                        return Err(Error::Cancelled);
+                    }
+                    let (w, h) = batch_size_of(room, &images, chunk)?;
+                    let mut inputs: Vec<(Cow<'static, str>, SessionInputValue<'static>)> =
+                        Vec::new();
+                    for (k, name) in ["img1", "img2"].into_iter().enumerate() {
+                        let mut data = Vec::with_capacity(chunk.len() * 3 * (w * h) as usize);
+                        for &(i, j) in chunk {
+                            data.extend_from_slice(
+                                &image_of(&images, if k == 0 { i } else { j })?.chw,
+                            );
+                        }
+                        let blob = Blob::F32(vec![chunk.len() as i64, 3, h as i64, w as i64], data);
+                        inputs.push((name.into(), blob.into_input()?));
+                    }
+                    for (name, ty) in ["true_shape1", "true_shape2"].into_iter().zip(shape_types) {
+                        if let Some(ty) = ty {
+                            inputs.push((
+                                name.into(),
+                                true_shape(*ty, chunk.len(), h, w).into_input()?,
+                            ));
+                        }
+                    }
+                    out.extend(self.run_batch(session, inputs, chunk, (w, h))?);
+                    progress(out.len() as f64 / pairs.len().max(1) as f64);
+                }
+                Ok(out)
+            }
+            Form::Split {
+                encoder,
+                decoder,
+                shape_type,
+                features,
+            } => self.predict_split(
+                room,
+                &images,
+                pairs,
+                (encoder, decoder),
+                (*shape_type, features),
+                progress,
+                cancel,
+            ),
+        }
+    }
+
+    /// The views `pairs` use, preprocessed once each and checked against the model's size.
+    fn preprocess_views(
+        &self,
+        room: &RoomInput,
+        pairs: &[(usize, usize)],
+    ) -> Result<BTreeMap<usize, NetworkImage>> {
+        let mut images = BTreeMap::new();
         for v in pairs.iter().flat_map(|&(i, j)| [i, j]) {
             if images.contains_key(&v) {
                 continue;
@@ -400,68 +474,121 @@ impl OnnxPointmapNetwork {
             self.check_size(v, &image)?;
             images.insert(v, image);
         }
-        let image = |v: usize| {
-            images
-                .get(&v)
-                .ok_or_else(|| Error::Invalid(format!("pointmap model: view {v} not preprocessed")))
-        };
-        let features = match &self.form {
-            Form::Split {
-                encoder,
-                shape_type,
-                features,
-                ..
-            } => Some(self.encode(&images, encoder, *shape_type, features)?),
-            Form::Pair { .. } => None,
-        };
-        let mut out = Vec::with_capacity(pairs.len());
-        for chunk in pairs.chunks(self.batch_size()) {
-            if cancel.load(Ordering::Relaxed) {
-                return Err(Error::Cancelled);
+        Ok(images)
+    }
+
+    /// [`Self::predict_pairs`] for the split form: an encoder thread and the decoder here.
+    #[allow(clippy::too_many_arguments)]
+    fn predict_split(
+        &self,
+        room: &RoomInput,
+        images: &BTreeMap<usize, NetworkImage>,
+        pairs: &[(usize, usize)],
+        (encoder, decoder): (&Mutex<Session>, &Mutex<Session>),
+        (shape_type, names): (Option<TensorElementType>, &[String]),
+        progress: &dyn Fn(f64),
+        cancel: &AtomicBool,
+    ) -> Result<Vec<PairPrediction>> {
+        if pairs.is_empty() {
+            return Ok(Vec::new());
+        }
+        // Photos in the order the pairs first need them; pairs in the order their later
+        // photo is encoded (stable, so ties keep the caller's order).
+        let mut order: Vec<usize> = Vec::with_capacity(images.len());
+        for v in pairs.iter().flat_map(|&(i, j)| [i, j]) {
+            if !order.contains(&v) {
+                order.push(v);
             }
-            let first = image(chunk[0].0)?;
-            let (w, h) = (first.geometry.width, first.geometry.height);
-            for v in chunk.iter().flat_map(|&(i, j)| [i, j]) {
-                let g = image(v)?.geometry;
-                if (g.width, g.height) != (w, h) {
-                    return Err(Error::Invalid(format!(
-                        "{}: the views' photos have different sizes after preprocessing; a batch needs one size (use photos of one aspect)",
-                        room.name
-                    )));
+        }
+        let rank = |v: usize| order.iter().position(|&o| o == v).unwrap_or(order.len());
+        let mut schedule: Vec<usize> = (0..pairs.len()).collect();
+        schedule.sort_by_key(|&k| rank(pairs[k].0).max(rank(pairs[k].1)));
+        let runs_total = (order.len() + pairs.len().div_ceil(self.batch_size())) as f64;
+        let mut encoded: BTreeMap<usize, Vec<Blob>> = BTreeMap::new();
+        let mut runs = 0usize;
+        if !self.overlap_encoder {
+            let mut session = encoder
+                .lock()
+                .map_err(|_| Error::Invalid("pointmap encoder: a previous run panicked".into()))?;
+            for &v in &order {
+                if cancel.load(Ordering::Relaxed) {
+                    return Err(Error::Cancelled);
                 }
+                let blobs =
+                    self.encode_one(&mut session, v, image_of(images, v)?, shape_type, names)?;
+                encoded.insert(v, blobs);
+                runs += 1;
+                progress(runs as f64 / runs_total);
             }
-            let mut inputs: Vec<(Cow<'static, str>, SessionInputValue<'static>)> = Vec::new();
-            let session = match &self.form {
-                Form::Pair {
-                    session,
-                    shape_types,
-                } => {
-                    for (k, name) in ["img1", "img2"].into_iter().enumerate() {
-                        let mut data = Vec::with_capacity(chunk.len() * 3 * (w * h) as usize);
-                        for &(i, j) in chunk {
-                            data.extend_from_slice(&image(if k == 0 { i } else { j })?.chw);
-                        }
-                        let blob = Blob::F32(vec![chunk.len() as i64, 3, h as i64, w as i64], data);
-                        inputs.push((name.into(), blob.into_input()?));
-                    }
-                    for (name, ty) in ["true_shape1", "true_shape2"].into_iter().zip(shape_types) {
-                        if let Some(ty) = ty {
-                            inputs.push((
-                                name.into(),
-                                true_shape(*ty, chunk.len(), h, w).into_input()?,
-                            ));
-                        }
-                    }
-                    session
+        }
+        // The encoder thread's work: the photos not encoded yet (none without overlap).
+        let to_encode: Vec<usize> = order
+            .iter()
+            .copied()
+            .filter(|v| !encoded.contains_key(v))
+            .collect();
+        let stop = AtomicBool::new(false);
+        let (send, receive) = std::sync::mpsc::channel::<(usize, Result<Vec<Blob>>)>();
+        std::thread::scope(|scope| {
+            scope.spawn(|| {
+                if to_encode.is_empty() {
+                    return;
                 }
-                Form::Split {
-                    decoder,
-                    features: names,
-                    ..
-                } => {
-                    let encoded = features
-                        .as_ref()
-                        .ok_or_else(|| Error::Invalid("pointmap encoder: no features".into()))?;
+                let Ok(mut session) = encoder.lock() else {
+                    let _ = send.send((
+                        to_encode[0],
+                        Err(Error::Invalid(
+                            "pointmap encoder: a previous run panicked".into(),
+                        )),
+                    ));
+                    return;
+                };
+                for &v in &to_encode {
+                    if stop.load(Ordering::Relaxed) || cancel.load(Ordering::Relaxed) {
+                        return;
+                    }
+                    let encoded = match image_of(images, v) {
+                        Ok(image) => self.encode_one(&mut session, v, image, shape_type, names),
+                        Err(e) => Err(e),
+                    };
+                    let failed = encoded.is_err();
+                    // The receiver is gone only when the decoder side has returned.
+                    if send.send((v, encoded)).is_err() || failed {
+                        return;
+                    }
+                }
+            });
+            let result = (|| {
+                let mut slots: Vec<Option<PairPrediction>> =
+                    (0..pairs.len()).map(|_| None).collect();
+                for chunk_indices in schedule.chunks(self.batch_size()) {
+                    let chunk: Vec<(usize, usize)> =
+                        chunk_indices.iter().map(|&k| pairs[k]).collect();
+                    while let Some(v) = chunk
+                        .iter()
+                        .flat_map(|&(i, j)| [i, j])
+                        .find(|v| !encoded.contains_key(v))
+                    {
+                        if cancel.load(Ordering::Relaxed) {
+                            return Err(Error::Cancelled);
+                        }
+                        let (got, blobs) = receive.recv().map_err(|_| {
+                            if cancel.load(Ordering::Relaxed) {
+                                Error::Cancelled
+                            } else {
+                                Error::Invalid(format!("pointmap encoder: stopped before view {v}"))
+                            }
+                        })?;
+                        encoded.insert(got, blobs?);
+                        runs += 1;
+                        progress(runs as f64 / runs_total);
+                    }
+                    if cancel.load(Ordering::Relaxed) {
+                        return Err(Error::Cancelled);
+                    }
+                    let (w, h) = batch_size_of(room, images, &chunk)?;
+                    let mut inputs: Vec<(Cow<'static, str>, SessionInputValue<'static>)> =
+                        Vec::new();
                     for (f, name) in names.iter().enumerate() {
                         for (k, suffix) in ["1", "2"].into_iter().enumerate() {
                             let parts = chunk
@@ -481,49 +608,80 @@ impl OnnxPointmapNetwork {
                             ));
                         }
                     }
-                    decoder
+                    let predictions = self.run_batch(decoder, inputs, &chunk, (w, h))?;
+                    for (&k, prediction) in chunk_indices.iter().zip(predictions) {
+                        slots[k] = Some(prediction);
+                    }
+                    runs += 1;
+                    progress(runs as f64 / runs_total);
                 }
-            };
-            let mut session = session
-                .lock()
-                .map_err(|_| Error::Invalid("pointmap model: a previous run panicked".into()))?;
-            let outputs = session.run(inputs).map_err(|e| {
-                Error::format(
-                    &self.path,
-                    format!("pointmap model: running pairs {chunk:?}: {e}"),
-                )
+                slots
+                    .into_iter()
+                    .map(|p| {
+                        p.ok_or_else(|| Error::Invalid("pointmap model: a pair was not run".into()))
+                    })
+                    .collect()
+            })();
+            // Tells the encoder thread to stop after its current photo when this side ended
+            // early; the scope then waits for it.
+            stop.store(true, Ordering::Relaxed);
+            drop(receive);
+            result
+        })
+    }
+
+    /// Runs one batch of pairs through `session` (the one graph or the decoder) and takes
+    /// the four outputs apart per pair.
+    fn run_batch(
+        &self,
+        session: &Mutex<Session>,
+        inputs: Vec<(Cow<'static, str>, SessionInputValue<'static>)>,
+        chunk: &[(usize, usize)],
+        (w, h): (u32, u32),
+    ) -> Result<Vec<PairPrediction>> {
+        let mut session = session
+            .lock()
+            .map_err(|_| Error::Invalid("pointmap model: a previous run panicked".into()))?;
+        let outputs = session.run(inputs).map_err(|e| {
+            Error::format(
+                &self.path,
+                format!("pointmap model: running pairs {chunk:?}: {e}"),
+            )
+        })?;
+        let take = |name: &str, channels: usize| -> Result<Vec<f32>> {
+            let value = outputs.get(name).ok_or_else(|| {
+                Error::format(&self.path, format!("pointmap model: no output `{name}`"))
             })?;
-            let take = |name: &str, channels: usize| -> Result<Vec<f32>> {
-                let value = outputs.get(name).ok_or_else(|| {
-                    Error::format(&self.path, format!("pointmap model: no output `{name}`"))
-                })?;
-                let (shape, data) = value.try_extract_tensor::<f32>().map_err(|e| {
-                    Error::format(&self.path, format!("pointmap model: output `{name}`: {e}"))
-                })?;
-                let mut expected = vec![chunk.len() as i64, h as i64, w as i64];
-                if channels > 1 {
-                    expected.push(channels as i64);
-                }
-                if shape.iter().copied().collect::<Vec<i64>>() != expected {
-                    return Err(Error::format(
-                        &self.path,
-                        format!(
-                            "pointmap model: output `{name}` has shape {:?}; expected {expected:?}",
-                            shape.iter().collect::<Vec<_>>()
-                        ),
-                    ));
-                }
-                Ok(data.to_vec())
-            };
-            let (pts1, conf1, pts2, conf2) = (
-                take("pts3d1", 3)?,
-                take("conf1", 1)?,
-                take("pts3d2", 3)?,
-                take("conf2", 1)?,
-            );
-            drop(outputs);
-            let n = (w * h) as usize;
-            for (b, &(i, j)) in chunk.iter().enumerate() {
+            let (shape, data) = value.try_extract_tensor::<f32>().map_err(|e| {
+                Error::format(&self.path, format!("pointmap model: output `{name}`: {e}"))
+            })?;
+            let mut expected = vec![chunk.len() as i64, h as i64, w as i64];
+            if channels > 1 {
+                expected.push(channels as i64);
+            }
+            if shape.iter().copied().collect::<Vec<i64>>() != expected {
+                return Err(Error::format(
+                    &self.path,
+                    format!(
+                        "pointmap model: output `{name}` has shape {:?}; expected {expected:?}",
+                        shape.iter().collect::<Vec<_>>()
+                    ),
+                ));
+            }
+            Ok(data.to_vec())
+        };
+        let (pts1, conf1, pts2, conf2) = (
+            take("pts3d1", 3)?,
+            take("conf1", 1)?,
+            take("pts3d2", 3)?,
+            take("conf2", 1)?,
+        );
+        drop(outputs);
+        let n = (w * h) as usize;
+        chunk
+            .iter()
+            .enumerate()
+            .map(|(b, &(i, j))| {
                 let map = |pts: &[f32], conf: &[f32], which: &str| -> Result<Pointmap> {
                     let points = pts[b * n * 3..(b + 1) * n * 3]
                         .chunks_exact(3)
@@ -536,66 +694,82 @@ impl OnnxPointmapNetwork {
                     ))?;
                     Ok(map)
                 };
-                out.push(PairPrediction {
+                Ok(PairPrediction {
                     first: i,
                     second: j,
                     points_first: map(&pts1, &conf1, "pts3d1")?,
                     points_second: map(&pts2, &conf2, "pts3d2")?,
-                });
-            }
-            progress(out.len() as f64 / pairs.len().max(1) as f64);
-        }
-        Ok(out)
-    }
-
-    /// Runs the encoder on each photo once (batch 1): per view, its outputs in order.
-    fn encode(
-        &self,
-        images: &std::collections::BTreeMap<usize, NetworkImage>,
-        encoder: &Mutex<Session>,
-        shape_type: Option<TensorElementType>,
-        names: &[String],
-    ) -> Result<std::collections::BTreeMap<usize, Vec<Blob>>> {
-        let mut session = encoder
-            .lock()
-            .map_err(|_| Error::Invalid("pointmap encoder: a previous run panicked".into()))?;
-        images
-            .iter()
-            .map(|(&v, image)| {
-                let (w, h) = (image.geometry.width, image.geometry.height);
-                let mut inputs: Vec<(Cow<'static, str>, SessionInputValue<'static>)> = vec![(
-                    "img".into(),
-                    Blob::F32(vec![1, 3, h as i64, w as i64], image.chw.clone()).into_input()?,
-                )];
-                if let Some(ty) = shape_type {
-                    inputs.push(("true_shape".into(), true_shape(ty, 1, h, w).into_input()?));
-                }
-                let outputs = session.run(inputs).map_err(|e| {
-                    Error::format(&self.path, format!("pointmap encoder: view {v}: {e}"))
-                })?;
-                let blobs = names
-                    .iter()
-                    .map(|name| {
-                        let value = outputs.get(name.as_str()).ok_or_else(|| {
-                            Error::Invalid(format!("pointmap encoder: no output `{name}`"))
-                        })?;
-                        let bad = |e: ort::Error| {
-                            Error::Invalid(format!("pointmap encoder: output `{name}`: {e}"))
-                        };
-                        if let Ok((s, d)) = value.try_extract_tensor::<f32>() {
-                            Ok(Blob::F32(s.iter().copied().collect(), d.to_vec()))
-                        } else if let Ok((s, d)) = value.try_extract_tensor::<i32>() {
-                            Ok(Blob::I32(s.iter().copied().collect(), d.to_vec()))
-                        } else {
-                            let (s, d) = value.try_extract_tensor::<i64>().map_err(bad)?;
-                            Ok(Blob::I64(s.iter().copied().collect(), d.to_vec()))
-                        }
-                    })
-                    .collect::<Result<Vec<Blob>>>()?;
-                Ok((v, blobs))
+                })
             })
             .collect()
     }
+
+    /// Runs the encoder on one photo (batch 1): its outputs in order.
+    fn encode_one(
+        &self,
+        session: &mut Session,
+        v: usize,
+        image: &NetworkImage,
+        shape_type: Option<TensorElementType>,
+        names: &[String],
+    ) -> Result<Vec<Blob>> {
+        let (w, h) = (image.geometry.width, image.geometry.height);
+        let mut inputs: Vec<(Cow<'static, str>, SessionInputValue<'static>)> = vec![(
+            "img".into(),
+            Blob::F32(vec![1, 3, h as i64, w as i64], image.chw.clone()).into_input()?,
+        )];
+        if let Some(ty) = shape_type {
+            inputs.push(("true_shape".into(), true_shape(ty, 1, h, w).into_input()?));
+        }
+        let outputs = session
+            .run(inputs)
+            .map_err(|e| Error::format(&self.path, format!("pointmap encoder: view {v}: {e}")))?;
+        names
+            .iter()
+            .map(|name| {
+                let value = outputs.get(name.as_str()).ok_or_else(|| {
+                    Error::Invalid(format!("pointmap encoder: no output `{name}`"))
+                })?;
+                let bad = |e: ort::Error| {
+                    Error::Invalid(format!("pointmap encoder: output `{name}`: {e}"))
+                };
+                if let Ok((s, d)) = value.try_extract_tensor::<f32>() {
+                    Ok(Blob::F32(s.iter().copied().collect(), d.to_vec()))
+                } else if let Ok((s, d)) = value.try_extract_tensor::<i32>() {
+                    Ok(Blob::I32(s.iter().copied().collect(), d.to_vec()))
+                } else {
+                    let (s, d) = value.try_extract_tensor::<i64>().map_err(bad)?;
+                    Ok(Blob::I64(s.iter().copied().collect(), d.to_vec()))
+                }
+            })
+            .collect()
+    }
+}
+
+/// View `v`'s preprocessed photo.
+fn image_of(images: &BTreeMap<usize, NetworkImage>, v: usize) -> Result<&NetworkImage> {
+    images
+        .get(&v)
+        .ok_or_else(|| Error::Invalid(format!("pointmap model: view {v} not preprocessed")))
+}
+
+/// The one (W, H) every photo of a batch has after preprocessing.
+fn batch_size_of(
+    room: &RoomInput,
+    images: &BTreeMap<usize, NetworkImage>,
+    chunk: &[(usize, usize)],
+) -> Result<(u32, u32)> {
+    let first = image_of(images, chunk[0].0)?.geometry;
+    for v in chunk.iter().flat_map(|&(i, j)| [i, j]) {
+        let g = image_of(images, v)?.geometry;
+        if (g.width, g.height) != (first.width, first.height) {
+            return Err(Error::Invalid(format!(
+                "{}: the views' photos have different sizes after preprocessing; a batch needs one size (use photos of one aspect)",
+                room.name
+            )));
+        }
+    }
+    Ok((first.width, first.height))
 }
 
 impl PointmapNetwork for OnnxPointmapNetwork {
