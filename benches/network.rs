@@ -13,7 +13,9 @@
 //! The full-size files come from `${ROOMLAYOUT_MODEL_CACHE:-~/.cache/roomlayout/full}`;
 //! missing ones are made first (`tools/full_models.sh`, `tools/quantize_onnx.py`: needs
 //! python3 with torch, onnx, onnxruntime and mini-dust3r). Each configuration is one
-//! `roomlayout run` process (or one Python process), so its peak memory is its own. The table
+//! `roomlayout run` process (or one Python process), so its peak memory is its own, and its
+//! model files are read once before it starts, so the page cache holds them (as on a second
+//! run) and the disk's speed does not count. The table
 //! goes to stdout as markdown and to `target/bench-network.json`.
 
 use std::path::{Path, PathBuf};
@@ -170,6 +172,7 @@ fn main() -> Result<()> {
     let mut results = Vec::new();
     for config in chosen {
         eprintln!("== {} ({})", config.name, config.what);
+        warm_page_cache(&cache, config)?;
         let measured = match &config.kind {
             Kind::Roomlayout {
                 model,
@@ -256,6 +259,30 @@ fn ensure_models(root: &Path, cache: &Path, chosen: &[&Config]) -> Result<()> {
                 .arg(cache.join(int8));
             check(command, "tools/quantize_onnx.py")?;
         }
+    }
+    Ok(())
+}
+
+/// Reads the configuration's model files once, so every configuration starts with them in
+/// the page cache (as a user's second run does) and the disk's speed does not count.
+fn warm_page_cache(cache: &Path, config: &Config) -> Result<()> {
+    let files: Vec<&str> = match &config.kind {
+        Kind::Roomlayout { model, decoder, .. } => {
+            let mut files = vec![*model];
+            files.extend(*decoder);
+            if *model == "pointmap_full.onnx" {
+                files.push("pointmap_full.onnx.data");
+            }
+            files
+        }
+        Kind::PyTorch { .. } => vec!["random_full_checkpoint.pth"],
+    };
+    for file in files {
+        let path = cache.join(file);
+        let mut reader =
+            std::fs::File::open(&path).with_context(|| format!("opening {}", path.display()))?;
+        std::io::copy(&mut reader, &mut std::io::sink())
+            .with_context(|| format!("reading {}", path.display()))?;
     }
     Ok(())
 }

@@ -57,3 +57,10 @@ fn detector_drives_the_regions() {
         onnx_checks::detector_drives_the_regions(Native);
     }
 }
+
+#[test]
+fn real_architecture_matches_pytorch() {
+    if native_present() {
+        onnx_checks::real_architecture_matches_pytorch(Native, 1e-4);
+    }
+}

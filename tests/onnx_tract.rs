@@ -30,3 +30,8 @@ fn wrong_models_are_refused() {
 fn detector_drives_the_regions() {
     onnx_checks::detector_drives_the_regions(Tract);
 }
+
+#[test]
+fn real_architecture_matches_pytorch() {
+    onnx_checks::real_architecture_matches_pytorch(Tract, 1e-4);
+}

@@ -13,8 +13,9 @@ two weight initialisers and a checkpoint loader from mmcv 1.x; when mmcv is not 
 stand-ins for those three are put in its place (the initialisers do what mmcv's do; the
 loader is never called, since the backbone is built without an ImageNet checkpoint).
 
---random builds the network with its own random initialisation: random weights cost what
-the published ones cost, so this times and sizes the real detector without the download.
+--random builds the network with its own random initialisation, its batch norms' running
+statistics set from random images (see calibrate_batch_norms): random weights cost what the
+published ones cost, so this times and sizes the real detector without the download.
 --save-checkpoint writes that model's state dict, so the --checkpoint path can be tested.
 
 The graph:
@@ -91,6 +92,27 @@ def mmcv_stand_ins():
     sys.modules.update({"mmcv": mmcv, "mmcv.cnn": cnn, "mmcv.runner": runner})
 
 
+def calibrate_batch_norms(model, batches=4):
+    """Sets the batch norms' running statistics from random images (a cumulative average over
+    `batches` forward passes in training mode). Fresh statistics (mean 0, variance 1) do not
+    normalise at all, and through HRNet's depth the activations of a random network then grow
+    until float32 loses them; calibrated, the random network's activations keep the scale a
+    trained one has, at the same cost."""
+    for module in model.modules():
+        if isinstance(module, torch.nn.modules.batchnorm._BatchNorm):
+            module.reset_running_stats()
+            module.momentum = None
+    model.train()
+    generator = torch.Generator().manual_seed(12345)
+    with torch.no_grad():
+        for _ in range(batches):
+            model(torch.randn(2, 3, 384, 640, generator=generator))
+    for module in model.modules():
+        if isinstance(module, torch.nn.modules.batchnorm._BatchNorm):
+            module.momentum = 0.1  # PyTorch's default again, as a trained checkpoint has
+    model.eval()
+
+
 def noncuboid_detector(repo):
     """NonCuboid's Detector class from its clone at `repo`, without its package __init__."""
     models_dir = os.path.join(repo, "models")
@@ -125,6 +147,8 @@ def main():
     Detector = noncuboid_detector(a.noncuboid)
     torch.manual_seed(a.seed)
     model = Detector()
+    if a.random:
+        calibrate_batch_norms(model)
     if a.checkpoint:
         state = torch.load(a.checkpoint, map_location="cpu", weights_only=False)
         state = state.get("state_dict", state) if isinstance(state, dict) else state
@@ -148,9 +172,12 @@ def main():
     missing = [n for n in HEADS[:3] if n not in names]
     if missing:
         sys.exit(f"the model has no {missing} head(s): not the NonCuboid detector roomlayout expects")
+    # The wrapper in eval mode: the exporter restores the wrapper's mode onto every submodule
+    # afterwards, and a fresh module is in training mode (batch norms on batch statistics).
+    heads = Heads(model, names).eval()
     start = time.perf_counter()
     torch.onnx.export(
-        Heads(model, names), (image,), a.out, opset_version=a.opset,
+        heads, (image,), a.out, opset_version=a.opset,
         input_names=["image"], output_names=names, dynamo=False,
     )
     print(f"wrote {a.out}: {parameters / 1e6:.1f} M parameters, {os.path.getsize(a.out) / 1e6:.1f} MB, "
@@ -162,7 +189,7 @@ def main():
         torch.manual_seed(a.seed + 1)
         probe = torch.randn(1, 3, 384, 640)
         with torch.no_grad():
-            expected = Heads(model, names)(probe)
+            expected = heads(probe)
         session = onnxruntime.InferenceSession(a.out, providers=["CPUExecutionProvider"])
         got = session.run(names, {"image": probe.numpy()})
         worst = 0.0

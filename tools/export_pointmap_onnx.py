@@ -16,6 +16,8 @@ Without --split, one graph:
             true_shape1, true_shape2 int32 (B, 2) = (H, W)
     outputs pts3d1, pts3d2 float32 (B, H, W, 3) in the first camera's frame,
             conf1, conf2 float32 (B, H, W), 1 + exp(raw)
+The one graph encodes the two photos one after the other (DUSt3R's forward batches them and
+splits the result, which tract cannot run; --check compares with DUSt3R's forward).
 With --split, OUT_encoder.onnx (img, true_shape -> feat, pos) and OUT_decoder.onnx
 (feat1, feat2, pos1, pos2 -> the four outputs above): roomlayout encodes each photo once.
 
@@ -206,6 +208,25 @@ class Decoder(torch.nn.Module):
         return res1["pts3d"], res1["conf"], res2["pts3d"], res2["conf"]
 
 
+class Separate(torch.nn.Module):
+    """The one graph as exported: each photo through the encoder on its own, then the decoder
+    and heads. DUSt3R's own forward (`Pair`) encodes the two photos as one batch and chunks
+    the result in two; that chunk exports as a Slice whose end is computed from the shapes,
+    which tract cannot evaluate ("Evaluating ... Slice_2 StridedSlice"). Encoding the photos
+    one by one is the same computation (--check compares with `Pair`) and runs on tract."""
+
+    def __init__(self, model, height, width):
+        super().__init__()
+        self.encoder = Encoder(model)
+        self.decoder = Decoder(model)
+        self.decoder.height, self.decoder.width = height, width
+
+    def forward(self, img1, img2, true_shape1, true_shape2):
+        feat1, pos1 = self.encoder(img1, true_shape1)
+        feat2, pos2 = self.encoder(img2, true_shape2)
+        return self.decoder(feat1, feat2, pos1, pos2)
+
+
 def random_pair_outputs(pair, img, shape):
     """A random image pair and PyTorch's four outputs on it."""
     torch.manual_seed(1)
@@ -283,7 +304,7 @@ def main():
     batch = {0: "B"}
     if not a.split:
         torch.onnx.export(
-            Pair(model), (img, img, shape, shape), a.out, opset_version=a.opset,
+            Separate(model, a.height, a.width).eval(), (img, img, shape, shape), a.out, opset_version=a.opset,
             input_names=["img1", "img2", "true_shape1", "true_shape2"],
             output_names=["pts3d1", "conf1", "pts3d2", "conf2"],
             dynamic_axes={n: batch for n in ["img1", "img2", "true_shape1", "true_shape2", "pts3d1", "conf1", "pts3d2", "conf2"]},
@@ -291,10 +312,11 @@ def main():
         )
         consolidate_external_data(a.out)
         if a.check:
-            check(Pair(model), a.out, img, shape)
+            check(Pair(model).eval(), a.out, img, shape)
         return
     stem = a.out[:-5] if a.out.endswith(".onnx") else a.out
-    encoder = Encoder(model)
+    # Wrappers in eval mode: the exporter restores a wrapper's mode onto every submodule.
+    encoder = Encoder(model).eval()
     feat, pos = encoder(img, shape)
     torch.onnx.export(
         encoder, (img, shape), stem + "_encoder.onnx", opset_version=a.opset,
@@ -302,7 +324,7 @@ def main():
         dynamic_axes={n: batch for n in ["img", "true_shape", "feat", "pos"]},
         external_data=True, dynamo=False,
     )
-    decoder = Decoder(model)
+    decoder = Decoder(model).eval()
     decoder.height, decoder.width = a.height, a.width
     torch.onnx.export(
         decoder, (feat, feat, pos, pos), stem + "_decoder.onnx", opset_version=a.opset,
@@ -312,7 +334,7 @@ def main():
         external_data=True, dynamo=False,
     )
     if a.check:
-        check_split(Pair(model), stem, img, shape)
+        check_split(Pair(model).eval(), stem, img, shape)
 
 
 if __name__ == "__main__":

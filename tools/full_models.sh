@@ -8,6 +8,10 @@
 #   bash tools/full_models.sh            # into ${ROOMLAYOUT_MODEL_CACHE:-~/.cache/roomlayout/full}
 #   bash tools/full_models.sh --split    # only the split form
 #
+# With NONCUBOID_DIR set to a clone of https://github.com/CYang0515/NonCuboidRoom, it also
+# makes NonCuboid's detector (HRNet-W32) with random weights: detector_full.onnx, exported
+# from the checkpoint it saves (detector_random_checkpoint.pth), so the checkpoint path runs.
+#
 # Needs python3 with torch, onnx, onnxruntime and mini-dust3r
 # (pip install torch onnx onnxruntime mini-dust3r); about 10 GB of memory while exporting
 # and 4.6 GB of disk for both forms.
@@ -25,7 +29,14 @@ fi
 if [ "${1:-}" != "--split" ] && [ ! -f "$cache/pointmap_full.onnx" ]; then
     python3 "$here/export_pointmap_onnx.py" "$cache/random_full_checkpoint.pth" "$cache/pointmap_full.onnx" --check
 fi
+if [ -n "${NONCUBOID_DIR:-}" ] && [ ! -f "$cache/detector_full.onnx" ]; then
+    python3 "$here/export_detector_onnx.py" "$cache/detector_full.onnx" --noncuboid "$NONCUBOID_DIR" \
+        --random --save-checkpoint "$cache/detector_random_checkpoint.pth"
+    python3 "$here/export_detector_onnx.py" "$cache/detector_full.onnx" --noncuboid "$NONCUBOID_DIR" \
+        --checkpoint "$cache/detector_random_checkpoint.pth" --check
+fi
 echo "encoder: $cache/pointmap_full_encoder.onnx"
 echo "decoder: $cache/pointmap_full_decoder.onnx"
 [ -f "$cache/pointmap_full.onnx" ] && echo "one graph: $cache/pointmap_full.onnx"
+[ -f "$cache/detector_full.onnx" ] && echo "detector: $cache/detector_full.onnx"
 exit 0

@@ -5,7 +5,7 @@ use eframe::egui::{self, Color32, Key, RichText};
 
 use super::RoomLayoutApp;
 use super::menu::{Action, shortcut_text};
-use crate::model::{DetectorSource, MergeMethod, NoiseProfile, PoseSource};
+use crate::model::{DetectorSource, MergeMethod, NoiseProfile, PairGraph, PoseSource};
 use crate::pipeline::Stage;
 
 impl RoomLayoutApp {
@@ -141,6 +141,24 @@ impl RoomLayoutApp {
                         "from the pointmap",
                     );
                 });
+            egui::ComboBox::from_label("pairs")
+                .selected_text(o.pairs.to_string())
+                .show_ui(ui, |ui| {
+                    for graph in [
+                        PairGraph::Auto,
+                        PairGraph::Complete,
+                        PairGraph::SlidingWindow(1),
+                        PairGraph::SlidingWindow(2),
+                        PairGraph::SlidingWindow(3),
+                        PairGraph::OneReference(0),
+                    ] {
+                        ui.selectable_value(&mut o.pairs, graph, graph.to_string());
+                    }
+                })
+                .response
+                .on_hover_text(
+                    "which photo pairs the pointmap network runs on: auto is complete up to 8 photos, else each photo with its next 3",
+                );
             egui::ComboBox::from_label("wall merge")
                 .selected_text(match o.merge {
                     MergeMethod::Greedy => "greedy",

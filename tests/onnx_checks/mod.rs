@@ -359,3 +359,95 @@ pub fn detector_drives_the_regions(runtime: RuntimeChoice) {
         "{error}"
     );
 }
+
+/// `tests/models/dust3r_small/` (tools/make_architecture_fixture.py): DUSt3R's real
+/// architecture, tiny and random, exported in both forms, with DUSt3R's own PyTorch forward
+/// on two photos. Both forms, from the photos, give PyTorch's pointmaps and confidences on
+/// every sampled pixel, to `tolerance` of each output's largest magnitude.
+pub fn real_architecture_matches_pytorch(runtime: RuntimeChoice, tolerance: f64) {
+    let dir = model("dust3r_small");
+    let expected: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("expected.json")).unwrap())
+            .unwrap();
+    let stride = expected["stride"].as_u64().unwrap() as usize;
+    let room = RoomInput {
+        name: "dust3r_small".into(),
+        source: None,
+        views: (0..2)
+            .map(|v| View {
+                name: format!("photo{v}"),
+                image: image::open(dir.join(format!("photo{v}.png")))
+                    .unwrap()
+                    .to_rgb8(),
+                intrinsics: None,
+                ground_truth: None,
+            })
+            .collect(),
+        ground_truth: None,
+    };
+    let pairs: Vec<(usize, usize)> = expected["pairs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| {
+            (
+                p["first"].as_u64().unwrap() as usize,
+                p["second"].as_u64().unwrap() as usize,
+            )
+        })
+        .collect();
+    let forms = [
+        PointmapModelFiles::Pair {
+            model: dir.join("pointmap.onnx"),
+        },
+        PointmapModelFiles::Split {
+            encoder: dir.join("pointmap_encoder.onnx"),
+            decoder: dir.join("pointmap_decoder.onnx"),
+        },
+    ];
+    for files in forms {
+        let network = OnnxPointmapNetwork::load(&files, &options(runtime)).unwrap();
+        let predictions = network
+            .predict_pairs(&room, &pairs, &|_| {}, &AtomicBool::new(false))
+            .unwrap();
+        for (prediction, want) in predictions.iter().zip(expected["pairs"].as_array().unwrap()) {
+            for (map, points, conf) in [
+                (&prediction.points_first, "pts3d1", "conf1"),
+                (&prediction.points_second, "pts3d2", "conf2"),
+            ] {
+                let want_points: Vec<[f64; 3]> = serde_json::from_value(want[points].clone()).unwrap();
+                let want_conf: Vec<f64> = serde_json::from_value(want[conf].clone()).unwrap();
+                let (w, h) = (map.width as usize, map.height as usize);
+                let sampled: Vec<usize> = (0..h)
+                    .step_by(stride)
+                    .flat_map(|y| (0..w).step_by(stride).map(move |x| y * w + x))
+                    .collect();
+                assert_eq!(sampled.len(), want_points.len(), "{files:?} {points}");
+                let scale = want_points.iter().flatten().fold(0f64, |m, v| m.max(v.abs()));
+                let worst = sampled
+                    .iter()
+                    .zip(&want_points)
+                    .flat_map(|(&k, p)| (0..3).map(move |c| (map.points[k][c] as f64 - p[c]).abs()))
+                    .fold(0f64, f64::max);
+                assert!(
+                    worst <= tolerance * scale,
+                    "{files:?}, pair ({}, {}), {points}: off by {worst:e}, scale {scale}",
+                    prediction.first,
+                    prediction.second
+                );
+                let conf_scale = want_conf.iter().fold(0f64, |m, v| m.max(v.abs()));
+                let worst = sampled
+                    .iter()
+                    .zip(&want_conf)
+                    .map(|(&k, c)| (map.confidence[k] as f64 - c).abs())
+                    .fold(0f64, f64::max);
+                assert!(
+                    worst <= tolerance * conf_scale,
+                    "{files:?}, pair ({}, {}), {conf}: off by {worst:e}, scale {conf_scale}",
+                    prediction.first,
+                    prediction.second
+                );
+            }
+        }
+    }
+}
