@@ -179,7 +179,15 @@ fn main() -> Result<()> {
                 decoder,
                 graph,
                 flags,
-            } => run_roomlayout(config, &cache, &photos, &work, (model, *decoder), graph, flags)?,
+            } => run_roomlayout(
+                config,
+                &cache,
+                &photos,
+                &work,
+                (model, *decoder),
+                graph,
+                flags,
+            )?,
             Kind::PyTorch { graph } => run_pytorch(config, &root, &cache, &photos, graph)?,
         };
         eprintln!(
@@ -235,7 +243,9 @@ fn ensure_models(root: &Path, cache: &Path, chosen: &[&Config]) -> Result<()> {
     if missing("pointmap_full_decoder.onnx")
         || missing("pointmap_full.onnx")
         || missing("pointmap_full_decoder_int8.onnx")
-        || chosen.iter().any(|c| matches!(c.kind, Kind::PyTorch { .. }))
+        || chosen
+            .iter()
+            .any(|c| matches!(c.kind, Kind::PyTorch { .. }))
             && !cache.join("random_full_checkpoint.pth").is_file()
     {
         let mut command = Command::new("bash");
@@ -248,8 +258,14 @@ fn ensure_models(root: &Path, cache: &Path, chosen: &[&Config]) -> Result<()> {
         check(command, "tools/full_models.sh")?;
     }
     for (fp32, int8) in [
-        ("pointmap_full_encoder.onnx", "pointmap_full_encoder_int8.onnx"),
-        ("pointmap_full_decoder.onnx", "pointmap_full_decoder_int8.onnx"),
+        (
+            "pointmap_full_encoder.onnx",
+            "pointmap_full_encoder_int8.onnx",
+        ),
+        (
+            "pointmap_full_decoder.onnx",
+            "pointmap_full_decoder_int8.onnx",
+        ),
     ] {
         if missing(int8) {
             let mut command = Command::new("python3");
@@ -313,7 +329,9 @@ fn ensure_photos(work: &Path) -> Result<PathBuf> {
     let dataset = work.join("synth5");
     let _ = std::fs::remove_dir_all(&dataset);
     let mut command = Command::new(env!("CARGO_BIN_EXE_roomlayout"));
-    command.args(["synth", "--scenes", "1", "--seed", "11", "--views", "5", "--out"]);
+    command.args([
+        "synth", "--scenes", "1", "--seed", "11", "--views", "5", "--out",
+    ]);
     command.arg(&dataset);
     check(command, "roomlayout synth")?;
     let mut found = Vec::new();

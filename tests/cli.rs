@@ -319,3 +319,45 @@ fn align_reads_the_fixture_pairs_and_reports_pose_errors() {
     let bad = roomlayout(&["align", bogus.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&bad.stderr).contains("not a readable .npz archive"));
 }
+
+#[test]
+fn run_takes_a_pair_graph_and_refuses_an_unknown_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    // The demo room's 3 views: oneref-1 runs 4 pairs, and the layout is still exact.
+    let run = roomlayout(&[
+        "run",
+        "--noise",
+        "0",
+        "--graph",
+        "oneref-1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        stdout.contains("plane precision 1.000, recall 1.000"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("peak memory: "), "{stdout}");
+    let bad = roomlayout(&["run", "--graph", "ring", "--out", out.to_str().unwrap()]);
+    assert!(!bad.status.success());
+    let stderr = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        stderr.contains("`ring`: expected auto, complete, swin-K or oneref[-ID]"),
+        "{stderr}"
+    );
+    // A reference view the room lacks is named with the view count.
+    let missing = roomlayout(&["run", "--graph", "oneref-7", "--out", out.to_str().unwrap()]);
+    assert!(!missing.status.success());
+    let stderr = String::from_utf8_lossy(&missing.stderr);
+    assert!(
+        stderr.contains("oneref-7: there are only 3 views"),
+        "{stderr}"
+    );
+}

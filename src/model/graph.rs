@@ -174,4 +174,20 @@ mod tests {
         let bad = serde_json::from_str::<PairGraph>("\"ring\"").unwrap_err();
         assert!(bad.to_string().contains("expected auto, complete"), "{bad}");
     }
+
+    #[test]
+    fn run_options_keep_the_graph_and_older_sessions_get_auto() {
+        let options = crate::model::RunOptions {
+            pairs: PairGraph::SlidingWindow(2),
+            ..Default::default()
+        };
+        let json = serde_json::to_value(&options).unwrap();
+        assert_eq!(json["pairs"], "swin-2");
+        let back: crate::model::RunOptions = serde_json::from_value(json.clone()).unwrap();
+        assert_eq!(back.pairs, PairGraph::SlidingWindow(2));
+        let mut older = json;
+        older.as_object_mut().unwrap().remove("pairs");
+        let back: crate::model::RunOptions = serde_json::from_value(older).unwrap();
+        assert_eq!(back.pairs, PairGraph::Auto);
+    }
 }

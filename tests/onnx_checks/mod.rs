@@ -367,8 +367,7 @@ pub fn detector_drives_the_regions(runtime: RuntimeChoice) {
 pub fn real_architecture_matches_pytorch(runtime: RuntimeChoice, tolerance: f64) {
     let dir = model("dust3r_small");
     let expected: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("expected.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(dir.join("expected.json")).unwrap()).unwrap();
     let stride = expected["stride"].as_u64().unwrap() as usize;
     let room = RoomInput {
         name: "dust3r_small".into(),
@@ -410,12 +409,16 @@ pub fn real_architecture_matches_pytorch(runtime: RuntimeChoice, tolerance: f64)
         let predictions = network
             .predict_pairs(&room, &pairs, &|_| {}, &AtomicBool::new(false))
             .unwrap();
-        for (prediction, want) in predictions.iter().zip(expected["pairs"].as_array().unwrap()) {
+        for (prediction, want) in predictions
+            .iter()
+            .zip(expected["pairs"].as_array().unwrap())
+        {
             for (map, points, conf) in [
                 (&prediction.points_first, "pts3d1", "conf1"),
                 (&prediction.points_second, "pts3d2", "conf2"),
             ] {
-                let want_points: Vec<[f64; 3]> = serde_json::from_value(want[points].clone()).unwrap();
+                let want_points: Vec<[f64; 3]> =
+                    serde_json::from_value(want[points].clone()).unwrap();
                 let want_conf: Vec<f64> = serde_json::from_value(want[conf].clone()).unwrap();
                 let (w, h) = (map.width as usize, map.height as usize);
                 let sampled: Vec<usize> = (0..h)
@@ -423,7 +426,10 @@ pub fn real_architecture_matches_pytorch(runtime: RuntimeChoice, tolerance: f64)
                     .flat_map(|y| (0..w).step_by(stride).map(move |x| y * w + x))
                     .collect();
                 assert_eq!(sampled.len(), want_points.len(), "{files:?} {points}");
-                let scale = want_points.iter().flatten().fold(0f64, |m, v| m.max(v.abs()));
+                let scale = want_points
+                    .iter()
+                    .flatten()
+                    .fold(0f64, |m, v| m.max(v.abs()));
                 let worst = sampled
                     .iter()
                     .zip(&want_points)
