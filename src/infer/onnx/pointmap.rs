@@ -527,10 +527,13 @@ impl OnnxPointmapNetwork {
             .copied()
             .filter(|v| !encoded.contains_key(v))
             .collect();
-        let stop = AtomicBool::new(false);
+        let stop = &AtomicBool::new(false);
+        let to_encode = &to_encode;
         let (send, receive) = std::sync::mpsc::channel::<(usize, Result<Vec<Blob>>)>();
         std::thread::scope(|scope| {
-            scope.spawn(|| {
+            // `send` moves into the thread, so the channel closes when the thread ends for
+            // any reason (done, cancelled, failed) and a waiting `recv` returns.
+            scope.spawn(move || {
                 if to_encode.is_empty() {
                     return;
                 }
@@ -543,7 +546,7 @@ impl OnnxPointmapNetwork {
                     ));
                     return;
                 };
-                for &v in &to_encode {
+                for &v in to_encode {
                     if stop.load(Ordering::Relaxed) || cancel.load(Ordering::Relaxed) {
                         return;
                     }
