@@ -178,7 +178,7 @@ fn sparse_graphs_align_too() {
     assert!(
         PairGraph::parse("ring")
             .unwrap_err()
-            .contains("expected complete")
+            .contains("expected auto, complete")
     );
     assert!(PairGraph::OneReference(9).pairs(3).is_err());
 }
