@@ -2,32 +2,35 @@
 
 use std::path::PathBuf;
 
-/// Errors of the core library. `Display` gives a complete, user-facing message.
+/// Errors of the core library. `Display` gives a complete, user-facing message, the
+/// underlying error's text included once: the wrapped errors are fields named `cause`, not
+/// error sources, so a report that also prints the source chain (anyhow's `{:#}`) does not
+/// repeat them.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// A file or folder could not be read or written.
-    #[error("{path}: {source}")]
+    #[error("{path}: {cause}")]
     Io {
         /// The file or folder.
         path: PathBuf,
         /// The operating system's error.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// A JSON file is not valid JSON or does not have the expected fields.
-    #[error("{path}: malformed JSON: {source}")]
+    #[error("{path}: malformed JSON: {cause}")]
     Json {
         /// The JSON file.
         path: PathBuf,
         /// The parser's error (with line and column).
-        source: serde_json::Error,
+        cause: serde_json::Error,
     },
     /// An image could not be decoded or encoded.
-    #[error("{path}: cannot read or write image: {source}")]
+    #[error("{path}: cannot read or write image: {cause}")]
     Image {
         /// The image file.
         path: PathBuf,
         /// The codec's error.
-        source: image::ImageError,
+        cause: image::ImageError,
     },
     /// A file parsed, but its content is not what the format requires.
     #[error("{path}: {message}")]
@@ -61,7 +64,7 @@ impl Error {
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),
-            source,
+            cause: source,
         }
     }
 }

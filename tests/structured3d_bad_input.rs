@@ -36,6 +36,32 @@ fn missing_file_is_named() {
     let error = read_error(&room);
     assert!(error.contains("0/camera_pose.txt"), "{error}");
     assert!(error.to_lowercase().contains("no such file"), "{error}");
+    // The operating system's text once, also where a report prints the source chain.
+    let report = format!(
+        "{:#}",
+        anyhow::Error::from(read_room(&find_rooms(&room).unwrap()[0]).unwrap_err())
+    );
+    assert_eq!(report.matches("(os error 2)").count(), 1, "{report}");
+}
+
+#[test]
+fn a_room_without_its_scene_says_where_it_looked_and_why() {
+    let (dir, room, _view) = broken_copy();
+    // The room folder alone, as a user copies it out of its scene.
+    let alone = dir.path().join("copied/4000");
+    common::copy_tree(&room, &alone);
+    let error = read_error(&alone);
+    // Two folders above copied/4000, as for scene_XXXXX/2D_rendering/ROOM.
+    let expected = dir.path().join("annotation_3d.json");
+    assert!(
+        error.starts_with(&format!("{}: not found", expected.display())),
+        "{error}"
+    );
+    assert!(
+        error.contains("the ground truth the oracle backend"),
+        "{error}"
+    );
+    assert!(error.contains("--backend onnx"), "{error}");
 }
 
 #[test]

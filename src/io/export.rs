@@ -276,9 +276,9 @@ pub fn write_layout(
 ) -> Result<()> {
     let file = layout_file(layout, room, scene, edits)?;
     let json_path = dir.join("layout.json");
-    let json = serde_json::to_vec_pretty(&file).map_err(|source| Error::Json {
+    let json = serde_json::to_vec_pretty(&file).map_err(|cause| Error::Json {
         path: json_path.clone(),
-        source,
+        cause,
     })?;
     write_atomic(&json_path, &json)?;
     write_atomic(&dir.join("layout.obj"), layout_obj(layout).as_bytes())?;

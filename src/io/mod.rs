@@ -35,17 +35,17 @@ pub fn read_file(path: &Path) -> Result<Vec<u8>> {
 /// Reads and decodes an image file (PNG or JPEG), naming it in the error.
 pub fn read_image(path: &Path) -> Result<image::DynamicImage> {
     let bytes = read_file(path)?;
-    image::load_from_memory(&bytes).map_err(|source| Error::Image {
+    image::load_from_memory(&bytes).map_err(|cause| Error::Image {
         path: path.to_path_buf(),
-        source,
+        cause,
     })
 }
 
 /// Reads and parses a JSON file, naming it in the error.
 pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     let bytes = read_file(path)?;
-    serde_json::from_slice(&bytes).map_err(|source| Error::Json {
+    serde_json::from_slice(&bytes).map_err(|cause| Error::Json {
         path: path.to_path_buf(),
-        source,
+        cause,
     })
 }

@@ -91,9 +91,9 @@ pub fn read_session(path: &Path) -> Result<SessionFile> {
 
 /// Writes a session file atomically (pretty JSON).
 pub fn write_session(path: &Path, session: &SessionFile) -> Result<()> {
-    let json = serde_json::to_vec_pretty(session).map_err(|source| Error::Json {
+    let json = serde_json::to_vec_pretty(session).map_err(|cause| Error::Json {
         path: path.to_path_buf(),
-        source,
+        cause,
     })?;
     write_atomic(path, &json)
 }

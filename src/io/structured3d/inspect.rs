@@ -83,9 +83,9 @@ fn summarize_view(dir: &Path) -> Result<ViewSummary> {
     let pose = super::build::read_camera_pose(dir)?;
     let rgb_path = dir.join(super::build::photo_name(dir)?);
     let dimensions = |path: &Path| {
-        image::image_dimensions(path).map_err(|source| Error::Image {
+        image::image_dimensions(path).map_err(|cause| Error::Image {
             path: path.to_path_buf(),
-            source,
+            cause,
         })
     };
     let (width, height) = dimensions(&rgb_path)?;

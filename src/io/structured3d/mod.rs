@@ -195,7 +195,17 @@ pub fn read_room(location: &RoomLocation) -> Result<RoomInput> {
             "the room has no views (expected folders perspective/full/<position>/)",
         ));
     }
-    let annotation: Annotation3d = super::read_json(&location.annotation_path())?;
+    let annotation_path = location.annotation_path();
+    if !annotation_path.exists() {
+        return Err(Error::format(
+            &annotation_path,
+            format!(
+                "not found: the room {} is read with its scene's {ANNOTATION_FILE}, two folders above the room folder (scene_XXXXX/{ANNOTATION_FILE} beside 2D_rendering/), which holds the room's planes: the ground truth the oracle backend and the scores need. Open the room inside its scene folder, or open its photos as a photo folder with --backend onnx",
+                location.room_dir.display()
+            ),
+        ));
+    }
+    let annotation: Annotation3d = super::read_json(&annotation_path)?;
     let views = location
         .view_dirs
         .iter()

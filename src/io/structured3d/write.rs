@@ -22,17 +22,17 @@ pub fn encode_png(image: &DynamicImage, path: &Path) -> Result<Vec<u8>> {
             image.height(),
             image.color().into(),
         )
-        .map_err(|source| Error::Image {
+        .map_err(|cause| Error::Image {
             path: path.to_path_buf(),
-            source,
+            cause,
         })?;
     Ok(bytes)
 }
 
 fn json_bytes<T: serde::Serialize>(value: &T, path: &Path) -> Result<Vec<u8>> {
-    serde_json::to_vec(value).map_err(|source| Error::Json {
+    serde_json::to_vec(value).map_err(|cause| Error::Json {
         path: path.to_path_buf(),
-        source,
+        cause,
     })
 }
 
