@@ -207,6 +207,22 @@ fn split_form_checks(
         "{cancelled:?}"
     );
     assert_eq!(runs.load(std::sync::atomic::Ordering::SeqCst), 1);
+    // Photos of two aspect ratios are refused before anything runs, both named with sizes.
+    let mut mixed = photo_room(640, 360, 2);
+    mixed.views[1].image = image::RgbImage::new(480, 640);
+    let error = split
+        .predict_pairs(
+            &mixed,
+            &[(0, 1)],
+            &|_| panic!("nothing may run"),
+            &AtomicBool::new(false),
+        )
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.contains("view 1 (1) becomes 384×512") && error.contains("view 0 (0) 512×288"),
+        "{error}"
+    );
     // A pair naming a view the room lacks is refused with the view named.
     let bad = split.predict_pairs(room, &[(0, 7)], &|_| {}, &AtomicBool::new(false));
     let message = bad.unwrap_err().to_string();

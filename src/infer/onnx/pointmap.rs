@@ -474,6 +474,26 @@ impl OnnxPointmapNetwork {
             self.check_size(v, &image)?;
             images.insert(v, image);
         }
+        // One size for all, checked before anything runs: a pair needs one size.
+        let sizes: Vec<(usize, (u32, u32))> = images
+            .iter()
+            .map(|(&v, image)| (v, (image.geometry.width, image.geometry.height)))
+            .collect();
+        if let Some(&(first, first_size)) = sizes.first()
+            && let Some(&(odd, odd_size)) = sizes.iter().find(|(_, size)| *size != first_size)
+        {
+            let name = |v: usize| room.views.get(v).map_or("?", |view| view.name.as_str());
+            return Err(Error::Invalid(format!(
+                "{}: view {odd} ({}) becomes {}×{} for the network but view {first} ({}) {}×{}; the photos of one run need one aspect ratio (crop or rotate the odd ones, or run them apart)",
+                room.name,
+                name(odd),
+                odd_size.0,
+                odd_size.1,
+                name(first),
+                first_size.0,
+                first_size.1
+            )));
+        }
         Ok(images)
     }
 
