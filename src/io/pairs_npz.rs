@@ -81,7 +81,15 @@ pub fn read_pairs_npz(path: &Path) -> Result<PairsFile> {
                 .map(|c| [c[0] as f32, c[1] as f32, c[2] as f32])
                 .collect();
             let confidence = conf[e * n..(e + 1) * n].iter().map(|&c| c as f32).collect();
-            Pointmap::new(*w, *h, pts, confidence)
+            let map = Pointmap::new(*w, *h, pts, confidence)?;
+            let arrays = [("pred1_pts3d", "pred1_conf"), ("pred2_pts3d", "pred2_conf")][k];
+            map.check_finite(&format!(
+                "{}: {} / {} of pair {e} (views {a} and {b})",
+                path.display(),
+                arrays.0,
+                arrays.1
+            ))?;
+            Ok(map)
         };
         pairs.push(PairPrediction {
             first: a,
@@ -256,4 +264,40 @@ pub fn write_pairs_npz(path: &Path, file: &PairsFile) -> Result<()> {
         }
     }
     std::fs::rename(&temporary, path).map_err(|e| Error::io(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A written pairs file reads back; a NaN point is refused naming the file, the arrays,
+    /// the pair and the pixel.
+    #[test]
+    fn a_nan_point_is_refused_with_the_file_the_pair_and_the_pixel() {
+        let map = |fill: f32| Pointmap::new(4, 2, vec![[fill, 0.5, 2.0]; 8], vec![5.0; 8]).unwrap();
+        let mut file = PairsFile {
+            view_count: 2,
+            pairs: vec![PairPrediction {
+                first: 0,
+                second: 1,
+                points_first: map(0.1),
+                points_second: map(0.2),
+            }],
+            focal_px: None,
+            gt_world_from_cam: None,
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("pairs.npz");
+        write_pairs_npz(&path, &file).unwrap();
+        assert_eq!(read_pairs_npz(&path).unwrap().pairs, file.pairs);
+        file.pairs[0].points_second.points[6][2] = f32::NAN;
+        write_pairs_npz(&path, &file).unwrap();
+        let error = read_pairs_npz(&path).unwrap_err().to_string();
+        assert!(
+            error.starts_with(&path.display().to_string())
+                && error.contains("pred2_pts3d / pred2_conf of pair 0 (views 0 and 1)")
+                && error.contains("pixel (2, 1) is NaN or infinite"),
+            "{error}"
+        );
+    }
 }
