@@ -310,6 +310,22 @@ fn uses(config: &Config, file: &str) -> bool {
     }
 }
 
+/// Runs `command` to its end; its stdout, or an error with both streams when it fails.
+fn stdout_of(mut command: Command, what: &str) -> Result<String> {
+    let output = command
+        .output()
+        .with_context(|| format!("starting {what}"))?;
+    let stdout = String::from_utf8_lossy(&output.stdout).into_owned();
+    if !output.status.success() {
+        bail!(
+            "{what} failed ({}):\n{stdout}\n{}",
+            output.status,
+            String::from_utf8_lossy(&output.stderr)
+        );
+    }
+    Ok(stdout)
+}
+
 fn check(mut command: Command, what: &str) -> Result<()> {
     let status = command
         .status()
@@ -389,19 +405,8 @@ fn run_roomlayout(
     }
     command.args(flags);
     let started = Instant::now();
-    let output = command
-        .output()
-        .with_context(|| format!("{}: starting roomlayout run", config.name))?;
+    let stdout = stdout_of(command, &format!("{}: roomlayout run", config.name))?;
     let wall_s = started.elapsed().as_secs_f64();
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    if !output.status.success() {
-        bail!(
-            "{}: roomlayout run failed ({}):\n{stdout}\n{}",
-            config.name,
-            output.status,
-            String::from_utf8_lossy(&output.stderr)
-        );
-    }
     let line = |prefix: &str| {
         stdout
             .lines()
@@ -445,22 +450,16 @@ fn run_pytorch(
     photos: &Path,
     graph: &str,
 ) -> Result<Measured> {
-    let output = Command::new("python3")
+    let mut command = Command::new("python3");
+    command
         .arg(root.join("tools").join("bench_pytorch_photos.py"))
         .arg(cache.join("random_full_checkpoint.pth"))
         .arg(photos)
-        .args(["--graph", graph, "--niter", "150"])
-        .output()
-        .with_context(|| format!("{}: starting python3", config.name))?;
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    if !output.status.success() {
-        bail!(
-            "{}: bench_pytorch_photos.py failed ({}):\n{stdout}\n{}",
-            config.name,
-            output.status,
-            String::from_utf8_lossy(&output.stderr)
-        );
-    }
+        .args(["--graph", graph, "--niter", "150"]);
+    let stdout = stdout_of(
+        command,
+        &format!("{}: bench_pytorch_photos.py", config.name),
+    )?;
     let summary: serde_json::Value = stdout
         .lines()
         .last()

@@ -227,6 +227,47 @@ class Separate(torch.nn.Module):
         return self.decoder(feat1, feat2, pos1, pos2)
 
 
+NAMES_OUT = ["pts3d1", "conf1", "pts3d2", "conf2"]
+
+
+def export_one_graph(model, path, height, width, opset=17, external_data=True):
+    """Writes the one graph (`Separate`, in eval mode: the exporter restores a wrapper's mode
+    onto every submodule) at `path`, batch dynamic, H x W fixed."""
+    img = torch.zeros(1, 3, height, width)
+    shape = torch.tensor([[height, width]], dtype=torch.int32)
+    inputs = ["img1", "img2", "true_shape1", "true_shape2"]
+    torch.onnx.export(
+        Separate(model, height, width).eval(), (img, img, shape, shape), path, opset_version=opset,
+        input_names=inputs, output_names=NAMES_OUT,
+        dynamic_axes={n: {0: "B"} for n in inputs + NAMES_OUT},
+        external_data=external_data, dynamo=False,
+    )
+
+
+def export_split(model, stem, height, width, opset=17):
+    """Writes STEM_encoder.onnx (img, true_shape -> feat, pos) and STEM_decoder.onnx
+    (feat1, feat2, pos1, pos2 -> the four outputs), wrappers in eval mode."""
+    img = torch.zeros(1, 3, height, width)
+    shape = torch.tensor([[height, width]], dtype=torch.int32)
+    encoder = Encoder(model).eval()
+    feat, pos = encoder(img, shape)
+    torch.onnx.export(
+        encoder, (img, shape), stem + "_encoder.onnx", opset_version=opset,
+        input_names=["img", "true_shape"], output_names=["feat", "pos"],
+        dynamic_axes={n: {0: "B"} for n in ["img", "true_shape", "feat", "pos"]},
+        external_data=True, dynamo=False,
+    )
+    decoder = Decoder(model).eval()
+    decoder.height, decoder.width = height, width
+    inputs = ["feat1", "feat2", "pos1", "pos2"]
+    torch.onnx.export(
+        decoder, (feat, feat, pos, pos), stem + "_decoder.onnx", opset_version=opset,
+        input_names=inputs, output_names=NAMES_OUT,
+        dynamic_axes={n: {0: "B"} for n in inputs + NAMES_OUT},
+        external_data=True, dynamo=False,
+    )
+
+
 def random_pair_outputs(pair, img, shape):
     """A random image pair and PyTorch's four outputs on it."""
     torch.manual_seed(1)
@@ -301,38 +342,14 @@ def main():
     patch_for_onnx(model)
     img = torch.zeros(1, 3, a.height, a.width)
     shape = torch.tensor([[a.height, a.width]], dtype=torch.int32)
-    batch = {0: "B"}
     if not a.split:
-        torch.onnx.export(
-            Separate(model, a.height, a.width).eval(), (img, img, shape, shape), a.out, opset_version=a.opset,
-            input_names=["img1", "img2", "true_shape1", "true_shape2"],
-            output_names=["pts3d1", "conf1", "pts3d2", "conf2"],
-            dynamic_axes={n: batch for n in ["img1", "img2", "true_shape1", "true_shape2", "pts3d1", "conf1", "pts3d2", "conf2"]},
-            external_data=not a.random_small, dynamo=False,
-        )
+        export_one_graph(model, a.out, a.height, a.width, a.opset, external_data=not a.random_small)
         consolidate_external_data(a.out)
         if a.check:
             check(Pair(model).eval(), a.out, img, shape)
         return
     stem = a.out[:-5] if a.out.endswith(".onnx") else a.out
-    # Wrappers in eval mode: the exporter restores a wrapper's mode onto every submodule.
-    encoder = Encoder(model).eval()
-    feat, pos = encoder(img, shape)
-    torch.onnx.export(
-        encoder, (img, shape), stem + "_encoder.onnx", opset_version=a.opset,
-        input_names=["img", "true_shape"], output_names=["feat", "pos"],
-        dynamic_axes={n: batch for n in ["img", "true_shape", "feat", "pos"]},
-        external_data=True, dynamo=False,
-    )
-    decoder = Decoder(model).eval()
-    decoder.height, decoder.width = a.height, a.width
-    torch.onnx.export(
-        decoder, (feat, feat, pos, pos), stem + "_decoder.onnx", opset_version=a.opset,
-        input_names=["feat1", "feat2", "pos1", "pos2"],
-        output_names=["pts3d1", "conf1", "pts3d2", "conf2"],
-        dynamic_axes={n: batch for n in ["feat1", "feat2", "pos1", "pos2", "pts3d1", "conf1", "pts3d2", "conf2"]},
-        external_data=True, dynamo=False,
-    )
+    export_split(model, stem, a.height, a.width, a.opset)
     if a.check:
         check_split(Pair(model).eval(), stem, img, shape)
 

@@ -25,7 +25,7 @@ import torch
 from PIL import Image
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from export_pointmap_onnx import Decoder, Encoder, Pair, Separate, patch_for_onnx, random_model  # noqa: E402
+from export_pointmap_onnx import Pair, export_one_graph, export_split, patch_for_onnx, random_model  # noqa: E402
 
 HEIGHT, WIDTH, STRIDE = 288, 512, 16
 PAIRS = [(0, 1), (1, 0)]
@@ -48,29 +48,10 @@ def main():
         Image.fromarray(p).save(os.path.join(out, f"photo{i}.png"))
     model = random_model("small", HEIGHT, WIDTH)
     patch_for_onnx(model)
-    img = torch.zeros(1, 3, HEIGHT, WIDTH)
+    export_one_graph(model, os.path.join(out, "pointmap.onnx"), HEIGHT, WIDTH, external_data=False)
+    export_split(model, os.path.join(out, "pointmap"), HEIGHT, WIDTH)
     shape = torch.tensor([[HEIGHT, WIDTH]], dtype=torch.int32)
     names = ["pts3d1", "conf1", "pts3d2", "conf2"]
-    torch.onnx.export(
-        Separate(model, HEIGHT, WIDTH).eval(), (img, img, shape, shape), os.path.join(out, "pointmap.onnx"),
-        opset_version=17, input_names=["img1", "img2", "true_shape1", "true_shape2"],
-        output_names=names, dynamic_axes={n: {0: "B"} for n in ["img1", "img2", "true_shape1", "true_shape2", *names]},
-        dynamo=False,
-    )
-    encoder = Encoder(model).eval()
-    feat, pos = encoder(img, shape)
-    torch.onnx.export(
-        encoder, (img, shape), os.path.join(out, "pointmap_encoder.onnx"), opset_version=17,
-        input_names=["img", "true_shape"], output_names=["feat", "pos"],
-        dynamic_axes={n: {0: "B"} for n in ["img", "true_shape", "feat", "pos"]}, dynamo=False,
-    )
-    decoder = Decoder(model).eval()
-    decoder.height, decoder.width = HEIGHT, WIDTH
-    torch.onnx.export(
-        decoder, (feat, feat, pos, pos), os.path.join(out, "pointmap_decoder.onnx"), opset_version=17,
-        input_names=["feat1", "feat2", "pos1", "pos2"], output_names=names,
-        dynamic_axes={n: {0: "B"} for n in ["feat1", "feat2", "pos1", "pos2", *names]}, dynamo=False,
-    )
     # DUSt3R's own forward on the photos as its preprocessing makes them ((x/255 - 0.5)/0.5).
     tensors = [torch.from_numpy(p).permute(2, 0, 1)[None].float() / 255 * 2 - 1 for p in photos]
     pair = Pair(model).eval()

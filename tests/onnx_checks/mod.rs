@@ -442,33 +442,34 @@ pub fn real_architecture_matches_pytorch(runtime: RuntimeChoice, tolerance: f64)
                     .flat_map(|y| (0..w).step_by(stride).map(move |x| y * w + x))
                     .collect();
                 assert_eq!(sampled.len(), want_points.len(), "{files:?} {points}");
-                let scale = want_points
+                // Each output's values at the sampled pixels against PyTorch's, to
+                // `tolerance` of its largest magnitude.
+                let got_points: Vec<f64> = sampled
                     .iter()
-                    .flatten()
-                    .fold(0f64, |m, v| m.max(v.abs()));
-                let worst = sampled
+                    .flat_map(|&k| map.points[k].map(f64::from))
+                    .collect();
+                let got_conf: Vec<f64> = sampled
                     .iter()
-                    .zip(&want_points)
-                    .flat_map(|(&k, p)| (0..3).map(move |c| (map.points[k][c] as f64 - p[c]).abs()))
-                    .fold(0f64, f64::max);
-                assert!(
-                    worst <= tolerance * scale,
-                    "{files:?}, pair ({}, {}), {points}: off by {worst:e}, scale {scale}",
-                    prediction.first,
-                    prediction.second
-                );
-                let conf_scale = want_conf.iter().fold(0f64, |m, v| m.max(v.abs()));
-                let worst = sampled
-                    .iter()
-                    .zip(&want_conf)
-                    .map(|(&k, c)| (map.confidence[k] as f64 - c).abs())
-                    .fold(0f64, f64::max);
-                assert!(
-                    worst <= tolerance * conf_scale,
-                    "{files:?}, pair ({}, {}), {conf}: off by {worst:e}, scale {conf_scale}",
-                    prediction.first,
-                    prediction.second
-                );
+                    .map(|&k| f64::from(map.confidence[k]))
+                    .collect();
+                let want_points: Vec<f64> = want_points.into_iter().flatten().collect();
+                for (name, got, want) in [
+                    (points, got_points, want_points),
+                    (conf, got_conf, want_conf),
+                ] {
+                    let scale = want.iter().fold(0f64, |m, v| m.max(v.abs()));
+                    let worst = got
+                        .iter()
+                        .zip(&want)
+                        .map(|(g, w)| (g - w).abs())
+                        .fold(0f64, f64::max);
+                    assert!(
+                        worst <= tolerance * scale,
+                        "{files:?}, pair ({}, {}), {name}: off by {worst:e}, scale {scale}",
+                        prediction.first,
+                        prediction.second
+                    );
+                }
             }
         }
     }

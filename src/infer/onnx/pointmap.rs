@@ -396,7 +396,7 @@ impl OnnxPointmapNetwork {
         progress: &dyn Fn(f64),
         cancel: &AtomicBool,
     ) -> Result<Vec<PairPrediction>> {
-        let images = self.preprocess_views(room, pairs)?;
+        let (images, (w, h)) = self.preprocess_views(room, pairs)?;
         match &self.form {
             Form::Pair {
                 session,
@@ -407,7 +407,6 @@ impl OnnxPointmapNetwork {
                     if cancel.load(Ordering::Relaxed) {
                         return Err(Error::Cancelled);
                     }
-                    let (w, h) = batch_size_of(room, &images, chunk)?;
                     let mut inputs: Vec<(Cow<'static, str>, SessionInputValue<'static>)> =
                         Vec::new();
                     for (k, name) in ["img1", "img2"].into_iter().enumerate() {
@@ -439,7 +438,7 @@ impl OnnxPointmapNetwork {
                 shape_type,
                 features,
             } => self.predict_split(
-                room,
+                (w, h),
                 &images,
                 pairs,
                 (encoder, decoder),
@@ -450,12 +449,13 @@ impl OnnxPointmapNetwork {
         }
     }
 
-    /// The views `pairs` use, preprocessed once each and checked against the model's size.
+    /// The views `pairs` use, preprocessed once each and checked against the model's size,
+    /// and the one network (W, H) they all have.
     fn preprocess_views(
         &self,
         room: &RoomInput,
         pairs: &[(usize, usize)],
-    ) -> Result<BTreeMap<usize, NetworkImage>> {
+    ) -> Result<(BTreeMap<usize, NetworkImage>, (u32, u32))> {
         let mut images = BTreeMap::new();
         for v in pairs.iter().flat_map(|&(i, j)| [i, j]) {
             if images.contains_key(&v) {
@@ -479,9 +479,10 @@ impl OnnxPointmapNetwork {
             .iter()
             .map(|(&v, image)| (v, (image.geometry.width, image.geometry.height)))
             .collect();
-        if let Some(&(first, first_size)) = sizes.first()
-            && let Some(&(odd, odd_size)) = sizes.iter().find(|(_, size)| *size != first_size)
-        {
+        let Some(&(first, first_size)) = sizes.first() else {
+            return Ok((images, (0, 0)));
+        };
+        if let Some(&(odd, odd_size)) = sizes.iter().find(|(_, size)| *size != first_size) {
             let name = |v: usize| room.views.get(v).map_or("?", |view| view.name.as_str());
             return Err(Error::Invalid(format!(
                 "{}: view {odd} ({}) becomes {}×{} for the network but view {first} ({}) {}×{}; the photos of one run need one aspect ratio (crop or rotate the odd ones, or run them apart)",
@@ -494,14 +495,14 @@ impl OnnxPointmapNetwork {
                 first_size.1
             )));
         }
-        Ok(images)
+        Ok((images, first_size))
     }
 
     /// [`Self::predict_pairs`] for the split form: an encoder thread and the decoder here.
     #[allow(clippy::too_many_arguments)]
     fn predict_split(
         &self,
-        room: &RoomInput,
+        (w, h): (u32, u32),
         images: &BTreeMap<usize, NetworkImage>,
         pairs: &[(usize, usize)],
         (encoder, decoder): (&Mutex<Session>, &Mutex<Session>),
@@ -609,7 +610,6 @@ impl OnnxPointmapNetwork {
                     if cancel.load(Ordering::Relaxed) {
                         return Err(Error::Cancelled);
                     }
-                    let (w, h) = batch_size_of(room, images, &chunk)?;
                     let mut inputs: Vec<(Cow<'static, str>, SessionInputValue<'static>)> =
                         Vec::new();
                     for (f, name) in names.iter().enumerate() {
@@ -774,25 +774,6 @@ fn image_of(images: &BTreeMap<usize, NetworkImage>, v: usize) -> Result<&Network
     images
         .get(&v)
         .ok_or_else(|| Error::Invalid(format!("pointmap model: view {v} not preprocessed")))
-}
-
-/// The one (W, H) every photo of a batch has after preprocessing.
-fn batch_size_of(
-    room: &RoomInput,
-    images: &BTreeMap<usize, NetworkImage>,
-    chunk: &[(usize, usize)],
-) -> Result<(u32, u32)> {
-    let first = image_of(images, chunk[0].0)?.geometry;
-    for v in chunk.iter().flat_map(|&(i, j)| [i, j]) {
-        let g = image_of(images, v)?.geometry;
-        if (g.width, g.height) != (first.width, first.height) {
-            return Err(Error::Invalid(format!(
-                "{}: the views' photos have different sizes after preprocessing; a batch needs one size (use photos of one aspect)",
-                room.name
-            )));
-        }
-    }
-    Ok((first.width, first.height))
 }
 
 impl PointmapNetwork for OnnxPointmapNetwork {
