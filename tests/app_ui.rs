@@ -74,7 +74,8 @@ fn demo_run_merge_undo_redo_export() {
     assert!(!merged.contains(&b.max(a)));
     let merged_layout = h.state().state().result.as_ref().unwrap().layout.clone();
     assert_eq!(merged_layout.counts().0, walls_before - 1);
-    // The autosaved session holds the edit.
+    // The autosaved session holds the edit (written by the writer thread).
+    settle(&mut h);
     let session =
         roomlayout::io::session::read_session(&dir.path().join("autosave.roomlayout.json"))
             .unwrap();
@@ -96,6 +97,7 @@ fn demo_run_merge_undo_redo_export() {
     // Export (the button; Ctrl+E does the same).
     h.get_by_label("Export").click();
     h.run_steps(2);
+    settle(&mut h);
     assert!(
         h.state().state().error.is_none(),
         "{:?}",
@@ -167,4 +169,37 @@ fn the_window_carries_the_icon() {
     let alpha = |x: usize, y: usize| icon.rgba[(y * 256 + x) * 4 + 3];
     assert_eq!(alpha(0, 0), 0, "the corner is outside the rounded square");
     assert_eq!(alpha(128, 128), 255);
+}
+
+/// An export or a session save that cannot be written (its folder lies under a file) runs
+/// on the writer thread and shows its error, naming the folder, in the status bar; the
+/// window stays usable.
+#[test]
+fn a_failed_export_and_session_save_show_their_error_in_the_status_bar() {
+    let dir = tempfile::tempdir().unwrap();
+    let blocker = dir.path().join("a-file");
+    std::fs::write(&blocker, "not a folder").unwrap();
+    let config = AppConfig {
+        input: None,
+        session_path: dir.path().join("autosave.roomlayout.json"),
+        export_dir: blocker.join("export"),
+        use_storage: false,
+        options: Default::default(),
+    };
+    let mut h = Harness::builder()
+        .with_size(eframe::egui::vec2(1400.0, 900.0))
+        .wgpu()
+        .build_eframe(move |cc| RoomLayoutApp::new(cc, config).unwrap());
+    settle(&mut h);
+    for button in ["Export", "Save session"] {
+        h.state_mut().state_mut().error = None;
+        h.get_by_label(button).click();
+        h.run_steps(2);
+        settle(&mut h);
+        let error = h.state().state().error.clone().expect("an error is shown");
+        assert!(error.contains("a-file/export"), "{button}: {error}");
+        assert!(error.contains("Not a directory"), "{button}: {error}");
+        h.get_by_label_contains("error:");
+    }
+    assert!(h.state().state().result.is_some());
 }

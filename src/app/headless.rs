@@ -140,7 +140,7 @@ pub fn render_pictures(
     let mut gpu = Headless::new()?;
     let ctx = egui::Context::default();
     let mut panels = Panels::default();
-    panels.scene.refresh(state);
+    panels.scene.refresh_and_wait(state);
     if let Some(view) = options.camera {
         for camera in &mut panels.scene.cameras {
             camera.yaw_rad = view.yaw_deg.to_radians();

@@ -7,8 +7,24 @@ use std::time::Instant;
 use super::RoomLayoutApp;
 use super::state::AppState;
 use super::worker::{Event, Job};
+use super::writer::WriteKind;
 use crate::io::session::{SESSION_SUFFIX, SessionInput};
 use crate::pipeline::Stage;
+
+/// What a folder dialog was opened for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum DialogPurpose {
+    /// The input to open.
+    Open,
+    /// The export folder.
+    ExportFolder,
+}
+
+/// A folder dialog waiting for its answer.
+pub(super) struct PendingDialog {
+    purpose: DialogPurpose,
+    receiver: std::sync::mpsc::Receiver<Option<PathBuf>>,
+}
 
 /// Progress of the run in flight, per stage.
 #[derive(Default)]
@@ -156,13 +172,71 @@ impl RoomLayoutApp {
         }
     }
 
-    /// Runs an edit (or undo/redo) on the state, shows its error, and autosaves after it.
+    /// Runs an edit (or undo/redo) on the state, shows its error, and autosaves after it
+    /// (in the background: the writer thread writes the sessions in order).
     pub(super) fn after_edit(&mut self, edit: impl FnOnce(&mut AppState) -> Result<(), String>) {
         let result = edit(&mut self.state);
         if self.report(result).is_some()
-            && let Err(e) = self.state.autosave()
+            && let Some(session) = self.state.session()
         {
-            self.state.error = Some(format!("autosave: {e}"));
+            let path = self.state.session_path.clone();
+            let queued = self.writer.submit(WriteKind::Autosave, move || {
+                crate::io::session::write_session(&path, &session)
+                    .map(|()| String::new())
+                    .map_err(|e| e.to_string())
+            });
+            self.report(queued);
+        }
+    }
+
+    /// Takes the finished writes: their status line, or their error in the status bar.
+    pub(super) fn handle_writes(&mut self) {
+        for done in self.writer.poll() {
+            match (done.kind, done.result) {
+                (_, Ok(status)) if status.is_empty() => {}
+                (_, Ok(status)) => self.state.status = Some(status),
+                (WriteKind::Autosave, Err(e)) => self.state.error = Some(format!("autosave: {e}")),
+                (_, Err(e)) => self.state.error = Some(e),
+            }
+        }
+    }
+
+    /// Shows a folder dialog without blocking the window (rfd's async dialog, waited on by
+    /// its own thread); its answer is taken by [`Self::handle_dialog`].
+    pub(super) fn pick_folder(&mut self, purpose: DialogPurpose, title: &str) {
+        if self.dialog.is_some() {
+            return;
+        }
+        let (sender, receiver) = std::sync::mpsc::channel();
+        let dialog = rfd::AsyncFileDialog::new().set_title(title).pick_folder();
+        let spawned = std::thread::Builder::new()
+            .name("roomlayout-dialog".into())
+            .spawn(move || {
+                let picked = pollster::block_on(dialog).map(|h| h.path().to_path_buf());
+                let _ = sender.send(picked);
+            });
+        match spawned {
+            Ok(_) => self.dialog = Some(PendingDialog { purpose, receiver }),
+            Err(e) => self.state.error = Some(format!("the file dialog: {e}")),
+        }
+    }
+
+    /// Takes a dialog's answer, when it has one.
+    pub(super) fn handle_dialog(&mut self) {
+        let Some(pending) = &self.dialog else { return };
+        let picked = match pending.receiver.try_recv() {
+            Ok(picked) => picked,
+            Err(std::sync::mpsc::TryRecvError::Empty) => return,
+            Err(std::sync::mpsc::TryRecvError::Disconnected) => None,
+        };
+        let purpose = pending.purpose;
+        self.dialog = None;
+        match (purpose, picked) {
+            (DialogPurpose::Open, Some(path)) => self.open(path),
+            (DialogPurpose::ExportFolder, Some(dir)) => {
+                self.export_text = dir.display().to_string();
+            }
+            (_, None) => {}
         }
     }
 
@@ -171,19 +245,22 @@ impl RoomLayoutApp {
         let typed = self.open_text.trim().to_string();
         if !typed.is_empty() {
             self.open(PathBuf::from(typed));
-        } else if let Some(path) = rfd::FileDialog::new()
-            .set_title("Open a photo folder, Structured3D room, pairs.npz or session")
-            .pick_folder()
-        {
-            self.open(path);
+        } else {
+            self.pick_folder(
+                DialogPurpose::Open,
+                "Open a photo folder, Structured3D room, pairs.npz or session",
+            );
         }
     }
 
-    /// Exports the layout to the folder typed in the side bar.
+    /// Exports the layout to the folder typed in the side bar, in the background.
     pub(super) fn export(&mut self) {
         self.state.export_dir = PathBuf::from(self.export_text.trim());
-        if let Some(dir) = self.report(self.state.export()) {
-            self.state.status = Some(format!("exported to {}", dir.display()));
+        if let Some(work) = self.report(self.state.export_work()) {
+            let queued = self.writer.submit(WriteKind::Export, move || {
+                work().map(|dir| format!("exported to {}", dir.display()))
+            });
+            self.report(queued);
         }
     }
 
@@ -199,9 +276,19 @@ impl RoomLayoutApp {
                 .unwrap_or_else(|| "room".into()),
             SESSION_SUFFIX
         ));
-        if self.report(self.state.save_session(&path)).is_some() {
-            self.state.status = Some(format!("session saved to {}", path.display()));
-        }
+        let Some(session) = self.report(
+            self.state
+                .session()
+                .ok_or_else(|| "nothing to save: no input is open".to_string()),
+        ) else {
+            return;
+        };
+        let queued = self.writer.submit(WriteKind::Session, move || {
+            crate::io::session::write_session(&path, &session)
+                .map(|()| format!("session saved to {}", path.display()))
+                .map_err(|e| e.to_string())
+        });
+        self.report(queued);
     }
 }
 

@@ -15,6 +15,7 @@ pub mod state;
 mod status_bar;
 pub mod views;
 pub mod worker;
+pub mod writer;
 
 use std::path::PathBuf;
 
@@ -26,6 +27,7 @@ use panels::Panels;
 use scene3d::SceneSettings;
 use state::AppState;
 use worker::Worker;
+use writer::Writer;
 
 /// The panels of the central area.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -122,6 +124,8 @@ impl AppConfig {
 pub struct RoomLayoutApp {
     state: AppState,
     worker: Worker,
+    writer: Writer,
+    dialog: Option<jobs::PendingDialog>,
     settings: Settings,
     use_storage: bool,
     open_job: Option<u64>,
@@ -155,10 +159,14 @@ impl RoomLayoutApp {
             Settings::default()
         };
         let ctx = cc.egui_ctx.clone();
-        let worker = Worker::start(std::sync::Arc::new(move || ctx.request_repaint()))?;
+        let wake: worker::Wake = std::sync::Arc::new(move || ctx.request_repaint());
+        let worker = Worker::start(wake.clone())?;
+        let writer = Writer::start(wake)?;
         let mut app = RoomLayoutApp {
             state: AppState::new(config.session_path, config.export_dir.clone()),
             worker,
+            writer,
+            dialog: None,
             settings,
             use_storage: config.use_storage,
             open_job: None,
@@ -195,9 +203,13 @@ impl RoomLayoutApp {
         &mut self.state
     }
 
-    /// Whether a job (open or run) is in flight.
+    /// Whether a job (open or run), a write (export, session, autosave) or a point-cloud
+    /// rebuild is in flight.
     pub fn is_busy(&self) -> bool {
-        self.open_job.is_some() || self.run_job.is_some()
+        self.open_job.is_some()
+            || self.run_job.is_some()
+            || self.writer.pending().is_some()
+            || self.panels.scene.points_pending()
     }
 }
 
@@ -205,6 +217,8 @@ impl eframe::App for RoomLayoutApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
         self.handle_events();
+        self.handle_writes();
+        self.handle_dialog();
         self.handle_shortcuts(&ctx);
         self.panels.scene.refresh(&self.state);
         self.menu_bar_ui(ui);
@@ -244,6 +258,15 @@ impl eframe::App for RoomLayoutApp {
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
         if self.use_storage {
             eframe::set_value(storage, eframe::APP_KEY, &self.settings);
+        }
+    }
+
+    fn on_exit(&mut self) {
+        // The autosave of the last edit may still be on its way to the disk.
+        for done in self.writer.flush(std::time::Duration::from_secs(10)) {
+            if let Err(e) = done.result {
+                eprintln!("roomlayout: {e}");
+            }
         }
     }
 }

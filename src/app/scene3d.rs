@@ -49,11 +49,66 @@ impl Default for SceneSettings {
     }
 }
 
+/// The fused cloud built on its own thread: its slots, points, bounds and frusta.
+type BuiltPoints = (
+    Slots,
+    Vec<PointVertex>,
+    Option<(Vec3, Vec3)>,
+    Vec<LineVertex>,
+);
+
+/// What a point-cloud rebuild reads (shared, so the thread needs no copy).
+enum PointsInput {
+    /// A finished run's scene and detections.
+    Output(Arc<crate::pipeline::RunOutput>),
+    /// A run in flight's scene, with its detections when they are in.
+    Partial(Arc<AlignedScene>, Option<Arc<Vec<ViewDetections>>>),
+}
+
+/// Builds the cloud of `input` over `room` (slow for big scenes: 10 M points take
+/// seconds), off the UI thread.
+fn build_points(room: &crate::model::RoomInput, input: &PointsInput) -> BuiltPoints {
+    let (scene, detections): (&AlignedScene, &[ViewDetections]) = match input {
+        PointsInput::Output(output) => (&output.scene, &output.detections),
+        PointsInput::Partial(scene, detections) => (
+            scene,
+            detections.as_deref().map(|d| d.as_slice()).unwrap_or(&[]),
+        ),
+    };
+    let slots = Slots::new(detections);
+    let points = crate::render::style::scene_points(room, scene, detections, &slots);
+    let bounds = bounds(&points, crate::model::MIN_CONFIDENCE);
+    let depth = bounds
+        .map(|(lo, hi)| (hi - lo).length() as f64 * 0.05)
+        .unwrap_or(0.3);
+    let frusta = frustum_lines(scene, depth);
+    (slots, points, bounds, frusta)
+}
+
+/// What the point cloud is built from now: the finished run's, else the run in flight's.
+fn points_input(state: &AppState) -> Option<PointsInput> {
+    match (&state.result, &state.partial.scene) {
+        (Some(r), _) => Some(PointsInput::Output(r.output.clone())),
+        (None, Some(scene)) => Some(PointsInput::Partial(
+            scene.clone(),
+            state.partial.detections.clone(),
+        )),
+        (None, None) => None,
+    }
+}
+
+/// A rebuild in flight: the source it is for and where its result comes.
+struct PendingPoints {
+    source: usize,
+    receiver: std::sync::mpsc::Receiver<BuiltPoints>,
+}
+
 /// The vertex data of the 3D panels and the generations they were built from.
 #[derive(Default)]
 pub struct SceneData {
     points: Option<Versioned<Vec<PointVertex>>>,
     points_source: usize,
+    pending_points: Option<PendingPoints>,
     frusta: Option<Versioned<Vec<LineVertex>>>,
     wireframe: Option<Versioned<Vec<LineVertex>>>,
     palette: Option<Versioned<Palette>>,
@@ -69,31 +124,65 @@ pub struct SceneData {
     fitted_source: usize,
 }
 
-/// The scene and detections shown: the finished run's, else the run in flight's.
-fn shown(state: &AppState) -> (Option<&AlignedScene>, &[ViewDetections]) {
-    match &state.result {
-        Some(r) => (Some(&r.output.scene), r.output.detections.as_slice()),
-        None => (
-            state.partial.scene.as_deref(),
-            state
-                .partial
-                .detections
-                .as_deref()
-                .map(|d| d.as_slice())
-                .unwrap_or(&[]),
-        ),
-    }
-}
-
 impl SceneData {
     fn generation(&mut self) -> u64 {
         self.next_generation += 1;
         self.next_generation
     }
 
-    /// Rebuilds what changed since the last call.
+    /// Installs a finished point-cloud rebuild; whether one arrived.
+    fn take_built_points(&mut self) -> bool {
+        let Some(pending) = &self.pending_points else {
+            return false;
+        };
+        let built = match pending.receiver.try_recv() {
+            Ok(built) => built,
+            Err(std::sync::mpsc::TryRecvError::Empty) => return false,
+            Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                self.pending_points = None;
+                return false;
+            }
+        };
+        let current = pending.source == self.points_source;
+        self.pending_points = None;
+        if current {
+            self.install(built);
+        }
+        current
+    }
+
+    /// Puts a built cloud on screen.
+    fn install(&mut self, (slots, points, bounds, frusta): BuiltPoints) {
+        self.slots = slots;
+        self.bounds = bounds;
+        let generation = self.generation();
+        self.frusta = Some(Versioned::new(generation, frusta));
+        self.points = Some(Versioned::new(generation, points));
+    }
+
+    /// Whether a point-cloud rebuild is running.
+    pub fn points_pending(&self) -> bool {
+        self.pending_points.is_some()
+    }
+
+    /// [`Self::refresh`], then waits for the point cloud (headless rendering).
+    pub fn refresh_and_wait(&mut self, state: &AppState) {
+        self.refresh(state);
+        if let Some(pending) = self.pending_points.take()
+            && let Ok(built) = pending.receiver.recv()
+        {
+            self.install(built);
+            // The palette follows the new slots.
+            self.seen = (u64::MAX, u64::MAX);
+            self.refresh(state);
+        }
+    }
+
+    /// Rebuilds what changed since the last call; the point cloud is rebuilt on its own
+    /// thread (the old one stays on screen until the new one is in).
     pub fn refresh(&mut self, state: &AppState) {
-        if self.seen == (state.data_generation, state.style_generation) {
+        let arrived = self.take_built_points();
+        if !arrived && self.seen == (state.data_generation, state.style_generation) {
             return;
         }
         let data_changed = self.seen.0 != state.data_generation;
@@ -106,25 +195,27 @@ impl SceneData {
         };
         if data_changed && source != self.points_source {
             self.points_source = source;
-            match (shown(state), &state.loaded) {
-                ((Some(scene), detections), Some(loaded)) => {
-                    self.slots = Slots::new(detections);
-                    let points = crate::render::style::scene_points(
-                        &loaded.room,
-                        scene,
-                        detections,
-                        &self.slots,
-                    );
-                    self.bounds = bounds(&points, crate::model::MIN_CONFIDENCE);
-                    let depth = self
-                        .bounds
-                        .map(|(lo, hi)| (hi - lo).length() as f64 * 0.05)
-                        .unwrap_or(0.3);
-                    let generation = self.generation();
-                    self.frusta = Some(Versioned::new(generation, frustum_lines(scene, depth)));
-                    self.points = Some(Versioned::new(generation, points));
+            match (points_input(state), &state.loaded) {
+                (Some(input), Some(loaded)) => {
+                    let room = loaded.room.clone();
+                    let (sender, receiver) = std::sync::mpsc::channel();
+                    let spawned = std::thread::Builder::new()
+                        .name("roomlayout-points".into())
+                        .spawn(move || {
+                            let _ = sender.send(build_points(&room, &input));
+                        });
+                    match spawned {
+                        Ok(_) => self.pending_points = Some(PendingPoints { source, receiver }),
+                        // No thread to be had: build here rather than show nothing.
+                        Err(_) => {
+                            if let Some(input) = points_input(state) {
+                                self.install(build_points(&loaded.room, &input));
+                            }
+                        }
+                    }
                 }
                 _ => {
+                    self.pending_points = None;
                     self.points = None;
                     self.frusta = None;
                     self.bounds = None;

@@ -231,10 +231,8 @@ impl RoomLayoutApp {
                     .desired_width(150.0)
                     .id_salt("export dir"),
             );
-            if ui.button("…").on_hover_text("pick a folder").clicked()
-                && let Some(dir) = rfd::FileDialog::new().pick_folder()
-            {
-                self.export_text = dir.display().to_string();
+            if ui.button("…").on_hover_text("pick a folder").clicked() {
+                self.pick_folder(super::jobs::DialogPurpose::ExportFolder, "Export into");
             }
         });
         ui.horizontal(|ui| {

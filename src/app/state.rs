@@ -395,6 +395,14 @@ impl AppState {
     /// Exports the corrected layout into `export_dir`: `layout.json`, `layout.obj`,
     /// `layout.glb`, `cloud.ply`, each written atomically.
     pub fn export(&self) -> Result<PathBuf, String> {
+        self.export_work()?()
+    }
+
+    /// The export as work that owns its data, to run on another thread: it writes what the
+    /// layout is now, whatever is edited meanwhile.
+    pub fn export_work(
+        &self,
+    ) -> Result<impl FnOnce() -> Result<PathBuf, String> + Send + 'static, String> {
         let result = self
             .result
             .as_ref()
@@ -403,14 +411,17 @@ impl AppState {
             .loaded
             .as_ref()
             .ok_or("nothing to export: no input is open")?;
-        crate::io::export::write_layout(
-            &self.export_dir,
-            &result.layout,
-            &loaded.room,
-            &result.output.scene,
-            self.history.applied(),
-        )
-        .map_err(|e| format!("export to {}: {e}", self.export_dir.display()))?;
-        Ok(self.export_dir.clone())
+        let (dir, layout, room, output, edits) = (
+            self.export_dir.clone(),
+            result.layout.clone(),
+            loaded.room.clone(),
+            result.output.clone(),
+            self.history.applied().to_vec(),
+        );
+        Ok(move || {
+            crate::io::export::write_layout(&dir, &layout, &room, &output.scene, &edits)
+                .map_err(|e| format!("export to {}: {e}", dir.display()))?;
+            Ok(dir)
+        })
     }
 }

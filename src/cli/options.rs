@@ -80,8 +80,7 @@ pub(super) struct ModelArgs {
     pub(super) overlap_encoder: bool,
 }
 
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) enum RuntimeArg {
     /// Native ONNX Runtime when found, else tract.
     Auto,
@@ -91,26 +90,12 @@ pub(super) enum RuntimeArg {
     Tract,
 }
 
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) enum ProviderArg {
     /// The CPU.
     Cpu,
     /// CUDA (native runtime with CUDA only).
     Cuda,
-}
-
-/// `models.json`: the same settings as the flags.
-#[derive(serde::Deserialize, Default, Debug)]
-#[serde(deny_unknown_fields)]
-struct ModelConfig {
-    pointmap_model: Option<PathBuf>,
-    pointmap_decoder: Option<PathBuf>,
-    detector_model: Option<PathBuf>,
-    runtime: Option<RuntimeArg>,
-    execution_provider: Option<ProviderArg>,
-    batch: Option<usize>,
-    overlap_encoder: Option<bool>,
 }
 
 /// The config file's path: `$XDG_CONFIG_HOME/roomlayout/models.json`, else
@@ -126,17 +111,26 @@ impl ModelArgs {
     /// Flags (and environment) over the config file.
     pub(super) fn resolved(&self) -> anyhow::Result<(ModelArgs, Option<PathBuf>)> {
         let path = model_config_path().filter(|p| p.is_file());
-        let config: ModelConfig = match &path {
-            Some(p) => roomlayout::io::read_json(p)?,
-            None => ModelConfig::default(),
+        let config = match &path {
+            Some(p) => roomlayout::io::read_model_config(p)?,
+            None => roomlayout::model::ModelConfig::default(),
         };
         Ok((
             ModelArgs {
                 pointmap_model: self.pointmap_model.clone().or(config.pointmap_model),
                 pointmap_decoder: self.pointmap_decoder.clone().or(config.pointmap_decoder),
                 detector_model: self.detector_model.clone().or(config.detector_model),
-                runtime: self.runtime.or(config.runtime),
-                execution_provider: self.execution_provider.or(config.execution_provider),
+                runtime: self.runtime.or(config.runtime.map(|r| match r {
+                    roomlayout::model::RuntimeChoice::Auto => RuntimeArg::Auto,
+                    roomlayout::model::RuntimeChoice::Native => RuntimeArg::Native,
+                    roomlayout::model::RuntimeChoice::Tract => RuntimeArg::Tract,
+                })),
+                execution_provider: self.execution_provider.or(config.execution_provider.map(
+                    |p| match p {
+                        roomlayout::model::ExecutionProvider::Cpu => ProviderArg::Cpu,
+                        roomlayout::model::ExecutionProvider::Cuda => ProviderArg::Cuda,
+                    },
+                )),
                 batch: self.batch.or(config.batch),
                 overlap_encoder: self.overlap_encoder || config.overlap_encoder.unwrap_or(false),
             },

@@ -186,7 +186,17 @@ pub fn layout_file(
 
 /// Reads a `layout.json`, checking its format name and version.
 pub fn read_layout_file(path: &Path) -> Result<LayoutFile> {
-    let file: LayoutFile = super::read_json(path)?;
+    parse_layout_file(path, &super::read_file(path)?)
+}
+
+/// Parses the bytes of a `layout.json` (the content of the file at `path`, which names it
+/// in errors), as [`read_layout_file`] does.
+pub fn parse_layout_file(path: &Path, bytes: &[u8]) -> Result<LayoutFile> {
+    use super::limits::{MAX_EDITS, MAX_PLANES, MAX_VIEWS, check_count};
+    let file: LayoutFile = super::parse_json(path, bytes)?;
+    check_count(path, "planes", file.planes.len(), MAX_PLANES)?;
+    check_count(path, "cameras", file.cameras.len(), MAX_VIEWS)?;
+    check_count(path, "edits", file.edits.len(), MAX_EDITS)?;
     if file.format != LAYOUT_FORMAT || file.version != LAYOUT_VERSION {
         return Err(Error::format(
             path,

@@ -3,6 +3,7 @@
 pub mod export;
 pub mod gltf;
 pub mod input;
+pub mod limits;
 pub mod npz;
 pub mod pairs_npz;
 pub mod reference_cache;
@@ -13,39 +14,259 @@ use std::path::Path;
 
 use crate::{Error, Result};
 
-/// Writes `bytes` to `path` atomically: a temporary file beside it, then a rename, so a
-/// reader never sees a half-written file. Creates missing parent folders.
+/// Writes `bytes` to `path` so that a crash, a kill or a full disk at any moment leaves
+/// either the previous file or the new one, never a part: the bytes go to a temporary file
+/// beside it (`.NAME.tmpPID-N`), which is flushed to the disk (`fsync`), renamed over
+/// `path`, and the folder is flushed so the rename itself survives a power cut. On an
+/// error the temporary file is removed and `path` is untouched. Creates missing parent
+/// folders. Temporary files left by killed writers of the same name are removed.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let parent = path.parent().unwrap_or(Path::new("."));
+    write_atomic_with(path, |file| std::io::Write::write_all(file, bytes))
+}
+
+/// [`write_atomic`] with the content written into the temporary file by `write` (a
+/// streaming writer, or a test injecting a full disk at the write layer).
+pub(crate) fn write_atomic_with(
+    path: &Path,
+    write: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
+) -> Result<()> {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
     std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
     let file_name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let temporary = parent.join(format!(".{file_name}.tmp{}", std::process::id()));
-    std::fs::write(&temporary, bytes).map_err(|e| Error::io(&temporary, e))?;
-    std::fs::rename(&temporary, path).map_err(|e| Error::io(path, e))
+        .ok_or_else(|| Error::format(path, "not a file path (it has no file name)"))?;
+    let prefix = format!(".{file_name}.tmp");
+    let temporary = parent.join(format!(
+        "{prefix}{}-{}",
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    ));
+    let written = (|| -> std::io::Result<()> {
+        let mut file = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&temporary)?;
+        write(&mut file)?;
+        file.sync_all()
+    })();
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&temporary);
+        return Err(Error::io(&temporary, e));
+    }
+    if let Err(e) = std::fs::rename(&temporary, path) {
+        let _ = std::fs::remove_file(&temporary);
+        return Err(Error::io(path, e));
+    }
+    sync_dir(parent)?;
+    remove_stale_temporaries(parent, &prefix);
+    Ok(())
 }
 
-/// Reads a whole file, naming it in the error.
-pub fn read_file(path: &Path) -> Result<Vec<u8>> {
+/// Flushes a folder's entries (a rename in it) to the disk. Not every platform can open a
+/// folder for that; there it is skipped.
+fn sync_dir(dir: &Path) -> Result<()> {
+    #[cfg(unix)]
+    {
+        let folder = std::fs::File::open(dir).map_err(|e| Error::io(dir, e))?;
+        folder.sync_all().map_err(|e| Error::io(dir, e))?;
+    }
+    #[cfg(not(unix))]
+    let _ = dir;
+    Ok(())
+}
+
+/// Removes `PREFIX<pid>-<n>` files in `dir` whose process is gone (Linux: no `/proc/<pid>`).
+fn remove_stale_temporaries(dir: &Path, prefix: &str) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(rest) = name.to_str().and_then(|n| n.strip_prefix(prefix)) else {
+            continue;
+        };
+        let Some(pid) = rest.split('-').next().and_then(|p| p.parse::<u32>().ok()) else {
+            continue;
+        };
+        let proc = Path::new("/proc");
+        if pid != std::process::id() && proc.is_dir() && !proc.join(pid.to_string()).exists() {
+            // Best effort: a leftover that cannot be removed does no harm.
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
+}
+
+/// Reads a whole file of at most `max_bytes` (its length is checked before reading),
+/// naming it in the error.
+pub fn read_file_at_most(path: &Path, max_bytes: u64) -> Result<Vec<u8>> {
+    let length = std::fs::metadata(path)
+        .map_err(|e| Error::io(path, e))?
+        .len();
+    if length > max_bytes {
+        return Err(Error::format(
+            path,
+            format!(
+                "{length} bytes: larger than the {max_bytes} this program reads for such a file (roomlayout::io::limits)"
+            ),
+        ));
+    }
     std::fs::read(path).map_err(|e| Error::io(path, e))
 }
 
-/// Reads and decodes an image file (PNG or JPEG), naming it in the error.
+/// Reads a whole text or JSON file (at most [`limits::MAX_TEXT_FILE_BYTES`]), naming it in
+/// the error.
+pub fn read_file(path: &Path) -> Result<Vec<u8>> {
+    read_file_at_most(path, limits::MAX_TEXT_FILE_BYTES)
+}
+
+/// Reads and decodes an image file (PNG or JPEG), naming it in the error; sizes beyond
+/// [`limits`] are refused before decoding.
 pub fn read_image(path: &Path) -> Result<image::DynamicImage> {
-    let bytes = read_file(path)?;
-    image::load_from_memory(&bytes).map_err(|cause| Error::Image {
+    let bytes = read_file_at_most(path, limits::MAX_IMAGE_FILE_BYTES)?;
+    decode_image(path, &bytes)
+}
+
+/// Decodes the PNG or JPEG `bytes` of the file at `path` (named in errors): the size in its
+/// header is checked against [`limits::MAX_IMAGE_SIDE_PX`] and the decoder's allocations
+/// against [`limits::MAX_IMAGE_DECODE_BYTES`] before any pixel is decoded.
+pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<image::DynamicImage> {
+    let failed = |cause| Error::Image {
+        path: path.to_path_buf(),
+        cause,
+    };
+    if bytes.is_empty() {
+        return Err(Error::format(
+            path,
+            "the file is empty (0 bytes); expected a PNG or JPEG image",
+        ));
+    }
+    let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| Error::io(path, e))?;
+    let mut image_limits = image::Limits::default();
+    image_limits.max_image_width = Some(limits::MAX_IMAGE_SIDE_PX);
+    image_limits.max_image_height = Some(limits::MAX_IMAGE_SIDE_PX);
+    image_limits.max_alloc = Some(limits::MAX_IMAGE_DECODE_BYTES);
+    reader.limits(image_limits);
+    reader.decode().map_err(failed)
+}
+
+/// Reads and parses a JSON file (at most [`limits::MAX_TEXT_FILE_BYTES`]), naming it in
+/// the error.
+pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    parse_json(path, &read_file(path)?)
+}
+
+/// Parses the JSON `bytes` of the file at `path` (named in errors).
+pub fn parse_json<T: serde::de::DeserializeOwned>(path: &Path, bytes: &[u8]) -> Result<T> {
+    serde_json::from_slice(bytes).map_err(|cause| Error::Json {
         path: path.to_path_buf(),
         cause,
     })
 }
 
-/// Reads and parses a JSON file, naming it in the error.
-pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
-    let bytes = read_file(path)?;
-    serde_json::from_slice(&bytes).map_err(|cause| Error::Json {
-        path: path.to_path_buf(),
-        cause,
-    })
+/// Parses the bytes of a `models.json` (the content of the file at `path`, which names it
+/// in errors): unknown keys and a batch of 0 are refused.
+pub fn parse_model_config(path: &Path, bytes: &[u8]) -> Result<crate::model::ModelConfig> {
+    let config: crate::model::ModelConfig = parse_json(path, bytes)?;
+    if config.batch == Some(0) {
+        return Err(Error::format(
+            path,
+            "\"batch\": 0; expected at least 1 pair per run",
+        ));
+    }
+    Ok(config)
+}
+
+/// Reads `models.json` (see [`parse_model_config`]).
+pub fn read_model_config(path: &Path) -> Result<crate::model::ModelConfig> {
+    parse_model_config(path, &read_file(path)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A full disk at the write layer: the error names the temporary file and the cause,
+    /// the previous file is intact and no temporary file is left.
+    #[test]
+    fn a_failed_write_keeps_the_previous_file_and_leaves_no_temporary() {
+        let dir = tempfile::tempdir().expect("a scratch folder");
+        let path = dir.path().join("layout.json");
+        write_atomic(&path, b"{\"before\": true}").expect("the first write");
+        let error = write_atomic_with(&path, |file| {
+            std::io::Write::write_all(file, b"{\"after\"")?;
+            Err(std::io::Error::from_raw_os_error(28))
+        })
+        .expect_err("the disk is full")
+        .to_string();
+        assert!(error.contains(".layout.json.tmp"), "{error}");
+        assert!(error.contains("No space left on device"), "{error}");
+        assert_eq!(
+            std::fs::read(&path).expect("still there"),
+            b"{\"before\": true}"
+        );
+        let left: Vec<_> = std::fs::read_dir(dir.path())
+            .expect("listed")
+            .map(|e| e.expect("an entry").file_name())
+            .collect();
+        assert_eq!(left, vec![std::ffi::OsString::from("layout.json")]);
+    }
+
+    /// Temporaries of a writer that is gone are removed by the next write of the file;
+    /// others' are left alone.
+    #[test]
+    fn temporaries_of_dead_writers_are_removed() {
+        let dir = tempfile::tempdir().expect("a scratch folder");
+        let dead = dir.path().join(".a.json.tmp4000000000-0");
+        let other_file = dir.path().join(".b.json.tmp4000000000-0");
+        std::fs::write(&dead, b"half").expect("written");
+        std::fs::write(&other_file, b"half").expect("written");
+        write_atomic(&dir.path().join("a.json"), b"{}").expect("written");
+        assert!(!dead.exists());
+        assert!(other_file.exists());
+    }
+
+    /// A PNG whose header claims 100 000 × 100 000 pixels is refused from its header.
+    #[test]
+    fn a_png_claiming_ten_gigapixels_is_refused_before_decoding() {
+        let png: [u8; 68] = [
+            137, 80, 78, 71, 13, 10, 26, 10, 0, 0, 0, 13, 73, 72, 68, 82, 0, 1, 134, 160, 0, 1,
+            134, 160, 8, 2, 0, 0, 0, 39, 48, 156, 159, 0, 0, 0, 11, 73, 68, 65, 84, 120, 156, 99,
+            96, 128, 1, 0, 0, 10, 0, 1, 127, 128, 116, 94, 0, 0, 0, 0, 73, 69, 78, 68, 174, 66, 96,
+            130,
+        ];
+        let error = decode_image(Path::new("huge.png"), &png)
+            .expect_err("refused")
+            .to_string();
+        assert!(
+            error.starts_with("huge.png: cannot read or write image"),
+            "{error}"
+        );
+        assert!(error.to_lowercase().contains("limit"), "{error}");
+    }
+
+    #[test]
+    fn oversized_and_empty_files_are_refused_before_reading() {
+        let dir = tempfile::tempdir().expect("a scratch folder");
+        let path = dir.path().join("big.json");
+        std::fs::write(&path, b"[1, 2, 3]").expect("written");
+        let error = read_file_at_most(&path, 4)
+            .expect_err("too big")
+            .to_string();
+        assert!(
+            error.contains("big.json: 9 bytes: larger than the 4"),
+            "{error}"
+        );
+        let empty = dir.path().join("photo.png");
+        std::fs::write(&empty, b"").expect("written");
+        let error = read_image(&empty).expect_err("empty").to_string();
+        assert!(error.contains("photo.png: the file is empty"), "{error}");
+    }
 }

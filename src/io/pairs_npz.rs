@@ -25,12 +25,24 @@ pub struct PairsFile {
     pub gt_world_from_cam: Option<Vec<Pose>>,
 }
 
-use super::npz::{read_array, required};
+use super::limits::{MAX_PAIRS, MAX_VIEWS, check_count};
+use super::npz::Npz;
 
 /// Reads and checks a `pairs.npz`.
 pub fn read_pairs_npz(path: &Path) -> Result<PairsFile> {
-    let (s1, first) = required(path, "view1_idx")?;
-    let (s2, second) = required(path, "view2_idx")?;
+    pairs_from_npz(Npz::open(path)?)
+}
+
+/// Reads and checks the bytes of a `pairs.npz` (the content of the file at `path`, which
+/// names it in errors), as [`read_pairs_npz`] does.
+pub fn parse_pairs_npz(path: &Path, bytes: &[u8]) -> Result<PairsFile> {
+    pairs_from_npz(Npz::from_bytes(path, bytes)?)
+}
+
+fn pairs_from_npz<R: std::io::Read + std::io::Seek>(mut npz: Npz<R>) -> Result<PairsFile> {
+    let path = &npz.path().to_path_buf();
+    let (s1, first) = npz.required("view1_idx")?;
+    let (s2, second) = npz.required("view2_idx")?;
     if s1.len() != 1 || s1 != s2 {
         return Err(Error::format(
             path,
@@ -38,10 +50,11 @@ pub fn read_pairs_npz(path: &Path) -> Result<PairsFile> {
         ));
     }
     let p = s1[0] as usize;
+    check_count(path, "pairs", p, MAX_PAIRS)?;
     let mut maps = Vec::new();
     for (points_name, conf_name) in [("pred1_pts3d", "pred1_conf"), ("pred2_pts3d", "pred2_conf")] {
-        let (ps, points) = required(path, points_name)?;
-        let (cs, conf) = required(path, conf_name)?;
+        let (ps, points) = npz.required(points_name)?;
+        let (cs, conf) = npz.required(conf_name)?;
         if ps.len() != 4 || ps[0] as usize != p || ps[3] != 3 {
             return Err(Error::format(
                 path,
@@ -64,6 +77,14 @@ pub fn read_pairs_npz(path: &Path) -> Result<PairsFile> {
                 return Err(Error::format(
                     path,
                     format!("{name}[{e}] = {v} is not a view index"),
+                ));
+            }
+            if v >= MAX_VIEWS as f64 {
+                return Err(Error::format(
+                    path,
+                    format!(
+                        "{name}[{e}] = {v}: this program reads at most {MAX_VIEWS} views (roomlayout::io::limits)"
+                    ),
                 ));
             }
             Ok(v as usize)
@@ -98,7 +119,7 @@ pub fn read_pairs_npz(path: &Path) -> Result<PairsFile> {
             points_second: pointmap(1)?,
         });
     }
-    let focal_px = match read_array(path, "focal_px")? {
+    let focal_px = match npz.read_array("focal_px")? {
         None => None,
         Some((shape, values)) if shape.is_empty() || shape == [1] => {
             Some(vec![values[0]; view_count])
@@ -111,7 +132,7 @@ pub fn read_pairs_npz(path: &Path) -> Result<PairsFile> {
             ));
         }
     };
-    let gt_world_from_cam = match read_array(path, "gt_world_from_cam")? {
+    let gt_world_from_cam = match npz.read_array("gt_world_from_cam")? {
         None => None,
         Some((shape, values)) => {
             if shape.len() != 3
@@ -152,8 +173,8 @@ pub fn read_pairs_npz(path: &Path) -> Result<PairsFile> {
     })
 }
 
-fn npz_array<T: npyz::Serialize + npyz::AutoSerialize + Copy>(
-    npz: &mut npyz::npz::NpzWriter<std::io::BufWriter<std::fs::File>>,
+fn npz_array<T: npyz::Serialize + npyz::AutoSerialize + Copy, W: std::io::Write + std::io::Seek>(
+    npz: &mut npyz::npz::NpzWriter<W>,
     path: &Path,
     name: &str,
     shape: &[u64],
@@ -173,7 +194,8 @@ fn npz_array<T: npyz::Serialize + npyz::AutoSerialize + Copy>(
 
 /// Writes `file` as a `pairs.npz` that [`read_pairs_npz`] and `numpy.load` read: indices
 /// as int64, points and confidences as float32, `focal_px` and `gt_world_from_cam` (row
-/// major 4×4) when known. Written to a temporary file beside `path`, then renamed.
+/// major 4×4) when known. Written as [`write_atomic`](super::write_atomic) writes: a temporary
+/// file beside `path`, flushed to the disk, then renamed.
 pub fn write_pairs_npz(path: &Path, file: &PairsFile) -> Result<()> {
     let Some(first) = file.pairs.first() else {
         return Err(Error::format(path, "no pairs to write"));
@@ -191,29 +213,57 @@ pub fn write_pairs_npz(path: &Path, file: &PairsFile) -> Result<()> {
             ),
         ));
     }
-    let parent = path.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
-    let temporary = parent.join(format!(
-        ".{}.tmp{}",
-        path.file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default(),
-        std::process::id()
-    ));
-    {
-        let handle = std::fs::File::create(&temporary).map_err(|e| Error::io(&temporary, e))?;
+    // The arrays' own errors, kept to report them with their names; write_atomic_with
+    // reports the temporary file's.
+    let mut failure: Option<Error> = None;
+    let outcome = super::write_atomic_with(path, |handle| {
         let mut npz = npyz::npz::NpzWriter::new(std::io::BufWriter::new(handle));
+        let written = write_arrays(&mut npz, path, file).and_then(|()| {
+            npz.zip_writer()
+                .finish()
+                .map_err(|e| Error::format(path, format!("finishing the archive: {e}")))?
+                .into_inner()
+                .map_err(|e| Error::io(path, e.into_error()))
+                .map(drop)
+        });
+        written.map_err(|e| {
+            let kind = match &e {
+                Error::Io { cause, .. } => cause.kind(),
+                _ => std::io::ErrorKind::Other,
+            };
+            let text = e.to_string();
+            failure = Some(e);
+            std::io::Error::new(kind, text)
+        })
+    });
+    match (outcome, failure) {
+        (Ok(()), _) => Ok(()),
+        (Err(_), Some(e)) => Err(e),
+        (Err(e), None) => Err(e),
+    }
+}
+
+fn write_arrays<W: std::io::Write + std::io::Seek>(
+    npz: &mut npyz::npz::NpzWriter<W>,
+    path: &Path,
+    file: &PairsFile,
+) -> Result<()> {
+    let (w, h) = match file.pairs.first() {
+        Some(first) => (first.points_first.width, first.points_first.height),
+        None => return Err(Error::format(path, "no pairs to write")),
+    };
+    {
         let p = file.pairs.len() as u64;
         let (hw3, hw) = ([p, h as u64, w as u64, 3], [p, h as u64, w as u64]);
         npz_array(
-            &mut npz,
+            npz,
             path,
             "view1_idx",
             &[p],
             file.pairs.iter().map(|e| e.first as i64),
         )?;
         npz_array(
-            &mut npz,
+            npz,
             path,
             "view2_idx",
             &[p],
@@ -228,7 +278,7 @@ pub fn write_pairs_npz(path: &Path, file: &PairsFile) -> Result<()> {
                 };
                 map.points.iter().flatten().copied()
             });
-            npz_array(&mut npz, path, name, &hw3, values)?;
+            npz_array(npz, path, name, &hw3, values)?;
         }
         for (name, pick) in [("pred1_conf", true), ("pred2_conf", false)] {
             let values = file.pairs.iter().flat_map(|e| {
@@ -239,11 +289,11 @@ pub fn write_pairs_npz(path: &Path, file: &PairsFile) -> Result<()> {
                 };
                 map.confidence.iter().copied()
             });
-            npz_array(&mut npz, path, name, &hw, values)?;
+            npz_array(npz, path, name, &hw, values)?;
         }
         if let Some(focal) = &file.focal_px {
             npz_array(
-                &mut npz,
+                npz,
                 path,
                 "focal_px",
                 &[focal.len() as u64],
@@ -255,7 +305,7 @@ pub fn write_pairs_npz(path: &Path, file: &PairsFile) -> Result<()> {
                 .iter()
                 .flat_map(|pose| pose.to_rows().into_iter().flatten());
             npz_array(
-                &mut npz,
+                npz,
                 path,
                 "gt_world_from_cam",
                 &[poses.len() as u64, 4, 4],
@@ -263,7 +313,7 @@ pub fn write_pairs_npz(path: &Path, file: &PairsFile) -> Result<()> {
             )?;
         }
     }
-    std::fs::rename(&temporary, path).map_err(|e| Error::io(path, e))
+    Ok(())
 }
 
 #[cfg(test)]

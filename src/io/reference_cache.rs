@@ -13,7 +13,8 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::npz::required;
+use super::limits::{MAX_DETECTIONS_PER_IMAGE, MAX_VIEWS, check_count};
+use super::npz::Npz;
 use crate::geom::Pose;
 use crate::model::{
     DETECTIONS_FILE, DetectionBox, ImageDetections, POINTMAPS_FILE, PlaneKind, Pointmap,
@@ -104,7 +105,14 @@ fn parse_box(path: &Path, what: &str, values: &[f64], list: PlaneKind) -> Result
 
 /// Reads `plane_detection.json`: the images `"0"`…`"N-1"`, in order.
 pub fn read_detections(path: &Path) -> Result<Vec<ImageDetections>> {
-    let raw: BTreeMap<String, RawImage> = super::read_json(path)?;
+    parse_detections(path, &super::read_file(path)?)
+}
+
+/// Parses the bytes of a `plane_detection.json` (the content of the file at `path`, which
+/// names it in errors), as [`read_detections`] does.
+pub fn parse_detections(path: &Path, bytes: &[u8]) -> Result<Vec<ImageDetections>> {
+    let raw: BTreeMap<String, RawImage> = super::parse_json(path, bytes)?;
+    check_count(path, "images", raw.len(), MAX_VIEWS)?;
     let mut by_index = BTreeMap::new();
     for (id, image) in raw {
         let index: usize = id.parse().map_err(|_| {
@@ -113,6 +121,20 @@ pub fn read_detections(path: &Path) -> Result<Vec<ImageDetections>> {
                 format!("image id {id:?} is not a number (expected \"0\", \"1\", …)"),
             )
         })?;
+        for (list, what) in [
+            (&image.plane, "wall boxes"),
+            (&image.floor, "floor boxes"),
+            (&image.ceiling, "ceiling boxes"),
+            (&image.commons, "junctions"),
+            (&image.line, "lines"),
+        ] {
+            check_count(
+                path,
+                &format!("{what} in image {id}"),
+                list.len(),
+                MAX_DETECTIONS_PER_IMAGE,
+            )?;
+        }
         let mut boxes = Vec::new();
         for (list, kind) in [
             (&image.plane, PlaneKind::Wall),
@@ -168,9 +190,22 @@ pub fn read_detections(path: &Path) -> Result<Vec<ImageDetections>> {
 
 /// Reads `dust3r_output.npz`: (world pointmaps, camera-to-world poses).
 pub fn read_pointmaps(path: &Path) -> Result<(Vec<Pointmap>, Vec<Pose>)> {
-    let (points_shape, points) = required(path, "pts3d")?;
-    let (pose_shape, poses) = required(path, "poses")?;
-    let (conf_shape, confidence) = required(path, "confidence")?;
+    pointmaps_from_npz(Npz::open(path)?)
+}
+
+/// Parses the bytes of a `dust3r_output.npz` (the content of the file at `path`, which
+/// names it in errors), as [`read_pointmaps`] does.
+pub fn parse_pointmaps(path: &Path, bytes: &[u8]) -> Result<(Vec<Pointmap>, Vec<Pose>)> {
+    pointmaps_from_npz(Npz::from_bytes(path, bytes)?)
+}
+
+fn pointmaps_from_npz<R: std::io::Read + std::io::Seek>(
+    mut npz: Npz<R>,
+) -> Result<(Vec<Pointmap>, Vec<Pose>)> {
+    let path = &npz.path().to_path_buf();
+    let (points_shape, points) = npz.required("pts3d")?;
+    let (pose_shape, poses) = npz.required("poses")?;
+    let (conf_shape, confidence) = npz.required("confidence")?;
     let [n, h, w, 3] = points_shape[..] else {
         return Err(Error::format(
             path,
@@ -195,6 +230,7 @@ pub fn read_pointmaps(path: &Path) -> Result<(Vec<Pointmap>, Vec<Pose>)> {
             format!("pts3d {points_shape:?} is empty"),
         ));
     }
+    check_count(path, "views", n as usize, MAX_VIEWS)?;
     let pixels = (h * w) as usize;
     let mut maps = Vec::with_capacity(n as usize);
     let mut world_from_cam = Vec::with_capacity(n as usize);

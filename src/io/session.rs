@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::{read_json, write_atomic};
+use super::limits::{MAX_EDITS, check_count};
+use super::{parse_json, read_file, write_atomic};
 use crate::model::Edit;
 use crate::model::RunOptions;
 use crate::{Error, Result};
@@ -71,7 +72,15 @@ pub fn is_session_path(path: &Path) -> bool {
 
 /// Reads a session file, checking its format name and version.
 pub fn read_session(path: &Path) -> Result<SessionFile> {
-    let file: SessionFile = read_json(path)?;
+    parse_session(path, &read_file(path)?)
+}
+
+/// Parses the bytes of a session file (the content of the file at `path`, which names it
+/// in errors), as [`read_session`] does.
+pub fn parse_session(path: &Path, bytes: &[u8]) -> Result<SessionFile> {
+    let file: SessionFile = parse_json(path, bytes)?;
+    check_count(path, "edits", file.edits.len(), MAX_EDITS)?;
+    check_count(path, "undone edits", file.undone.len(), MAX_EDITS)?;
     if file.format != SESSION_FORMAT || file.version != SESSION_VERSION {
         return Err(Error::format(
             path,

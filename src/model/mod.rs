@@ -20,7 +20,7 @@ pub use layout::{
 };
 pub use network::{NETWORK_LONG_EDGE, NetworkGeometry, REFERENCE_PHOTO_SIZE};
 pub use onnx_models::{
-    ExecutionProvider, OnnxModels, OnnxOptions, PointmapModelFiles, RuntimeChoice,
+    ExecutionProvider, ModelConfig, OnnxModels, OnnxOptions, PointmapModelFiles, RuntimeChoice,
 };
 pub use options::{Backend, DetectorSource, NoiseProfile, OracleOptions, PoseSource, RunOptions};
 pub use pointmap::{

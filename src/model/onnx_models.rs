@@ -74,6 +74,27 @@ impl Default for OnnxOptions {
     }
 }
 
+/// `models.json` (`$XDG_CONFIG_HOME/roomlayout/models.json`): the model settings the
+/// command-line flags also give, every one optional; a flag wins over the file.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelConfig {
+    /// The pointmap network's `.onnx` (one graph, or the encoder of split graphs).
+    pub pointmap_model: Option<PathBuf>,
+    /// The decoder-and-heads graph of split graphs.
+    pub pointmap_decoder: Option<PathBuf>,
+    /// The NonCuboid plane detector's `.onnx`.
+    pub detector_model: Option<PathBuf>,
+    /// Which runtime.
+    pub runtime: Option<RuntimeChoice>,
+    /// Where the models run.
+    pub execution_provider: Option<ExecutionProvider>,
+    /// Pairs per run of a model with a dynamic batch size (at least 1).
+    pub batch: Option<usize>,
+    /// Encode on a second thread beside the decoder.
+    pub overlap_encoder: Option<bool>,
+}
+
 /// The networks of the `onnx` backend.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct OnnxModels {

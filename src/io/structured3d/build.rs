@@ -6,7 +6,9 @@ use glam::{DVec2, DVec3};
 use image::{ImageBuffer, Luma, RgbImage};
 use rayon::prelude::*;
 
-use super::files::{Annotation3d, CameraPose, LayoutJson, parse_kind, s3d_cam_to_opencv};
+use super::files::{
+    Annotation3d, CameraPose, LayoutJson, parse_kind, parse_view_layout, s3d_cam_to_opencv,
+};
 use super::{CAMERA_POSE_FILE, DEPTH_FILE, LAYOUT_FILE, RGB_FILES};
 use crate::geom::{Intrinsics, Plane, fill_polygon, plane_depth_at};
 use crate::model::{
@@ -41,7 +43,8 @@ impl ViewFiles {
     /// Reads and parses every file of a view folder.
     pub fn read(dir: &Path) -> Result<ViewFiles> {
         let camera_pose = read_camera_pose(dir)?;
-        let layout: LayoutJson = super::super::read_json(&dir.join(LAYOUT_FILE))?;
+        let layout_path = dir.join(LAYOUT_FILE);
+        let layout = parse_view_layout(&layout_path, &super::super::read_file(&layout_path)?)?;
         let rgb_name = photo_name(dir)?.to_string();
         let rgb_path = dir.join(&rgb_name);
         let rgb = super::super::read_image(&rgb_path)?.into_rgb8();
@@ -73,9 +76,7 @@ impl ViewFiles {
 /// Reads and parses a view folder's `camera_pose.txt`.
 pub(crate) fn read_camera_pose(dir: &Path) -> Result<CameraPose> {
     let path = dir.join(CAMERA_POSE_FILE);
-    let text = String::from_utf8(super::super::read_file(&path)?)
-        .map_err(|_| Error::format(&path, "not UTF-8 text"))?;
-    CameraPose::parse(&text).map_err(|message| Error::format(&path, message))
+    super::files::parse_camera_pose(&path, &super::super::read_file(&path)?)
 }
 
 /// The view folder's photo file name: the first of [`RGB_FILES`] that exists.

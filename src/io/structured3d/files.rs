@@ -286,6 +286,42 @@ pub(crate) fn parse_kind(
     })
 }
 
+/// Parses the bytes of a `camera_pose.txt` (the content of the file at `path`, which names
+/// it in errors): UTF-8 text of one line of nine or ten numbers.
+pub fn parse_camera_pose(path: &std::path::Path, bytes: &[u8]) -> Result<CameraPose> {
+    let text = std::str::from_utf8(bytes).map_err(|_| Error::format(path, "not UTF-8 text"))?;
+    CameraPose::parse(text).map_err(|message| Error::format(path, message))
+}
+
+/// Parses the bytes of an `annotation_3d.json` (the content of the file at `path`, which
+/// names it in errors), refusing more planes, semantics, junctions or lines than
+/// [`limits`](crate::io::limits) allows.
+pub fn parse_annotation(path: &std::path::Path, bytes: &[u8]) -> Result<Annotation3d> {
+    use crate::io::limits::{MAX_PLANES, check_count};
+    let annotation: Annotation3d = crate::io::parse_json(path, bytes)?;
+    check_count(path, "planes", annotation.planes.len(), MAX_PLANES)?;
+    check_count(path, "semantics", annotation.semantics.len(), MAX_PLANES)?;
+    check_count(
+        path,
+        "junctions",
+        annotation.junctions.len(),
+        10 * MAX_PLANES,
+    )?;
+    check_count(path, "lines", annotation.lines.len(), 10 * MAX_PLANES)?;
+    Ok(annotation)
+}
+
+/// Parses the bytes of a view's `layout.json` (the content of the file at `path`, which
+/// names it in errors), refusing more planes or junctions than
+/// [`limits`](crate::io::limits) allows.
+pub fn parse_view_layout(path: &std::path::Path, bytes: &[u8]) -> Result<LayoutJson> {
+    use crate::io::limits::{MAX_PLANES, check_count};
+    let layout: LayoutJson = crate::io::parse_json(path, bytes)?;
+    check_count(path, "planes", layout.planes.len(), MAX_PLANES)?;
+    check_count(path, "junctions", layout.junctions.len(), 10 * MAX_PLANES)?;
+    Ok(layout)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

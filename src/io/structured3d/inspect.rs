@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 
-use super::files::{Annotation3d, LayoutJson, parse_kind};
+use super::files::{parse_annotation, parse_kind, parse_view_layout};
 use super::{DEPTH_FILE, LAYOUT_FILE, RoomLocation, find_rooms};
 use crate::model::PlaneKind;
 use crate::{Error, Result};
@@ -101,7 +101,7 @@ fn summarize_view(dir: &Path) -> Result<ViewSummary> {
         ));
     }
     let layout_path = dir.join(LAYOUT_FILE);
-    let layout: LayoutJson = super::super::read_json(&layout_path)?;
+    let layout = parse_view_layout(&layout_path, &super::super::read_file(&layout_path)?)?;
     // Validates types, normals and polygon indices.
     let planes = super::build::view_planes(&layout, &layout_path)?;
     let mut visible_planes = KindCounts::default();
@@ -120,7 +120,10 @@ fn summarize_view(dir: &Path) -> Result<ViewSummary> {
 
 fn summarize_room(location: &RoomLocation) -> Result<(KindCounts, Vec<ViewSummary>)> {
     let annotation_path = location.annotation_path();
-    let annotation: Annotation3d = super::super::read_json(&annotation_path)?;
+    let annotation = parse_annotation(
+        &annotation_path,
+        &super::super::read_file(&annotation_path)?,
+    )?;
     let mut planes = KindCounts::default();
     for plane in super::room_planes(&annotation, &annotation_path, &location.room_id)? {
         planes.add(plane.kind);

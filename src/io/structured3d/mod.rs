@@ -20,7 +20,8 @@ pub use build::{
 };
 pub use files::{
     Annotation3d, AnnotationPlane, CameraPose, Junction3d, LayoutJson, LayoutJunction, LayoutPlane,
-    Line3dRecord, Semantic, s3d_cam_to_opencv,
+    Line3dRecord, Semantic, parse_annotation, parse_camera_pose, parse_view_layout,
+    s3d_cam_to_opencv,
 };
 pub use inspect::{DatasetSummary, RoomSummary, ViewSummary, inspect};
 pub use write::write_room;
@@ -205,7 +206,7 @@ pub fn read_room(location: &RoomLocation) -> Result<RoomInput> {
             ),
         ));
     }
-    let annotation: Annotation3d = super::read_json(&annotation_path)?;
+    let annotation = parse_annotation(&annotation_path, &super::read_file(&annotation_path)?)?;
     let views = location
         .view_dirs
         .iter()

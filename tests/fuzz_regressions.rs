@@ -1,0 +1,66 @@
+//! Replays every fuzz input kept in the repository through its reader: the minimised
+//! crashers and hangs the fuzzer found (`fuzz/regressions/<target>/`, fixed since) and the
+//! seed corpora (`fuzz/corpus/<target>/`). Each must come back, as an error or a result,
+//! never a panic; an error must name the file it was read as.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code may fail loudly
+
+#[path = "../fuzz/src/targets.rs"]
+#[allow(dead_code)]
+mod targets;
+
+use std::path::Path;
+
+fn inputs(folder: &str, target: &str) -> Vec<std::path::PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fuzz")
+        .join(folder)
+        .join(target);
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        return Vec::new();
+    };
+    let mut files: Vec<_> = entries
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_file() && !p.file_name().is_some_and(|n| n == "README.md"))
+        .collect();
+    files.sort();
+    files
+}
+
+fn replay(folder: &str) -> usize {
+    let mut count = 0;
+    for &(name, target, file) in targets::TARGETS {
+        for input in inputs(folder, name) {
+            let bytes = std::fs::read(&input).unwrap();
+            let outcome = std::panic::catch_unwind(|| target(&bytes));
+            match outcome {
+                Err(_) => panic!("{name}: {} panics", input.display()),
+                Ok(Err(message)) => assert!(
+                    message.contains(file),
+                    "{name}: {}: the error does not name {file}: {message}",
+                    input.display()
+                ),
+                Ok(Ok(())) => {}
+            }
+            count += 1;
+        }
+    }
+    count
+}
+
+/// Every minimised crasher is now a clean result or error naming its file.
+#[test]
+fn fuzz_crashers_stay_fixed() {
+    replay("regressions");
+}
+
+/// The seed corpora read without a panic, and every target has seeds.
+#[test]
+fn seed_corpora_read_cleanly() {
+    for &(name, _, _) in targets::TARGETS {
+        assert!(
+            !inputs("corpus", name).is_empty(),
+            "fuzz/corpus/{name} has no seeds (run make_corpus)"
+        );
+    }
+    assert!(replay("corpus") >= targets::TARGETS.len());
+}
