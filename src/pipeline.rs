@@ -153,7 +153,7 @@ pub fn run_observed(
     if let Backend::Onnx(models) = &options.backend {
         return run_onnx(room, models, options, observer, cancel);
     }
-    let oracle = Oracle::new(room, options.oracle.clone())?;
+    let oracle = Oracle::new_cancellable(room, options.oracle.clone(), cancel)?;
     check_cancel(cancel)?;
     let pair_list = options.pairs.pairs(room.views.len())?;
     let done = std::sync::atomic::AtomicUsize::new(0);

@@ -112,9 +112,10 @@ pub fn open_and_run(
     options: &RunOptions,
     progress: &(dyn Fn(Stage, f64) + Sync),
 ) -> Result<AppState, String> {
+    let never = std::sync::atomic::AtomicBool::new(false);
     let (loaded, session) = match input {
-        Some(path) => worker::open(path)?,
-        None => (worker::demo()?, None),
+        Some(path) => worker::open(path, &never)?,
+        None => (worker::demo(&never)?, None),
     };
     let mut state = AppState::new(
         std::env::temp_dir().join("roomlayout-render.roomlayout.json"),

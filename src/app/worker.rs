@@ -8,7 +8,7 @@ use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::sync::{Arc, Mutex};
 
 use super::state::Loaded;
-use crate::io::input::{InputKind, InputSource, classify, open_as};
+use crate::io::input::{InputKind, InputSource, classify, open_as_cancellable};
 use crate::io::session::{SessionFile, SessionInput, read_session};
 use crate::model::RunOptions;
 use crate::pipeline::{Observer, Partial, RunOutput, Stage, run_input};
@@ -26,6 +26,9 @@ pub enum Job {
         /// Settings.
         options: RunOptions,
     },
+    /// Any other cancellable work (a test's fake slow stage, say): it is handed the job's
+    /// cancel flag and answers [`Event::Done`] or [`Event::Failed`].
+    Task(Box<dyn FnOnce(&AtomicBool) -> Result<(), String> + Send>),
 }
 
 /// What the worker reports; `job` is the number [`Worker::submit`] returned.
@@ -62,6 +65,11 @@ pub enum Event {
         /// Output.
         output: Box<RunOutput>,
     },
+    /// A [`Job::Task`] finished.
+    Done {
+        /// Job number.
+        job: u64,
+    },
     /// The job failed (or was cancelled); the message names the file or stage.
     Failed {
         /// Job number.
@@ -82,8 +90,9 @@ pub struct Worker {
 /// Called after every event is sent (egui's `request_repaint`).
 pub type Wake = Arc<dyn Fn() + Send + Sync>;
 
-/// Opens `path` as an input (or a session holding one).
-pub fn open(path: &Path) -> Result<(Loaded, Option<SessionFile>), String> {
+/// Opens `path` as an input (or a session holding one), stopping between files once
+/// `cancel` is set.
+pub fn open(path: &Path, cancel: &AtomicBool) -> Result<(Loaded, Option<SessionFile>), String> {
     let path = std::fs::canonicalize(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let kind = classify(&path).map_err(|e| e.to_string())?;
     let input = SessionInput::Path { path: path.clone() };
@@ -91,7 +100,7 @@ pub fn open(path: &Path) -> Result<(Loaded, Option<SessionFile>), String> {
         InputKind::Session => {
             let session = read_session(&path).map_err(|e| e.to_string())?;
             let loaded = match &session.input {
-                SessionInput::Demo => demo()?,
+                SessionInput::Demo => demo(cancel)?,
                 SessionInput::Path { path: input } => {
                     if crate::io::session::is_session_path(input) {
                         return Err(format!(
@@ -99,7 +108,7 @@ pub fn open(path: &Path) -> Result<(Loaded, Option<SessionFile>), String> {
                             path.display()
                         ));
                     }
-                    open(input)
+                    open(input, cancel)
                         .map_err(|e| format!("{} (input of session {})", e, path.display()))?
                         .0
                 }
@@ -107,7 +116,7 @@ pub fn open(path: &Path) -> Result<(Loaded, Option<SessionFile>), String> {
             Ok((loaded, Some(session)))
         }
         _ => {
-            let opened = open_as(&path, kind).map_err(|e| e.to_string())?;
+            let opened = open_as_cancellable(&path, kind, cancel).map_err(|e| e.to_string())?;
             Ok((
                 Loaded {
                     input,
@@ -120,9 +129,10 @@ pub fn open(path: &Path) -> Result<(Loaded, Option<SessionFile>), String> {
     }
 }
 
-/// The built-in demo room.
-pub fn demo() -> Result<Loaded, String> {
-    let room = crate::synth::demo_room().map_err(|e| format!("demo room: {e}"))?;
+/// The built-in demo room, stopping between views once `cancel` is set.
+pub fn demo(cancel: &AtomicBool) -> Result<Loaded, String> {
+    let room =
+        crate::synth::demo_room_cancellable(cancel).map_err(|e| format!("demo room: {e}"))?;
     Ok(Loaded {
         input: SessionInput::Demo,
         room: Arc::new(room),
@@ -189,7 +199,11 @@ impl Worker {
             .spawn(move || {
                 while let Ok((job, work, cancel)) = job_queue.recv() {
                     let event = match work {
-                        Job::Open(path) => match open(&path) {
+                        Job::Task(work) => match work(&cancel) {
+                            Ok(()) => Event::Done { job },
+                            Err(message) => Event::Failed { job, message },
+                        },
+                        Job::Open(path) => match open(&path, &cancel) {
                             Ok((loaded, session)) => Event::Opened {
                                 job,
                                 loaded,
@@ -197,7 +211,7 @@ impl Worker {
                             },
                             Err(message) => Event::Failed { job, message },
                         },
-                        Job::Demo => match demo() {
+                        Job::Demo => match demo(&cancel) {
                             Ok(loaded) => Event::Opened {
                                 job,
                                 loaded,

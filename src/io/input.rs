@@ -2,6 +2,7 @@
 //! reader.
 
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::session::is_session_path;
 use crate::model::{RoomInput, View};
@@ -138,6 +139,12 @@ fn folder_kind(path: &Path) -> Result<Option<InputKind>> {
 /// Reads a folder of photos (`*.jpg|*.jpeg|*.png`, sorted by name; at least two) as a
 /// room without intrinsics or ground truth.
 pub fn read_photo_folder(dir: &Path) -> Result<RoomInput> {
+    read_photo_folder_cancellable(dir, &AtomicBool::new(false))
+}
+
+/// [`read_photo_folder`], stopping with [`Error::Cancelled`] between photos once `cancel`
+/// is set.
+pub fn read_photo_folder_cancellable(dir: &Path, cancel: &AtomicBool) -> Result<RoomInput> {
     let mut paths: Vec<_> = std::fs::read_dir(dir)
         .map_err(|e| Error::io(dir, e))?
         .map(|e| e.map(|e| e.path()).map_err(|e| Error::io(dir, e)))
@@ -158,6 +165,9 @@ pub fn read_photo_folder(dir: &Path) -> Result<RoomInput> {
     let views = paths
         .iter()
         .map(|p| {
+            if cancel.load(Ordering::Relaxed) {
+                return Err(Error::Cancelled);
+            }
             let image = super::read_image(p)?.into_rgb8();
             Ok(View {
                 name: p
@@ -232,6 +242,16 @@ pub fn open_input(path: &Path) -> Result<OpenedInput> {
 
 /// [`open_input`] for a path already classified as `kind`.
 pub fn open_as(path: &Path, kind: InputKind) -> Result<OpenedInput> {
+    open_as_cancellable(path, kind, &AtomicBool::new(false))
+}
+
+/// [`open_as`], stopping with [`Error::Cancelled`] between files (photos, views, the
+/// cache's two files) once `cancel` is set.
+pub fn open_as_cancellable(
+    path: &Path,
+    kind: InputKind,
+    cancel: &AtomicBool,
+) -> Result<OpenedInput> {
     let (room, source) = match kind {
         InputKind::Session => {
             return Err(Error::format(
@@ -265,10 +285,13 @@ pub fn open_as(path: &Path, kind: InputKind) -> Result<OpenedInput> {
             )
         }
         InputKind::Structured3d => (
-            super::structured3d::read_single_room(path)?,
+            super::structured3d::read_single_room_cancellable(path, cancel)?,
             InputSource::Photos,
         ),
-        InputKind::PhotoFolder => (read_photo_folder(path)?, InputSource::Photos),
+        InputKind::PhotoFolder => (
+            read_photo_folder_cancellable(path, cancel)?,
+            InputSource::Photos,
+        ),
     };
     Ok(OpenedInput { kind, room, source })
 }

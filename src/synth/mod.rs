@@ -227,6 +227,22 @@ fn annotation(
 
 /// Generates scene `index` of the dataset with seed `seed`.
 pub fn generate_scene(seed: u64, index: usize, options: &SynthOptions) -> Result<SynthScene> {
+    generate_scene_cancellable(
+        seed,
+        index,
+        options,
+        &std::sync::atomic::AtomicBool::new(false),
+    )
+}
+
+/// [`generate_scene`], stopping with [`Error::Cancelled`] between views once `cancel` is
+/// set.
+pub fn generate_scene_cancellable(
+    seed: u64,
+    index: usize,
+    options: &SynthOptions,
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Result<SynthScene> {
     let (&min_views, &max_views) = (options.views.start(), options.views.end());
     if min_views == 0 || max_views < min_views {
         return Err(Error::Invalid(format!(
@@ -280,17 +296,20 @@ pub fn generate_scene(seed: u64, index: usize, options: &SynthOptions) -> Result
         let room_id: i64 = rng.random_range(100_000..1_000_000);
         let room_type = pick(&mut rng, &ROOM_TYPES);
         let image_seed: u64 = rng.random();
-        return build_scene(SceneParts {
-            scene_name,
-            room_id,
-            room_type: room_type.to_string(),
-            shape,
-            geometry: room,
-            world_from_local,
-            local_from_cams,
-            intrinsics,
-            image_seed,
-        });
+        return build_scene_cancellable(
+            SceneParts {
+                scene_name,
+                room_id,
+                room_type: room_type.to_string(),
+                shape,
+                geometry: room,
+                world_from_local,
+                local_from_cams,
+                intrinsics,
+                image_seed,
+            },
+            cancel,
+        );
     }
     Err(Error::Degenerate(format!(
         "synth: scene {index} (seed {seed}): found no room admitting {min_views}..{max_views} overlapping views in 25 attempts"
@@ -329,6 +348,14 @@ pub fn camera_looking_at(eye: DVec3, target: DVec3, roll_rad: f64) -> Pose {
 
 /// Renders a scene from its parts: annotation, every view's files, and the ray-cast truth.
 pub fn build_scene(parts: SceneParts) -> Result<SynthScene> {
+    build_scene_cancellable(parts, &std::sync::atomic::AtomicBool::new(false))
+}
+
+/// [`build_scene`], stopping with [`Error::Cancelled`] between views once `cancel` is set.
+pub fn build_scene_cancellable(
+    parts: SceneParts,
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Result<SynthScene> {
     let SceneParts {
         scene_name,
         room_id,
@@ -359,6 +386,9 @@ pub fn build_scene(parts: SceneParts) -> Result<SynthScene> {
     let mut views = Vec::with_capacity(local_from_cams.len());
     let mut truth = Vec::with_capacity(local_from_cams.len());
     for (i, local_from_cam) in local_from_cams.iter().enumerate() {
+        if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+            return Err(Error::Cancelled);
+        }
         let rendered =
             shade::render_view(&room, local_from_cam, intrinsics, image_seed ^ i as u64)?;
         let cam_from_local = local_from_cam.inverse();
@@ -435,12 +465,17 @@ impl SynthScene {
 /// The built-in demo room: an L-shaped furnished room photographed from three views,
 /// generated in memory (no files needed).
 pub fn demo_room() -> Result<RoomInput> {
+    demo_room_cancellable(&std::sync::atomic::AtomicBool::new(false))
+}
+
+/// [`demo_room`], stopping with [`Error::Cancelled`] between views once `cancel` is set.
+pub fn demo_room_cancellable(cancel: &std::sync::atomic::AtomicBool) -> Result<RoomInput> {
     let options = SynthOptions {
         views: 3..=3,
         shapes: vec![Shape::L],
         ..SynthOptions::default()
     };
-    let mut room = generate_scene(2025, 0, &options)?.to_room_input()?;
+    let mut room = generate_scene_cancellable(2025, 0, &options, cancel)?.to_room_input()?;
     room.name = "demo (synthetic L-shaped room)".into();
     Ok(room)
 }

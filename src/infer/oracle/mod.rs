@@ -97,6 +97,16 @@ impl Oracle {
     /// Re-renders every view of `room`; fails if a view has no ground truth, no intrinsics
     /// or no labelled pixel, or if the options are invalid.
     pub fn new(room: &RoomInput, options: OracleOptions) -> Result<Oracle> {
+        Self::new_cancellable(room, options, &std::sync::atomic::AtomicBool::new(false))
+    }
+
+    /// [`Oracle::new`], stopping with [`Error::Cancelled`] within a row of rendering once
+    /// `cancel` is set.
+    pub fn new_cancellable(
+        room: &RoomInput,
+        options: OracleOptions,
+        cancel: &std::sync::atomic::AtomicBool,
+    ) -> Result<Oracle> {
         let errors = ErrorModel::for_options(&options)?;
         let views = room
             .views
@@ -117,6 +127,9 @@ impl Oracle {
                 let mut labels = vec![NO_PLANE; w * h];
                 let mut points_cam = vec![DVec3::ZERO; w * h];
                 for row in 0..k.height {
+                    if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+                        return Err(Error::Cancelled);
+                    }
                     for column in 0..k.width {
                         let (u, v) = geometry.to_photo(column as f64 + 0.5, row as f64 + 0.5);
                         let Some(label) = gt.labels.get(u as u32, v as u32) else {

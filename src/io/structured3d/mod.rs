@@ -190,6 +190,14 @@ pub fn split_multiview(rooms: Vec<RoomLocation>) -> (Vec<RoomLocation>, Vec<Skip
 /// Reads one room completely: annotation, every view's photo, depth, pose and layout,
 /// with labels and plane depth re-rendered.
 pub fn read_room(location: &RoomLocation) -> Result<RoomInput> {
+    read_room_cancellable(location, &std::sync::atomic::AtomicBool::new(false))
+}
+
+/// [`read_room`], stopping with [`Error::Cancelled`] between views once `cancel` is set.
+pub fn read_room_cancellable(
+    location: &RoomLocation,
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Result<RoomInput> {
     if location.view_dirs.is_empty() {
         return Err(Error::format(
             location.room_dir.join("perspective/full"),
@@ -210,7 +218,12 @@ pub fn read_room(location: &RoomLocation) -> Result<RoomInput> {
     let views = location
         .view_dirs
         .iter()
-        .map(|dir| ViewFiles::read(dir))
+        .map(|dir| {
+            if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+                return Err(Error::Cancelled);
+            }
+            ViewFiles::read(dir)
+        })
         .collect::<Result<Vec<_>>>()?;
     let mut room = build_room(
         &location.name(),
@@ -225,9 +238,18 @@ pub fn read_room(location: &RoomLocation) -> Result<RoomInput> {
 
 /// Reads the one room at `path` (a room folder, or a scene/root holding exactly one room).
 pub fn read_single_room(path: &Path) -> Result<RoomInput> {
+    read_single_room_cancellable(path, &std::sync::atomic::AtomicBool::new(false))
+}
+
+/// [`read_single_room`], stopping with [`Error::Cancelled`] between views once `cancel` is
+/// set.
+pub fn read_single_room_cancellable(
+    path: &Path,
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Result<RoomInput> {
     let rooms = find_rooms(path)?;
     match rooms.as_slice() {
-        [room] => read_room(room),
+        [room] => read_room_cancellable(room, cancel),
         _ => Err(Error::format(
             path,
             format!(
