@@ -171,3 +171,149 @@ fn cancelling_stops_the_run() {
     .unwrap_err();
     assert!(matches!(error, Error::Cancelled));
 }
+
+/// Runs the pipeline on pair predictions (as `roomlayout run pairs.npz` does).
+fn run_pairs(file: roomlayout::io::pairs_npz::PairsFile) -> Result<RunOutput> {
+    let room = RoomInput {
+        name: "pairs".into(),
+        source: None,
+        views: Vec::new(),
+        ground_truth: None,
+    };
+    let observer = roomlayout::pipeline::Observer {
+        progress: &|_, _| {},
+        partial: None,
+    };
+    roomlayout::pipeline::run_input(
+        &room,
+        &roomlayout::io::input::InputSource::Pairs(file),
+        &RunOptions::default(),
+        &observer,
+        &AtomicBool::new(false),
+    )
+}
+
+/// Pointmaps of 1×1 pixel (a network run on a thumbnail): an error saying the pointmap is
+/// too small to fit planes in, naming the pair.
+#[test]
+fn a_one_pixel_pointmap_is_an_error() {
+    use roomlayout::model::{PairPrediction, Pointmap};
+    let map = |x: f32| Pointmap::new(1, 1, vec![[x, 0.0, 2.0]], vec![5.0]).unwrap();
+    let file = roomlayout::io::pairs_npz::PairsFile {
+        view_count: 2,
+        pairs: vec![
+            PairPrediction {
+                first: 0,
+                second: 1,
+                points_first: map(0.0),
+                points_second: map(0.5),
+            },
+            PairPrediction {
+                first: 1,
+                second: 0,
+                points_first: map(0.0),
+                points_second: map(-0.5),
+            },
+        ],
+        focal_px: None,
+        gt_world_from_cam: None,
+    };
+    let error = run_pairs(file).unwrap_err().to_string();
+    eprintln!("{error}");
+    assert!(error.contains("1×1"), "{error}");
+}
+
+/// The same photo twice (a duplicated file): the pipeline runs, and the two views give one
+/// layout, the same as the photo's own walls (the pair has no baseline but the points are
+/// exact).
+#[test]
+fn two_identical_photos_give_a_layout() {
+    let mut room = small_room(2);
+    room.views[1] = room.views[0].clone();
+    room.views[1].name = "copy".into();
+    match exact_run(&room) {
+        Ok(output) => {
+            let (walls, floors, _) = output.layout.counts();
+            assert!(walls >= 1 && floors == 1, "{walls} walls, {floors} floors");
+        }
+        Err(error) => panic!("two identical photos: {error}"),
+    }
+}
+
+/// No floor visible in any view: the layout is assembled from the walls and the ceiling
+/// alone, without a floor plane (a documented partial result).
+#[test]
+fn no_floor_visible_gives_walls_and_ceiling() {
+    let room = small_room(2);
+    let output = exact_run(&room).unwrap();
+    let mut views = output.views.clone();
+    for v in &mut views {
+        v.floors.clear();
+    }
+    let clusters = merge(&views, output.up, MergeMethod::Greedy, &output.thresholds).unwrap();
+    let layout = assemble(&views, &clusters, Scale::Metric, &output.thresholds).unwrap();
+    let (walls, floors, ceilings) = layout.counts();
+    assert_eq!(floors, 0);
+    assert!(walls >= 1 && ceilings == 1, "{walls} walls, {ceilings} ceilings");
+}
+
+/// Only parallel walls (a corridor seen end-on): they are kept, apart, and no corner
+/// joins them (parallel walls never meet).
+#[test]
+fn walls_all_parallel_give_walls_without_corners_between_them() {
+    let room = small_room(2);
+    let output = exact_run(&room).unwrap();
+    let mut views = output.views.clone();
+    let reference = views
+        .iter()
+        .flat_map(|v| v.walls.iter())
+        .next()
+        .map(|w| w.fit.plane.normal)
+        .unwrap();
+    for v in &mut views {
+        v.walls
+            .retain(|w| w.fit.plane.normal.dot(reference).abs() > 0.99);
+    }
+    let kept: usize = views.iter().map(|v| v.walls.len()).sum();
+    assert!(kept >= 1);
+    let clusters = merge(&views, output.up, MergeMethod::Greedy, &output.thresholds).unwrap();
+    let layout = assemble(&views, &clusters, Scale::Metric, &output.thresholds).unwrap();
+    let walls: Vec<_> = layout
+        .planes
+        .iter()
+        .filter(|p| p.kind == PlaneKind::Wall)
+        .collect();
+    assert!(!walls.is_empty());
+    for a in &walls {
+        for b in &walls {
+            assert!(a.plane.normal.dot(b.plane.normal).abs() > 0.99);
+        }
+    }
+    // No line joins two walls.
+    for line in &layout.lines {
+        let kinds = line.planes.map(|p| layout.planes[p].kind);
+        assert!(kinds != [PlaneKind::Wall, PlaneKind::Wall], "{line:?}");
+    }
+}
+
+/// A photo folder with a 0-byte photo, or a truncated one: an error naming the file.
+#[test]
+fn empty_and_truncated_photos_are_named() {
+    let room = small_room(2);
+    let dir = tempfile::tempdir().unwrap();
+    for (i, view) in room.views.iter().enumerate() {
+        view.image.save(dir.path().join(format!("{i}.png"))).unwrap();
+    }
+    let empty = dir.path().join("2.png");
+    std::fs::write(&empty, b"").unwrap();
+    let error = roomlayout::io::input::read_photo_folder(dir.path())
+        .unwrap_err()
+        .to_string();
+    assert!(error.contains("2.png: the file is empty"), "{error}");
+    let whole = std::fs::read(dir.path().join("0.png")).unwrap();
+    std::fs::write(&empty, &whole[..whole.len() / 2]).unwrap();
+    let error = roomlayout::io::input::read_photo_folder(dir.path())
+        .unwrap_err()
+        .to_string();
+    assert!(error.contains("2.png: cannot read or write image"), "{error}");
+}
