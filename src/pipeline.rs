@@ -289,7 +289,10 @@ fn own_pointmap(pairs: &[PairPrediction], view: usize) -> Result<&crate::model::
 /// Plane regions of every view from its own pointmap (the first pair it leads).
 fn detect_in_pointmaps(pairs: &[PairPrediction], view_count: usize) -> Result<Vec<ViewDetections>> {
     (0..view_count)
-        .map(|v| crate::infer::planes_from_pointmap::planes_from_pointmap(own_pointmap(pairs, v)?))
+        .map(|v| {
+            crate::infer::planes_from_pointmap::planes_from_pointmap(own_pointmap(pairs, v)?)
+                .map_err(|e| Error::Invalid(format!("view {v}: {e}")))
+        })
         .collect()
 }
 

@@ -228,8 +228,9 @@ fn in_mount_namespace(script: &str) -> Option<std::process::Output> {
 }
 
 /// On a full disk (a 32 MiB tmpfs filled up) and then on a read-only one, `roomlayout run`
-/// exits with an error naming the file and the cause, and the export made before is
-/// byte for byte intact, with no temporary file left.
+/// (of another run, whose files differ) exits with an error naming the file and the
+/// cause, and the export made before is byte for byte intact, all four files, with no
+/// temporary file left.
 #[test]
 fn a_full_disk_and_a_read_only_folder_give_an_error_and_keep_the_previous_export() {
     let scratch = tempfile::tempdir().unwrap();
@@ -261,12 +262,13 @@ fn a_full_disk_and_a_read_only_folder_give_an_error_and_keep_the_previous_export
         (cd "$disk/out" && sha256sum * > "$log/sums")
         # Fill the disk to its last block.
         dd if=/dev/zero of="$disk/filler" bs=4096 2>/dev/null || true
-        if "$exe" run "$room" --out "$disk/out" > "$log/full.out" 2>&1; then echo 0 > "$log/full.rc"; else echo $? > "$log/full.rc"; fi
+        # A different run (regions from the pointmap): replaced files would differ.
+        if "$exe" run "$room" --detector pointmap --out "$disk/out" > "$log/full.out" 2>&1; then echo 0 > "$log/full.rc"; else echo $? > "$log/full.rc"; fi
         (cd "$disk/out" && sha256sum -c "$log/sums" > "$log/full.check" 2>&1) && echo intact > "$log/full.state" || echo changed > "$log/full.state"
         ls -A "$disk/out" > "$log/full.ls"
         rm "$disk/filler"
         mount -o remount,ro "$disk"
-        if "$exe" run "$room" --out "$disk/out" > "$log/ro.out" 2>&1; then echo 0 > "$log/ro.rc"; else echo $? > "$log/ro.rc"; fi
+        if "$exe" run "$room" --detector pointmap --out "$disk/out" > "$log/ro.out" 2>&1; then echo 0 > "$log/ro.rc"; else echo $? > "$log/ro.rc"; fi
         (cd "$disk/out" && sha256sum -c "$log/sums" > "$log/ro.check" 2>&1) && echo intact > "$log/ro.state" || echo changed > "$log/ro.state"
         "#,
         exe = env!("CARGO_BIN_EXE_roomlayout"),

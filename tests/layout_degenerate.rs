@@ -193,8 +193,8 @@ fn run_pairs(file: roomlayout::io::pairs_npz::PairsFile) -> Result<RunOutput> {
     )
 }
 
-/// Pointmaps of 1×1 pixel (a network run on a thumbnail): an error saying the pointmap is
-/// too small to fit planes in, naming the pair.
+/// Pointmaps of 1×1 pixel (a network run on a thumbnail): an error naming the view and the
+/// smallest size that works.
 #[test]
 fn a_one_pixel_pointmap_is_an_error() {
     use roomlayout::model::{PairPrediction, Pointmap};
@@ -219,8 +219,10 @@ fn a_one_pixel_pointmap_is_an_error() {
         gt_world_from_cam: None,
     };
     let error = run_pairs(file).unwrap_err().to_string();
-    eprintln!("{error}");
-    assert!(error.contains("1×1"), "{error}");
+    assert!(
+        error.starts_with("view 0: planes from pointmap: a 1×1 pointmap is too small"),
+        "{error}"
+    );
 }
 
 /// The same photo twice (a duplicated file): the pipeline runs, and the two views give one
@@ -254,7 +256,10 @@ fn no_floor_visible_gives_walls_and_ceiling() {
     let layout = assemble(&views, &clusters, Scale::Metric, &output.thresholds).unwrap();
     let (walls, floors, ceilings) = layout.counts();
     assert_eq!(floors, 0);
-    assert!(walls >= 1 && ceilings == 1, "{walls} walls, {ceilings} ceilings");
+    assert!(
+        walls >= 1 && ceilings == 1,
+        "{walls} walls, {ceilings} ceilings"
+    );
 }
 
 /// Only parallel walls (a corridor seen end-on): they are kept, apart, and no corner
@@ -302,7 +307,9 @@ fn empty_and_truncated_photos_are_named() {
     let room = small_room(2);
     let dir = tempfile::tempdir().unwrap();
     for (i, view) in room.views.iter().enumerate() {
-        view.image.save(dir.path().join(format!("{i}.png"))).unwrap();
+        view.image
+            .save(dir.path().join(format!("{i}.png")))
+            .unwrap();
     }
     let empty = dir.path().join("2.png");
     std::fs::write(&empty, b"").unwrap();
@@ -315,5 +322,8 @@ fn empty_and_truncated_photos_are_named() {
     let error = roomlayout::io::input::read_photo_folder(dir.path())
         .unwrap_err()
         .to_string();
-    assert!(error.contains("2.png: cannot read or write image"), "{error}");
+    assert!(
+        error.contains("2.png: cannot read or write image"),
+        "{error}"
+    );
 }

@@ -420,7 +420,7 @@ impl AppState {
         );
         Ok(move || {
             crate::io::export::write_layout(&dir, &layout, &room, &output.scene, &edits)
-                .map_err(|e| format!("export to {}: {e}", dir.display()))?;
+                .map_err(|e| format!("export: {e}"))?;
             Ok(dir)
         })
     }

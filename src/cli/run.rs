@@ -101,7 +101,7 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
     let run_finished = Instant::now();
     spinner.finish_and_clear();
     write_layout(out, &output.layout, &room, &output.scene, &[])
-        .with_context(|| format!("exporting to {}", out.display()))?;
+        .context("exporting the layout (nothing of a previous export was changed)")?;
     let (walls, floors, ceilings) = output.layout.counts();
     println!("{}: {} views", room.name, room.views.len());
     println!(

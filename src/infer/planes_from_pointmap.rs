@@ -141,7 +141,8 @@ pub fn planes_from_pointmap(map: &Pointmap) -> Result<ViewDetections> {
     let (w, h) = (map.width as usize, map.height as usize);
     if w <= 2 * STENCIL || h <= 2 * STENCIL {
         return Err(Error::Invalid(format!(
-            "planes from pointmap: {w}×{h} is too small"
+            "planes from pointmap: a {w}×{h} pointmap is too small; the normals need at least {min}×{min} pixels (DUSt3R's are 512×288)",
+            min = 2 * STENCIL + 1
         )));
     }
     let n = w * h;

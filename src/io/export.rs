@@ -9,7 +9,6 @@ use std::path::Path;
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
-use super::write_atomic;
 use crate::geom::{Intrinsics, Pose};
 use crate::model::NetworkGeometry;
 use crate::model::{
@@ -275,8 +274,10 @@ pub fn cloud_ply(room: &RoomInput, scene: &AlignedScene) -> Result<Vec<u8>> {
     Ok(out)
 }
 
-/// Writes `layout.json`, `layout.obj`, `layout.glb` and `cloud.ply` into `dir`, each
-/// atomically. `edits` are the hand edits the layout carries (recorded in the JSON).
+/// Writes `layout.json`, `layout.obj`, `layout.glb` and `cloud.ply` into `dir`, all or
+/// none ([`write_atomic_all`](super::write_atomic_all)): on an error (a full disk) the
+/// previous export is left as it was. `edits` are the hand edits the layout carries
+/// (recorded in the JSON).
 pub fn write_layout(
     dir: &Path,
     layout: &Layout,
@@ -290,8 +291,18 @@ pub fn write_layout(
         path: json_path.clone(),
         cause,
     })?;
-    write_atomic(&json_path, &json)?;
-    write_atomic(&dir.join("layout.obj"), layout_obj(layout).as_bytes())?;
-    write_atomic(&dir.join("layout.glb"), &super::gltf::layout_glb(layout)?)?;
-    write_atomic(&dir.join("cloud.ply"), &cloud_ply(room, scene)?)
+    let obj = layout_obj(layout);
+    let glb = super::gltf::layout_glb(layout)?;
+    let ply = cloud_ply(room, scene)?;
+    let (obj_path, glb_path, ply_path) = (
+        dir.join("layout.obj"),
+        dir.join("layout.glb"),
+        dir.join("cloud.ply"),
+    );
+    super::write_atomic_all(&[
+        (&json_path, &json),
+        (&obj_path, obj.as_bytes()),
+        (&glb_path, &glb),
+        (&ply_path, &ply),
+    ])
 }

@@ -10,7 +10,7 @@ pub mod reference_cache;
 pub mod session;
 pub mod structured3d;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::{Error, Result};
 
@@ -30,13 +30,27 @@ pub(crate) fn write_atomic_with(
     path: &Path,
     write: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
 ) -> Result<()> {
+    let (parent, temporary, prefix) = temporary_beside(path)?;
+    write_temporary(&temporary, write)?;
+    if let Err(e) = std::fs::rename(&temporary, path) {
+        let _ = std::fs::remove_file(&temporary);
+        return Err(Error::io(path, e));
+    }
+    sync_dir(&parent)?;
+    remove_stale_temporaries(&parent, &prefix);
+    Ok(())
+}
+
+/// The folder of `path` (created when missing), a fresh temporary file name beside it
+/// (`.NAME.tmpPID-N`) and the prefix of such names.
+fn temporary_beside(path: &Path) -> Result<(PathBuf, PathBuf, String)> {
     use std::sync::atomic::{AtomicU64, Ordering};
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let parent = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
     };
-    std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
+    std::fs::create_dir_all(&parent).map_err(|e| Error::io(&parent, e))?;
     let file_name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -47,24 +61,68 @@ pub(crate) fn write_atomic_with(
         std::process::id(),
         COUNTER.fetch_add(1, Ordering::Relaxed)
     ));
+    Ok((parent, temporary, prefix))
+}
+
+/// Creates `temporary`, fills it with `write` and flushes it to the disk; on an error it
+/// is removed and the error names it.
+fn write_temporary(
+    temporary: &Path,
+    write: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
+) -> Result<()> {
     let written = (|| -> std::io::Result<()> {
         let mut file = std::fs::OpenOptions::new()
             .write(true)
             .create_new(true)
-            .open(&temporary)?;
+            .open(temporary)?;
         write(&mut file)?;
         file.sync_all()
     })();
-    if let Err(e) = written {
-        let _ = std::fs::remove_file(&temporary);
-        return Err(Error::io(&temporary, e));
+    written.map_err(|e| {
+        let _ = std::fs::remove_file(temporary);
+        Error::io(temporary, e)
+    })
+}
+
+/// Writes several files so that either all of them are replaced or none is: each goes to
+/// a temporary file beside it and is flushed to the disk first; only when all are written
+/// are they renamed over their paths, then the folders are flushed. On an error before the
+/// renames, every temporary file is removed and no file is touched.
+pub fn write_atomic_all(files: &[(&Path, &[u8])]) -> Result<()> {
+    // (temporary, path, folder, prefix) of each file written so far.
+    let mut written: Vec<(PathBuf, &Path, PathBuf, String)> = Vec::with_capacity(files.len());
+    let remove_all = |written: &[(PathBuf, &Path, PathBuf, String)]| {
+        for (temporary, ..) in written {
+            let _ = std::fs::remove_file(temporary);
+        }
+    };
+    for &(path, bytes) in files {
+        let prepared = temporary_beside(path).and_then(|(parent, temporary, prefix)| {
+            write_temporary(&temporary, |file| std::io::Write::write_all(file, bytes))?;
+            Ok((temporary, path, parent, prefix))
+        });
+        match prepared {
+            Ok(entry) => written.push(entry),
+            Err(e) => {
+                remove_all(&written);
+                return Err(e);
+            }
+        }
     }
-    if let Err(e) = std::fs::rename(&temporary, path) {
-        let _ = std::fs::remove_file(&temporary);
-        return Err(Error::io(path, e));
+    for (index, (temporary, path, ..)) in written.iter().enumerate() {
+        if let Err(e) = std::fs::rename(temporary, path) {
+            remove_all(&written[index..]);
+            return Err(Error::io(*path, e));
+        }
     }
-    sync_dir(parent)?;
-    remove_stale_temporaries(parent, &prefix);
+    let mut folders: Vec<&PathBuf> = written.iter().map(|(_, _, parent, _)| parent).collect();
+    folders.dedup();
+    for folder in folders {
+        sync_dir(folder)?;
+    }
+    for (_, _, parent, prefix) in &written {
+        remove_stale_temporaries(parent, prefix);
+    }
     Ok(())
 }
 
@@ -217,6 +275,30 @@ mod tests {
             .map(|e| e.expect("an entry").file_name())
             .collect();
         assert_eq!(left, vec![std::ffi::OsString::from("layout.json")]);
+    }
+
+    /// Several files: when one cannot be written, none is replaced and no temporary stays.
+    #[test]
+    fn all_or_none_leaves_every_file_when_one_fails() {
+        let dir = tempfile::tempdir().expect("a scratch folder");
+        let first = dir.path().join("layout.json");
+        write_atomic(&first, b"old").expect("the first write");
+        let blocker = dir.path().join("a-file");
+        std::fs::write(&blocker, b"").expect("written");
+        let impossible = blocker.join("cloud.ply");
+        let error = write_atomic_all(&[(&first, b"new"), (&impossible, b"points")])
+            .expect_err("under a file")
+            .to_string();
+        assert!(error.contains("a-file"), "{error}");
+        assert_eq!(std::fs::read(&first).expect("still there"), b"old");
+        let mut left: Vec<_> = std::fs::read_dir(dir.path())
+            .expect("listed")
+            .map(|e| e.expect("an entry").file_name())
+            .collect();
+        left.sort();
+        assert_eq!(left, vec!["a-file", "layout.json"]);
+        write_atomic_all(&[(&first, b"new")]).expect("written");
+        assert_eq!(std::fs::read(&first).expect("there"), b"new");
     }
 
     /// Temporaries of a writer that is gone are removed by the next write of the file;
