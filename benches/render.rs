@@ -1,7 +1,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 //! The point renderer offscreen: the CPU time of one frame of static points (uniform
 //! write + command encoding; it must not grow with the point count once uploaded), and
-//! the upload time of 1 M and 5 M points. Run: `cargo bench --bench render`.
+//! the upload time of 1 M, 5 M and 10 M points, and the peak memory after them. Run:
+//! `cargo bench --bench render`.
 
 use std::time::{Duration, Instant};
 
@@ -51,7 +52,7 @@ fn bench(c: &mut Criterion) {
     group
         .sample_size(10)
         .measurement_time(Duration::from_secs(8));
-    for millions in [1usize, 5] {
+    for millions in [1usize, 5, 10] {
         let data = cloud(millions * 1_000_000);
         let points = Versioned::new(1, data.clone());
         let draw = DrawList {
@@ -107,6 +108,19 @@ fn bench(c: &mut Criterion) {
         );
     }
     group.finish();
+    if let Some(peak) = std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("VmHWM:"))
+                .map(str::to_string)
+        })
+    {
+        println!(
+            "peak memory (10 M points uploaded and drawn): {}",
+            peak.trim()
+        );
+    }
 }
 
 criterion_group!(benches, bench);

@@ -4,7 +4,8 @@
 //! The app is driven through egui_kittest on wgpu (lavapipe here) with the Views tab
 //! shown, so no 3D panel's rasterising counts; each frame is one `Harness::step`, which
 //! runs the app's whole `ui`. Prints the median, 99th percentile and worst frame and
-//! writes `target/bench-ui-frames.json`. Run: `cargo bench --bench ui_frames`.
+//! writes `target/bench-ui-frames.json`. Run: `cargo bench --bench ui_frames`; with
+//! `UI_FRAMES_INPUT=PATH` it opens PATH (a 50-view room, say) instead of the demo room.
 
 use std::time::{Duration, Instant};
 
@@ -40,7 +41,7 @@ fn summary(name: &str, frames: &mut [Duration]) -> serde_json::Value {
 fn main() {
     let dir = tempfile::tempdir().unwrap();
     let config = AppConfig {
-        input: None,
+        input: std::env::var_os("UI_FRAMES_INPUT").map(std::path::PathBuf::from),
         session_path: dir.path().join("autosave.roomlayout.json"),
         export_dir: dir.path().join("export"),
         use_storage: false,
@@ -105,12 +106,30 @@ fn main() {
             .unwrap();
     assert_eq!(autosave.edits.len(), 1);
 
+    let peak_gib = std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("VmHWM:"))
+                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<f64>().ok())
+        })
+        .map(|kib| kib / (1024.0 * 1024.0));
+    if let Some(gib) = peak_gib {
+        println!("peak memory: {gib:.2} GiB");
+    }
     let report = serde_json::json!({
+        "input": std::env::var("UI_FRAMES_INPUT").unwrap_or_else(|_| "demo".into()),
+        "peak_memory_gib": peak_gib,
         "idle": summary("idle", &mut idle),
         "run_export_save_and_autosaves": summary("during a run, an export, a session save and 3 autosaves", &mut busy),
         "busy_seconds": started.elapsed().as_secs_f64(),
     });
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench-ui-frames.json");
+    let name = if std::env::var_os("UI_FRAMES_INPUT").is_some() {
+        "target/bench-ui-frames-input.json"
+    } else {
+        "target/bench-ui-frames.json"
+    };
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(name);
     std::fs::write(&path, serde_json::to_vec_pretty(&report).unwrap()).unwrap();
     println!("written {}", path.display());
 }

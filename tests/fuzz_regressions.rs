@@ -20,7 +20,7 @@ fn inputs(folder: &str, target: &str) -> Vec<std::path::PathBuf> {
     };
     let mut files: Vec<_> = entries
         .map(|e| e.unwrap().path())
-        .filter(|p| p.is_file() && !p.file_name().is_some_and(|n| n == "README.md"))
+        .filter(|p| p.is_file() && p.file_name().is_none_or(|n| n != "README.md"))
         .collect();
     files.sort();
     files

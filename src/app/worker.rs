@@ -28,8 +28,11 @@ pub enum Job {
     },
     /// Any other cancellable work (a test's fake slow stage, say): it is handed the job's
     /// cancel flag and answers [`Event::Done`] or [`Event::Failed`].
-    Task(Box<dyn FnOnce(&AtomicBool) -> Result<(), String> + Send>),
+    Task(Task),
 }
+
+/// Cancellable work for [`Job::Task`]: handed the job's cancel flag.
+pub type Task = Box<dyn FnOnce(&AtomicBool) -> Result<(), String> + Send>;
 
 /// What the worker reports; `job` is the number [`Worker::submit`] returned.
 pub enum Event {
