@@ -5,9 +5,12 @@
 #   fuzz/campaign.sh --seconds 30 [TARGET...]      CI's smoke run, two targets at a time
 #
 # Without targets, all of them. Each target starts from fuzz/corpus/TARGET and writes its
-# findings to target/afl/findings/TARGET; a line per target gives the executions, crashes
+# findings to $FUZZ_FINDINGS/TARGET (default target/afl/findings; CI's smoke run uses
+# target/afl/smoke, so it never wipes a campaign's); a line per target gives the executions, crashes
 # and hangs (an input taking over 1 s), and the script fails if any crash or hang was
-# found. Needs `cargo install cargo-afl` (which builds AFL++ with the C compiler).
+# found. An input running over FUZZ_TIMEOUT_MS (default 1000) is a hang; CI's unoptimised
+# smoke build allows 10 000. Needs `cargo install cargo-afl` (which builds AFL++ with the C
+# compiler).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -21,16 +24,20 @@ esac
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
     targets=(camera_pose models_json session layout_file plane_detection annotation
-             view_layout pairs_npz dust3r_output image onnx_model room)
+             view_layout pairs_npz dust3r_output image room)
+    if [ "${FUZZ_NO_ONNX:-0}" != 1 ]; then targets+=(onnx_model); fi
 fi
 
 # FUZZ_BINARY: a harness built before (skips the build); FUZZ_PROFILE: the cargo profile
-# to build it with (CI's `fuzz-smoke` compiles unoptimised, which is faster to build).
+# to build it with (CI's `fuzz-smoke` compiles unoptimised, which is faster to build);
+# FUZZ_NO_ONNX=1: build without the `onnx_model` target (no tract or ort to instrument).
 export CARGO_TARGET_DIR=target/afl
 profile=${FUZZ_PROFILE:-release}
 binary=${FUZZ_BINARY:-}
 if [ -z "$binary" ]; then
-    cargo afl build --profile "$profile" -p roomlayout-fuzz --bin fuzz_reader
+    features=()
+    if [ "${FUZZ_NO_ONNX:-0}" = 1 ]; then features=(--no-default-features); fi
+    cargo afl build --profile "$profile" -p roomlayout-fuzz --bin fuzz_reader "${features[@]}"
     binary=target/afl/$profile/fuzz_reader
 fi
 
@@ -38,11 +45,11 @@ export AFL_NO_UI=1 AFL_SKIP_CPUFREQ=1 AFL_I_DONT_CARE_ABOUT_MISSING_CRASHES=1 AF
 export AFL_SKIP_CRASHES=1 AFL_QUIET=1
 
 fuzz_one() {
-    local target=$1 out=target/afl/findings/$1
+    local target=$1 out=${FUZZ_FINDINGS:-target/afl/findings}/$1
     rm -rf "$out"
     mkdir -p "$out"
     local started=$SECONDS
-    cargo afl fuzz -i "fuzz/corpus/$target" -o "$out" -t 1000 -m 4096 "${limit[@]}" \
+    cargo afl fuzz -i "fuzz/corpus/$target" -o "$out" -t "${FUZZ_TIMEOUT_MS:-1000}" -m 4096 "${limit[@]}" \
         -- "$binary" "$target" > "$out/afl.log" 2>&1 || {
         echo "$target: afl-fuzz failed:" >&2
         tail -20 "$out/afl.log" >&2

@@ -10,6 +10,7 @@ use std::sync::OnceLock;
 
 use roomlayout::io;
 use roomlayout::io::structured3d;
+#[cfg(feature = "onnx")]
 use roomlayout::model::{OnnxOptions, PointmapModelFiles, RuntimeChoice};
 
 /// A target: reads `bytes` as its file; `Err` is the reader's message.
@@ -29,6 +30,7 @@ pub const TARGETS: &[(&str, Target, &str)] = &[
     ("layout_file", layout_file, "layout.json"),
     ("models_json", models_json, "models.json"),
     ("image", image, "photo.png"),
+    #[cfg(feature = "onnx")]
     ("onnx_model", onnx_model, "model.onnx"),
 ];
 
@@ -243,6 +245,7 @@ pub fn image(bytes: &[u8]) -> Result<(), String> {
         .map_err(text)
 }
 
+#[cfg(feature = "onnx")]
 /// An ONNX model file, loaded on tract and checked against the signature it is loaded
 /// as: the first byte picks the detector or the one-graph pointmap network, the rest is
 /// the file.
