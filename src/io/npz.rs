@@ -46,10 +46,17 @@ fn declared_shape(header: &[u8]) -> std::result::Result<Option<(Vec<u64>, u64)>,
     };
     let end = start.saturating_add(length).min(header.len());
     let text = String::from_utf8_lossy(&header[start..end]);
-    let Some(at) = text.find("'shape'") else {
+    // The dict's keys in either quote style (numpy writes single quotes; a Python
+    // literal may have double ones): where the text after `key` starts.
+    let after_key = |key: &str| {
+        [format!("'{key}'"), format!("\"{key}\"")]
+            .iter()
+            .find_map(|quoted| text.find(quoted.as_str()).map(|at| at + quoted.len()))
+    };
+    let Some(at) = after_key("shape") else {
         return Ok(None);
     };
-    let after = &text[at + "'shape'".len()..];
+    let after = &text[at..];
     let (Some(open), Some(close)) = (after.find('('), after.find(')')) else {
         return Ok(None);
     };
@@ -67,13 +74,11 @@ fn declared_shape(header: &[u8]) -> std::result::Result<Option<(Vec<u64>, u64)>,
             .map_err(|_| format!("the header's shape has {part:?}, not a length"))?;
         shape.push(value);
     }
-    let item_bytes = text
-        .find("'descr'")
+    let item_bytes = after_key("descr")
         .and_then(|at| {
-            let rest = &text[at..];
-            let digits: String = rest
-                .split('\'')
-                .nth(3)?
+            let digits: String = text[at..]
+                .split(['\'', '"'])
+                .nth(1)?
                 .chars()
                 .filter(char::is_ascii_digit)
                 .collect();
@@ -245,6 +250,11 @@ mod tests {
         assert_eq!(declared_shape(&npy_header("(7,)")), Ok(Some((vec![7], 4))));
         assert!(declared_shape(&npy_header("(x, 2)")).is_err());
         assert_eq!(declared_shape(b"not an npy"), Ok(None));
+        let dict = "{\"descr\": \"<f8\", \"fortran_order\": False, \"shape\": (9, 2)}";
+        let mut double = b"\x93NUMPY\x01\x00".to_vec();
+        double.extend_from_slice(&(dict.len() as u16).to_le_bytes());
+        double.extend_from_slice(dict.as_bytes());
+        assert_eq!(declared_shape(&double), Ok(Some((vec![9, 2], 8))));
     }
 
     fn archive_with(entry: &[u8]) -> Vec<u8> {
