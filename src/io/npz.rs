@@ -30,6 +30,9 @@ impl<'a> Npz<std::io::Cursor<&'a [u8]>> {
     }
 }
 
+/// The longest `.npy` header text read (numpy's version 1 limit; it writes far less).
+const MAX_HEADER_BYTES: usize = 65_535;
+
 /// The shape and element size an `.npy` header declares, parsed without allocating from
 /// it. `None` for the parts npyz reports itself (bad magic, unknown version).
 fn declared_shape(header: &[u8]) -> std::result::Result<Option<(Vec<u64>, u64)>, String> {
@@ -44,8 +47,23 @@ fn declared_shape(header: &[u8]) -> std::result::Result<Option<(Vec<u64>, u64)>,
         ),
         _ => return Ok(None),
     };
+    if length > MAX_HEADER_BYTES {
+        return Err(format!(
+            "its header claims {length} bytes; numpy writes at most {MAX_HEADER_BYTES}"
+        ));
+    }
     let end = start.saturating_add(length).min(header.len());
     let text = String::from_utf8_lossy(&header[start..end]);
+    // numpy writes one flat dict with one tuple (the shape). npyz's Python-literal parser
+    // backtracks exponentially on nested literals (found by fuzzing: a 22 kB header took
+    // minutes), so nothing else reaches it.
+    let count = |c: char| text.chars().filter(|&x| x == c).count();
+    if count('{') > 1 || count('(') > 1 || count('[') > 0 {
+        return Err(
+            "its header is not numpy's flat dict of descr, fortran_order and shape (nested or structured literals are not read)"
+                .into(),
+        );
+    }
     // The dict's keys in either quote style (numpy writes single quotes; a Python
     // literal may have double ones): where the text after `key` starts.
     let after_key = |key: &str| {
@@ -116,9 +134,9 @@ impl<R: Read + Seek> Npz<R> {
             Err(_) => return Ok(()),
         };
         let entry_bytes = entry.size();
-        let mut header = Vec::with_capacity(4096);
+        let mut header = Vec::new();
         (&mut entry)
-            .take(4096)
+            .take(MAX_HEADER_BYTES as u64 + 12)
             .read_to_end(&mut header)
             .map_err(|e| Error::format(&path, format!("array `{name}`: {e}")))?;
         let Some((shape, item_bytes)) = declared_shape(&header)
@@ -250,6 +268,7 @@ mod tests {
         assert_eq!(declared_shape(&npy_header("(7,)")), Ok(Some((vec![7], 4))));
         assert!(declared_shape(&npy_header("(x, 2)")).is_err());
         assert_eq!(declared_shape(b"not an npy"), Ok(None));
+        assert!(declared_shape(&npy_header("({(1, {2: 3})}, 2)")).is_err());
         let dict = "{\"descr\": \"<f8\", \"fortran_order\": False, \"shape\": (9, 2)}";
         let mut double = b"\x93NUMPY\x01\x00".to_vec();
         double.extend_from_slice(&(dict.len() as u16).to_le_bytes());
