@@ -86,11 +86,16 @@ impl Writer {
     pub fn poll(&mut self) -> Vec<WriteDone> {
         let finished: Vec<WriteDone> = self.done.try_iter().collect();
         for done in &finished {
-            if let Some(at) = self.pending.iter().position(|k| *k == done.kind) {
-                self.pending.remove(at);
-            }
+            self.no_longer_pending(done.kind);
         }
         finished
+    }
+
+    /// Takes one write of `kind` off the pending list.
+    fn no_longer_pending(&mut self, kind: WriteKind) {
+        if let Some(at) = self.pending.iter().position(|k| *k == kind) {
+            self.pending.remove(at);
+        }
     }
 
     /// The oldest write still pending.
@@ -107,9 +112,7 @@ impl Writer {
             let left = deadline.saturating_duration_since(std::time::Instant::now());
             match self.done.recv_timeout(left) {
                 Ok(done) => {
-                    if let Some(at) = self.pending.iter().position(|k| *k == done.kind) {
-                        self.pending.remove(at);
-                    }
+                    self.no_longer_pending(done.kind);
                     finished.push(done);
                 }
                 Err(_) => break,
