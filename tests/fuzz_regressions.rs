@@ -64,3 +64,26 @@ fn seed_corpora_read_cleanly() {
     }
     assert!(replay("corpus") >= targets::TARGETS.len());
 }
+
+/// Model files on which tract 0.23 panics while loading (a Reduce node's axes out of
+/// range; a graph output no node produces) are a model that cannot be loaded, not an
+/// abort: the patched ort-tract (vendor/ort-tract/PATCHED.md) catches the panic.
+#[cfg(feature = "onnx")]
+#[test]
+fn a_model_that_makes_tract_panic_is_an_error() {
+    for name in [
+        "reduce_axes_out_of_range.onnx.bin",
+        "graph_output_of_no_node.onnx.bin",
+    ] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("fuzz/regressions/onnx_model")
+            .join(name);
+        let bytes = std::fs::read(&path).unwrap();
+        let error = targets::onnx_model(&bytes).unwrap_err();
+        assert!(
+            error.contains("model.onnx")
+                && error.contains("tract panicked while loading the model"),
+            "{name}: {error}"
+        );
+    }
+}

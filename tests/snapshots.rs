@@ -62,11 +62,13 @@ fn harness(name: &str) -> Harness<'static, RoomLayoutApp> {
     h
 }
 
-/// Clicks a widget by its label, then takes the pointer off the window so no hover
-/// highlight or tooltip is in the picture.
+/// Clicks a widget by its label, waits for what it started (an autosave, the overlays'
+/// rebuild), then takes the pointer off the window so no hover highlight or tooltip is in
+/// the picture.
 fn click(h: &mut Harness<'static, RoomLayoutApp>, label: &str) {
     h.get_by_label(label).click();
     h.run_steps(2);
+    settle(h);
     h.remove_cursor();
     h.run_steps(3);
 }

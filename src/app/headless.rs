@@ -142,6 +142,7 @@ pub fn render_pictures(
     let ctx = egui::Context::default();
     let mut panels = Panels::default();
     panels.scene.refresh_and_wait(state);
+    panels.textures.refresh_and_wait(&ctx, state);
     if let Some(view) = options.camera {
         for camera in &mut panels.scene.cameras {
             camera.yaw_rad = view.yaw_deg.to_radians();

@@ -203,13 +203,14 @@ impl RoomLayoutApp {
         &mut self.state
     }
 
-    /// Whether a job (open or run), a write (export, session, autosave) or a point-cloud
-    /// rebuild is in flight.
+    /// Whether a job (open or run), a write (export, session, autosave), a point-cloud
+    /// rebuild or the Views panel's textures are in flight.
     pub fn is_busy(&self) -> bool {
         self.open_job.is_some()
             || self.run_job.is_some()
             || self.writer.pending().is_some()
             || self.panels.scene.points_pending()
+            || self.panels.textures.pending()
     }
 }
 
@@ -221,6 +222,7 @@ impl eframe::App for RoomLayoutApp {
         self.handle_dialog();
         self.handle_shortcuts(&ctx);
         self.panels.scene.refresh(&self.state);
+        self.panels.textures.refresh(&ctx, &self.state);
         self.menu_bar_ui(ui);
         self.status_bar_ui(ui);
         egui::Panel::left("side")

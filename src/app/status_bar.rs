@@ -19,7 +19,12 @@ impl RoomLayoutApp {
                         .panels
                         .scene
                         .points_pending()
-                        .then_some("building the point cloud…"));
+                        .then_some("building the point cloud…"))
+                    .or(self
+                        .panels
+                        .textures
+                        .pending()
+                        .then_some("preparing the photos' overlays…"));
                 if let Some(text) = pending {
                     ui.spinner();
                     ui.label(text);

@@ -1,24 +1,125 @@
 //! The Views panel: every photo with its plane regions over it, coloured by what they
 //! now are (wall cluster, floor, ceiling, unused), occlusion lines in red, hover names
 //! the region, click selects its wall, zoom with the slider or Ctrl+scroll.
+//!
+//! The photos' and overlays' pixels are built on a worker thread (50 photos of 1280 × 720
+//! take a good part of a second); the UI thread only uploads what changed: an overlay is
+//! rebuilt only for a view whose region colours or occlusion lines changed.
+
+use std::sync::Arc;
+use std::sync::mpsc::{Receiver, TryRecvError};
 
 use eframe::egui::{
     self, Color32, ColorImage, Rect, Sense, TextureHandle, TextureOptions, pos2, vec2,
 };
 
 use super::state::AppState;
-use crate::model::NetworkGeometry;
-use crate::model::{RegionRef, ViewDetections};
+use crate::model::{NetworkGeometry, PlaneKind, RegionRef, RoomInput, ViewDetections};
+use crate::pipeline::RunOutput;
 use crate::render::style::{RegionRole, region_roles, role_rgb};
+
+/// What a view's overlay is drawn from besides its label map: each region's colour,
+/// whether it is a wall, and the wall pairs g1 found a junction between (`None` before
+/// g1). A view whose style is unchanged keeps its texture.
+#[derive(Clone, Debug, Default, PartialEq)]
+struct OverlayStyle {
+    colors: Vec<[u8; 3]>,
+    walls: Vec<bool>,
+    meets: Option<Vec<(usize, usize)>>,
+}
+
+/// The detections the overlays show, shared with the builder thread.
+#[derive(Clone)]
+enum DetectionsSource {
+    Finished(Arc<RunOutput>),
+    Partial(Arc<Vec<ViewDetections>>),
+}
+
+impl DetectionsSource {
+    fn of(state: &AppState) -> Option<Self> {
+        match (&state.result, &state.partial.detections) {
+            (Some(r), _) => Some(Self::Finished(r.output.clone())),
+            (None, Some(d)) => Some(Self::Partial(d.clone())),
+            (None, None) => None,
+        }
+    }
+
+    fn detections(&self) -> &[ViewDetections] {
+        match self {
+            Self::Finished(output) => &output.detections,
+            Self::Partial(d) => d,
+        }
+    }
+
+    /// Identifies the detections (by address: a new run or stage gives new ones).
+    fn id(&self) -> usize {
+        self.detections().as_ptr() as usize
+    }
+}
+
+/// Overlays built on the worker thread for one set of detections.
+struct BuiltOverlays {
+    detections_id: usize,
+    labels: Arc<Vec<Vec<i32>>>,
+    /// The views rebuilt, with their style and pixels.
+    images: Vec<(usize, OverlayStyle, ColorImage)>,
+}
+
+/// An overlay build: the detections, their label maps if already made, and the views to
+/// draw with their new style.
+#[derive(Clone)]
+struct OverlayJob {
+    detections_id: usize,
+    source: DetectionsSource,
+    labels: Option<Arc<Vec<Vec<i32>>>>,
+    changed: Vec<(usize, OverlayStyle)>,
+}
+
+impl OverlayJob {
+    fn build(self) -> BuiltOverlays {
+        let detections = self.source.detections();
+        let labels = self
+            .labels
+            .unwrap_or_else(|| Arc::new(detections.iter().map(label_map).collect()));
+        let images = self
+            .changed
+            .into_iter()
+            .filter_map(|(view, style)| {
+                let d = detections.get(view)?;
+                let image = overlay_pixels(
+                    labels.get(view)?,
+                    d.width as usize,
+                    d.height as usize,
+                    &style,
+                );
+                Some((view, style, image))
+            })
+            .collect();
+        BuiltOverlays {
+            detections_id: self.detections_id,
+            labels,
+            images,
+        }
+    }
+}
 
 /// Cached textures of the Views panel.
 #[derive(Default)]
 pub struct ViewTextures {
     photos: Vec<TextureHandle>,
     photos_of: usize,
+    pending_photos: Option<(usize, Receiver<Vec<ColorImage>>)>,
     overlays: Vec<Option<TextureHandle>>,
-    labels: Vec<Vec<i32>>,
+    /// The style each overlay texture was drawn with.
+    styles: Vec<Option<OverlayStyle>>,
+    /// The detections the overlays and labels are of.
+    overlays_of: usize,
+    pending_overlays: Option<Receiver<BuiltOverlays>>,
+    labels: Arc<Vec<Vec<i32>>>,
     seen: (u64, u64),
+    /// The views whose overlay the last build drew (for tests: a selection change redraws
+    /// only the views it recolours).
+    last_rebuilt: Vec<usize>,
 }
 
 fn label_map(d: &ViewDetections) -> Vec<i32> {
@@ -33,143 +134,276 @@ fn label_map(d: &ViewDetections) -> Vec<i32> {
     labels
 }
 
-impl ViewTextures {
-    fn refresh(&mut self, ctx: &egui::Context, state: &AppState) {
-        let Some(loaded) = &state.loaded else {
-            self.photos.clear();
-            self.overlays.clear();
-            return;
-        };
-        let room_id = std::sync::Arc::as_ptr(&loaded.room) as usize;
-        if self.photos_of != room_id {
-            self.photos_of = room_id;
-            self.photos = loaded
-                .room
-                .views
-                .iter()
-                .enumerate()
-                .map(|(i, v)| {
-                    let size = [v.image.width() as usize, v.image.height() as usize];
-                    ctx.load_texture(
-                        format!("photo {i}"),
-                        ColorImage::from_rgb(size, v.image.as_raw()),
-                        TextureOptions::LINEAR,
-                    )
+/// Each view's overlay style under the state's clusters, selection and g1 junctions.
+fn overlay_styles(state: &AppState, detections: &[ViewDetections]) -> Vec<OverlayStyle> {
+    let (clusters, g1) = match &state.result {
+        Some(r) => (Some(&r.clusters), Some(r.output.views.as_slice())),
+        None => (
+            state.partial.clusters.as_deref(),
+            state.partial.views.as_deref().map(|v| v.as_slice()),
+        ),
+    };
+    let roles = clusters.map(region_roles).unwrap_or_default();
+    let selected: Vec<usize> = state.selection.clusters.iter().copied().collect();
+    detections
+        .iter()
+        .enumerate()
+        .map(|(view, d)| {
+            let meets = g1.and_then(|g| {
+                let v = g.iter().find(|v| v.view == view)?;
+                Some(
+                    v.walls
+                        .iter()
+                        .flat_map(|w| {
+                            w.adjacent.iter().filter_map(|(other, _)| {
+                                Some((w.fit.region.region, v.walls.get(*other)?.fit.region.region))
+                            })
+                        })
+                        .collect(),
+                )
+            });
+            let colors = (0..d.regions.len())
+                .map(|region| {
+                    let role = roles.get(&RegionRef { view, region }).copied().unwrap_or(
+                        if clusters.is_some() {
+                            RegionRole::Unused
+                        } else {
+                            RegionRole::Wall(region)
+                        },
+                    );
+                    role_rgb(role, &selected)
                 })
                 .collect();
-            self.seen = (0, 0);
+            OverlayStyle {
+                colors,
+                walls: d
+                    .regions
+                    .iter()
+                    .map(|r| r.kind == PlaneKind::Wall)
+                    .collect(),
+                meets,
+            }
+        })
+        .collect()
+}
+
+/// A view's overlay pixels: each region tinted with its colour, its boundary drawn
+/// stronger, and the boundary between two walls g1 found no junction between (an
+/// occlusion line) in red.
+fn overlay_pixels(labels: &[i32], width: usize, height: usize, style: &OverlayStyle) -> ColorImage {
+    let occluding = |a: usize, b: usize| {
+        style.walls.get(a).copied().unwrap_or(false)
+            && style.walls.get(b).copied().unwrap_or(false)
+            && style
+                .meets
+                .as_ref()
+                .is_some_and(|m| !m.contains(&(a, b)) && !m.contains(&(b, a)))
+    };
+    let mut pixels = vec![Color32::TRANSPARENT; width * height];
+    for y in 0..height {
+        for x in 0..width {
+            let i = y * width + x;
+            let Some(&l) = labels.get(i) else { continue };
+            let Some(c) = usize::try_from(l).ok().and_then(|l| style.colors.get(l)) else {
+                continue;
+            };
+            let boundary = [(1i64, 0i64), (0, 1), (-1, 0), (0, -1)]
+                .iter()
+                .find_map(|(dx, dy)| {
+                    let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+                    if nx < 0 || ny < 0 || nx >= width as i64 || ny >= height as i64 {
+                        return None;
+                    }
+                    let j = ny as usize * width + nx as usize;
+                    let other = *labels.get(j)?;
+                    (other != l && other >= 0).then_some(other as usize)
+                });
+            pixels[i] = match boundary {
+                Some(other) if occluding(l as usize, other) => Color32::from_rgb(255, 30, 30),
+                Some(_) => Color32::from_rgba_unmultiplied(c[0], c[1], c[2], 230),
+                None => Color32::from_rgba_unmultiplied(c[0], c[1], c[2], 105),
+            };
+        }
+    }
+    ColorImage::new([width, height], pixels)
+}
+
+/// Runs `work` on a thread of its own; `None` if no thread could be had.
+fn spawn<T: Send + 'static>(
+    name: &str,
+    work: impl FnOnce() -> T + Send + 'static,
+) -> Option<Receiver<T>> {
+    let (sender, receiver) = std::sync::mpsc::channel();
+    std::thread::Builder::new()
+        .name(name.into())
+        .spawn(move || {
+            let _ = sender.send(work());
+        })
+        .ok()
+        .map(|_| receiver)
+}
+
+fn photo_images(room: &RoomInput) -> Vec<ColorImage> {
+    room.views
+        .iter()
+        .map(|v| {
+            let size = [v.image.width() as usize, v.image.height() as usize];
+            ColorImage::from_rgb(size, v.image.as_raw())
+        })
+        .collect()
+}
+
+impl ViewTextures {
+    /// Whether photos or overlays are being built.
+    pub fn pending(&self) -> bool {
+        self.pending_photos.is_some() || self.pending_overlays.is_some()
+    }
+
+    fn install_photos(&mut self, ctx: &egui::Context, images: Vec<ColorImage>) {
+        self.photos = images
+            .into_iter()
+            .enumerate()
+            .map(|(i, image)| ctx.load_texture(format!("photo {i}"), image, TextureOptions::LINEAR))
+            .collect();
+    }
+
+    fn install_overlays(&mut self, ctx: &egui::Context, built: BuiltOverlays) {
+        if built.detections_id != self.overlays_of {
+            return; // Overlays of detections no longer shown.
+        }
+        self.labels = built.labels;
+        self.last_rebuilt = built.images.iter().map(|(view, _, _)| *view).collect();
+        for (view, style, image) in built.images {
+            if view >= self.overlays.len() {
+                continue;
+            }
+            match &mut self.overlays[view] {
+                Some(texture) if texture.size() == image.size => {
+                    texture.set(image, TextureOptions::NEAREST);
+                }
+                slot => {
+                    *slot = Some(ctx.load_texture(
+                        format!("regions {view}"),
+                        image,
+                        TextureOptions::NEAREST,
+                    ));
+                }
+            }
+            self.styles[view] = Some(style);
+        }
+    }
+
+    /// Takes in what the builder threads finished and starts the builds the state now
+    /// needs; called every frame. Nothing here is heavier than comparing region colours.
+    pub fn refresh(&mut self, ctx: &egui::Context, state: &AppState) {
+        let Some(loaded) = &state.loaded else {
+            *self = Self::default();
+            return;
+        };
+        // Photos: converted on a thread when another room is opened.
+        let room_id = Arc::as_ptr(&loaded.room) as usize;
+        if let Some((of, receiver)) = &self.pending_photos {
+            let of = *of;
+            match receiver.try_recv() {
+                Ok(images) => {
+                    self.pending_photos = None;
+                    if of == room_id {
+                        self.install_photos(ctx, images);
+                    }
+                }
+                Err(TryRecvError::Empty) => {}
+                Err(TryRecvError::Disconnected) => self.pending_photos = None,
+            }
+        }
+        if self.photos_of != room_id {
+            self.photos_of = room_id;
+            self.photos.clear();
+            let room = loaded.room.clone();
+            match spawn("roomlayout-photos", move || photo_images(&room)) {
+                Some(receiver) => self.pending_photos = Some((room_id, receiver)),
+                None => {
+                    let images = photo_images(&loaded.room);
+                    self.install_photos(ctx, images);
+                }
+            }
+        }
+        // Overlays: one build at a time; a change seen meanwhile is taken up after it.
+        if let Some(receiver) = &self.pending_overlays {
+            match receiver.try_recv() {
+                Ok(built) => {
+                    self.pending_overlays = None;
+                    self.install_overlays(ctx, built);
+                }
+                Err(TryRecvError::Empty) => return,
+                Err(TryRecvError::Disconnected) => {
+                    self.pending_overlays = None;
+                    self.seen = (0, 0);
+                }
+            }
         }
         if self.seen == (state.data_generation, state.style_generation) {
             return;
         }
-        let data_changed = self.seen.0 != state.data_generation;
         self.seen = (state.data_generation, state.style_generation);
-        let (detections, clusters, g1) = match &state.result {
-            Some(r) => (
-                Some(r.output.detections.as_slice()),
-                Some(&r.clusters),
-                Some(r.output.views.as_slice()),
-            ),
-            None => (
-                state.partial.detections.as_deref().map(|d| d.as_slice()),
-                state.partial.clusters.as_deref(),
-                state.partial.views.as_deref().map(|v| v.as_slice()),
-            ),
-        };
-        let Some(detections) = detections else {
-            self.overlays = vec![None; self.photos.len()];
-            self.labels.clear();
+        let Some(source) = DetectionsSource::of(state) else {
+            self.overlays.clear();
+            self.styles.clear();
+            self.labels = Arc::default();
+            self.overlays_of = 0;
             return;
         };
-        if data_changed || self.labels.len() != detections.len() {
-            self.labels = detections.iter().map(label_map).collect();
+        let views = source.detections().len();
+        let fresh = source.id() != self.overlays_of || self.overlays.len() != views;
+        if fresh {
+            self.overlays_of = source.id();
+            self.overlays = vec![None; views];
+            self.styles = vec![None; views];
+            self.labels = Arc::default();
         }
-        let roles = clusters.map(region_roles).unwrap_or_default();
-        let selected: Vec<usize> = state.selection.clusters.iter().copied().collect();
-        self.overlays = detections
-            .iter()
+        let styles = overlay_styles(state, source.detections());
+        let changed: Vec<(usize, OverlayStyle)> = styles
+            .into_iter()
             .enumerate()
-            .map(|(view, d)| {
-                let labels = &self.labels[view];
-                let (w, h) = (d.width as usize, d.height as usize);
-                // Two wall regions whose image boundary is not where their planes meet (g1
-                // found no junction between them) are separated by an occlusion line.
-                let meets: Option<Vec<(usize, usize)>> = g1.and_then(|g| {
-                    let v = g.iter().find(|v| v.view == view)?;
-                    Some(
-                        v.walls
-                            .iter()
-                            .flat_map(|w| {
-                                w.adjacent.iter().filter_map(|(other, _)| {
-                                    Some((
-                                        w.fit.region.region,
-                                        v.walls.get(*other)?.fit.region.region,
-                                    ))
-                                })
-                            })
-                            .collect(),
-                    )
-                });
-                let walls: Vec<bool> = d
-                    .regions
-                    .iter()
-                    .map(|r| r.kind == crate::model::PlaneKind::Wall)
-                    .collect();
-                let occluding = |a: usize, b: usize| {
-                    walls[a]
-                        && walls[b]
-                        && meets
-                            .as_ref()
-                            .is_some_and(|m| !m.contains(&(a, b)) && !m.contains(&(b, a)))
-                };
-                let colors: Vec<[u8; 3]> = (0..d.regions.len())
-                    .map(|region| {
-                        let role = roles.get(&RegionRef { view, region }).copied().unwrap_or(
-                            if clusters.is_some() {
-                                RegionRole::Unused
-                            } else {
-                                RegionRole::Wall(region)
-                            },
-                        );
-                        role_rgb(role, &selected)
-                    })
-                    .collect();
-                let mut pixels = vec![Color32::TRANSPARENT; w * h];
-                for y in 0..h {
-                    for x in 0..w {
-                        let i = y * w + x;
-                        let l = labels[i];
-                        if l < 0 {
-                            continue;
-                        }
-                        let c = colors[l as usize];
-                        let boundary =
-                            [(1i64, 0i64), (0, 1), (-1, 0), (0, -1)]
-                                .iter()
-                                .find_map(|(dx, dy)| {
-                                    let (nx, ny) = (x as i64 + dx, y as i64 + dy);
-                                    if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
-                                        return None;
-                                    }
-                                    let j = ny as usize * w + nx as usize;
-                                    (labels[j] != l && labels[j] >= 0).then_some(j)
-                                });
-                        pixels[i] = match boundary {
-                            Some(j) if occluding(l as usize, labels[j] as usize) => {
-                                Color32::from_rgb(255, 30, 30)
-                            }
-                            Some(_) => Color32::from_rgba_unmultiplied(c[0], c[1], c[2], 230),
-                            None => Color32::from_rgba_unmultiplied(c[0], c[1], c[2], 105),
-                        };
-                    }
-                }
-                Some(ctx.load_texture(
-                    format!("regions {view}"),
-                    ColorImage::new([w, h], pixels),
-                    TextureOptions::NEAREST,
-                ))
-            })
+            .filter(|(view, style)| self.styles[*view].as_ref() != Some(style))
             .collect();
+        if changed.is_empty() {
+            return;
+        }
+        let job = OverlayJob {
+            detections_id: source.id(),
+            labels: (!fresh).then(|| self.labels.clone()),
+            source,
+            changed,
+        };
+        let on_thread = job.clone();
+        match spawn("roomlayout-overlays", move || on_thread.build()) {
+            Some(receiver) => self.pending_overlays = Some(receiver),
+            // No thread to be had: build here rather than show nothing.
+            None => {
+                let built = job.build();
+                self.install_overlays(ctx, built);
+            }
+        }
+    }
+
+    /// [`Self::refresh`] until nothing is pending (headless rendering and tests).
+    pub fn refresh_and_wait(&mut self, ctx: &egui::Context, state: &AppState) {
+        self.refresh(ctx, state);
+        while self.pending() {
+            if let Some((of, receiver)) = self.pending_photos.take()
+                && let Ok(images) = receiver.recv()
+                && of == self.photos_of
+            {
+                self.install_photos(ctx, images);
+            }
+            if let Some(receiver) = self.pending_overlays.take() {
+                match receiver.recv() {
+                    Ok(built) => self.install_overlays(ctx, built),
+                    Err(_) => self.seen = (0, 0),
+                }
+            }
+            self.refresh(ctx, state);
+        }
     }
 }
 
@@ -183,11 +417,16 @@ pub fn views_ui(
     state: &AppState,
     zoom: &mut f32,
 ) -> Option<RegionClick> {
-    textures.refresh(ui.ctx(), state);
     let Some(loaded) = &state.loaded else {
         ui.label("Open an input (Ctrl+O) or the demo room.");
         return None;
     };
+    if textures.pending_photos.is_some() {
+        ui.horizontal(|ui| {
+            ui.spinner();
+            ui.label(format!("preparing {} photos", loaded.room.views.len()));
+        });
+    }
     ui.horizontal_wrapped(|ui| {
         ui.label("zoom");
         ui.add(egui::Slider::new(zoom, 0.1..=3.0).logarithmic(true))
@@ -316,4 +555,56 @@ fn photo_ui(
             ui.input(|i| i.modifiers.command || i.modifiers.shift),
         )
     })
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use crate::render::style::RegionRole;
+
+    /// The demo room's overlays are built off the UI thread, all views at first; selecting
+    /// a wall cluster then redraws exactly the views where that cluster has a region.
+    #[test]
+    fn a_selection_redraws_only_the_views_it_recolours() {
+        let mut state =
+            crate::app::headless::open_and_run(None, &Default::default(), &|_, _| {}).unwrap();
+        let ctx = egui::Context::default();
+        let mut textures = ViewTextures::default();
+        textures.refresh_and_wait(&ctx, &state);
+        let views = state.loaded.as_ref().unwrap().room.views.len();
+        assert_eq!(textures.photos.len(), views);
+        assert_eq!(textures.last_rebuilt, (0..views).collect::<Vec<_>>());
+        assert!(textures.overlays.iter().all(Option::is_some));
+        assert_eq!(textures.labels.len(), views);
+
+        let result = state.result.as_ref().unwrap();
+        let roles = region_roles(&result.clusters);
+        // A cluster seen in fewer views than all, if there is one, else any.
+        let cluster_views = |c: usize| -> Vec<usize> {
+            let mut v: Vec<usize> = roles
+                .iter()
+                .filter(|(_, role)| **role == RegionRole::Wall(c))
+                .map(|(r, _)| r.view)
+                .collect();
+            v.dedup();
+            v
+        };
+        let ids = result.clusters.cluster_ids();
+        let cluster = ids
+            .iter()
+            .copied()
+            .min_by_key(|c| cluster_views(*c).len())
+            .unwrap();
+        let expected = cluster_views(cluster);
+        state.selection.clusters.insert(cluster);
+        state.style_generation += 1;
+        textures.refresh_and_wait(&ctx, &state);
+        assert_eq!(textures.last_rebuilt, expected);
+
+        // A change that recolours nothing starts no build.
+        state.style_generation += 1;
+        textures.refresh(&ctx, &state);
+        assert!(!textures.pending());
+    }
 }
