@@ -19,7 +19,10 @@ fn main() {
         eprintln!("fuzz_reader: no target {name:?}");
         std::process::exit(2);
     };
-    afl::fuzz!(|bytes: &[u8]| {
+    // `fuzz_nohook!`: a crash is a panic that escapes the reader. A panic caught inside
+    // (the patched ort-tract turns tract's panics on a malformed model into a load error,
+    // vendor/ort-tract/PATCHED.md) is the error the user sees, not a crash.
+    afl::fuzz_nohook!(|bytes: &[u8]| {
         let _ = target(bytes);
     });
 }
