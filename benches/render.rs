@@ -2,7 +2,10 @@
 //! The point renderer offscreen: the CPU time of one frame of static points (uniform
 //! write + command encoding; it must not grow with the point count once uploaded), and
 //! the upload time of 1 M, 5 M and 10 M points, and the peak memory after them. Run:
-//! `cargo bench --bench render`.
+//! `cargo bench --bench render`. With `RENDER_ONCE_MILLIONS=N` it instead uploads N
+//! million points once, draws them once, and prints both times and the peak memory (the
+//! load check of the README: lavapipe's 10 M-point frames take seconds each, so the
+//! criterion run at 10 M takes many minutes).
 
 use std::time::{Duration, Instant};
 
@@ -48,6 +51,35 @@ fn bench(c: &mut Criterion) {
     };
     let palette = Versioned::new(1, Palette::default());
     let size = [640, 480];
+    if let Some(millions) = std::env::var("RENDER_ONCE_MILLIONS")
+        .ok()
+        .and_then(|m| m.parse::<usize>().ok())
+    {
+        let started = Instant::now();
+        let points = Versioned::new(1, cloud(millions * 1_000_000));
+        let generated = started.elapsed();
+        let draw = DrawList {
+            points: Some((1, &points)),
+            lines: Vec::new(),
+            palette: &palette,
+        };
+        let started = Instant::now();
+        gpu.submit(size, &frame, &draw);
+        gpu.wait().unwrap();
+        let first = started.elapsed();
+        let started = Instant::now();
+        gpu.submit(size, &frame, &draw);
+        gpu.wait().unwrap();
+        let second = started.elapsed();
+        println!(
+            "{millions} M points: generated in {:.2} s; upload and first frame {:.2} s; next frame (no upload) {:.2} s; peak memory {}",
+            generated.as_secs_f64(),
+            first.as_secs_f64(),
+            second.as_secs_f64(),
+            peak_memory().unwrap_or_else(|| "unknown".into())
+        );
+        return;
+    }
     let mut group = c.benchmark_group("render");
     group
         .sample_size(10)
@@ -108,19 +140,18 @@ fn bench(c: &mut Criterion) {
         );
     }
     group.finish();
-    if let Some(peak) = std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find_map(|l| l.strip_prefix("VmHWM:"))
-                .map(str::to_string)
-        })
-    {
-        println!(
-            "peak memory (10 M points uploaded and drawn): {}",
-            peak.trim()
-        );
+    if let Some(peak) = peak_memory() {
+        println!("peak memory (10 M points uploaded and drawn): {peak}");
     }
+}
+
+/// The process's peak resident memory (`VmHWM`), as the kernel writes it.
+fn peak_memory() -> Option<String> {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()?
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .map(|s| s.trim().to_string())
 }
 
 criterion_group!(benches, bench);

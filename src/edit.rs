@@ -5,7 +5,9 @@
 //! undo and redo are exact and unlimited, and a session file only needs the list.
 //! Replaying is cheap (a few microseconds per edit for a room).
 
-use crate::model::{Clusters, Edit, RegionRef};
+use crate::layout::Thresholds;
+use crate::layout::assemble::assemble_edited;
+use crate::model::{Clusters, Edit, Layout, RegionRef, Scale, ViewPlanes};
 use crate::{Error, Result};
 
 fn segment_index(clusters: &Clusters, region: RegionRef) -> Result<usize> {
@@ -92,11 +94,14 @@ pub fn apply(clusters: &Clusters, edit: &Edit) -> Result<Clusters> {
             let index = segment_index(clusters, *region)?;
             out.segments.remove(index);
         }
+        // Geometry edits change the assembled layout, not the clusters.
+        _ => {}
     }
     Ok(out)
 }
 
-/// Replays `edits` in order on `base`.
+/// Replays the cluster edits of `edits` in order on `base` (geometry edits are left to
+/// [`edited_layout`]).
 pub fn apply_all(base: &Clusters, edits: &[Edit]) -> Result<Clusters> {
     edits
         .iter()
@@ -107,9 +112,24 @@ pub fn apply_all(base: &Clusters, edits: &[Edit]) -> Result<Clusters> {
         })
 }
 
+/// g2's clusters with `edits` replayed and the layout assembled from them with the
+/// geometry edits applied: what the viewer shows and exports. An edit that does not
+/// apply, or that would make the layout impossible, is the error (naming the edit).
+pub fn edited_layout(
+    views: &[ViewPlanes],
+    base: &Clusters,
+    scale: Scale,
+    thresholds: &Thresholds,
+    edits: &[Edit],
+) -> Result<(Clusters, Layout)> {
+    let clusters = apply_all(base, edits)?;
+    let layout = assemble_edited(views, &clusters, scale, thresholds, edits)?;
+    Ok((clusters, layout))
+}
+
 /// The ordered edit list with an undo cursor: `edits[..cursor]` are applied, the rest
 /// can be redone until a new edit replaces them.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct History {
     edits: Vec<Edit>,
     cursor: usize,

@@ -6,10 +6,9 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use crate::edit::{History, apply, apply_all};
+use crate::edit::{History, edited_layout};
 use crate::io::input::InputSource;
 use crate::io::session::{SessionFile, SessionInput, write_session};
-use crate::layout::assemble::assemble;
 use crate::model::AlignedScene;
 use crate::model::RunOptions;
 use crate::model::{Clusters, Edit, Layout, RegionRef, RoomInput, ViewDetections, ViewPlanes};
@@ -139,37 +138,35 @@ impl AppState {
     /// apply (the run changed) are dropped from the first failing one, and the error says so.
     pub fn set_output(&mut self, output: RunOutput) {
         let output = Arc::new(output);
-        let mut clusters = output.clusters.clone();
-        let mut kept = Vec::new();
-        let mut note = None;
-        for edit in self.history.applied() {
-            match apply(&clusters, edit) {
-                Ok(c) => {
-                    clusters = c;
-                    kept.push(edit.clone());
+        let edits = self.history.applied().to_vec();
+        let replay = |count: usize| {
+            edited_layout(
+                &output.views,
+                &output.clusters,
+                output.scene.scale,
+                &output.thresholds,
+                &edits[..count],
+            )
+        };
+        // Every edit at once (the usual case), else the longest prefix that applies.
+        let (kept, (clusters, layout), note) = match replay(edits.len()) {
+            Ok(result) => (edits.len(), result, None),
+            Err(_) => {
+                let mut best = (0, (output.clusters.clone(), output.layout.clone()));
+                let mut note = None;
+                for count in 1..=edits.len() {
+                    match replay(count) {
+                        Ok(result) => best = (count, result),
+                        Err(e) => {
+                            note = Some(format!(
+                                "edit {count} ({}) no longer applies: {e}; dropped it and the edits after it",
+                                edits[count - 1].describe()
+                            ));
+                            break;
+                        }
+                    }
                 }
-                Err(e) => {
-                    note = Some(format!(
-                        "edit {} ({}) no longer applies: {e}; dropped it and the edits after it",
-                        kept.len() + 1,
-                        edit.describe()
-                    ));
-                    break;
-                }
-            }
-        }
-        let layout = match assemble(
-            &output.views,
-            &clusters,
-            output.scene.scale,
-            &output.thresholds,
-        ) {
-            Ok(l) => l,
-            Err(e) => {
-                note = Some(format!("assembling the edited layout: {e}; edits dropped"));
-                kept.clear();
-                clusters = output.clusters.clone();
-                output.layout.clone()
+                (best.0, best.1, note)
             }
         };
         let undone = if note.is_some() {
@@ -177,7 +174,7 @@ impl AppState {
         } else {
             self.history.undone().to_vec()
         };
-        self.history = History::new(kept, undone);
+        self.history = History::new(edits[..kept].to_vec(), undone);
         self.result = Some(Reconstruction {
             output,
             clusters,
@@ -202,10 +199,14 @@ impl AppState {
             return Err("nothing to edit: run the pipeline first".into());
         };
         let out = &result.output;
-        let clusters =
-            apply_all(&out.clusters, self.history.applied()).map_err(|e| e.to_string())?;
-        let layout = assemble(&out.views, &clusters, out.scene.scale, &out.thresholds)
-            .map_err(|e| format!("assembling the edited layout: {e}"))?;
+        let (clusters, layout) = edited_layout(
+            &out.views,
+            &out.clusters,
+            out.scene.scale,
+            &out.thresholds,
+            self.history.applied(),
+        )
+        .map_err(|e| e.to_string())?;
         result.clusters = clusters;
         result.layout = layout;
         // Selected clusters that no longer exist are dropped.

@@ -1,6 +1,7 @@
 //! Layout export: `layout.json` (documented field by field in the README), `layout.obj`
-//! (faces and lines, a group per plane) and `cloud.ply` (binary points with colour, view
-//! and confidence). Everything geometric is in the world frame; matrices are row-major
+//! (faces and lines, a group per plane), `layout.glb`, `cloud.ply` (binary points with
+//! colour, view and confidence) and the floor plan, `floorplan.svg` and `floorplan.dxf`
+//! ([`super::floorplan`]). Everything geometric is in the world frame; matrices are row-major
 //! nested arrays. Files are written atomically.
 
 use std::fmt::Write as _;
@@ -48,8 +49,22 @@ pub struct PlaneRecord {
     pub polygon: Vec<[f64; 3]>,
     /// View regions merged into it.
     pub members: Vec<RegionRef>,
+    /// `detected` (from the photos) or `drawn` (by hand, [`Edit::AddWall`]).
+    #[serde(default)]
+    pub source: PlaneSource,
     /// For walls: the rectangle in the layout frame.
     pub wall: Option<WallGeometry>,
+}
+
+/// Where a plane of the layout came from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlaneSource {
+    /// Detected in the photos (possibly moved, turned or cut by hand).
+    #[default]
+    Detected,
+    /// Drawn by hand.
+    Drawn,
 }
 
 /// A 3D line as exported.
@@ -79,8 +94,12 @@ pub struct LayoutFile {
     pub format: String,
     /// Format version.
     pub version: u32,
-    /// `metric` or `arbitrary`.
+    /// `metric` or `arbitrary`: the run's scale.
     pub scale: Scale,
+    /// Metres per world unit: 1 for a metric run, the factor a known length gave
+    /// (`set_known_length`), absent when lengths have no unit.
+    #[serde(default)]
+    pub metres_per_unit: Option<f64>,
     /// Layout frame (y up, walls axis-aligned) to world, row-major 4×4.
     pub world_from_layout: Pose,
     /// Floor height in the layout frame.
@@ -101,8 +120,10 @@ pub struct LayoutFile {
     pub line_adjacency: Vec<Vec<u8>>,
     /// Wall plane ids in order around the room.
     pub wall_order: Vec<usize>,
-    /// The hand edits applied to the wall clusters, in order (`op`: `merge`, `split`,
-    /// `move`, `not_wall`, with the view regions they name).
+    /// The hand edits applied, in order: to the wall clusters (`op`: `merge`, `split`,
+    /// `move`, `not_wall`, with the view regions they name) and to the geometry
+    /// (`move_wall`, `rotate_wall`, `move_wall_end`, `add_wall`, `delete_wall`,
+    /// `set_height`, `set_known_length`; docs/formats.md).
     pub edits: Vec<Edit>,
 }
 
@@ -142,6 +163,7 @@ pub fn layout_file(
         format: LAYOUT_FORMAT.into(),
         version: LAYOUT_VERSION,
         scale: layout.scale,
+        metres_per_unit: layout.metres_per_unit,
         world_from_layout: layout.world_from_layout,
         floor_y: layout.floor_y,
         ceiling_y: layout.ceiling_y,
@@ -156,6 +178,11 @@ pub fn layout_file(
                 offset: p.plane.offset,
                 polygon: p.polygon.iter().map(|v| array(*v)).collect(),
                 members: p.members.clone(),
+                source: if p.wall.is_some_and(|w| w.drawn.is_some()) {
+                    PlaneSource::Drawn
+                } else {
+                    PlaneSource::Detected
+                },
                 wall: p.wall,
             })
             .collect(),
@@ -274,8 +301,8 @@ pub fn cloud_ply(room: &RoomInput, scene: &AlignedScene) -> Result<Vec<u8>> {
     Ok(out)
 }
 
-/// Writes `layout.json`, `layout.obj`, `layout.glb` and `cloud.ply` into `dir`, all or
-/// none ([`write_atomic_all`](super::write_atomic_all)): on an error (a full disk) the
+/// Writes `layout.json`, `layout.obj`, `layout.glb`, `cloud.ply`, `floorplan.svg` and
+/// `floorplan.dxf` into `dir`, all or none ([`write_atomic_all`](super::write_atomic_all)): on an error (a full disk) the
 /// previous export is left as it was. `edits` are the hand edits the layout carries
 /// (recorded in the JSON).
 pub fn write_layout(
@@ -294,15 +321,20 @@ pub fn write_layout(
     let obj = layout_obj(layout);
     let glb = super::gltf::layout_glb(layout)?;
     let ply = cloud_ply(room, scene)?;
+    let svg = super::floorplan::floorplan_svg(layout);
+    let dxf = super::floorplan::floorplan_dxf(layout)?;
     let (obj_path, glb_path, ply_path) = (
         dir.join("layout.obj"),
         dir.join("layout.glb"),
         dir.join("cloud.ply"),
     );
+    let (svg_path, dxf_path) = (dir.join("floorplan.svg"), dir.join("floorplan.dxf"));
     super::write_atomic_all(&[
         (&json_path, &json),
         (&obj_path, obj.as_bytes()),
         (&glb_path, &glb),
         (&ply_path, &ply),
+        (&svg_path, svg.as_bytes()),
+        (&dxf_path, &dxf),
     ])
 }

@@ -1,6 +1,7 @@
 //! Readers and writers of the file formats (DESIGN.md, "File formats").
 
 pub mod export;
+pub mod floorplan;
 pub mod gltf;
 pub mod input;
 pub mod limits;

@@ -7,6 +7,11 @@
 //! nearest such corner. Walls are ordered by following corners around the room (open
 //! chains, where a wall was never seen, are ordered by angle around the walls' centre).
 //! Floor and ceiling bound the walls; their polygons join the walls' ends in that order.
+//!
+//! Geometry edits ([`Edit::MoveWall`] and the rest; [`assemble_edited`]) act on the walls
+//! once they are made from the clusters, before corners are found, so the corners with a
+//! moved or turned wall's neighbours follow it. An edit that would leave a wall of zero
+//! length, a wall crossing another, or the ceiling at or under the floor is refused.
 
 use std::collections::BTreeMap;
 
@@ -15,8 +20,8 @@ use glam::{DVec2, DVec3};
 use super::Thresholds;
 use crate::geom::Plane;
 use crate::model::{
-    Clusters, Layout, LayoutJunction, LayoutLine, LayoutPlane, PlaneKind, RegionRef, Scale,
-    ViewPlanes, WallGeometry,
+    Clusters, Edit, Layout, LayoutJunction, LayoutLine, LayoutPlane, PlaneKind, RegionRef, Scale,
+    Surface, ViewPlanes, WallGeometry, WallRef,
 };
 use crate::{Error, Result};
 
@@ -29,6 +34,12 @@ struct Wall {
     sign: f64,
     /// Corner (layout x-z) and the other wall, per end (0 = extent.0, 1 = extent.1).
     corners: [Option<(DVec2, usize, f64)>; 2],
+    /// The id of a wall drawn by hand.
+    drawn: Option<usize>,
+    /// Ends put in place by hand ([`Edit::MoveWallEnd`]): they take no corner.
+    pinned: [bool; 2],
+    /// Whether a geometry edit touched it (then it may not cross another wall).
+    edited: bool,
 }
 
 impl Wall {
@@ -62,6 +73,18 @@ pub fn assemble(
     clusters: &Clusters,
     scale: Scale,
     thresholds: &Thresholds,
+) -> Result<Layout> {
+    assemble_edited(views, clusters, scale, thresholds, &[])
+}
+
+/// [`assemble`], with the geometry edits among `edits` applied in order (cluster edits
+/// are skipped: they are applied to `clusters` already, [`crate::edit::apply_all`]).
+pub fn assemble_edited(
+    views: &[ViewPlanes],
+    clusters: &Clusters,
+    scale: Scale,
+    thresholds: &Thresholds,
+    edits: &[Edit],
 ) -> Result<Layout> {
     let world_from_layout = clusters.world_from_layout;
     let layout_from_world = world_from_layout.inverse();
@@ -132,10 +155,15 @@ pub fn assemble(
             members: members.clone(),
             sign: if sign >= 0.0 { 1.0 } else { -1.0 },
             corners: [None, None],
+            drawn: None,
+            pinned: [false, false],
+            edited: false,
         });
     }
-    let floor_y = floor_y.or((low.is_finite()).then_some(low));
-    let ceiling_y = ceiling_y.or((high.is_finite()).then_some(high));
+    let mut floor_y = floor_y.or((low.is_finite()).then_some(low));
+    let mut ceiling_y = ceiling_y.or((high.is_finite()).then_some(high));
+    let known_length =
+        apply_geometry_edits(&mut walls, clusters, &mut floor_y, &mut ceiling_y, edits)?;
     // Observed adjacency between clusters.
     let cluster_index: BTreeMap<usize, usize> = walls
         .iter()
@@ -179,7 +207,7 @@ pub fn assemble(
             }
             let score = da + db - if observed[a][b] { reach } else { 0.0 };
             for (w, e, other) in [(a, ea, b), (b, eb, a)] {
-                if walls[w].corners[e].is_none_or(|(_, _, s)| score < s) {
+                if !walls[w].pinned[e] && walls[w].corners[e].is_none_or(|(_, _, s)| score < s) {
                     walls[w].corners[e] = Some((x, other, score));
                 }
             }
@@ -227,8 +255,237 @@ pub fn assemble(
         }
     }
     close_open_ends(&mut walls, &sight_lines, thresholds);
+    check_edited_walls(&walls, thresholds)?;
+    let metres_per_unit = match known_length {
+        Some((wall, length_m)) => {
+            let index = find_wall(&walls, clusters, wall)?;
+            let length = walls[index].extent.1 - walls[index].extent.0;
+            if length <= 1e-9 {
+                return Err(Error::Invalid(format!(
+                    "edit: {} has no length to measure",
+                    wall.describe()
+                )));
+            }
+            Some(length_m / length)
+        }
+        None => (scale == Scale::Metric).then_some(1.0),
+    };
     let order = wall_order(&walls);
-    build_layout(clusters, scale, &walls, &order, floor_y, ceiling_y)
+    let mut layout = build_layout(clusters, scale, &walls, &order, floor_y, ceiling_y)?;
+    layout.metres_per_unit = metres_per_unit;
+    Ok(layout)
+}
+
+/// The index in `walls` of the wall `wall` names.
+fn find_wall(walls: &[Wall], clusters: &Clusters, wall: WallRef) -> Result<usize> {
+    let found = match wall {
+        WallRef::Region(region) => walls.iter().position(|w| {
+            w.members
+                .iter()
+                .any(|&m| clusters.segments[m].region == region)
+        }),
+        WallRef::Drawn(id) => walls.iter().position(|w| w.drawn == Some(id)),
+    };
+    found.ok_or_else(|| {
+        Error::Invalid(format!(
+            "edit: {} is not in the layout (any more)",
+            wall.describe()
+        ))
+    })
+}
+
+fn finite(value: f64, what: &str) -> Result<f64> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(Error::Invalid(format!(
+            "edit: {what} must be a finite number, got {value}"
+        )))
+    }
+}
+
+/// Applies the geometry edits to the walls made from the clusters and to the floor and
+/// ceiling heights (layout y); returns the last known length (wall, metres), measured
+/// once the corners are set.
+fn apply_geometry_edits(
+    walls: &mut Vec<Wall>,
+    clusters: &Clusters,
+    floor_y: &mut Option<f64>,
+    ceiling_y: &mut Option<f64>,
+    edits: &[Edit],
+) -> Result<Option<(WallRef, f64)>> {
+    let mut known = None;
+    let first_drawn_cluster = clusters
+        .segments
+        .iter()
+        .map(|s| s.cluster + 1)
+        .max()
+        .unwrap_or(0);
+    for edit in edits {
+        match edit {
+            Edit::Merge { .. } | Edit::Split { .. } | Edit::Move { .. } | Edit::NotWall { .. } => {}
+            Edit::MoveWall { wall, offset } => {
+                let w = find_wall(walls, clusters, *wall)?;
+                walls[w].position += finite(*offset, "a wall's offset")?;
+                walls[w].edited = true;
+            }
+            Edit::RotateWall { wall, angle_rad } => {
+                let angle = finite(*angle_rad, "a wall's angle")?;
+                let w = find_wall(walls, clusters, *wall)?;
+                let wall = &mut walls[w];
+                let centre = (wall.end(0) + wall.end(1)) / 2.0;
+                let half = (wall.extent.1 - wall.extent.0) / 2.0;
+                let direction = DVec2::from_angle(angle).rotate(wall.direction);
+                let normal = DVec2::new(-direction.y, direction.x);
+                let along = centre.dot(direction);
+                wall.direction = direction;
+                wall.position = centre.dot(normal);
+                wall.extent = (along - half, along + half);
+                wall.edited = true;
+            }
+            Edit::MoveWallEnd { wall, end, along } => {
+                let along = finite(*along, "a wall end's position")?;
+                if *end > 1 {
+                    return Err(Error::Invalid(format!(
+                        "edit: a wall has ends 0 and 1, not {end}"
+                    )));
+                }
+                let w = find_wall(walls, clusters, *wall)?;
+                let wall = &mut walls[w];
+                if *end == 0 {
+                    wall.extent.0 = along;
+                } else {
+                    wall.extent.1 = along;
+                }
+                if wall.extent.0 >= wall.extent.1 {
+                    return Err(Error::Invalid(format!(
+                        "edit: end {end} of {} at {along:.3} would leave it with no length (or turned round)",
+                        edit_wall_name(edit)
+                    )));
+                }
+                wall.pinned[*end] = true;
+                wall.edited = true;
+            }
+            Edit::AddWall { id, from, to } => {
+                if walls.iter().any(|w| w.drawn == Some(*id)) {
+                    return Err(Error::Invalid(format!(
+                        "edit: a wall drawn with id {id} exists already"
+                    )));
+                }
+                let a = DVec2::new(
+                    finite(from[0], "a wall's end")?,
+                    finite(from[1], "a wall's end")?,
+                );
+                let b = DVec2::new(
+                    finite(to[0], "a wall's end")?,
+                    finite(to[1], "a wall's end")?,
+                );
+                let Some(direction) = (b - a).try_normalize() else {
+                    return Err(Error::Invalid(
+                        "edit: a drawn wall needs two different ends".into(),
+                    ));
+                };
+                let normal = DVec2::new(-direction.y, direction.x);
+                // The normal faces the room: towards the other walls' centre.
+                let others: Vec<DVec2> =
+                    walls.iter().map(|w| (w.end(0) + w.end(1)) / 2.0).collect();
+                let centre = if others.is_empty() {
+                    (a + b) / 2.0 + normal
+                } else {
+                    others.iter().sum::<DVec2>() / others.len() as f64
+                };
+                let sign = if (centre - a).dot(normal) >= 0.0 {
+                    1.0
+                } else {
+                    -1.0
+                };
+                walls.push(Wall {
+                    cluster: first_drawn_cluster + id,
+                    direction,
+                    position: a.dot(normal),
+                    extent: (a.dot(direction), b.dot(direction)),
+                    members: Vec::new(),
+                    sign,
+                    corners: [None, None],
+                    drawn: Some(*id),
+                    pinned: [false, false],
+                    edited: true,
+                });
+            }
+            Edit::DeleteWall { wall } => {
+                let w = find_wall(walls, clusters, *wall)?;
+                walls.remove(w);
+            }
+            Edit::SetHeight { surface, y } => {
+                let y = finite(*y, "a height")?;
+                match surface {
+                    Surface::Floor => *floor_y = Some(y),
+                    Surface::Ceiling => *ceiling_y = Some(y),
+                }
+                if let (Some(f), Some(c)) = (*floor_y, *ceiling_y)
+                    && c <= f
+                {
+                    return Err(Error::Invalid(format!(
+                        "edit: the ceiling ({c:.3}) would be at or under the floor ({f:.3})"
+                    )));
+                }
+            }
+            Edit::SetKnownLength { wall, length_m } => {
+                if !(length_m.is_finite() && *length_m > 0.0) {
+                    return Err(Error::Invalid(format!(
+                        "edit: a known length must be a positive number of metres, got {length_m}"
+                    )));
+                }
+                find_wall(walls, clusters, *wall)?;
+                known = Some((*wall, *length_m));
+            }
+        }
+    }
+    Ok(known)
+}
+
+fn edit_wall_name(edit: &Edit) -> String {
+    match edit {
+        Edit::MoveWall { wall, .. }
+        | Edit::RotateWall { wall, .. }
+        | Edit::MoveWallEnd { wall, .. }
+        | Edit::DeleteWall { wall }
+        | Edit::SetKnownLength { wall, .. } => wall.describe(),
+        Edit::AddWall { id, .. } => WallRef::Drawn(*id).describe(),
+        _ => "the wall".into(),
+    }
+}
+
+/// Refuses a layout where a wall a geometry edit touched has (almost) no length or
+/// crosses another wall (beyond the intersection margin from their ends).
+fn check_edited_walls(walls: &[Wall], thresholds: &Thresholds) -> Result<()> {
+    let slack = thresholds.intersection_margin;
+    let name = |w: &Wall| match w.drawn {
+        Some(id) => WallRef::Drawn(id).describe(),
+        None => format!("wall cluster {}", w.cluster),
+    };
+    for (a, wall) in walls.iter().enumerate() {
+        if !wall.edited {
+            continue;
+        }
+        if wall.extent.1 - wall.extent.0 <= 1e-6 {
+            return Err(Error::Invalid(format!(
+                "edit: {} would have no length",
+                name(wall)
+            )));
+        }
+        for (b, other) in walls.iter().enumerate() {
+            if a != b && segments_cross(wall.end(0), wall.end(1), other.end(0), other.end(1), slack)
+            {
+                return Err(Error::Invalid(format!(
+                    "edit: {} would cross {}",
+                    name(wall),
+                    name(other)
+                )));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Whether the 2D segments `p0–p1` and `q0–q1` cross (strictly, beyond `slack` from
@@ -262,9 +519,9 @@ fn close_open_ends(walls: &mut [Wall], sight_lines: &[(DVec2, DVec2)], threshold
             // the end, never cutting the wall short by more than the slack).
             let extension = |w: &Wall| -> Option<(usize, f64)> {
                 let along = x.dot(w.direction);
-                if along >= w.extent.1 - slack && w.corners[1].is_none() {
+                if along >= w.extent.1 - slack && w.corners[1].is_none() && !w.pinned[1] {
                     Some((1, along - w.extent.1))
-                } else if along <= w.extent.0 + slack && w.corners[0].is_none() {
+                } else if along <= w.extent.0 + slack && w.corners[0].is_none() && !w.pinned[0] {
                     Some((0, w.extent.0 - along))
                 } else {
                     None
@@ -455,6 +712,7 @@ fn build_layout(
                 extent: wall.extent,
                 height: (bottom, top),
                 cluster: wall.cluster,
+                drawn: wall.drawn,
             }),
         });
     }
@@ -536,6 +794,7 @@ fn build_layout(
     }
     Ok(Layout {
         scale,
+        metres_per_unit: (scale == Scale::Metric).then_some(1.0),
         world_from_layout,
         floor_y,
         ceiling_y,

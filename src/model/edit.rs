@@ -1,16 +1,56 @@
-//! Hand edits of the wall clusters, as plain data so sessions and exports can store them
-//! without knowing how they are applied ([`crate::edit`] applies them).
+//! Hand edits of the wall clusters and of the layout's geometry, as plain data so sessions
+//! and exports can store them without knowing how they are applied ([`crate::edit`] and
+//! [`crate::layout::assemble`] apply them).
 //!
-//! Every edit names wall segments by the view region they came from ([`RegionRef`]),
-//! never by cluster number, so an edit list means the same thing whenever it is replayed
-//! on the same g2 result.
+//! Every edit names wall segments by the view region they came from ([`RegionRef`]) and
+//! walls by a region they hold or by the id of a wall drawn by hand ([`WallRef`]), never
+//! by cluster number or screen position, so an edit list means the same thing whenever it
+//! is replayed on the same g2 result.
+//!
+//! Geometry is in the layout frame (y up, walls axis-aligned; [`crate::model::Clusters::
+//! world_from_layout`]): points on the floor are layout `(x, z)`, heights layout `y`, in
+//! the run's unit (metres when the scale is metric; see [`Edit::SetKnownLength`]).
 
 use serde::{Deserialize, Serialize};
 
 use super::RegionRef;
 
-/// One hand edit of the wall clusters.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+/// A wall of the layout: the one whose cluster holds a view region's segment, or a wall
+/// drawn by hand ([`Edit::AddWall`]'s id).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WallRef {
+    /// The wall holding this region's segment.
+    Region(RegionRef),
+    /// The wall drawn by hand with this id.
+    Drawn(usize),
+}
+
+impl WallRef {
+    /// A short name for messages: `the wall of view 0 region 3`, `drawn wall 2`.
+    pub fn describe(&self) -> String {
+        match self {
+            WallRef::Region(r) => format!("the wall of view {} region {}", r.view, r.region),
+            WallRef::Drawn(id) => format!("drawn wall {id}"),
+        }
+    }
+}
+
+/// Floor or ceiling, for [`Edit::SetHeight`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Surface {
+    /// The floor.
+    Floor,
+    /// The ceiling.
+    Ceiling,
+}
+
+/// One hand edit: of the wall clusters (merge, split, move, not a wall), applied to g2's
+/// clusters, or of the geometry (the rest), applied when the layout is assembled from
+/// them. Cluster edits are replayed first, in order, then geometry edits, in order, so a
+/// geometry edit always refers to walls by what they hold in the final clusters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "op", rename_all = "snake_case")]
 pub enum Edit {
     /// Merge the clusters holding these segments into one (the lowest cluster number).
@@ -35,6 +75,61 @@ pub enum Edit {
         /// The segment.
         region: RegionRef,
     },
+    /// Move a wall along its normal `(-d.z, d.x)` (`d` its direction) by `offset`; the
+    /// corners with its neighbours follow.
+    MoveWall {
+        /// The wall.
+        wall: WallRef,
+        /// Distance along the normal, run units.
+        offset: f64,
+    },
+    /// Turn a wall about its midpoint in the floor plane by `angle_rad` (from layout x
+    /// towards layout z); the corners with its neighbours follow.
+    RotateWall {
+        /// The wall.
+        wall: WallRef,
+        /// Angle, radians.
+        angle_rad: f64,
+    },
+    /// Put one end of a wall at `along` (position along its direction, run units):
+    /// lengthens or shortens it. That end no longer snaps to a corner.
+    MoveWallEnd {
+        /// The wall.
+        wall: WallRef,
+        /// Which end: 0 the low end of its extent, 1 the high one.
+        end: usize,
+        /// The end's new position along the wall's direction.
+        along: f64,
+    },
+    /// A wall the detector missed, drawn from `from` to `to` (layout x-z); floor to ceiling.
+    AddWall {
+        /// Its id ([`WallRef::Drawn`]); unique among drawn walls.
+        id: usize,
+        /// One end, layout `(x, z)`.
+        from: [f64; 2],
+        /// The other end, layout `(x, z)`.
+        to: [f64; 2],
+    },
+    /// Remove a wall from the layout (its segments stay in the clusters).
+    DeleteWall {
+        /// The wall.
+        wall: WallRef,
+    },
+    /// Put the floor or the ceiling at layout height `y`.
+    SetHeight {
+        /// Which.
+        surface: Surface,
+        /// Layout y, run units.
+        y: f64,
+    },
+    /// One known length makes the layout metric: the wall's length (after the other
+    /// geometry edits) is `length_m` metres. The last such edit counts.
+    SetKnownLength {
+        /// The wall measured.
+        wall: WallRef,
+        /// Its true length, metres (> 0).
+        length_m: f64,
+    },
 }
 
 impl Edit {
@@ -50,6 +145,39 @@ impl Edit {
             Edit::Split { region } => format!("split {} out", r(region)),
             Edit::Move { region, to } => format!("move {} to the wall of {}", r(region), r(to)),
             Edit::NotWall { region } => format!("{} is not a wall", r(region)),
+            Edit::MoveWall { wall, offset } => {
+                format!("move {} by {offset:.3} along its normal", wall.describe())
+            }
+            Edit::RotateWall { wall, angle_rad } => {
+                format!("turn {} by {:.1}°", wall.describe(), angle_rad.to_degrees())
+            }
+            Edit::MoveWallEnd { wall, end, along } => {
+                format!("put end {end} of {} at {along:.3}", wall.describe())
+            }
+            Edit::AddWall { id, from, to } => format!(
+                "draw wall {id} from ({:.2}, {:.2}) to ({:.2}, {:.2})",
+                from[0], from[1], to[0], to[1]
+            ),
+            Edit::DeleteWall { wall } => format!("delete {}", wall.describe()),
+            Edit::SetHeight { surface, y } => format!(
+                "put the {} at height {y:.3}",
+                match surface {
+                    Surface::Floor => "floor",
+                    Surface::Ceiling => "ceiling",
+                }
+            ),
+            Edit::SetKnownLength { wall, length_m } => {
+                format!("{} is {length_m:.2} m long", wall.describe())
+            }
         }
+    }
+
+    /// Whether the edit changes the geometry (applied at assembly) rather than the
+    /// clusters.
+    pub fn is_geometry(&self) -> bool {
+        !matches!(
+            self,
+            Edit::Merge { .. } | Edit::Split { .. } | Edit::Move { .. } | Edit::NotWall { .. }
+        )
     }
 }

@@ -170,8 +170,13 @@ pub struct WallGeometry {
     pub extent: (f64, f64),
     /// Height range (layout y) of the wall: floor to ceiling.
     pub height: (f64, f64),
-    /// The wall cluster it came from.
+    /// The wall cluster it came from (for a wall drawn by hand, a number past every
+    /// cluster's).
     pub cluster: usize,
+    /// The id of a wall drawn by hand ([`crate::model::Edit::AddWall`]); `None` for a
+    /// detected wall.
+    #[serde(default)]
+    pub drawn: Option<usize>,
 }
 
 /// One plane of the final layout (P).
@@ -214,8 +219,11 @@ pub struct LayoutJunction {
 /// The assembled room layout {P, L, J, W}.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Layout {
-    /// Metric or arbitrary scale.
+    /// Metric or arbitrary scale (of the run).
     pub scale: Scale,
+    /// Metres per layout unit: 1 for a metric run, the factor a known length gave
+    /// ([`crate::model::Edit::SetKnownLength`]), `None` when lengths have no unit.
+    pub metres_per_unit: Option<f64>,
     /// Layout frame (y up, walls axis-aligned) to world.
     pub world_from_layout: Pose,
     /// Floor height in the layout frame, if there is a floor.

@@ -12,7 +12,7 @@ mod raster;
 mod reference;
 mod room;
 
-pub use edit::Edit;
+pub use edit::{Edit, Surface, WallRef};
 pub use graph::{AUTO_COMPLETE_MAX_VIEWS, AUTO_WINDOW, PairGraph};
 pub use layout::{
     Clusters, FittedPlane, Layout, LayoutJunction, LayoutLine, LayoutPlane, MergeMethod,

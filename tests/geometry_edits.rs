@@ -1,0 +1,464 @@
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+//! Geometry edits on a real run of the demo room: moving, turning, shortening, drawing
+//! and deleting walls, setting the floor and ceiling heights and giving a known length
+//! change the assembled layout as they say; impossible ones are refused with the reason
+//! and change nothing; sessions keep them.
+
+use std::sync::atomic::AtomicBool;
+
+use roomlayout::edit::{History, edited_layout};
+use roomlayout::io::session::{SessionFile, SessionInput, parse_session, write_session};
+use roomlayout::model::{Edit, Layout, LayoutPlane, PlaneKind, RunOptions, Surface, WallRef};
+use roomlayout::pipeline::{RunOutput, run};
+
+fn demo_run() -> RunOutput {
+    let room = roomlayout::synth::demo_room().unwrap();
+    run(
+        &room,
+        &RunOptions::default(),
+        &|_, _| {},
+        &AtomicBool::new(false),
+    )
+    .unwrap()
+}
+
+fn layout(out: &RunOutput, edits: &[Edit]) -> roomlayout::Result<Layout> {
+    edited_layout(
+        &out.views,
+        &out.clusters,
+        out.scene.scale,
+        &out.thresholds,
+        edits,
+    )
+    .map(|(_, l)| l)
+}
+
+fn walls(layout: &Layout) -> Vec<&LayoutPlane> {
+    layout
+        .planes
+        .iter()
+        .filter(|p| p.kind == PlaneKind::Wall)
+        .collect()
+}
+
+fn wall_ref(plane: &LayoutPlane) -> WallRef {
+    match plane.wall.unwrap().drawn {
+        Some(id) => WallRef::Drawn(id),
+        None => WallRef::Region(plane.members[0]),
+    }
+}
+
+/// The wall holding `wall`'s first member (or the drawn wall) in `layout`.
+fn find<'a>(layout: &'a Layout, wall: WallRef) -> &'a LayoutPlane {
+    walls(layout)
+        .into_iter()
+        .find(|p| match wall {
+            WallRef::Region(r) => p.members.contains(&r),
+            WallRef::Drawn(id) => p.wall.unwrap().drawn == Some(id),
+        })
+        .unwrap()
+}
+
+fn length(plane: &LayoutPlane) -> f64 {
+    let g = plane.wall.unwrap();
+    g.extent.1 - g.extent.0
+}
+
+#[test]
+fn moving_a_wall_moves_it_and_its_corners_follow() {
+    let out = demo_run();
+    let base = layout(&out, &[]).unwrap();
+    let target = walls(&base)[0];
+    let wall = wall_ref(target);
+    let before = target.wall.unwrap();
+    let moved = layout(&out, &[Edit::MoveWall { wall, offset: 0.25 }]).unwrap();
+    let after = find(&moved, wall).wall.unwrap();
+    assert!((after.position - (before.position + 0.25)).abs() < 1e-9);
+    assert_eq!(after.direction, before.direction);
+    // Every corner line of the moved wall lies on its new line.
+    let plane = find(&moved, wall).id;
+    let on_line = moved
+        .lines
+        .iter()
+        .filter(|l| l.planes.contains(&plane))
+        .flat_map(|l| l.endpoints)
+        .all(|p| find(&moved, wall).plane.signed_distance(p).abs() < 1e-6);
+    assert!(on_line);
+    // The neighbours at its corners changed length by the move (the demo room is
+    // Manhattan: they are perpendicular to it).
+    let neighbours: Vec<usize> = moved
+        .lines
+        .iter()
+        .filter(|l| l.planes.contains(&plane))
+        .map(|l| {
+            if l.planes[0] == plane {
+                l.planes[1]
+            } else {
+                l.planes[0]
+            }
+        })
+        .filter(|&p| moved.planes[p].kind == PlaneKind::Wall)
+        .collect();
+    assert!(!neighbours.is_empty());
+    for n in neighbours {
+        let r = wall_ref(&moved.planes[n]);
+        let change = length(find(&moved, r)) - length(find(&base, r));
+        assert!((change.abs() - 0.25).abs() < 1e-6, "{change}");
+    }
+    // Moving back is the original layout.
+    let back = layout(
+        &out,
+        &[
+            Edit::MoveWall { wall, offset: 0.25 },
+            Edit::MoveWall {
+                wall,
+                offset: -0.25,
+            },
+        ],
+    )
+    .unwrap();
+    assert!((find(&back, wall).wall.unwrap().position - before.position).abs() < 1e-9);
+}
+
+#[test]
+fn turning_shortening_drawing_and_deleting_walls() {
+    let out = demo_run();
+    let base = layout(&out, &[]).unwrap();
+    let n = walls(&base).len();
+    let wall = wall_ref(walls(&base)[1]);
+    let before = find(&base, wall).wall.unwrap();
+
+    let turned = layout(
+        &out,
+        &[Edit::RotateWall {
+            wall,
+            angle_rad: 0.05,
+        }],
+    )
+    .unwrap();
+    let direction = find(&turned, wall).wall.unwrap().direction;
+    assert!((direction.angle_to(before.direction).abs() - 0.05).abs() < 1e-9);
+
+    let along = before.extent.1 - 0.4;
+    let shortened = layout(
+        &out,
+        &[Edit::MoveWallEnd {
+            wall,
+            end: 1,
+            along,
+        }],
+    )
+    .unwrap();
+    let g = find(&shortened, wall).wall.unwrap();
+    assert!((g.extent.1 - along).abs() < 1e-9, "{:?}", g.extent);
+
+    let deleted = layout(&out, &[Edit::DeleteWall { wall }]).unwrap();
+    assert_eq!(walls(&deleted).len(), n - 1);
+    assert!(
+        walls(&deleted)
+            .iter()
+            .all(|p| !p.members.contains(&before_member(&base, wall)))
+    );
+
+    // Draw the deleted wall back by hand, end to end.
+    let (a, b) = (
+        before.direction * before.extent.0 + normal(before.direction) * before.position,
+        before.direction * before.extent.1 + normal(before.direction) * before.position,
+    );
+    let redrawn = layout(
+        &out,
+        &[
+            Edit::DeleteWall { wall },
+            Edit::AddWall {
+                id: 0,
+                from: [a.x, a.y],
+                to: [b.x, b.y],
+            },
+        ],
+    )
+    .unwrap();
+    assert_eq!(walls(&redrawn).len(), n);
+    let drawn = find(&redrawn, WallRef::Drawn(0));
+    assert!(drawn.members.is_empty());
+    assert!((drawn.wall.unwrap().position.abs() - before.position.abs()).abs() < 1e-6);
+    // Its normal faces the room, as the detected wall's did.
+    assert!(drawn.plane.normal.dot(find(&base, wall).plane.normal) > 0.99);
+}
+
+fn normal(d: glam::DVec2) -> glam::DVec2 {
+    glam::DVec2::new(-d.y, d.x)
+}
+
+fn before_member(layout: &Layout, wall: WallRef) -> roomlayout::model::RegionRef {
+    find(layout, wall).members[0]
+}
+
+#[test]
+fn heights_and_a_known_length() {
+    let out = demo_run();
+    let base = layout(&out, &[]).unwrap();
+    let (floor, ceiling) = (base.floor_y.unwrap(), base.ceiling_y.unwrap());
+    let raised = layout(
+        &out,
+        &[Edit::SetHeight {
+            surface: Surface::Ceiling,
+            y: ceiling + 0.3,
+        }],
+    )
+    .unwrap();
+    assert!((raised.ceiling_y.unwrap() - (ceiling + 0.3)).abs() < 1e-12);
+    assert_eq!(raised.floor_y, base.floor_y);
+    for w in walls(&raised) {
+        assert!((w.wall.unwrap().height.1 - (ceiling + 0.3)).abs() < 1e-12);
+    }
+    let err = layout(
+        &out,
+        &[Edit::SetHeight {
+            surface: Surface::Ceiling,
+            y: floor - 0.1,
+        }],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("ceiling") && err.contains("floor"), "{err}");
+
+    let wall = wall_ref(walls(&base)[0]);
+    let measured = layout(
+        &out,
+        &[Edit::SetKnownLength {
+            wall,
+            length_m: 3.2,
+        }],
+    )
+    .unwrap();
+    let factor = measured.metres_per_unit.unwrap();
+    assert!((length(find(&measured, wall)) * factor - 3.2).abs() < 1e-9);
+    for bad in [0.0, -1.0, f64::NAN] {
+        let err = layout(
+            &out,
+            &[Edit::SetKnownLength {
+                wall,
+                length_m: bad,
+            }],
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("positive number of metres"), "{err}");
+    }
+}
+
+#[test]
+fn impossible_geometry_is_refused_with_the_reason() {
+    let out = demo_run();
+    let base = layout(&out, &[]).unwrap();
+    let wall = wall_ref(walls(&base)[0]);
+    let g = find(&base, wall).wall.unwrap();
+    // An end past the other end: no length.
+    let err = layout(
+        &out,
+        &[Edit::MoveWallEnd {
+            wall,
+            end: 1,
+            along: g.extent.0,
+        }],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("no length"), "{err}");
+    // A wall drawn straight through the room crosses the walls it passes.
+    let centre: glam::DVec2 = walls(&base)
+        .iter()
+        .map(|p| {
+            let w = p.wall.unwrap();
+            w.direction * (w.extent.0 + w.extent.1) / 2.0 + normal(w.direction) * w.position
+        })
+        .sum::<glam::DVec2>()
+        / walls(&base).len() as f64;
+    let far = 100.0 * g.direction;
+    let err = layout(
+        &out,
+        &[Edit::AddWall {
+            id: 3,
+            from: [(centre - far).x, (centre - far).y],
+            to: [(centre + far).x, (centre + far).y],
+        }],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("drawn wall 3 would cross"), "{err}");
+    // A wall that is not there, a drawn id used twice, two equal ends.
+    let err = layout(
+        &out,
+        &[Edit::DeleteWall {
+            wall: WallRef::Drawn(7),
+        }],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("drawn wall 7 is not in the layout"), "{err}");
+    let add = Edit::AddWall {
+        id: 1,
+        from: [0.0, 0.0],
+        to: [0.0, 0.0],
+    };
+    let err = layout(&out, &[add]).unwrap_err().to_string();
+    assert!(err.contains("two different ends"), "{err}");
+}
+
+#[test]
+fn every_edit_kind_round_trips_through_a_session_and_replays_in_the_history() {
+    let out = demo_run();
+    let base = layout(&out, &[]).unwrap();
+    let wall = wall_ref(walls(&base)[0]);
+    let other = wall_ref(walls(&base)[2]);
+    let edits = vec![
+        Edit::MoveWall { wall, offset: 0.1 },
+        Edit::RotateWall {
+            wall: other,
+            angle_rad: 0.02,
+        },
+        Edit::SetHeight {
+            surface: Surface::Floor,
+            y: base.floor_y.unwrap() - 0.05,
+        },
+        Edit::SetKnownLength {
+            wall,
+            length_m: 4.0,
+        },
+    ];
+    let edited = layout(&out, &edits).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("geometry.roomlayout.json");
+    let mut session = SessionFile::new(SessionInput::Demo, RunOptions::default());
+    session.edits = edits.clone();
+    session.undone = vec![
+        Edit::DeleteWall { wall: other },
+        Edit::AddWall {
+            id: 0,
+            from: [0.0, 0.0],
+            to: [1.0, 0.0],
+        },
+        Edit::MoveWallEnd {
+            wall,
+            end: 0,
+            along: 0.5,
+        },
+    ];
+    write_session(&path, &session).unwrap();
+    let back = parse_session(&path, &std::fs::read(&path).unwrap()).unwrap();
+    assert_eq!(back, session);
+    assert_eq!(layout(&out, &back.edits).unwrap(), edited);
+    // Undo all, redo all: the same layouts.
+    let mut history = History::new(edits.clone(), Vec::new());
+    while history.undo().is_some() {}
+    assert_eq!(layout(&out, history.applied()).unwrap(), base);
+    while history.redo().is_some() {}
+    assert_eq!(layout(&out, history.applied()).unwrap(), edited);
+}
+
+/// A session written before geometry edits existed (cluster edits only) still opens.
+#[test]
+fn a_session_from_before_geometry_edits_opens() {
+    let options = serde_json::to_string(&RunOptions::default()).unwrap();
+    let text = format!(
+        r#"{{
+  "format": "roomlayout.session",
+  "version": 1,
+  "input": {{"kind": "demo"}},
+  "options": {options},
+  "edits": [{{"op": "merge", "regions": [{{"view": 0, "region": 1}}, {{"view": 1, "region": 2}}]}}],
+  "undone": [{{"op": "not_wall", "region": {{"view": 2, "region": 0}}}}]
+}}"#
+    );
+    let session = parse_session(std::path::Path::new("old.roomlayout.json"), text.as_bytes());
+    let session = session.unwrap();
+    assert_eq!(session.edits.len(), 1);
+    assert_eq!(session.undone.len(), 1);
+}
+
+/// The export holds the edited walls: `layout.json` marks the drawn wall and the scale,
+/// `floorplan.dxf` read back with the `dxf` crate has one line per wall, on its layer,
+/// of the wall's length in metres, and `floorplan.svg` names every length.
+#[test]
+fn the_export_and_the_floor_plan_hold_the_edited_walls() {
+    let room = roomlayout::synth::demo_room().unwrap();
+    let out = demo_run();
+    let base = layout(&out, &[]).unwrap();
+    let deleted = wall_ref(walls(&base)[0]);
+    let g = find(&base, deleted).wall.unwrap();
+    let at = |along: f64| g.direction * along + normal(g.direction) * g.position;
+    let (a, b) = (at(g.extent.0), at(g.extent.1));
+    let measured = wall_ref(walls(&base)[1]);
+    let edits = vec![
+        Edit::DeleteWall { wall: deleted },
+        Edit::AddWall {
+            id: 0,
+            from: [a.x, a.y],
+            to: [b.x, b.y],
+        },
+        Edit::SetKnownLength {
+            wall: measured,
+            length_m: 3.2,
+        },
+    ];
+    let edited = layout(&out, &edits).unwrap();
+    let factor = edited.metres_per_unit.unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    roomlayout::io::export::write_layout(dir.path(), &edited, &room, &out.scene, &edits).unwrap();
+
+    let file = roomlayout::io::export::read_layout_file(&dir.path().join("layout.json")).unwrap();
+    assert_eq!(file.metres_per_unit, Some(factor));
+    assert_eq!(file.edits, edits);
+    let drawn: Vec<_> = file
+        .planes
+        .iter()
+        .filter(|p| p.source == roomlayout::io::export::PlaneSource::Drawn)
+        .collect();
+    assert_eq!(drawn.len(), 1);
+    assert_eq!(drawn[0].wall.unwrap().drawn, Some(0));
+    assert!(drawn[0].members.is_empty());
+
+    let drawing = dxf::Drawing::load_file(dir.path().join("floorplan.dxf")).unwrap();
+    assert_eq!(
+        drawing.header.default_drawing_units,
+        dxf::enums::Units::Meters
+    );
+    let mut lines: Vec<(String, f64)> = drawing
+        .entities()
+        .filter_map(|e| match &e.specific {
+            dxf::entities::EntityType::Line(l) => Some((
+                e.common.layer.clone(),
+                ((l.p2.x - l.p1.x).powi(2) + (l.p2.y - l.p1.y).powi(2)).sqrt(),
+            )),
+            _ => None,
+        })
+        .collect();
+    let mut expected: Vec<(String, f64)> = walls(&edited)
+        .iter()
+        .map(|p| {
+            let layer = if p.wall.unwrap().drawn.is_some() {
+                "walls_drawn"
+            } else {
+                "walls"
+            };
+            (layer.to_string(), length(p) * factor)
+        })
+        .collect();
+    let by_length = |x: &(String, f64), y: &(String, f64)| x.1.total_cmp(&y.1);
+    lines.sort_by(by_length);
+    expected.sort_by(by_length);
+    assert_eq!(lines.len(), expected.len());
+    for (line, want) in lines.iter().zip(&expected) {
+        assert_eq!(line.0, want.0);
+        assert!((line.1 - want.1).abs() < 1e-6, "{line:?} vs {want:?}");
+    }
+    // The measured wall is 3.20 m on the plan.
+    assert!(lines.iter().any(|l| (l.1 - 3.2).abs() < 1e-6));
+
+    let svg = std::fs::read_to_string(dir.path().join("floorplan.svg")).unwrap();
+    assert!(svg.starts_with("<svg"), "{}", &svg[..80.min(svg.len())]);
+    assert_eq!(svg.matches("id=\"wall-").count(), expected.len());
+    assert!(svg.contains("3.20 m"), "{svg}");
+    assert!(svg.contains("stroke-dasharray"), "the drawn wall is dashed");
+    assert!(svg.contains("id=\"scale-bar\""));
+}
