@@ -67,7 +67,9 @@ fn seed_corpora_read_cleanly() {
 
 /// Model files on which tract 0.23 panics while loading (a Reduce node's axes out of
 /// range; a graph output no node produces) are a model that cannot be loaded, not an
-/// abort: the patched ort-tract (vendor/ort-tract/PATCHED.md) catches the panic.
+/// abort: the patched ort-tract (vendor/ort-tract/PATCHED.md) catches the panic. So is
+/// one whose node name holds a NUL byte (tract's message then held one, and ort-sys's
+/// stub panicked making a C string of it).
 #[cfg(feature = "onnx")]
 #[test]
 fn a_model_that_makes_tract_panic_is_an_error() {
@@ -86,4 +88,11 @@ fn a_model_that_makes_tract_panic_is_an_error() {
             "{name}: {error}"
         );
     }
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fuzz/regressions/onnx_model/nul_in_node_name.onnx.bin");
+    let error = targets::onnx_model(&std::fs::read(&path).unwrap()).unwrap_err();
+    assert!(
+        error.contains("model.onnx") && error.contains('\u{FFFD}'),
+        "{error}"
+    );
 }
