@@ -85,7 +85,7 @@ pub(super) const ACTIONS: [(Action, Modifiers, Key, &str); 16] = [
         Action::Export,
         Modifiers::COMMAND,
         Key::E,
-        "export layout.json, .obj, .glb and cloud.ply",
+        "export layout.json, .obj, .glb, cloud.ply and the floor plan (.svg, .dxf)",
     ),
     (
         Action::SaveSession,

@@ -394,7 +394,7 @@ impl AppState {
     }
 
     /// Exports the corrected layout into `export_dir`: `layout.json`, `layout.obj`,
-    /// `layout.glb`, `cloud.ply`, each written atomically.
+    /// `layout.glb`, `cloud.ply`, `floorplan.svg`, `floorplan.dxf`, all or none.
     pub fn export(&self) -> Result<PathBuf, String> {
         self.export_work()?()
     }

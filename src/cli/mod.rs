@@ -28,7 +28,7 @@ pub struct Cli {
 enum Command {
     /// Open the desktop viewer/editor on PATH, or on the built-in demo room.
     View(view::ViewArgs),
-    /// Reconstruct a room's layout and export layout.json, layout.obj, layout.glb and cloud.ply.
+    /// Reconstruct a room's layout and export layout.json, layout.obj, layout.glb, cloud.ply and the floor plan (floorplan.svg, floorplan.dxf).
     Run(run::RunArgs),
     /// Evaluate on every room of a Structured3D-format dataset.
     Eval(eval::EvalArgs),

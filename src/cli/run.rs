@@ -139,7 +139,7 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
         stage_times(run_started, &seen, run_finished)
     );
     println!(
-        "wrote {}/layout.json, layout.obj, layout.glb, cloud.ply in {:.2} s",
+        "wrote {}/layout.json, layout.obj, layout.glb, cloud.ply, floorplan.svg, floorplan.dxf in {:.2} s",
         out.display(),
         started.elapsed().as_secs_f64()
     );
