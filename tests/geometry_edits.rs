@@ -49,7 +49,7 @@ fn wall_ref(plane: &LayoutPlane) -> WallRef {
 }
 
 /// The wall holding `wall`'s first member (or the drawn wall) in `layout`.
-fn find<'a>(layout: &'a Layout, wall: WallRef) -> &'a LayoutPlane {
+fn find(layout: &Layout, wall: WallRef) -> &LayoutPlane {
     walls(layout)
         .into_iter()
         .find(|p| match wall {
