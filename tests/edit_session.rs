@@ -5,6 +5,8 @@
 
 mod common;
 
+use common::demo_run;
+
 use std::sync::atomic::AtomicBool;
 
 use roomlayout::edit::{History, apply, apply_all};
@@ -14,17 +16,6 @@ use roomlayout::layout::assemble::assemble;
 use roomlayout::model::RunOptions;
 use roomlayout::model::{Edit, PlaneKind};
 use roomlayout::pipeline::run;
-
-fn demo_run() -> roomlayout::pipeline::RunOutput {
-    let room = roomlayout::synth::demo_room().unwrap();
-    run(
-        &room,
-        &RunOptions::default(),
-        &|_, _| {},
-        &AtomicBool::new(false),
-    )
-    .unwrap()
-}
 
 #[test]
 fn edits_change_the_layout_and_replay_exactly() {

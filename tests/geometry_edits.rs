@@ -4,23 +4,13 @@
 //! change the assembled layout as they say; impossible ones are refused with the reason
 //! and change nothing; sessions keep them.
 
-use std::sync::atomic::AtomicBool;
+mod common;
 
+use common::demo_run;
 use roomlayout::edit::{History, edited_layout};
 use roomlayout::io::session::{SessionFile, SessionInput, parse_session, write_session};
 use roomlayout::model::{Edit, Layout, LayoutPlane, PlaneKind, RunOptions, Surface, WallRef};
-use roomlayout::pipeline::{RunOutput, run};
-
-fn demo_run() -> RunOutput {
-    let room = roomlayout::synth::demo_room().unwrap();
-    run(
-        &room,
-        &RunOptions::default(),
-        &|_, _| {},
-        &AtomicBool::new(false),
-    )
-    .unwrap()
-}
+use roomlayout::pipeline::RunOutput;
 
 fn layout(out: &RunOutput, edits: &[Edit]) -> roomlayout::Result<Layout> {
     edited_layout(
@@ -31,6 +21,11 @@ fn layout(out: &RunOutput, edits: &[Edit]) -> roomlayout::Result<Layout> {
         edits,
     )
     .map(|(_, l)| l)
+}
+
+/// The reason `edits` are refused.
+fn refused(out: &RunOutput, edits: &[Edit]) -> String {
+    layout(out, edits).unwrap_err().to_string()
 }
 
 fn walls(layout: &Layout) -> Vec<&LayoutPlane> {
@@ -211,15 +206,13 @@ fn heights_and_a_known_length() {
     for w in walls(&raised) {
         assert!((w.wall.unwrap().height.1 - (ceiling + 0.3)).abs() < 1e-12);
     }
-    let err = layout(
+    let err = refused(
         &out,
         &[Edit::SetHeight {
             surface: Surface::Ceiling,
             y: floor - 0.1,
         }],
-    )
-    .unwrap_err()
-    .to_string();
+    );
     assert!(err.contains("ceiling") && err.contains("floor"), "{err}");
 
     let wall = wall_ref(walls(&base)[0]);
@@ -234,15 +227,13 @@ fn heights_and_a_known_length() {
     let factor = measured.metres_per_unit.unwrap();
     assert!((length(find(&measured, wall)) * factor - 3.2).abs() < 1e-9);
     for bad in [0.0, -1.0, f64::NAN] {
-        let err = layout(
+        let err = refused(
             &out,
             &[Edit::SetKnownLength {
                 wall,
                 length_m: bad,
             }],
-        )
-        .unwrap_err()
-        .to_string();
+        );
         assert!(err.contains("positive number of metres"), "{err}");
     }
 }
@@ -254,16 +245,14 @@ fn impossible_geometry_is_refused_with_the_reason() {
     let wall = wall_ref(walls(&base)[0]);
     let g = find(&base, wall).wall.unwrap();
     // An end past the other end: no length.
-    let err = layout(
+    let err = refused(
         &out,
         &[Edit::MoveWallEnd {
             wall,
             end: 1,
             along: g.extent.0,
         }],
-    )
-    .unwrap_err()
-    .to_string();
+    );
     assert!(err.contains("no length"), "{err}");
     // A wall drawn straight through the room crosses the walls it passes.
     let centre: glam::DVec2 = walls(&base)
@@ -275,33 +264,29 @@ fn impossible_geometry_is_refused_with_the_reason() {
         .sum::<glam::DVec2>()
         / walls(&base).len() as f64;
     let far = 100.0 * g.direction;
-    let err = layout(
+    let err = refused(
         &out,
         &[Edit::AddWall {
             id: 3,
             from: [(centre - far).x, (centre - far).y],
             to: [(centre + far).x, (centre + far).y],
         }],
-    )
-    .unwrap_err()
-    .to_string();
+    );
     assert!(err.contains("drawn wall 3 would cross"), "{err}");
     // A wall that is not there, a drawn id used twice, two equal ends.
-    let err = layout(
+    let err = refused(
         &out,
         &[Edit::DeleteWall {
             wall: WallRef::Drawn(7),
         }],
-    )
-    .unwrap_err()
-    .to_string();
+    );
     assert!(err.contains("drawn wall 7 is not in the layout"), "{err}");
     let add = Edit::AddWall {
         id: 1,
         from: [0.0, 0.0],
         to: [0.0, 0.0],
     };
-    let err = layout(&out, &[add]).unwrap_err().to_string();
+    let err = refused(&out, &[add]);
     assert!(err.contains("two different ends"), "{err}");
 }
 

@@ -16,6 +16,19 @@ pub fn fixture_room() -> PathBuf {
     fixtures().join("structured3d/scene_40000/2D_rendering/4000")
 }
 
+/// The pipeline run on the built-in demo room with the default options (the oracle at its
+/// default noise), to the end.
+pub fn demo_run() -> roomlayout::pipeline::RunOutput {
+    let room = roomlayout::synth::demo_room().unwrap();
+    roomlayout::pipeline::run(
+        &room,
+        &roomlayout::model::RunOptions::default(),
+        &|_, _| {},
+        &std::sync::atomic::AtomicBool::new(false),
+    )
+    .unwrap()
+}
+
 /// Copies a folder tree (to make a writable, breakable copy of a fixture).
 pub fn copy_tree(from: &std::path::Path, to: &std::path::Path) {
     std::fs::create_dir_all(to).unwrap();
