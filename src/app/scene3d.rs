@@ -198,16 +198,12 @@ impl SceneData {
             match (points_input(state), &state.loaded) {
                 (Some(input), Some(loaded)) => {
                     let room = loaded.room.clone();
-                    let (sender, receiver) = std::sync::mpsc::channel();
-                    let spawned = std::thread::Builder::new()
-                        .name("roomlayout-points".into())
-                        .spawn(move || {
-                            let _ = sender.send(build_points(&room, &input));
-                        });
-                    match spawned {
-                        Ok(_) => self.pending_points = Some(PendingPoints { source, receiver }),
+                    match super::spawn("roomlayout-points", move || build_points(&room, &input)) {
+                        Some(receiver) => {
+                            self.pending_points = Some(PendingPoints { source, receiver })
+                        }
                         // No thread to be had: build here rather than show nothing.
-                        Err(_) => {
+                        None => {
                             if let Some(input) = points_input(state) {
                                 self.install(build_points(&loaded.room, &input));
                             }

@@ -228,21 +228,6 @@ fn overlay_pixels(labels: &[i32], width: usize, height: usize, style: &OverlaySt
     ColorImage::new([width, height], pixels)
 }
 
-/// Runs `work` on a thread of its own; `None` if no thread could be had.
-fn spawn<T: Send + 'static>(
-    name: &str,
-    work: impl FnOnce() -> T + Send + 'static,
-) -> Option<Receiver<T>> {
-    let (sender, receiver) = std::sync::mpsc::channel();
-    std::thread::Builder::new()
-        .name(name.into())
-        .spawn(move || {
-            let _ = sender.send(work());
-        })
-        .ok()
-        .map(|_| receiver)
-}
-
 fn photo_images(room: &RoomInput) -> Vec<ColorImage> {
     room.views
         .iter()
@@ -319,7 +304,7 @@ impl ViewTextures {
             self.photos_of = room_id;
             self.photos.clear();
             let room = loaded.room.clone();
-            match spawn("roomlayout-photos", move || photo_images(&room)) {
+            match super::spawn("roomlayout-photos", move || photo_images(&room)) {
                 Some(receiver) => self.pending_photos = Some((room_id, receiver)),
                 None => {
                     let images = photo_images(&loaded.room);
@@ -376,7 +361,7 @@ impl ViewTextures {
             changed,
         };
         let on_thread = job.clone();
-        match spawn("roomlayout-overlays", move || on_thread.build()) {
+        match super::spawn("roomlayout-overlays", move || on_thread.build()) {
             Some(receiver) => self.pending_overlays = Some(receiver),
             // No thread to be had: build here rather than show nothing.
             None => {
