@@ -1,6 +1,7 @@
 //! Runs the stages in order with progress reports and cancellation:
 //! f1 detect → f2 pair pointmaps → align → g1 → g2 → assemble.
 
+use std::collections::{BTreeMap, BTreeSet};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use glam::DVec3;
@@ -8,13 +9,14 @@ use rayon::prelude::*;
 
 use crate::align::fuse_with_known_poses;
 use crate::align::global::AlignOptions;
+use crate::edit::edited_layout;
 use crate::infer::oracle::Oracle;
 use crate::infer::{PlaneDetector, PointmapNetwork};
-use crate::layout::single_view::{estimate_up, fit_regions, single_view};
+use crate::layout::single_view::{estimate_up, fit_regions, single_view, single_view_with_kinds};
 use crate::layout::{Thresholds, assemble::assemble, merge::merge};
 use crate::model::{
-    AlignedScene, Backend, Clusters, DetectorSource, Layout, PairPrediction, PoseSource, RoomInput,
-    RunOptions, ViewDetections, ViewPlanes,
+    AlignedScene, Backend, Clusters, DetectorSource, Edit, Layout, PairPrediction, PlaneKind,
+    PoseSource, RegionKind, RegionRef, RoomInput, RunOptions, ViewDetections, ViewPlanes,
 };
 use crate::{Error, Result};
 
@@ -571,4 +573,148 @@ mod tests {
         assert_eq!(run.refine_iterations, align.refine_iterations);
         assert_eq!(run.points_on_rays, align.points_on_rays);
     }
+}
+
+/// g1's views and g2's clusters again with the region kinds of hand edits
+/// ([`Edit::SetKind`]): what the other edits of a history apply to when it holds kind edits.
+#[derive(Clone, Debug)]
+pub struct Rekinded {
+    /// The kinds as edited, per region (the last edit of a region counts).
+    pub kinds: BTreeMap<RegionRef, RegionKind>,
+    /// g1 with those kinds (only the views holding an edited region are fitted again).
+    pub views: Vec<ViewPlanes>,
+    /// g2 over those views, with the run's merge method.
+    pub clusters: Clusters,
+}
+
+/// The last kind given to each region by the [`Edit::SetKind`]s of `edits`.
+pub fn kind_edits(edits: &[Edit]) -> BTreeMap<RegionRef, RegionKind> {
+    edits
+        .iter()
+        .filter_map(|e| match e {
+            Edit::SetKind { region, kind } => Some((*region, *kind)),
+            _ => None,
+        })
+        .collect()
+}
+
+/// Runs g1 (for the views holding an edited region, with gravity as the run found it)
+/// and g2 again with the region kinds `kinds`. A region not in f1's detections, or given
+/// a plane kind its plane cannot have (a vertical "floor"), is the error, with the reason.
+pub fn rekind(output: &RunOutput, kinds: &BTreeMap<RegionRef, RegionKind>) -> Result<Rekinded> {
+    let mut views = output.views.clone();
+    let touched: BTreeSet<usize> = kinds.keys().map(|r| r.view).collect();
+    for &view in &touched {
+        let Some(detections) = output.detections.get(view) else {
+            return Err(Error::Invalid(format!(
+                "edit: there is no view {view} (the run has {})",
+                output.detections.len()
+            )));
+        };
+        let mut detections = detections.clone();
+        let mut fixed = BTreeSet::new();
+        for (region, kind) in kinds.range(
+            RegionRef { view, region: 0 }..=RegionRef {
+                view,
+                region: usize::MAX,
+            },
+        ) {
+            let Some(index) = detections
+                .regions
+                .iter()
+                .position(|r| r.id == region.region)
+            else {
+                return Err(Error::Invalid(format!(
+                    "edit: view {view} has no region {}",
+                    region.region
+                )));
+            };
+            match kind {
+                RegionKind::NotPlane => {
+                    detections.regions.remove(index);
+                }
+                RegionKind::Wall | RegionKind::Floor | RegionKind::Ceiling => {
+                    detections.regions[index].kind = match kind {
+                        RegionKind::Wall => PlaneKind::Wall,
+                        RegionKind::Floor => PlaneKind::Floor,
+                        _ => PlaneKind::Ceiling,
+                    };
+                    fixed.insert(region.region);
+                }
+            }
+        }
+        let fits = fit_regions(&output.scene, view, &detections, &output.thresholds)?;
+        let planes = single_view_with_kinds(
+            &output.scene,
+            view,
+            &detections,
+            fits,
+            output.up,
+            &output.thresholds,
+            &fixed,
+        );
+        for region in &fixed {
+            if let Some(r) = planes.rejected.iter().find(|r| r.region.region == *region) {
+                let kind = kinds[&RegionRef {
+                    view,
+                    region: *region,
+                }];
+                return Err(Error::Invalid(format!(
+                    "edit: view {view} region {region} cannot be a {}: {}",
+                    kind.name(),
+                    r.reason
+                )));
+            }
+        }
+        match views.iter_mut().find(|v| v.view == view) {
+            Some(slot) => *slot = planes,
+            None => views.push(planes),
+        }
+    }
+    let clusters = merge(
+        &views,
+        output.up,
+        output.clusters.method,
+        &output.thresholds,
+    )?;
+    Ok(Rekinded {
+        kinds: kinds.clone(),
+        views,
+        clusters,
+    })
+}
+
+/// The clusters and layout of `output` with `edits` applied: kind edits first (g1 and g2
+/// again, [`rekind`]; `cache` keeps the last such result and is reused while the kinds
+/// stay the same, and is emptied when `edits` hold none), then the cluster and geometry
+/// edits ([`edited_layout`]).
+pub fn edited_run(
+    output: &RunOutput,
+    edits: &[Edit],
+    cache: &mut Option<Rekinded>,
+) -> Result<(Clusters, Layout)> {
+    let kinds = kind_edits(edits);
+    if kinds.is_empty() {
+        *cache = None;
+        return edited_layout(
+            &output.views,
+            &output.clusters,
+            output.scene.scale,
+            &output.thresholds,
+            edits,
+        );
+    }
+    let base = match cache.take() {
+        Some(c) if c.kinds == kinds => c,
+        _ => rekind(output, &kinds)?,
+    };
+    let result = edited_layout(
+        &base.views,
+        &base.clusters,
+        output.scene.scale,
+        &output.thresholds,
+        edits,
+    );
+    *cache = Some(base);
+    result
 }

@@ -361,3 +361,35 @@ fn run_takes_a_pair_graph_and_refuses_an_unknown_one() {
         "{stderr}"
     );
 }
+
+/// Runs the binary with `args` and its stdout closed before it writes.
+fn with_closed_stdout(args: &[&str]) -> std::process::Output {
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_roomlayout"))
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    child.wait_with_output().unwrap()
+}
+
+/// Output into a pipe whose reader has gone (`roomlayout … | head`) ends the program
+/// quietly with status 141, as SIGPIPE would, not with a panic.
+#[test]
+fn a_closed_pipe_on_stdout_ends_quietly() {
+    let out = with_closed_stdout(&["eval", "--help"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    // clap writes help with its own error handling; a run that prints with println! is
+    // the case the hook is for.
+    let fixture = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/fixtures/structured3d"
+    );
+    let out = with_closed_stdout(&["info", fixture]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(out.status.code(), Some(141), "{stderr}");
+}

@@ -9,8 +9,11 @@ mod common;
 use common::demo_run;
 use roomlayout::edit::{History, edited_layout};
 use roomlayout::io::session::{SessionFile, SessionInput, parse_session, write_session};
-use roomlayout::model::{Edit, Layout, LayoutPlane, PlaneKind, RunOptions, Surface, WallRef};
+use roomlayout::model::{
+    Edit, Layout, LayoutPlane, PlaneKind, RegionKind, RunOptions, Surface, WallEnd, WallRef,
+};
 use roomlayout::pipeline::RunOutput;
+use roomlayout::pipeline::edited_run;
 
 fn layout(out: &RunOutput, edits: &[Edit]) -> roomlayout::Result<Layout> {
     edited_layout(
@@ -328,6 +331,22 @@ fn every_edit_kind_round_trips_through_a_session_and_replays_in_the_history() {
             end: 0,
             along: 0.5,
         },
+        Edit::SetKnownDistance {
+            from: WallEnd { wall, end: 0 },
+            to: WallEnd {
+                wall: other,
+                end: 1,
+            },
+            length_m: 2.5,
+        },
+        Edit::SetCameraHeight {
+            view: 1,
+            height_m: 1.5,
+        },
+        Edit::SetKind {
+            region: walls(&base)[1].members[0],
+            kind: RegionKind::NotPlane,
+        },
     ];
     write_session(&path, &session).unwrap();
     let back = parse_session(&path, &std::fs::read(&path).unwrap()).unwrap();
@@ -446,4 +465,152 @@ fn the_export_and_the_floor_plan_hold_the_edited_walls() {
     assert!(svg.contains("3.20 m"), "{svg}");
     assert!(svg.contains("stroke-dasharray"), "the drawn wall is dashed");
     assert!(svg.contains("id=\"scale-bar\""));
+}
+
+/// A camera's height or a distance between two wall ends makes the layout metric; kind
+/// edits run g1 and g2 again (a wall region that is no plane leaves its cluster; one
+/// called a floor while its plane is vertical is refused with the reason); the floor
+/// area and perimeter are the outline's, in metres once the scale is known.
+#[test]
+fn scale_from_a_camera_or_two_corners_kinds_and_measurements() {
+    let out = demo_run();
+    let mut cache = None;
+    let (_, base) = edited_run(&out, &[], &mut cache).unwrap();
+    // A camera 1.5 m over the floor.
+    let camera_y = base
+        .world_from_layout
+        .inverse()
+        .transform_point(out.views[1].camera_centre)
+        .y;
+    let height = camera_y - base.floor_y.unwrap();
+    assert!(height > 0.0);
+    let (_, metric) = edited_run(
+        &out,
+        &[Edit::SetCameraHeight {
+            view: 1,
+            height_m: 1.5,
+        }],
+        &mut cache,
+    )
+    .unwrap();
+    let k = metric.metres_per_unit.unwrap();
+    assert!((k * height - 1.5).abs() < 1e-9, "{}", k * height);
+    // Two wall ends 4 m apart.
+    let (a, b) = (wall_ref(walls(&base)[0]), wall_ref(walls(&base)[2]));
+    let ends = (WallEnd { wall: a, end: 0 }, WallEnd { wall: b, end: 1 });
+    let point = |l: &Layout, e: WallEnd| find(l, e.wall).wall.unwrap().ends()[e.end];
+    let distance = point(&base, ends.0).distance(point(&base, ends.1));
+    let (_, metric) = edited_run(
+        &out,
+        &[Edit::SetKnownDistance {
+            from: ends.0,
+            to: ends.1,
+            length_m: 4.0,
+        }],
+        &mut cache,
+    )
+    .unwrap();
+    assert!((metric.metres_per_unit.unwrap() * distance - 4.0).abs() < 1e-9);
+    // Measurements scale with it: lengths by k, the area by k².
+    let (m0, m1) = (base.measurements(), metric.measurements());
+    let k = metric.metres_per_unit.unwrap();
+    assert!(m1.metric);
+    assert!((m1.perimeter.unwrap() - m0.perimeter.unwrap() * k).abs() < 1e-9);
+    assert!((m1.floor_area.unwrap() - m0.floor_area.unwrap() * k * k).abs() < 1e-9);
+    assert!(
+        (m1.ceiling_height.unwrap() - (base.ceiling_y.unwrap() - base.floor_y.unwrap()) * k).abs()
+            < 1e-9
+    );
+    // The outline is the walls' loop: its perimeter is at least the walls' total length
+    // where they meet at corners, and the area is positive.
+    assert!(m0.floor_area.unwrap() > 0.0);
+    for bad in [
+        Edit::SetCameraHeight {
+            view: 1,
+            height_m: 0.0,
+        },
+        Edit::SetCameraHeight {
+            view: 99,
+            height_m: 1.5,
+        },
+        Edit::SetKnownDistance {
+            from: ends.0,
+            to: ends.0,
+            length_m: 2.0,
+        },
+    ] {
+        let e = edited_run(&out, std::slice::from_ref(&bad), &mut cache)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("positive") || e.contains("no view 99") || e.contains("two different"),
+            "{bad:?}: {e}"
+        );
+    }
+    // Kinds: a wall region of a cluster with other members is no plane.
+    let segments = &out.clusters.segments;
+    let region = segments
+        .iter()
+        .find(|s| segments.iter().filter(|t| t.cluster == s.cluster).count() >= 2)
+        .unwrap()
+        .region;
+    let edits = [Edit::SetKind {
+        region,
+        kind: RegionKind::NotPlane,
+    }];
+    let (clusters, rekinded) = edited_run(&out, &edits, &mut cache).unwrap();
+    assert!(!clusters.segments.iter().any(|s| s.region == region));
+    assert_eq!(clusters.segments.len(), segments.len() - 1);
+    assert_eq!(
+        rekinded.counts().0,
+        base.counts().0,
+        "its wall stays, from its other members"
+    );
+    assert!(
+        cache.as_ref().is_some_and(|c| c.kinds.len() == 1),
+        "the re-run is kept"
+    );
+    // The same region called a floor: its plane is vertical, so it is refused.
+    let e = edited_run(
+        &out,
+        &[Edit::SetKind {
+            region,
+            kind: RegionKind::Floor,
+        }],
+        &mut cache,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains(&format!(
+            "view {} region {} cannot be a floor",
+            region.view, region.region
+        )),
+        "{e}"
+    );
+    // Given back its own kind, the layout is the run's.
+    let (_, same) = edited_run(
+        &out,
+        &[Edit::SetKind {
+            region,
+            kind: RegionKind::Wall,
+        }],
+        &mut cache,
+    )
+    .unwrap();
+    assert_eq!(same.counts(), base.counts());
+    let e = edited_run(
+        &out,
+        &[Edit::SetKind {
+            region: roomlayout::model::RegionRef {
+                view: 0,
+                region: 999,
+            },
+            kind: RegionKind::Wall,
+        }],
+        &mut cache,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("view 0 has no region 999"), "{e}");
 }

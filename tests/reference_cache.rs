@@ -279,3 +279,70 @@ fn bad_caches_are_refused_with_the_file_and_the_reason() {
         "{e}"
     );
 }
+
+/// A cache folder's own photos are shown (named by image id, or one per view in
+/// `images/`), scaled to the reference's 1280×720; without any, grey placeholders; an
+/// `images/` with the wrong count is refused by name.
+#[test]
+fn a_cache_shows_its_own_photos_when_it_has_them() {
+    use roomlayout::io::input::open_input;
+    let fixture = common::fixtures().join("reference-cache");
+    let grey = image::Rgb([150u8, 150, 150]);
+    let photo = |v: u8| {
+        image::RgbImage::from_fn(640, 360, |x, _| image::Rgb([v * 60, (x % 256) as u8, 40]))
+    };
+    // None: placeholders.
+    let dir = tempfile::tempdir().unwrap();
+    common::copy_tree(&fixture, dir.path());
+    let opened = open_input(dir.path()).unwrap();
+    assert_eq!(opened.room.views.len(), 3);
+    assert!(
+        opened
+            .room
+            .views
+            .iter()
+            .all(|v| v.image.pixels().all(|p| *p == grey))
+    );
+    // images/ with one photo per view, in name order.
+    std::fs::create_dir(dir.path().join("images")).unwrap();
+    for v in 0..3u8 {
+        photo(v)
+            .save(dir.path().join(format!("images/frame_{v:02}.png")))
+            .unwrap();
+    }
+    let opened = open_input(dir.path()).unwrap();
+    for (v, view) in opened.room.views.iter().enumerate() {
+        assert_eq!(
+            view.image.dimensions(),
+            (1280, 720),
+            "scaled to the boxes' frame"
+        );
+        assert_eq!(view.name, format!("frame_{v:02}.png"));
+        assert_eq!(view.image.get_pixel(640, 360)[0], v as u8 * 60);
+    }
+    // A photo per image id beside the cache wins over images/ (the folder is then
+    // ambiguous, photos or a cache: opened by its cache file).
+    photo(3).save(dir.path().join("0.png")).unwrap();
+    photo(3).save(dir.path().join("1.jpg")).unwrap();
+    photo(3).save(dir.path().join("2.png")).unwrap();
+    let opened = open_input(&dir.path().join("dust3r_output.npz")).unwrap();
+    assert_eq!(opened.room.views[1].name, "1.jpg");
+    assert!(opened.room.views[0].image.get_pixel(640, 360)[0] == 180);
+    // Wrong count in images/ (and no per-id photos): refused, naming the folder.
+    for v in 0..3 {
+        for e in ["png", "jpg"] {
+            let _ = std::fs::remove_file(dir.path().join(format!("{v}.{e}")));
+        }
+    }
+    std::fs::remove_file(dir.path().join("images/frame_02.png")).unwrap();
+    let e = open_input(dir.path()).unwrap_err().to_string();
+    assert!(
+        e.contains("images")
+            && e.contains("holds 2 photo(s) but the reference cache has 3 view(s)"),
+        "{e}"
+    );
+    // A photo that does not read is named.
+    std::fs::write(dir.path().join("images/frame_02.png"), b"not a png").unwrap();
+    let e = open_input(dir.path()).unwrap_err().to_string();
+    assert!(e.contains("frame_02.png"), "{e}");
+}

@@ -1,6 +1,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 //! Screenshot tests of the whole window (egui_kittest on wgpu; lavapipe in CI): every panel
-//! of the demo room, the room after a merge edit, and an error in the status bar. The
+//! of the demo room, the room after a merge edit, an error in the status bar, the
+//! bird's-eye with wall lengths and handles, a wall drag in progress, and the Settings with
+//! the ONNX backend chosen. The
 //! pictures are compared with `tests/snapshots/*.png`; `UPDATE_SNAPSHOTS=1 cargo test
 //! --test snapshots` rewrites the ones that differ (see the README).
 //!
@@ -138,4 +140,86 @@ fn an_error_in_the_status_bar() {
     assert!(error.contains("no/such/room"), "{error}");
     h.run_steps(3);
     h.try_snapshot_options("error_status", &ui_only()).unwrap();
+}
+
+#[test]
+fn annotation_tools_and_the_onnx_settings() {
+    let mut h = harness("annotation");
+    click(&mut h, "Bird's-eye");
+    h.key_press(egui::Key::E);
+    h.run_steps(3);
+    let walls =
+        roomlayout::app::state::layout_walls(&h.state().state().result.as_ref().unwrap().layout);
+    let (wall, g) = walls[0];
+    h.state_mut().state_mut().select_wall(Some(wall));
+    h.run_steps(3);
+    settle(&mut h);
+    h.remove_cursor();
+    h.run_steps(3);
+    let mut results = SnapshotResults::new();
+    // Lengths on (the default), the edit tool's handles on the selected wall.
+    results.add(h.try_snapshot_options("birdseye_lengths", &ui_only()));
+    // A drag in progress: the wall's preview where the pointer is, before the release.
+    let [a, b] = g.ends();
+    let grab = a + (b - a) * 0.4;
+    let normal = glam::DVec2::new(-g.direction.y, g.direction.x);
+    let screen = |h: &Harness<'static, RoomLayoutApp>, p: glam::DVec2| {
+        h.state().birdseye().screen_pos([p.x, p.y]).unwrap()
+    };
+    let (from, to) = (screen(&h, grab), screen(&h, grab + normal * 0.4));
+    h.event(egui::Event::PointerMoved(from));
+    h.step();
+    h.event(egui::Event::PointerButton {
+        pos: from,
+        button: egui::PointerButton::Primary,
+        pressed: true,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.step();
+    for k in 1..=4 {
+        h.event(egui::Event::PointerMoved(
+            from + (to - from) * (k as f32 / 4.0),
+        ));
+        h.step();
+    }
+    h.run_steps(2);
+    assert!(h.state().birdseye().drag.is_some(), "the drag is on");
+    results.add(h.try_snapshot_options("birdseye_drag", &ui_only()));
+    h.event(egui::Event::PointerButton {
+        pos: to,
+        button: egui::PointerButton::Primary,
+        pressed: false,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.run_steps(2);
+    settle(&mut h);
+    assert!(matches!(
+        h.state().state().history.applied().last(),
+        Some(roomlayout::model::Edit::MoveWall { .. })
+    ));
+    // The Settings with the ONNX backend: a model typed in, tract chosen, checked.
+    click(&mut h, "Views");
+    click(&mut h, "Settings");
+    click(&mut h, "ONNX");
+    // tract first: a process holds one runtime, and `auto` would take the native one.
+    h.get_by_label("runtime").click();
+    h.run_steps(2);
+    click(&mut h, "tract");
+    let field = h.get_by_role_and_label(egui::Role::TextInput, "pointmap");
+    field.focus();
+    field.type_text("tests/models/pointmap_pair.onnx");
+    h.step();
+    h.key_press(egui::Key::Enter);
+    h.run_steps(2);
+    settle(&mut h);
+    h.remove_cursor();
+    h.run_steps(3);
+    let options = &h.state().state().options;
+    assert!(
+        matches!(&options.backend, roomlayout::model::Backend::Onnx(m) if m.options.runtime == roomlayout::model::RuntimeChoice::Tract),
+        "{:?}",
+        options.backend
+    );
+    h.get_by_label_contains("pointmap model: ok");
+    results.add(h.try_snapshot_options("settings_onnx", &ui_only()));
 }

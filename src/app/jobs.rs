@@ -16,6 +16,12 @@ use crate::pipeline::Stage;
 pub(super) enum DialogPurpose {
     /// The input to open.
     Open,
+    /// The pointmap network's `.onnx` (or split graphs' encoder).
+    PointmapModel,
+    /// Split graphs' decoder `.onnx`.
+    PointmapDecoder,
+    /// The detector's `.onnx`.
+    DetectorModel,
     /// The export folder.
     ExportFolder,
 }
@@ -204,11 +210,27 @@ impl RoomLayoutApp {
     /// Shows a folder dialog without blocking the window (rfd's async dialog, waited on by
     /// its own thread); its answer is taken by [`Self::handle_dialog`].
     pub(super) fn pick_folder(&mut self, purpose: DialogPurpose, title: &str) {
+        self.pick(purpose, title, false);
+    }
+
+    /// Opens a file dialog for an `.onnx` model, on a thread; answered in `handle_dialog`.
+    pub(super) fn pick_model(&mut self, purpose: DialogPurpose, title: &str) {
+        self.pick(purpose, title, true);
+    }
+
+    fn pick(&mut self, purpose: DialogPurpose, title: &str, onnx_file: bool) {
         if self.dialog.is_some() {
             return;
         }
         let (sender, receiver) = std::sync::mpsc::channel();
-        let dialog = rfd::AsyncFileDialog::new().set_title(title).pick_folder();
+        let builder = rfd::AsyncFileDialog::new().set_title(title);
+        let dialog: std::pin::Pin<
+            Box<dyn std::future::Future<Output = Option<rfd::FileHandle>> + Send>,
+        > = if onnx_file {
+            Box::pin(builder.add_filter("ONNX model", &["onnx"]).pick_file())
+        } else {
+            Box::pin(builder.pick_folder())
+        };
         let spawned = std::thread::Builder::new()
             .name("roomlayout-dialog".into())
             .spawn(move || {
@@ -235,6 +257,18 @@ impl RoomLayoutApp {
             (DialogPurpose::Open, Some(path)) => self.open(path),
             (DialogPurpose::ExportFolder, Some(dir)) => {
                 self.export_text = dir.display().to_string();
+            }
+            (DialogPurpose::PointmapModel, Some(p)) => {
+                self.settings.backend.pointmap_model = p.display().to_string();
+                self.backend_changed();
+            }
+            (DialogPurpose::PointmapDecoder, Some(p)) => {
+                self.settings.backend.pointmap_decoder = p.display().to_string();
+                self.backend_changed();
+            }
+            (DialogPurpose::DetectorModel, Some(p)) => {
+                self.settings.backend.detector_model = p.display().to_string();
+                self.backend_changed();
             }
             (_, None) => {}
         }

@@ -26,11 +26,16 @@ pub(super) enum Action {
     Move,
     OpenDemo,
     ToggleGrid,
+    ToolSelect,
+    ToolEditWalls,
+    ToolDrawWall,
+    ToolMeasure,
+    ToggleLengths,
 }
 
 /// Every action with its shortcut. This is also the order shortcuts are consumed in:
 /// egui matches Ctrl+Z on Ctrl+Shift+Z too, so redo comes before undo.
-pub(super) const ACTIONS: [(Action, Modifiers, Key, &str); 16] = [
+pub(super) const ACTIONS: [(Action, Modifiers, Key, &str); 21] = [
     (
         Action::Open,
         Modifiers::COMMAND,
@@ -72,7 +77,7 @@ pub(super) const ACTIONS: [(Action, Modifiers, Key, &str); 16] = [
         Action::NotWall,
         Modifiers::NONE,
         Key::Delete,
-        "mark the selected segment as not a wall",
+        "delete the selected wall (edit walls tool), else mark the selected segment as not a wall",
     ),
     (
         Action::Redo,
@@ -107,6 +112,36 @@ pub(super) const ACTIONS: [(Action, Modifiers, Key, &str); 16] = [
         Key::G,
         "tabs or all four panels in a grid",
     ),
+    (
+        Action::ToolSelect,
+        Modifiers::NONE,
+        Key::Q,
+        "bird's-eye: the select tool",
+    ),
+    (
+        Action::ToolEditWalls,
+        Modifiers::NONE,
+        Key::E,
+        "bird's-eye: edit walls (drag a line, an end or the turn handle)",
+    ),
+    (
+        Action::ToolDrawWall,
+        Modifiers::NONE,
+        Key::W,
+        "bird's-eye: draw a wall (two clicks)",
+    ),
+    (
+        Action::ToolMeasure,
+        Modifiers::NONE,
+        Key::D,
+        "bird's-eye: measure between two wall ends",
+    ),
+    (
+        Action::ToggleLengths,
+        Modifiers::NONE,
+        Key::L,
+        "bird's-eye: wall lengths on or off",
+    ),
 ];
 
 pub(super) fn shortcut_text(ctx: &egui::Context, action: Action) -> String {
@@ -125,13 +160,18 @@ impl RoomLayoutApp {
             Action::Cancel => {
                 if self.show_help {
                     self.show_help = false;
+                } else if self.panels.birdseye.drag.is_some()
+                    || self.panels.birdseye.drawing.is_some()
+                    || !self.panels.birdseye.measure.is_empty()
+                {
+                    self.panels.birdseye.cancel();
                 } else {
                     self.cancel();
                 }
             }
             Action::Merge => self.after_edit(AppState::merge_selected),
             Action::Split => self.after_edit(AppState::split_selected),
-            Action::NotWall => self.after_edit(AppState::not_wall_selected),
+            Action::NotWall => self.after_edit(AppState::delete_selected),
             Action::Undo => self.after_edit(AppState::undo),
             Action::Redo => self.after_edit(AppState::redo),
             Action::Move => match self.move_target {
@@ -139,6 +179,23 @@ impl RoomLayoutApp {
                 None => self.state.error = Some("choose a cluster under move to… first".into()),
             },
             Action::OpenDemo => self.open_demo(),
+            Action::ToolSelect
+            | Action::ToolEditWalls
+            | Action::ToolDrawWall
+            | Action::ToolMeasure => {
+                use super::birdseye::Tool;
+                self.panels.birdseye.cancel();
+                self.panels.birdseye.tool = match action {
+                    Action::ToolSelect => Tool::Select,
+                    Action::ToolEditWalls => Tool::EditWalls,
+                    Action::ToolDrawWall => Tool::DrawWall,
+                    _ => Tool::Measure,
+                };
+                if self.panels.birdseye.tool != Tool::Select && !self.settings.grid {
+                    self.settings.tab = Tab::Birdseye;
+                }
+            }
+            Action::ToggleLengths => self.settings.show_lengths = !self.settings.show_lengths,
             Action::ToggleGrid => self.settings.grid = !self.settings.grid,
             Action::Export => self.export(),
             Action::SaveSession => self.save_session(),
@@ -239,6 +296,18 @@ impl RoomLayoutApp {
                     ui.end_row();
                     ui.label(RichText::new("Shift+drag").monospace());
                     ui.label("box-select walls (bird's-eye) / pan (3D)");
+                    ui.end_row();
+                    ui.label(RichText::new("Shift (turning)").monospace());
+                    ui.label("snap a wall's turn to 15° and the room's axes");
+                    ui.end_row();
+                    ui.label(RichText::new("Alt (dragging)").monospace());
+                    ui.label("no snapping to the other walls' ends and lines");
+                    ui.end_row();
+                    ui.label(RichText::new("double-click").monospace());
+                    ui.label("start a wall (edit walls tool)");
+                    ui.end_row();
+                    ui.label(RichText::new("right click").monospace());
+                    ui.label("a region's kind (views panel)");
                     ui.end_row();
                 });
             });

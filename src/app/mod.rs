@@ -4,6 +4,7 @@
 //! and a [`Worker`](worker::Worker) thread that opens inputs and runs the pipeline; the
 //! UI code here only draws and turns clicks and shortcuts into state actions.
 
+mod backend;
 pub mod birdseye;
 pub mod headless;
 mod jobs;
@@ -71,6 +72,10 @@ pub struct Settings {
     pub step: Step,
     /// Views zoom.
     pub views_zoom: f32,
+    /// Wall lengths on the bird's-eye plan.
+    pub show_lengths: bool,
+    /// The backend chosen in the side bar's Settings.
+    pub backend: backend::BackendSettings,
 }
 
 impl Default for Settings {
@@ -82,6 +87,8 @@ impl Default for Settings {
             scene: SceneSettings::default(),
             step: Step::Clustered,
             views_zoom: 0.6,
+            show_lengths: true,
+            backend: backend::BackendSettings::default(),
         }
     }
 }
@@ -138,6 +145,11 @@ pub struct RoomLayoutApp {
     show_help: bool,
     has_gpu: bool,
     panels: Panels,
+    model_check: Option<backend::ModelCheckState>,
+    /// The side bar's known length, distance and camera height fields (metres, as typed).
+    scale_text: String,
+    camera_view: usize,
+    camera_text: String,
 }
 
 impl RoomLayoutApp {
@@ -183,8 +195,19 @@ impl RoomLayoutApp {
             show_help: false,
             has_gpu,
             panels: Panels::default(),
+            model_check: None,
+            scale_text: String::new(),
+            camera_view: 0,
+            camera_text: String::new(),
         };
         app.state.options = config.options;
+        // The command line's backend wins; else the one chosen in the window last time.
+        if app.state.options.backend != crate::model::Backend::Oracle {
+            app.settings.backend =
+                backend::BackendSettings::from_backend(&app.state.options.backend);
+        } else if app.settings.backend.onnx {
+            app.backend_changed();
+        }
         match config.input {
             Some(path) => app.open(path),
             None => app.open_demo(),
@@ -195,6 +218,18 @@ impl RoomLayoutApp {
     /// The state, for tests and tools.
     pub fn state(&self) -> &AppState {
         &self.state
+    }
+
+    /// The bird's-eye panel's tool, drag and transform, for tests and tools (to click a
+    /// layout point).
+    pub fn birdseye(&self) -> &birdseye::BirdseyeState {
+        &self.panels.birdseye
+    }
+
+    /// The views panel's textures and where it drew them, for tests and tools (to click
+    /// a region).
+    pub fn view_textures(&self) -> &views::ViewTextures {
+        &self.panels.textures
     }
 
     /// The state, mutable, for tests and tools (for example to fix a status message that
@@ -211,6 +246,7 @@ impl RoomLayoutApp {
             || self.writer.pending().is_some()
             || self.panels.scene.points_pending()
             || self.panels.textures.pending()
+            || self.model_check_pending()
     }
 }
 
@@ -220,6 +256,7 @@ impl eframe::App for RoomLayoutApp {
         self.handle_events();
         self.handle_writes();
         self.handle_dialog();
+        self.poll_model_check();
         self.handle_shortcuts(&ctx);
         self.panels.scene.refresh(&self.state);
         self.panels.textures.refresh(&ctx, &self.state);
@@ -231,27 +268,32 @@ impl eframe::App for RoomLayoutApp {
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| self.side_bar_ui(ui));
             });
-        egui::CentralPanel::default_margins().show(ui, |ui| {
-            if self.settings.grid {
-                panels::grid_ui(
-                    ui,
-                    &mut self.panels,
-                    &mut self.state,
-                    &mut self.settings,
-                    self.has_gpu,
-                );
-            } else {
-                let tab = self.settings.tab;
-                panels::panel_ui(
-                    ui,
-                    tab,
-                    &mut self.panels,
-                    &mut self.state,
-                    &mut self.settings,
-                    self.has_gpu,
-                );
-            }
-        });
+        let edit = egui::CentralPanel::default_margins()
+            .show(ui, |ui| {
+                if self.settings.grid {
+                    panels::grid_ui(
+                        ui,
+                        &mut self.panels,
+                        &mut self.state,
+                        &mut self.settings,
+                        self.has_gpu,
+                    )
+                } else {
+                    let tab = self.settings.tab;
+                    panels::panel_ui(
+                        ui,
+                        tab,
+                        &mut self.panels,
+                        &mut self.state,
+                        &mut self.settings,
+                        self.has_gpu,
+                    )
+                }
+            })
+            .inner;
+        if let Some(edit) = edit {
+            self.after_edit(|s| s.edit(edit));
+        }
         if self.show_help {
             self.help_window(&ctx);
         }

@@ -8,6 +8,7 @@ use super::scene3d::{self, Scene3d, SceneData};
 use super::state::AppState;
 use super::views::{self, ViewTextures};
 use super::{Settings, Tab, birdseye};
+use crate::model::Edit;
 
 /// What the panels keep between frames: uploaded photos, the 3D vertex data and cameras,
 /// and a box selection in progress.
@@ -17,18 +18,20 @@ pub struct Panels {
     pub scene: SceneData,
     /// The photos and region overlays of the views panel.
     pub textures: ViewTextures,
-    /// Where a Shift+drag box selection started (bird's-eye).
-    pub box_start: Option<egui_plot::PlotPoint>,
+    /// The bird's-eye's tool, drag, wall being drawn and picked ends.
+    pub birdseye: birdseye::BirdseyeState,
 }
 
-/// Draws all four panels in a 2×2 grid, each with its name.
+/// Draws all four panels in a 2×2 grid, each with its name; returns an edit made in one
+/// (see [`panel_ui`]).
 pub fn grid_ui(
     ui: &mut egui::Ui,
     panels: &mut Panels,
     state: &mut AppState,
     settings: &mut Settings,
     has_gpu: bool,
-) {
+) -> Option<Edit> {
+    let mut edit = None;
     let full = ui.available_rect_before_wrap();
     let half = full.size() / 2.0;
     for (i, t) in Tab::ALL.into_iter().enumerate() {
@@ -42,12 +45,18 @@ pub fn grid_ui(
         );
         child.set_clip_rect(rect);
         child.label(RichText::new(t.name()).strong());
-        panel_ui(&mut child, t, panels, state, settings, has_gpu);
+        if let Some(e) = panel_ui(&mut child, t, panels, state, settings, has_gpu) {
+            edit = Some(e);
+        }
     }
     ui.allocate_rect(full, egui::Sense::hover());
+    edit
 }
 
-/// Draws one panel of the central area and applies what was clicked in it to `state`.
+/// Draws one panel of the central area and applies a selection made in it to `state`;
+/// returns an edit made in it (a region's kind, a wall dragged or drawn, a level), which
+/// the caller applies (the window also autosaves it). A refused edit's reason goes to
+/// `state.error`.
 pub fn panel_ui(
     ui: &mut egui::Ui,
     tab: Tab,
@@ -55,25 +64,59 @@ pub fn panel_ui(
     state: &mut AppState,
     settings: &mut Settings,
     has_gpu: bool,
-) {
+) -> Option<Edit> {
     match tab {
         Tab::Views => {
-            if let Some((region, toggle)) =
-                views::views_ui(ui, &mut panels.textures, state, &mut settings.views_zoom)
-            {
-                match region {
-                    Some(r) => state.select_segment(r, toggle),
-                    None => state.select_cluster(None, toggle),
+            match views::views_ui(ui, &mut panels.textures, state, &mut settings.views_zoom) {
+                Some(views::ViewsAction::Click(Some(r), toggle)) => state.select_segment(r, toggle),
+                Some(views::ViewsAction::Click(None, toggle)) => state.select_cluster(None, toggle),
+                Some(views::ViewsAction::SetKind(region, kind)) => {
+                    return Some(Edit::SetKind { region, kind });
                 }
+                None => {}
             }
+            None
         }
         Tab::Birdseye => {
-            match birdseye::birdseye_ui(ui, state, &mut settings.step, &mut panels.box_start) {
+            let full = ui.available_rect_before_wrap();
+            let strip_width = 84.0;
+            let plan_rect = egui::Rect::from_min_max(
+                full.min,
+                egui::pos2((full.max.x - strip_width).max(full.min.x), full.max.y),
+            );
+            let strip_rect =
+                egui::Rect::from_min_max(egui::pos2(plan_rect.max.x + 4.0, full.min.y), full.max);
+            let mut plan = ui.new_child(
+                egui::UiBuilder::new()
+                    .max_rect(plan_rect)
+                    .id_salt("bird's-eye plan")
+                    .layout(egui::Layout::top_down(egui::Align::Min)),
+            );
+            let picked = birdseye::birdseye_ui(
+                &mut plan,
+                state,
+                &mut settings.step,
+                &mut settings.show_lengths,
+                &mut panels.birdseye,
+            );
+            let mut strip = ui.new_child(
+                egui::UiBuilder::new()
+                    .max_rect(strip_rect)
+                    .id_salt("bird's-eye heights")
+                    .layout(egui::Layout::top_down(egui::Align::Min)),
+            );
+            let level = birdseye::height_strip_ui(&mut strip, state, &mut panels.birdseye);
+            ui.allocate_rect(full, egui::Sense::hover());
+            match picked.or(level) {
                 Some(birdseye::Picked::Click(Some(r), toggle)) => state.select_segment(r, toggle),
                 Some(birdseye::Picked::Click(None, toggle)) => state.select_cluster(None, toggle),
                 Some(birdseye::Picked::Boxed(regions)) => state.select_segments(&regions, false),
+                Some(birdseye::Picked::Wall(wall)) => state.select_wall(wall),
+                Some(birdseye::Picked::Edit(edit)) => return Some(edit),
+                Some(birdseye::Picked::Refused(reason)) => state.error = Some(reason),
                 None => {}
             }
+            None
         }
         Tab::Pointmap | Tab::Wireframe => {
             let which = if tab == Tab::Pointmap {
@@ -115,6 +158,7 @@ pub fn panel_ui(
                         .map(|s| s.region);
                 }
             }
+            None
         }
     }
 }

@@ -6,13 +6,16 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use crate::edit::{History, edited_layout};
+use crate::edit::History;
 use crate::io::input::InputSource;
 use crate::io::session::{SessionFile, SessionInput, write_session};
 use crate::model::AlignedScene;
 use crate::model::RunOptions;
-use crate::model::{Clusters, Edit, Layout, RegionRef, RoomInput, ViewDetections, ViewPlanes};
-use crate::pipeline::{Partial, RunOutput};
+use crate::model::{
+    Clusters, Edit, Layout, PlaneKind, RegionKind, RegionRef, RoomInput, ViewDetections,
+    ViewPlanes, WallGeometry, WallRef,
+};
+use crate::pipeline::{Partial, Rekinded, RunOutput, edited_run};
 
 /// An opened input, ready to run.
 #[derive(Clone)]
@@ -33,6 +36,18 @@ pub struct Reconstruction {
     pub clusters: Clusters,
     /// The layout assembled from `clusters`.
     pub layout: Layout,
+    /// g1 and g2 again with the kinds of the applied kind edits, while there are any.
+    pub rekinded: Option<Rekinded>,
+}
+
+impl Reconstruction {
+    /// g1's views the edits apply to: the run's, or those with the edited kinds.
+    pub fn views(&self) -> &[ViewPlanes] {
+        match &self.rekinded {
+            Some(r) => &r.views,
+            None => &self.output.views,
+        }
+    }
 }
 
 /// Stage outputs of the run in flight, shown as they arrive.
@@ -56,6 +71,9 @@ pub struct Selection {
     pub clusters: BTreeSet<usize>,
     /// The selected segment.
     pub segment: Option<RegionRef>,
+    /// The selected wall of the layout (the bird's-eye's edit tool): the target of the
+    /// wall handles, Delete and a known length.
+    pub wall: Option<WallRef>,
 }
 
 /// The whole state.
@@ -139,20 +157,16 @@ impl AppState {
     pub fn set_output(&mut self, output: RunOutput) {
         let output = Arc::new(output);
         let edits = self.history.applied().to_vec();
-        let replay = |count: usize| {
-            edited_layout(
-                &output.views,
-                &output.clusters,
-                output.scene.scale,
-                &output.thresholds,
-                &edits[..count],
-            )
+        let mut rekinded = None;
+        let mut replay = |count: usize| {
+            edited_run(&output, &edits[..count], &mut rekinded)
+                .map(|(c, l)| (c, l, rekinded.clone()))
         };
         // Every edit at once (the usual case), else the longest prefix that applies.
-        let (kept, (clusters, layout), note) = match replay(edits.len()) {
+        let (kept, result_of_replay, note) = match replay(edits.len()) {
             Ok(result) => (edits.len(), result, None),
             Err(_) => {
-                let mut best = (0, (output.clusters.clone(), output.layout.clone()));
+                let mut best = (0, (output.clusters.clone(), output.layout.clone(), None));
                 let mut note = None;
                 for count in 1..=edits.len() {
                     match replay(count) {
@@ -175,10 +189,12 @@ impl AppState {
             self.history.undone().to_vec()
         };
         self.history = History::new(edits[..kept].to_vec(), undone);
+        let (clusters, layout, rekinded) = result_of_replay;
         self.result = Some(Reconstruction {
             output,
             clusters,
             layout,
+            rekinded,
         });
         self.partial = PartialOutputs::default();
         self.selection = Selection::default();
@@ -198,17 +214,12 @@ impl AppState {
         let Some(result) = &mut self.result else {
             return Err("nothing to edit: run the pipeline first".into());
         };
-        let out = &result.output;
-        let (clusters, layout) = edited_layout(
-            &out.views,
-            &out.clusters,
-            out.scene.scale,
-            &out.thresholds,
-            self.history.applied(),
-        )
-        .map_err(|e| e.to_string())?;
+        let mut rekinded = result.rekinded.clone();
+        let (clusters, layout) = edited_run(&result.output, self.history.applied(), &mut rekinded)
+            .map_err(|e| e.to_string())?;
         result.clusters = clusters;
         result.layout = layout;
+        result.rekinded = rekinded;
         // Selected clusters that no longer exist are dropped.
         let ids: BTreeSet<usize> = result.clusters.segments.iter().map(|s| s.cluster).collect();
         self.selection.clusters.retain(|c| ids.contains(c));
@@ -217,12 +228,110 @@ impl AppState {
         {
             self.selection.segment = None;
         }
+        if let Some(w) = self.selection.wall
+            && !layout_walls(&result.layout).iter().any(|(r, _)| *r == w)
+        {
+            self.selection.wall = None;
+        }
         self.bump_data();
         Ok(())
     }
 
-    /// Applies a new edit (and re-assembles at once); on failure nothing changes.
+    /// The layout `edit` would give after the applied edits, without recording it (the
+    /// bird's-eye's preview while a handle is dragged); the error says why it would be
+    /// refused.
+    pub fn preview(&self, edit: &Edit) -> Result<Layout, String> {
+        let result = self
+            .result
+            .as_ref()
+            .ok_or("nothing to edit: run the pipeline first")?;
+        let mut edits = self.history.applied().to_vec();
+        edits.push(edit.clone());
+        let mut rekinded = result.rekinded.clone();
+        edited_run(&result.output, &edits, &mut rekinded)
+            .map(|(_, layout)| layout)
+            .map_err(|e| e.to_string())
+    }
+
+    /// The id the next wall drawn by hand gets: one past every drawn id in the history.
+    pub fn next_drawn_id(&self) -> usize {
+        self.history
+            .applied()
+            .iter()
+            .filter_map(|e| match e {
+                Edit::AddWall { id, .. } => Some(id + 1),
+                _ => None,
+            })
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// Selects a wall of the layout (and, for a detected one, its cluster and a segment
+    /// of it); `None` clears the selection.
+    pub fn select_wall(&mut self, wall: Option<WallRef>) {
+        self.selection = Selection::default();
+        if let Some(WallRef::Region(region)) = wall {
+            self.select_segment(region, false);
+        }
+        self.selection.wall = wall;
+        self.style_generation += 1;
+    }
+
+    /// Delete: removes the selected wall of the layout, or else marks the selected
+    /// segment as not a wall.
+    pub fn delete_selected(&mut self) -> Result<(), String> {
+        match self.selection.wall {
+            Some(wall) => {
+                self.edit(Edit::DeleteWall { wall })?;
+                self.selection = Selection::default();
+                self.style_generation += 1;
+                Ok(())
+            }
+            None => self.not_wall_selected(),
+        }
+    }
+
+    /// The kind of a view region as the layout takes it: the last kind edit of it, else
+    /// f1's class.
+    pub fn region_kind(&self, region: RegionRef) -> Option<RegionKind> {
+        let edited = self.history.applied().iter().rev().find_map(|e| match e {
+            Edit::SetKind { region: r, kind } if *r == region => Some(*kind),
+            _ => None,
+        });
+        if edited.is_some() {
+            return edited;
+        }
+        let detections = self
+            .result
+            .as_ref()
+            .map(|r| &r.output.detections)
+            .or(self.partial.detections.as_deref())?;
+        let kind = detections
+            .get(region.view)?
+            .regions
+            .iter()
+            .find(|r| r.id == region.region)?
+            .kind;
+        Some(match kind {
+            PlaneKind::Wall => RegionKind::Wall,
+            PlaneKind::Floor => RegionKind::Floor,
+            PlaneKind::Ceiling => RegionKind::Ceiling,
+        })
+    }
+
+    /// Applies a new edit (and re-assembles at once); on failure nothing changes. A kind
+    /// edit that gives a region the kind it has already is refused (no edit without effect).
     pub fn edit(&mut self, edit: Edit) -> Result<(), String> {
+        if let Edit::SetKind { region, kind } = edit
+            && self.region_kind(region) == Some(kind)
+        {
+            return Err(format!(
+                "view {} region {} is {} already",
+                region.view,
+                region.region,
+                kind.name()
+            ));
+        }
         let description = edit.describe();
         let before = self.history.clone();
         self.history.push(edit);
@@ -425,4 +534,21 @@ impl AppState {
             Ok(dir)
         })
     }
+}
+
+/// The walls of a layout as edits name them ([`WallRef`]: a drawn wall by its id, a
+/// detected one by its first member region), with their geometry, in plane order.
+pub fn layout_walls(layout: &Layout) -> Vec<(WallRef, WallGeometry)> {
+    layout
+        .planes
+        .iter()
+        .filter_map(|p| {
+            let w = p.wall?;
+            let wall = match w.drawn {
+                Some(id) => WallRef::Drawn(id),
+                None => WallRef::Region(*p.members.first()?),
+            };
+            Some((wall, w))
+        })
+        .collect()
 }

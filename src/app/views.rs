@@ -10,11 +10,11 @@ use std::sync::Arc;
 use std::sync::mpsc::{Receiver, TryRecvError};
 
 use eframe::egui::{
-    self, Color32, ColorImage, Rect, Sense, TextureHandle, TextureOptions, pos2, vec2,
+    self, Color32, ColorImage, Rect, RichText, Sense, TextureHandle, TextureOptions, pos2, vec2,
 };
 
 use super::state::AppState;
-use crate::model::{NetworkGeometry, PlaneKind, RegionRef, RoomInput, ViewDetections};
+use crate::model::{NetworkGeometry, PlaneKind, RegionKind, RegionRef, RoomInput, ViewDetections};
 use crate::pipeline::RunOutput;
 use crate::render::style::{RegionRole, region_roles, role_rgb};
 
@@ -120,6 +120,40 @@ pub struct ViewTextures {
     /// The views whose overlay the last build drew (for tests: a selection change redraws
     /// only the views it recolours).
     last_rebuilt: Vec<usize>,
+    /// Where each view's region overlay was last drawn (screen points), per view index.
+    overlay_rects: Vec<(usize, Rect)>,
+}
+
+impl ViewTextures {
+    /// A screen point (as last drawn) inside region `region` of its view, for tests and
+    /// tools that click a region: its middle pixel in row-major order.
+    pub fn region_screen_pos(&self, region: RegionRef) -> Option<egui::Pos2> {
+        let rect = self
+            .overlay_rects
+            .iter()
+            .find(|(v, _)| *v == region.view)?
+            .1;
+        let labels = self.labels.get(region.view)?;
+        let size = self.overlays.get(region.view)?.as_ref()?.size();
+        let inside: Vec<usize> = labels
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| **l == region.region as i32)
+            .map(|(i, _)| i)
+            .collect();
+        let pixel = *inside.get(inside.len() / 2)?;
+        let (x, y) = (
+            (pixel % size[0]) as f32 + 0.5,
+            (pixel / size[0]) as f32 + 0.5,
+        );
+        Some(
+            rect.min
+                + vec2(
+                    x / size[0] as f32 * rect.width(),
+                    y / size[1] as f32 * rect.height(),
+                ),
+        )
+    }
 }
 
 fn label_map(d: &ViewDetections) -> Vec<i32> {
@@ -137,7 +171,7 @@ fn label_map(d: &ViewDetections) -> Vec<i32> {
 /// Each view's overlay style under the state's clusters, selection and g1 junctions.
 fn overlay_styles(state: &AppState, detections: &[ViewDetections]) -> Vec<OverlayStyle> {
     let (clusters, g1) = match &state.result {
-        Some(r) => (Some(&r.clusters), Some(r.output.views.as_slice())),
+        Some(r) => (Some(&r.clusters), Some(r.views())),
         None => (
             state.partial.clusters.as_deref(),
             state.partial.views.as_deref().map(|v| v.as_slice()),
@@ -393,7 +427,13 @@ impl ViewTextures {
 }
 
 /// A click on a region: the region and whether Ctrl/Shift was held.
-pub type RegionClick = (Option<RegionRef>, bool);
+/// What the user did in the views panel.
+pub enum ViewsAction {
+    /// Clicked a region (or a photo outside every region), with Ctrl/Shift toggling.
+    Click(Option<RegionRef>, bool),
+    /// Chose another kind for a region in its context menu (right click).
+    SetKind(RegionRef, RegionKind),
+}
 
 /// Draws the panel; returns a click on a region.
 pub fn views_ui(
@@ -401,7 +441,7 @@ pub fn views_ui(
     textures: &mut ViewTextures,
     state: &AppState,
     zoom: &mut f32,
-) -> Option<RegionClick> {
+) -> Option<ViewsAction> {
     let Some(loaded) = &state.loaded else {
         ui.label("Open an input (Ctrl+O) or the demo room.");
         return None;
@@ -424,6 +464,7 @@ pub fn views_ui(
         .as_ref()
         .map(|r| region_roles(&r.clusters))
         .unwrap_or_default();
+    let mut rects = Vec::new();
     // Vertical only, so that the photos wrap into rows at the panel's width.
     egui::ScrollArea::vertical()
         .auto_shrink([false, false])
@@ -444,7 +485,9 @@ pub fn views_ui(
                     for (view, texture) in row.iter().cloned() {
                         if let Some(click) = ui
                             .vertical(|ui| {
-                                photo_ui(ui, view, &texture, textures, state, &roles, zoom)
+                                photo_ui(
+                                    ui, view, &texture, textures, state, &roles, zoom, &mut rects,
+                                )
                             })
                             .inner
                         {
@@ -454,10 +497,13 @@ pub fn views_ui(
                 });
             }
         });
+    textures.overlay_rects = rects;
     clicked
 }
 
-/// One photo with its label and region overlay; returns a click on it.
+/// One photo with its label and region overlay (its rectangle pushed on `rects`); returns
+/// a click on it.
+#[allow(clippy::too_many_arguments)]
 fn photo_ui(
     ui: &mut egui::Ui,
     view: usize,
@@ -466,7 +512,8 @@ fn photo_ui(
     state: &AppState,
     roles: &std::collections::BTreeMap<RegionRef, RegionRole>,
     zoom: &mut f32,
-) -> Option<RegionClick> {
+    rects: &mut Vec<(usize, Rect)>,
+) -> Option<ViewsAction> {
     let loaded = state.loaded.as_ref()?;
     let image = &loaded.room.views[view].image;
     let size = vec2(image.width() as f32, image.height() as f32) * *zoom * 0.5;
@@ -495,6 +542,7 @@ fn photo_ui(
         rect.min + vec2(u1 as f32, v1 as f32) * scale,
     );
     painter.image(overlay.id(), overlay_rect, uv, Color32::WHITE);
+    rects.push((view, overlay_rect));
     if response.hovered() && ui.input(|i| i.modifiers.command) {
         let scroll = ui.input(|i| i.smooth_scroll_delta.y);
         if scroll != 0.0 {
@@ -519,10 +567,14 @@ fn photo_ui(
             .as_ref()
             .map(|r| &r.output.detections)
             .or(state.partial.detections.as_deref());
-        let kind = detections
+        let detected = detections
             .and_then(|d| d.get(view)?.regions.get(region.region))
             .map(|r| r.kind.name())
             .unwrap_or("?");
+        let kind = match state.region_kind(region) {
+            Some(k) if k.name() != detected => format!("{} (f1 said {detected})", k.name()),
+            _ => detected.to_string(),
+        };
         let role = match roles.get(&region) {
             Some(RegionRole::Wall(c)) => format!("wall cluster {c}"),
             Some(RegionRole::Floor) => "the floor".into(),
@@ -530,12 +582,44 @@ fn photo_ui(
             _ => "not used".into(),
         };
         response.clone().on_hover_text(format!(
-            "view {view} ({}) · region {} · class {kind} · {role}",
+            "view {view} ({}) · region {} · class {kind} · {role} · right-click: kind",
             loaded.room.views[view].name, region.region
         ));
     }
+    // Right click: the region's kind. The region is kept while the menu is open.
+    let menu_id = ui.scope_id().with(("kind menu", view));
+    if response.secondary_clicked() {
+        ui.data_mut(|d| match hovered_region {
+            Some(r) => {
+                d.insert_temp(menu_id, r);
+            }
+            None => d.remove::<RegionRef>(menu_id),
+        });
+    }
+    let mut chosen = None;
+    response.context_menu(|ui| {
+        let Some(region) = ui.data(|d| d.get_temp::<RegionRef>(menu_id)) else {
+            ui.label("right-click a region to change its kind");
+            return;
+        };
+        let current = state.region_kind(region);
+        ui.label(RichText::new(format!("view {view} region {}", region.region)).strong());
+        for kind in RegionKind::ALL {
+            if ui
+                .radio(current == Some(kind), kind.name())
+                .on_hover_text("g1 and g2 run again with this kind; undo with Ctrl+Z")
+                .clicked()
+            {
+                chosen = Some(ViewsAction::SetKind(region, kind));
+                ui.close();
+            }
+        }
+    });
+    if chosen.is_some() {
+        return chosen;
+    }
     response.clicked().then(|| {
-        (
+        ViewsAction::Click(
             hovered_region,
             ui.input(|i| i.modifiers.command || i.modifiers.shift),
         )

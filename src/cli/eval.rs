@@ -8,7 +8,10 @@ use std::time::Instant;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use roomlayout::eval::PLANE_THRESHOLDS;
-use roomlayout::eval::dataset::evaluate_dataset;
+use roomlayout::eval::dataset::{
+    PartialReport, Shard, evaluate_dataset, evaluate_shard, merge_partials,
+};
+use roomlayout::eval::report::RoomOutcome;
 
 use super::options::PipelineArgs;
 
@@ -16,19 +19,35 @@ use super::options::PipelineArgs;
 #[derive(clap::Args, Debug)]
 pub(super) struct EvalArgs {
     /// A Structured3D dataset root, scene or room.
-    dataset: PathBuf,
+    #[arg(required_unless_present = "merge_shards")]
+    dataset: Option<PathBuf>,
     #[command(flatten)]
     pipeline: PipelineArgs,
-    /// Also write the report as JSON here.
+    /// Also write the report as JSON here (with --shard: the shard's partial report,
+    /// which --merge pools).
     #[arg(long)]
     json: Option<PathBuf>,
+    /// Evaluate only every N-th room from room K (K/N, 0 ≤ K < N), in the order an
+    /// unsharded run takes them; needs --json for the partial report.
+    #[arg(long, value_name = "K/N", requires = "json")]
+    shard: Option<Shard>,
+    /// Pool these partial reports (of every shard) exactly as one run would, instead of
+    /// evaluating (`--merge` is the wall merge method's).
+    #[arg(long, value_name = "PART", num_args = 1.., conflicts_with_all = ["dataset", "shard"])]
+    merge_shards: Vec<PathBuf>,
 }
 
-/// Evaluates the dataset with a progress bar and prints the pooled figures and every
-/// failed room (and writes the JSON report, when asked).
+/// Evaluates the dataset (or one shard of it, or merges shards) with a progress bar and
+/// prints the pooled figures and every failed room (and writes the JSON report, when asked).
 pub(super) fn eval(args: EvalArgs) -> anyhow::Result<()> {
+    if !args.merge_shards.is_empty() {
+        return merge(&args.merge_shards, args.json.as_deref());
+    }
     let options = args.pipeline.options()?;
-    let (dataset, json_path) = (args.dataset.as_path(), args.json.as_deref());
+    let Some(dataset) = args.dataset.as_deref() else {
+        anyhow::bail!("eval: give a dataset, or --merge-shards PART…");
+    };
+    let json_path = args.json.as_deref();
     let started = Instant::now();
     let bar = ProgressBar::new(0);
     bar.set_style(
@@ -42,17 +61,83 @@ pub(super) fn eval(args: EvalArgs) -> anyhow::Result<()> {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     };
+    if let (Some(shard), Some(path)) = (args.shard, json_path) {
+        let part = evaluate_shard(
+            dataset,
+            &options,
+            shard,
+            &progress,
+            &AtomicBool::new(false),
+            &|| started.elapsed().as_secs_f64(),
+        )?;
+        bar.finish_and_clear();
+        let failed = part
+            .outcomes
+            .iter()
+            .filter(|(_, o)| matches!(o, RoomOutcome::Failed(_)))
+            .count();
+        println!(
+            "{}: shard {}/{}: {} of {} room(s), {failed} failed or skipped, {:.1} s",
+            dataset.display(),
+            shard.index,
+            shard.count,
+            part.outcomes.len(),
+            part.rooms_total,
+            part.seconds
+        );
+        let bytes = serde_json::to_vec_pretty(&part).context("serialising the partial report")?;
+        roomlayout::io::write_atomic(path, &bytes)?;
+        println!(
+            "partial report: {} (pool the shards with eval --merge-shards)",
+            path.display()
+        );
+        return Ok(());
+    }
     let evaluation = evaluate_dataset(dataset, &options, &progress, &AtomicBool::new(false))?;
     bar.finish_and_clear();
-    let pooled = &evaluation.report;
     let seconds = started.elapsed().as_secs_f64();
     let report = evaluation.to_json(dataset, &options, seconds)?;
+    print_report(
+        &dataset.display().to_string(),
+        &evaluation,
+        seconds,
+        &report,
+        json_path,
+    )
+}
+
+/// Pools partial reports (`--merge-shards`) and prints and writes the result as one run would.
+fn merge(paths: &[PathBuf], json_path: Option<&std::path::Path>) -> anyhow::Result<()> {
+    let parts = paths
+        .iter()
+        .map(|p| {
+            let bytes = std::fs::read(p).map_err(|e| roomlayout::Error::io(p, e))?;
+            let part: PartialReport = roomlayout::io::parse_json(p, &bytes)?;
+            Ok((p.clone(), part))
+        })
+        .collect::<roomlayout::Result<Vec<_>>>()?;
+    let evaluation = merge_partials(&parts)?;
+    let first = &parts[0].1;
+    let seconds: f64 = parts.iter().map(|(_, p)| p.seconds).sum();
+    let report = evaluation.to_json_with(&first.dataset, first.options.clone(), seconds)?;
+    print_report(&first.dataset, &evaluation, seconds, &report, json_path)
+}
+
+/// Prints the pooled figures and every failed room, and writes the JSON report.
+fn print_report(
+    dataset: &str,
+    evaluation: &roomlayout::eval::dataset::DatasetEvaluation,
+    seconds: f64,
+    report: &serde_json::Value,
+    json_path: Option<&std::path::Path>,
+) -> anyhow::Result<()> {
+    let pooled = &evaluation.report;
     let failed = &pooled.rooms_failed;
     let view_mean = |i: usize| [pooled.re_iou, pooled.re_pe, pooled.re_ee, pooled.re_rmse][i];
     let (rra, rta, maa) = (pooled.rra15, pooled.rta15, pooled.maa30);
     println!(
         "{}: {} room(s) evaluated, {} failed or skipped, {:.1} s",
-        dataset.display(),
+        dataset,
         pooled.rooms,
         failed.len(),
         seconds
@@ -109,7 +194,7 @@ pub(super) fn eval(args: EvalArgs) -> anyhow::Result<()> {
         println!("  failed: {}: {}", f.room, f.reason);
     }
     if let Some(path) = json_path {
-        let bytes = serde_json::to_vec_pretty(&report).context("serialising the report")?;
+        let bytes = serde_json::to_vec_pretty(report).context("serialising the report")?;
         roomlayout::io::write_atomic(path, &bytes)?;
         println!("report: {}", path.display());
     }

@@ -15,7 +15,7 @@ pub(super) struct ModelsArgs {
 /// Checks each configured model and says which runtime runs them.
 #[cfg(feature = "onnx")]
 pub(super) fn models(args: ModelsArgs) -> anyhow::Result<()> {
-    use roomlayout::infer::onnx::pointmap::OnnxPointmapNetwork;
+    use roomlayout::infer::onnx::{check_detector, check_pointmap};
     use roomlayout::model::PointmapModelFiles;
     let (m, config) = args.models.resolved()?;
     println!(
@@ -56,8 +56,8 @@ pub(super) fn models(args: ModelsArgs) -> anyhow::Result<()> {
                 },
                 None => PointmapModelFiles::Pair { model },
             };
-            match OnnxPointmapNetwork::load(&files, &options) {
-                Ok(network) => println!("pointmap model: ok, {}", network.describe()),
+            match check_pointmap(&files, &options) {
+                Ok(network) => println!("pointmap model: ok, {network}"),
                 Err(e) => {
                     failed += 1;
                     println!("pointmap model: {e}");
@@ -67,8 +67,8 @@ pub(super) fn models(args: ModelsArgs) -> anyhow::Result<()> {
     }
     match &m.detector_model {
         None => println!("detector model: none (regions come from the pointmaps)"),
-        Some(p) => match roomlayout::infer::onnx::detector::OnnxDetector::load(p, &options) {
-            Ok(_) => println!("detector model: ok, {}", p.display()),
+        Some(p) => match check_detector(p, &options) {
+            Ok(path) => println!("detector model: ok, {path}"),
             Err(e) => {
                 failed += 1;
                 println!("detector model: {e}");

@@ -46,7 +46,7 @@ pub const PLANE_THRESHOLDS: [(f64, f64, &str); 4] = [
 ];
 
 /// Relative pose errors of one view pair.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct PairPoseError {
     /// Relative rotation error, degrees.
     pub rotation_deg: f64,
@@ -54,8 +54,9 @@ pub struct PairPoseError {
     pub translation_deg: f64,
 }
 
-/// Metrics of one room.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+/// Metrics of one room (also in a shard's partial report, where NaN view metrics are
+/// written as `null`).
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct RoomMetrics {
     /// Room name.
     pub room: String,
@@ -66,6 +67,7 @@ pub struct RoomMetrics {
     /// True positives at each of [`PLANE_THRESHOLDS`].
     pub true_positives: [usize; 4],
     /// Per view: re-IoU, re-PE, re-EE (photo px), re-RMSE (m).
+    #[serde(with = "nan_as_null")]
     pub views: Vec<[f64; 4]>,
     /// Per view pair, when poses were estimated.
     pub pose_errors: Option<Vec<PairPoseError>>,
@@ -75,6 +77,27 @@ pub struct RoomMetrics {
     /// Bird's-eye IoU of the layout's floor polygon with the annotated footprint; `None`
     /// when the annotation's walls do not close into one.
     pub footprint_iou: Option<f64>,
+}
+
+/// A view metric that is NaN (not measurable) is `null` in JSON and NaN again when read.
+mod nan_as_null {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(views: &[[f64; 4]], s: S) -> Result<S::Ok, S::Error> {
+        let out: Vec<[Option<f64>; 4]> = views
+            .iter()
+            .map(|v| v.map(|x| x.is_finite().then_some(x)))
+            .collect();
+        out.serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<[f64; 4]>, D::Error> {
+        let read: Vec<[Option<f64>; 4]> = Vec::deserialize(d)?;
+        Ok(read
+            .into_iter()
+            .map(|v| v.map(|x| x.unwrap_or(f64::NAN)))
+            .collect())
+    }
 }
 
 /// Similarity from the prediction's world to the ground truth's, and its scale.

@@ -10,7 +10,7 @@ use serde::Serialize;
 use super::{PLANE_THRESHOLDS, PairPoseError, RoomMetrics, pose_accuracy};
 
 /// A room that could not be evaluated.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct FailedRoom {
     /// Room name.
     pub room: String,
@@ -23,7 +23,8 @@ pub struct FailedRoom {
 }
 
 /// What one room gave.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case", tag = "outcome")]
 pub enum RoomOutcome {
     /// Run and scored.
     Evaluated(RoomMetrics),

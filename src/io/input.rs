@@ -1,7 +1,7 @@
 //! What a path given to `view` (or dropped on the window) holds, and the photo-folder
 //! reader.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::session::is_session_path;
@@ -233,6 +233,82 @@ fn placeholder_room(path: &Path, count: usize, width: u32, height: u32) -> RoomI
     }
 }
 
+/// A reference cache's own photos, in the authors' layouts: a photo named by each view's
+/// image id (`0.png`, `1.jpg`, …) in the cache folder or in its `images/`, or else an
+/// `images/` folder holding one photo per view (in name order). Each is scaled to the
+/// reference's 1280×720 pixels, the frame its boxes are in. `None` when the folder has
+/// none (the viewer shows grey placeholders); an `images/` with another count of photos,
+/// or a photo that does not read, is the error.
+fn reference_cache_photos(
+    dir: &Path,
+    views: usize,
+    cancel: &AtomicBool,
+) -> Result<Option<Vec<View>>> {
+    let by_id = |folder: &Path, v: usize| {
+        PHOTO_ENDINGS
+            .iter()
+            .map(|e| folder.join(format!("{v}.{e}")))
+            .find(|p| p.is_file())
+    };
+    let images = dir.join("images");
+    let paths: Vec<PathBuf> = match (0..views)
+        .map(|v| by_id(dir, v).or_else(|| by_id(&images, v)))
+        .collect::<Option<Vec<_>>>()
+    {
+        Some(paths) => paths,
+        None if images.is_dir() => {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(&images)
+                .map_err(|e| Error::io(&images, e))?
+                .map(|e| e.map(|e| e.path()).map_err(|e| Error::io(&images, e)))
+                .collect::<Result<Vec<_>>>()?
+                .into_iter()
+                .filter(|p| p.is_file() && is_photo(p))
+                .collect();
+            found.sort();
+            if found.len() != views {
+                return Err(Error::format(
+                    &images,
+                    format!(
+                        "holds {} photo(s) but the reference cache has {views} view(s): expected one photo per view (or {{id}}.png per image id)",
+                        found.len()
+                    ),
+                ));
+            }
+            found
+        }
+        None => return Ok(None),
+    };
+    let (width, height) = crate::model::REFERENCE_PHOTO_SIZE;
+    paths
+        .iter()
+        .enumerate()
+        .map(|(v, p)| {
+            if cancel.load(Ordering::Relaxed) {
+                return Err(Error::Cancelled);
+            }
+            let mut image = super::read_image(p)?.into_rgb8();
+            if image.dimensions() != (width, height) {
+                image = image::imageops::resize(
+                    &image,
+                    width,
+                    height,
+                    image::imageops::FilterType::Triangle,
+                );
+            }
+            Ok(View {
+                name: p
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| v.to_string()),
+                image,
+                intrinsics: None,
+                ground_truth: None,
+            })
+        })
+        .collect::<Result<Vec<_>>>()
+        .map(Some)
+}
+
 /// Opens `path` as an input: a photo folder, a Structured3D room (or a scene or root with
 /// one room), a `pairs.npz` (or a folder holding one) or a reference cache. A session is
 /// refused here: it names its input, which is opened with this (the viewer does so).
@@ -279,10 +355,12 @@ pub fn open_as_cancellable(
         InputKind::ReferenceCache => {
             let cache = super::reference_cache::read_reference_cache(path)?;
             let (width, height) = crate::model::REFERENCE_PHOTO_SIZE;
-            (
-                placeholder_room(&cache.dir, cache.points_world.len(), width, height),
-                InputSource::Reference(cache),
-            )
+            let views = cache.points_world.len();
+            let mut room = placeholder_room(&cache.dir, views, width, height);
+            if let Some(photos) = reference_cache_photos(&cache.dir, views, cancel)? {
+                room.views = photos;
+            }
+            (room, InputSource::Reference(cache))
         }
         InputKind::Structured3d => (
             super::structured3d::read_single_room_cancellable(path, cancel)?,

@@ -21,8 +21,19 @@ use super::Thresholds;
 use crate::geom::Plane;
 use crate::model::{
     Clusters, Edit, Layout, LayoutJunction, LayoutLine, LayoutPlane, PlaneKind, RegionRef, Scale,
-    Surface, ViewPlanes, WallGeometry, WallRef,
+    Surface, ViewPlanes, WallEnd, WallGeometry, WallRef,
 };
+
+/// What a scale edit measured.
+#[derive(Clone, Copy, Debug)]
+enum Known {
+    /// A wall's length.
+    Wall(WallRef),
+    /// The distance between two wall ends.
+    Distance(WallEnd, WallEnd),
+    /// A camera's height over the floor.
+    CameraHeight(usize),
+}
 use crate::{Error, Result};
 
 struct Wall {
@@ -257,13 +268,38 @@ pub fn assemble_edited(
     close_open_ends(&mut walls, &sight_lines, thresholds);
     check_edited_walls(&walls, thresholds)?;
     let metres_per_unit = match known_length {
-        Some((wall, length_m)) => {
-            let index = find_wall(&walls, clusters, wall)?;
-            let length = walls[index].extent.1 - walls[index].extent.0;
+        Some((known, length_m)) => {
+            let end_point = |e: &WallEnd| -> Result<DVec2> {
+                let w = find_wall(&walls, clusters, e.wall)?;
+                Ok(walls[w].end(e.end))
+            };
+            let (length, what) = match known {
+                Known::Wall(wall) => {
+                    let w = find_wall(&walls, clusters, wall)?;
+                    (walls[w].extent.1 - walls[w].extent.0, wall.describe())
+                }
+                Known::Distance(a, b) => (
+                    end_point(&a)?.distance(end_point(&b)?),
+                    format!("{} to {}", a.describe(), b.describe()),
+                ),
+                Known::CameraHeight(view) => {
+                    let camera = views.iter().find(|v| v.view == view).ok_or_else(|| {
+                        Error::Invalid(format!("edit: there is no view {view} with a camera"))
+                    })?;
+                    let floor = floor_y.ok_or_else(|| {
+                        Error::Invalid(
+                            "edit: a camera's height needs a floor, and no view saw one".into(),
+                        )
+                    })?;
+                    (
+                        layout_from_world.transform_point(camera.camera_centre).y - floor,
+                        format!("the camera of view {view} over the floor"),
+                    )
+                }
+            };
             if length <= 1e-9 {
                 return Err(Error::Invalid(format!(
-                    "edit: {} has no length to measure",
-                    wall.describe()
+                    "edit: {what} has no length to measure ({length:.3} run units)"
                 )));
             }
             Some(length_m / length)
@@ -313,8 +349,17 @@ fn apply_geometry_edits(
     floor_y: &mut Option<f64>,
     ceiling_y: &mut Option<f64>,
     edits: &[Edit],
-) -> Result<Option<(WallRef, f64)>> {
+) -> Result<Option<(Known, f64)>> {
     let mut known = None;
+    let positive = |value: f64, what: &str| {
+        if value.is_finite() && value > 0.0 {
+            Ok(value)
+        } else {
+            Err(Error::Invalid(format!(
+                "edit: {what} must be a positive number of metres, got {value}"
+            )))
+        }
+    };
     let first_drawn_cluster = clusters
         .segments
         .iter()
@@ -323,7 +368,11 @@ fn apply_geometry_edits(
         .unwrap_or(0);
     for edit in edits {
         match edit {
-            Edit::Merge { .. } | Edit::Split { .. } | Edit::Move { .. } | Edit::NotWall { .. } => {}
+            Edit::Merge { .. }
+            | Edit::Split { .. }
+            | Edit::Move { .. }
+            | Edit::NotWall { .. }
+            | Edit::SetKind { .. } => {}
             Edit::MoveWall { wall, offset } => {
                 let w = find_wall(walls, clusters, *wall)?;
                 walls[w].position += finite(*offset, "a wall's offset")?;
@@ -431,13 +480,31 @@ fn apply_geometry_edits(
                 }
             }
             Edit::SetKnownLength { wall, length_m } => {
-                if !(length_m.is_finite() && *length_m > 0.0) {
-                    return Err(Error::Invalid(format!(
-                        "edit: a known length must be a positive number of metres, got {length_m}"
-                    )));
-                }
+                let length_m = positive(*length_m, "a known length")?;
                 find_wall(walls, clusters, *wall)?;
-                known = Some((*wall, *length_m));
+                known = Some((Known::Wall(*wall), length_m));
+            }
+            Edit::SetKnownDistance { from, to, length_m } => {
+                let length_m = positive(*length_m, "a known distance")?;
+                for e in [from, to] {
+                    if e.end > 1 {
+                        return Err(Error::Invalid(format!(
+                            "edit: a wall has ends 0 and 1, not {}",
+                            e.end
+                        )));
+                    }
+                    find_wall(walls, clusters, e.wall)?;
+                }
+                if from == to {
+                    return Err(Error::Invalid(
+                        "edit: a known distance needs two different wall ends".into(),
+                    ));
+                }
+                known = Some((Known::Distance(*from, *to), length_m));
+            }
+            Edit::SetCameraHeight { view, height_m } => {
+                let height_m = positive(*height_m, "a camera's height")?;
+                known = Some((Known::CameraHeight(*view), height_m));
             }
         }
     }

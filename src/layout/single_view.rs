@@ -10,6 +10,8 @@
 //! to the corner where the view shows the wall meeting another one (their shared image
 //! boundary lies on the two planes' intersection line).
 
+use std::collections::BTreeSet;
+
 use glam::DVec3;
 
 use super::Thresholds;
@@ -211,6 +213,28 @@ pub fn single_view(
     up: DVec3,
     thresholds: &Thresholds,
 ) -> ViewPlanes {
+    single_view_with_kinds(
+        scene,
+        view,
+        detections,
+        fits,
+        up,
+        thresholds,
+        &BTreeSet::new(),
+    )
+}
+
+/// [`single_view`], where the regions with an id in `fixed_kinds` keep the kind their
+/// detection gives (a person said so: no kind from the plane's orientation for them).
+pub fn single_view_with_kinds(
+    scene: &AlignedScene,
+    view: usize,
+    detections: &ViewDetections,
+    fits: Vec<RegionFit>,
+    up: DVec3,
+    thresholds: &Thresholds,
+    fixed_kinds: &BTreeSet<usize>,
+) -> ViewPlanes {
     let camera_centre = scene.world_from_cam[view].translation;
     let cos_tol = thresholds.gravity_tolerance_deg.to_radians().cos();
     let sin_tol = thresholds.gravity_tolerance_deg.to_radians().sin();
@@ -245,7 +269,9 @@ pub fn single_view(
         } else {
             None
         };
-        if let Some(kind) = geometric {
+        if let Some(kind) = geometric
+            && !fixed_kinds.contains(&fitted.region.region)
+        {
             fitted.kind = kind;
         }
         let off_deg = |c: f64| c.clamp(-1.0, 1.0).acos().to_degrees();

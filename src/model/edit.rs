@@ -36,6 +36,58 @@ impl WallRef {
     }
 }
 
+/// One end of a wall of the layout, for [`Edit::SetKnownDistance`]: end 0 is the low end of
+/// the wall's extent along its direction (as in `layout.json`), end 1 the high one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct WallEnd {
+    /// The wall.
+    pub wall: WallRef,
+    /// 0 or 1.
+    pub end: usize,
+}
+
+impl WallEnd {
+    /// A short name for messages: `end 1 of drawn wall 2`.
+    pub fn describe(&self) -> String {
+        format!("end {} of {}", self.end, self.wall.describe())
+    }
+}
+
+/// What a view region is, for [`Edit::SetKind`]: a plane kind, or no plane of the layout
+/// (furniture, a window, a person).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RegionKind {
+    /// A wall.
+    Wall,
+    /// The floor.
+    Floor,
+    /// The ceiling.
+    Ceiling,
+    /// Not a plane of the layout: the region is left out.
+    NotPlane,
+}
+
+impl RegionKind {
+    /// All kinds, in menu order.
+    pub const ALL: [RegionKind; 4] = [
+        RegionKind::Wall,
+        RegionKind::Floor,
+        RegionKind::Ceiling,
+        RegionKind::NotPlane,
+    ];
+
+    /// Display name.
+    pub fn name(self) -> &'static str {
+        match self {
+            RegionKind::Wall => "wall",
+            RegionKind::Floor => "floor",
+            RegionKind::Ceiling => "ceiling",
+            RegionKind::NotPlane => "not a plane",
+        }
+    }
+}
+
 /// Floor or ceiling, for [`Edit::SetHeight`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -46,10 +98,12 @@ pub enum Surface {
     Ceiling,
 }
 
-/// One hand edit: of the wall clusters (merge, split, move, not a wall), applied to g2's
-/// clusters, or of the geometry (the rest), applied when the layout is assembled from
-/// them. Cluster edits are replayed first, in order, then geometry edits, in order, so a
-/// geometry edit always refers to walls by what they hold in the final clusters.
+/// One hand edit: of a region's kind ([`Edit::SetKind`], which re-runs g1 and g2 with the
+/// kinds as edited), of the wall clusters (merge, split, move, not a wall), applied to
+/// g2's clusters, or of the geometry (the rest), applied when the layout is assembled
+/// from them. Kind edits act first, then cluster edits are replayed in order, then
+/// geometry edits in order, so a geometry edit always refers to walls by what they hold
+/// in the final clusters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "op", rename_all = "snake_case")]
 pub enum Edit {
@@ -130,6 +184,33 @@ pub enum Edit {
         /// Its true length, metres (> 0).
         length_m: f64,
     },
+    /// One known distance between two wall ends (corners, once walls meet) makes the
+    /// layout metric, like [`Edit::SetKnownLength`]. The last scale edit counts.
+    SetKnownDistance {
+        /// One end.
+        from: WallEnd,
+        /// The other.
+        to: WallEnd,
+        /// Their true distance, metres (> 0).
+        length_m: f64,
+    },
+    /// The known height of a camera over the floor makes the layout metric (a phone held
+    /// at 1.5 m). The last scale edit counts.
+    SetCameraHeight {
+        /// The view whose camera it is.
+        view: usize,
+        /// Its height over the floor, metres (> 0).
+        height_m: f64,
+    },
+    /// A view region is of another kind than f1 said, or no plane of the layout at all;
+    /// g1 takes the kind as given (no kind from the plane's orientation for it) and g2
+    /// runs again. The last such edit of a region counts.
+    SetKind {
+        /// The region.
+        region: RegionRef,
+        /// What it is.
+        kind: RegionKind,
+    },
 }
 
 impl Edit {
@@ -169,6 +250,15 @@ impl Edit {
             Edit::SetKnownLength { wall, length_m } => {
                 format!("{} is {length_m:.2} m long", wall.describe())
             }
+            Edit::SetKnownDistance { from, to, length_m } => format!(
+                "{} is {length_m:.2} m from {}",
+                from.describe(),
+                to.describe()
+            ),
+            Edit::SetCameraHeight { view, height_m } => {
+                format!("camera of view {view} is {height_m:.2} m over the floor")
+            }
+            Edit::SetKind { region, kind } => format!("{} is {}", r(region), kind.name()),
         }
     }
 
@@ -177,7 +267,11 @@ impl Edit {
     pub fn is_geometry(&self) -> bool {
         !matches!(
             self,
-            Edit::Merge { .. } | Edit::Split { .. } | Edit::Move { .. } | Edit::NotWall { .. }
+            Edit::Merge { .. }
+                | Edit::Split { .. }
+                | Edit::Move { .. }
+                | Edit::NotWall { .. }
+                | Edit::SetKind { .. }
         )
     }
 }

@@ -254,4 +254,78 @@ impl Layout {
             count(PlaneKind::Ceiling),
         )
     }
+
+    /// The floor's outline in the layout frame's x-z plane (run units): the floor
+    /// polygon's corners, or the walls' ends in their order around the room when there is
+    /// no floor plane.
+    pub fn floor_outline(&self) -> Vec<DVec2> {
+        let layout_from_world = self.world_from_layout.inverse();
+        let to_xz = |p: DVec3| {
+            let q = layout_from_world.transform_point(p);
+            DVec2::new(q.x, q.z)
+        };
+        if let Some(floor) = self.planes.iter().find(|p| p.kind == PlaneKind::Floor)
+            && floor.polygon.len() >= 3
+        {
+            return floor.polygon.iter().map(|&p| to_xz(p)).collect();
+        }
+        self.wall_order
+            .iter()
+            .filter_map(|&i| self.planes.get(i)?.wall)
+            .flat_map(|w| w.ends())
+            .collect()
+    }
+
+    /// Floor area, perimeter and ceiling height, in metres when the layout is metric
+    /// (`metres_per_unit`), else in run units.
+    pub fn measurements(&self) -> Measurements {
+        let unit = self.metres_per_unit.unwrap_or(1.0);
+        let outline = self.floor_outline();
+        let n = outline.len();
+        let (mut twice_area, mut perimeter) = (0.0, 0.0);
+        for i in 0..n {
+            let (a, b) = (outline[i], outline[(i + 1) % n]);
+            twice_area += a.perp_dot(b);
+            perimeter += a.distance(b);
+        }
+        let closed = n >= 3;
+        Measurements {
+            metric: self.metres_per_unit.is_some(),
+            floor_area: closed.then_some(twice_area.abs() / 2.0 * unit * unit),
+            perimeter: closed.then_some(perimeter * unit),
+            ceiling_height: match (self.floor_y, self.ceiling_y) {
+                (Some(f), Some(c)) => Some((c - f) * unit),
+                _ => None,
+            },
+        }
+    }
+}
+
+/// What the side bar shows of a layout ([`Layout::measurements`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measurements {
+    /// Whether the figures are metres (else run units).
+    pub metric: bool,
+    /// Floor area (m² or units²), when the outline is closed enough to have one.
+    pub floor_area: Option<f64>,
+    /// Length of the floor's outline.
+    pub perimeter: Option<f64>,
+    /// Ceiling over floor.
+    pub ceiling_height: Option<f64>,
+}
+
+impl WallGeometry {
+    /// The wall's two ends in the layout x-z plane (run units): end 0 at `extent.0`.
+    pub fn ends(&self) -> [DVec2; 2] {
+        let n = DVec2::new(-self.direction.y, self.direction.x);
+        [
+            self.direction * self.extent.0 + n * self.position,
+            self.direction * self.extent.1 + n * self.position,
+        ]
+    }
+
+    /// Length along its direction (run units).
+    pub fn length(&self) -> f64 {
+        self.extent.1 - self.extent.0
+    }
 }

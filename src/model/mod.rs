@@ -12,11 +12,12 @@ mod raster;
 mod reference;
 mod room;
 
-pub use edit::{Edit, Surface, WallRef};
+pub use edit::{Edit, RegionKind, Surface, WallEnd, WallRef};
 pub use graph::{AUTO_COMPLETE_MAX_VIEWS, AUTO_WINDOW, PairGraph};
 pub use layout::{
-    Clusters, FittedPlane, Layout, LayoutJunction, LayoutLine, LayoutPlane, MergeMethod,
-    Orientation, RegionRef, RejectedRegion, SegmentSteps, ViewPlanes, WallGeometry, WallSegment,
+    Clusters, FittedPlane, Layout, LayoutJunction, LayoutLine, LayoutPlane, Measurements,
+    MergeMethod, Orientation, RegionRef, RejectedRegion, SegmentSteps, ViewPlanes, WallGeometry,
+    WallSegment,
 };
 pub use network::{NETWORK_LONG_EDGE, NetworkGeometry, REFERENCE_PHOTO_SIZE};
 pub use onnx_models::{

@@ -316,3 +316,24 @@ pub fn check_ports(
     }
     Ok(found)
 }
+
+/// Loads the pointmap network and checks its ports: its description, or why it cannot be
+/// used.
+pub fn check_pointmap(
+    files: &crate::model::PointmapModelFiles,
+    options: &crate::model::OnnxOptions,
+) -> std::result::Result<String, String> {
+    pointmap::OnnxPointmapNetwork::load(files, options)
+        .map(|n| n.describe())
+        .map_err(|e| e.to_string())
+}
+
+/// Loads the detector and checks its ports: its path, or why it cannot be used.
+pub fn check_detector(
+    path: &Path,
+    options: &crate::model::OnnxOptions,
+) -> std::result::Result<String, String> {
+    detector::OnnxDetector::load(path, options)
+        .map(|_| path.display().to_string())
+        .map_err(|e| e.to_string())
+}
