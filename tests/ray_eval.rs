@@ -41,6 +41,21 @@ fn ray_bin() -> Option<PathBuf> {
     (made && has_ray(&bin)).then_some(bin)
 }
 
+/// `program` run under coreutils' `timeout`: killed after `seconds` (exit status 124),
+/// so a Ray that hangs fails the test instead of stalling the whole test run.
+fn bounded(seconds: u32, program: impl AsRef<std::ffi::OsStr>) -> Command {
+    let mut command = Command::new("timeout");
+    command
+        .arg("--kill-after=10")
+        .arg(seconds.to_string())
+        .arg(program);
+    command
+}
+
+/// Seconds `ray start` may take; the driver's 20 rooms may take [`DRIVER_SECONDS`].
+const START_SECONDS: u32 = 180;
+const DRIVER_SECONDS: u32 = 600;
+
 fn free_port() -> u16 {
     std::net::TcpListener::bind("127.0.0.1:0")
         .unwrap()
@@ -57,7 +72,7 @@ struct Cluster {
 
 impl Drop for Cluster {
     fn drop(&mut self) {
-        let _ = Command::new(self.bin.join("ray"))
+        let _ = bounded(60, self.bin.join("ray"))
             .arg("stop")
             .envs(self.env.iter().cloned())
             .output();
@@ -133,7 +148,7 @@ fn the_ray_driver_on_a_local_cluster_gives_the_unsharded_report() {
         bin: bin.clone(),
         env: env.clone(),
     };
-    let started = Command::new(bin.join("ray"))
+    let started = bounded(START_SECONDS, bin.join("ray"))
         .args(["start", "--head", "--node-ip-address=127.0.0.1"])
         .arg(format!("--port={port}"))
         .args([
@@ -145,6 +160,12 @@ fn the_ray_driver_on_a_local_cluster_gives_the_unsharded_report() {
         .envs(env.iter().cloned())
         .output()
         .unwrap();
+    assert_ne!(
+        started.status.code(),
+        Some(124),
+        "ray start did not finish in {START_SECONDS} s: {}",
+        String::from_utf8_lossy(&started.stderr)
+    );
     assert!(
         started.status.success(),
         "ray start: {}",
@@ -152,7 +173,7 @@ fn the_ray_driver_on_a_local_cluster_gives_the_unsharded_report() {
     );
     let merged = dir.path().join("ray_report.json");
     let parts = dir.path().join("parts");
-    let driver = Command::new(bin.join("python"))
+    let driver = bounded(DRIVER_SECONDS, bin.join("python"))
         .arg(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tools/ray_eval.py"))
         .arg(&data)
         .arg("--binary")
@@ -168,6 +189,11 @@ fn the_ray_driver_on_a_local_cluster_gives_the_unsharded_report() {
         .unwrap();
     drop(cluster);
     let stderr = String::from_utf8_lossy(&driver.stderr);
+    assert_ne!(
+        driver.status.code(),
+        Some(124),
+        "ray_eval.py did not finish in {DRIVER_SECONDS} s: {stderr}"
+    );
     assert!(driver.status.success(), "ray_eval.py: {stderr}");
     assert!(
         stderr.contains("20/20 rooms"),
