@@ -9,14 +9,16 @@ use rayon::prelude::*;
 
 use crate::align::fuse_with_known_poses;
 use crate::align::global::AlignOptions;
+use crate::align::sampled::{PairStore, StoredPairs};
 use crate::edit::edited_layout;
 use crate::infer::oracle::Oracle;
 use crate::infer::{PlaneDetector, PointmapNetwork};
 use crate::layout::single_view::{estimate_up, fit_regions, single_view, single_view_with_kinds};
 use crate::layout::{Thresholds, assemble::assemble, merge::merge};
 use crate::model::{
-    AlignedScene, Backend, Clusters, DetectorSource, Edit, Layout, PairPrediction, PlaneKind,
-    PoseSource, RegionKind, RegionRef, RoomInput, RunOptions, ViewDetections, ViewPlanes,
+    AlignedScene, Backend, Clusters, DetectorSource, Edit, GraphChoice, Layout, PairGraph,
+    PairPrediction, PlaneKind, PoseSource, RegionKind, RegionRef, RoomInput, RunOptions,
+    ViewDetections, ViewPlanes,
 };
 use crate::{Error, Result};
 
@@ -58,6 +60,9 @@ pub struct RunOutput {
     pub detections: Vec<ViewDetections>,
     /// f2 per ordered pair.
     pub pairs: Vec<PairPrediction>,
+    /// The pair graph the network ran on; `None` for given pairs (a pairs file, the
+    /// authors' cache).
+    pub pair_graph: Option<GraphChoice>,
     /// Cameras and fused pointmaps.
     pub scene: AlignedScene,
     /// Each pair's solved scale (pair unit → world unit).
@@ -106,6 +111,9 @@ pub struct Observer<'a> {
     pub progress: &'a (dyn Fn(Stage, f64) + Sync),
     /// Stage outputs.
     pub partial: Option<&'a (dyn Fn(Partial) + Sync)>,
+    /// Lines a person should read while the run goes on: the pair graph before the
+    /// network runs on it, with the photos that resemble no other.
+    pub notice: Option<&'a (dyn Fn(String) + Sync)>,
 }
 
 impl Observer<'_> {
@@ -113,6 +121,12 @@ impl Observer<'_> {
     fn emit(&self, make: impl FnOnce() -> Partial) {
         if let Some(partial) = self.partial {
             partial(make());
+        }
+    }
+
+    fn tell(&self, line: impl FnOnce() -> String) {
+        if let Some(notice) = self.notice {
+            notice(line());
         }
     }
 }
@@ -132,6 +146,7 @@ pub fn run(
         &Observer {
             progress,
             partial: None,
+            notice: None,
         },
         cancel,
     )
@@ -155,27 +170,48 @@ pub fn run_observed(
     if let Backend::Onnx(models) = &options.backend {
         return run_onnx(room, models, options, observer, cancel);
     }
+    let graph = choose_pair_graph(room, options.pairs)?;
+    observer.tell(|| graph.to_string());
     let oracle = Oracle::new_cancellable(room, options.oracle.clone(), cancel)?;
     check_cancel(cancel)?;
-    let pair_list = options.pairs.pairs(room.views.len())?;
+    let pair_list = &graph.pairs;
+    // Each pair is sampled as it comes; only as many as the budget allows stay at full
+    // resolution (every pair, for rooms of a few photos).
+    let size = oracle
+        .views
+        .first()
+        .map_or((0, 0), |v| (v.intrinsics.width, v.intrinsics.height));
+    let store = std::sync::Mutex::new(PairStore::new(
+        room.views.len(),
+        pair_list.len(),
+        size,
+        AlignOptions::default().sample_stride,
+    ));
     let done = std::sync::atomic::AtomicUsize::new(0);
-    let pairs = pair_list
+    pair_list
         .par_iter()
-        .map(|&(i, j)| {
+        .enumerate()
+        .try_for_each(|(e, &(i, j))| {
             check_cancel(cancel)?;
             let p = oracle.predict(room, i, j)?;
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             progress(Stage::Pointmaps, n as f64 / pair_list.len() as f64);
-            Ok(p)
-        })
-        .collect::<Result<Vec<_>>>()?;
+            store
+                .lock()
+                .map_err(|_| Error::Invalid("the pair store's lock was poisoned".into()))?
+                .add(e, p)
+        })?;
+    let stored = store
+        .into_inner()
+        .map_err(|_| Error::Invalid("the pair store's lock was poisoned".into()))?
+        .finish()?;
     check_cancel(cancel)?;
     progress(Stage::Detect, 0.0);
     let detections = match options.detector {
         DetectorSource::Oracle => (0..room.views.len())
             .map(|v| oracle.detect(room, v))
             .collect::<Result<Vec<_>>>()?,
-        DetectorSource::PlanesFromPointmap => detect_in_pointmaps(&pairs, room.views.len())?,
+        DetectorSource::PlanesFromPointmap => detect_in_pointmaps(&stored.full, room.views.len())?,
     };
     progress(Stage::Detect, 1.0);
     observer.emit(|| Partial::Detections(detections.clone()));
@@ -191,7 +227,7 @@ pub fn run_observed(
         PoseSource::Align => None,
     };
     let mut output = finish(
-        pairs,
+        AlignInput::Stored(stored),
         detections,
         known_poses,
         room.views.len(),
@@ -200,7 +236,29 @@ pub fn run_observed(
         cancel,
     )?;
     output.ground_truth = Some(oracle.views);
+    output.pair_graph = Some(graph);
     Ok(output)
+}
+
+/// The pair graph `graph` stands for over the room's photos, checked to be connected;
+/// [`PairGraph::Similar`] (and [`PairGraph::Auto`] above
+/// [`crate::model::AUTO_COMPLETE_MAX_VIEWS`] photos) compares the photos' descriptors.
+pub fn choose_pair_graph(room: &RoomInput, graph: PairGraph) -> Result<GraphChoice> {
+    let n = room.views.len();
+    let similarity = match graph.resolve_for_photos(n) {
+        PairGraph::Similar(_) => {
+            let descriptors: Vec<_> = room
+                .views
+                .par_iter()
+                .map(|v| crate::infer::descriptor::describe_photo(&v.image))
+                .collect();
+            Some(crate::infer::descriptor::similarities(&descriptors)?)
+        }
+        _ => None,
+    };
+    graph
+        .choose(n, similarity.as_deref())
+        .map_err(|e| Error::Invalid(format!("room {}: {e}", room.name)))
 }
 
 /// [`run_observed`] with the ONNX networks: pair pointmaps from the pointmap model (on the
@@ -228,9 +286,14 @@ fn run_onnx(
         .as_ref()
         .map(|path| crate::infer::onnx::detector::OnnxDetector::load(path, &models.options))
         .transpose()?;
-    let pair_list = options.pairs.pairs(room.views.len())?;
-    let pairs =
-        network.predict_pairs(room, &pair_list, &|f| progress(Stage::Pointmaps, f), cancel)?;
+    let graph = choose_pair_graph(room, options.pairs)?;
+    observer.tell(|| graph.to_string());
+    let pairs = network.predict_pairs(
+        room,
+        &graph.pairs,
+        &|f| progress(Stage::Pointmaps, f),
+        cancel,
+    )?;
     check_cancel(cancel)?;
     progress(Stage::Detect, 0.0);
     let detections = match &detector {
@@ -251,15 +314,17 @@ fn run_onnx(
     progress(Stage::Detect, 1.0);
     observer.emit(|| Partial::Detections(detections.clone()));
     check_cancel(cancel)?;
-    finish(
-        pairs,
+    let mut output = finish(
+        AlignInput::All(pairs),
         detections,
         None,
         room.views.len(),
         options,
         observer,
         cancel,
-    )
+    )?;
+    output.pair_graph = Some(graph);
+    Ok(output)
 }
 
 #[cfg(not(feature = "onnx"))]
@@ -319,7 +384,13 @@ pub fn run_on_pairs(
     observer.emit(|| Partial::Detections(detections.clone()));
     check_cancel(cancel)?;
     finish(
-        pairs, detections, None, view_count, options, observer, cancel,
+        AlignInput::All(pairs),
+        detections,
+        None,
+        view_count,
+        options,
+        observer,
+        cancel,
     )
 }
 
@@ -397,7 +468,7 @@ fn run_on_pairs_with_known_poses(
     observer.emit(|| Partial::Detections(detections.clone()));
     check_cancel(cancel)?;
     finish(
-        file.pairs.clone(),
+        AlignInput::All(file.pairs.clone()),
         detections,
         Some(poses.iter().copied().zip(intrinsics).collect()),
         file.view_count,
@@ -445,9 +516,16 @@ pub fn run_on_reference(
     )
 }
 
+/// The pairs a run aligns: all at full resolution (a pairs file, the ONNX path), or
+/// streamed into a [`PairStore`] that sampled every pair and kept some at full resolution.
+enum AlignInput {
+    All(Vec<PairPrediction>),
+    Stored(StoredPairs),
+}
+
 /// Align (or fuse with known cameras), g1, g2 and assemble.
 fn finish(
-    pairs: Vec<PairPrediction>,
+    input: AlignInput,
     detections: Vec<ViewDetections>,
     known_poses: Option<Vec<(crate::geom::Pose, crate::geom::Intrinsics)>>,
     view_count: usize,
@@ -457,24 +535,46 @@ fn finish(
 ) -> Result<RunOutput> {
     let progress = observer.progress;
     progress(Stage::Align, 0.0);
+    let (pairs, sampled) = match input {
+        AlignInput::All(pairs) => (pairs, None),
+        AlignInput::Stored(stored) => (stored.full, Some((stored.sampled, stored.full_index))),
+    };
     let (scene, pair_scales) = match known_poses {
         Some(known) => {
             let (poses, intrinsics): (Vec<_>, Vec<_>) = known.into_iter().unzip();
             fuse_with_known_poses(&pairs, &poses, &intrinsics)?
         }
         None => {
-            let alignment = crate::align::global::align_cancellable(
-                &pairs,
-                view_count,
-                &AlignOptions {
-                    refine_iterations: options.refine_iterations,
-                    points_on_rays: options.points_on_rays,
-                    ..AlignOptions::default()
-                },
-                cancel,
-            )?;
-            let scales = alignment.pair_scales.clone();
-            (alignment.scene, scales)
+            let align_options = AlignOptions {
+                refine_iterations: options.refine_iterations,
+                points_on_rays: options.points_on_rays,
+                ..AlignOptions::default()
+            };
+            match &sampled {
+                None => {
+                    let alignment = crate::align::global::align_cancellable(
+                        &pairs,
+                        view_count,
+                        &align_options,
+                        cancel,
+                    )?;
+                    let scales = alignment.pair_scales.clone();
+                    (alignment.scene, scales)
+                }
+                Some((sampled, indices)) => {
+                    let full: Vec<(usize, &PairPrediction)> =
+                        indices.iter().copied().zip(&pairs).collect();
+                    let alignment = crate::align::global::align_sampled(
+                        sampled,
+                        &full,
+                        &align_options,
+                        cancel,
+                    )?;
+                    // The kept pairs' scales, in the order of the kept pairs.
+                    let scales = indices.iter().map(|&e| alignment.pair_scales[e]).collect();
+                    (alignment.scene, scales)
+                }
+            }
         }
     };
     progress(Stage::Align, 1.0);
@@ -528,6 +628,7 @@ fn from_scene(
     Ok(RunOutput {
         detections,
         pairs,
+        pair_graph: None,
         scene,
         pair_scales,
         up,

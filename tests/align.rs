@@ -183,6 +183,60 @@ fn sparse_graphs_align_too() {
     assert!(PairGraph::OneReference(9).pairs(3).is_err());
 }
 
+/// The pairs streamed into a store one at a time, as a run streams them: with everything
+/// kept it is the same alignment as on the list; with one full-resolution pair per view
+/// (a small budget) the cameras stay exact and the fused pointmaps come from the kept pairs.
+#[test]
+fn streamed_pairs_align_like_the_list_and_within_a_small_budget() {
+    use roomlayout::align::global::align_sampled;
+    use roomlayout::align::sampled::PairStore;
+    let room = small_room(33, 1, 5..=5);
+    let (oracle, pairs) = predict(&room, 0.0, PairGraph::Complete);
+    let n = room.views.len();
+    let size = (pairs[0].points_first.width, pairs[0].points_first.height);
+    let stream = |budget: usize| {
+        let mut store = PairStore::with_budget(n, pairs.len(), size, 4, budget);
+        // In reverse, as parallel workers may deliver them.
+        for (e, p) in pairs.iter().enumerate().rev() {
+            store.add(e, p.clone()).unwrap();
+        }
+        store.finish().unwrap()
+    };
+    let listed = align(&pairs, n, &AlignOptions::default()).unwrap();
+    let everything = stream(usize::MAX);
+    assert_eq!(everything.full.len(), pairs.len());
+    let full: Vec<_> = everything
+        .full_index
+        .iter()
+        .copied()
+        .zip(&everything.full)
+        .collect();
+    let streamed = align_sampled(
+        &everything.sampled,
+        &full,
+        &AlignOptions::default(),
+        &Default::default(),
+    )
+    .unwrap();
+    assert_eq!(streamed.scene.world_from_cam, listed.scene.world_from_cam);
+    assert_eq!(streamed.scene.points_world, listed.scene.points_world);
+    assert_eq!(streamed.pair_scales, listed.pair_scales);
+    let pair_bytes = 2 * size.0 as usize * size.1 as usize * 16;
+    let small = stream(n * pair_bytes);
+    assert_eq!(small.full.len(), n, "one led pair per view");
+    assert!((0..n).all(|v| small.full.iter().any(|p| p.first == v)));
+    let full: Vec<_> = small.full_index.iter().copied().zip(&small.full).collect();
+    let budgeted = align_sampled(
+        &small.sampled,
+        &full,
+        &AlignOptions::default(),
+        &Default::default(),
+    )
+    .unwrap();
+    assert_exact_cameras(&budgeted, &oracle, "one full-resolution pair per view");
+    assert_eq!(budgeted.pair_scales.len(), pairs.len());
+}
+
 #[test]
 fn bad_input_is_explained() {
     let room = small_room(34, 0, 4..=4);

@@ -236,6 +236,7 @@ fn a_pairs_file_runs_with_regions_from_its_pointmaps() {
                 roomlayout::pipeline::Partial::Clusters(_) => "clusters",
             })
         }),
+        notice: None,
     };
     let out = roomlayout::pipeline::run_on_pairs(
         file.pairs.clone(),

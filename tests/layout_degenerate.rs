@@ -183,6 +183,7 @@ fn run_pairs(file: roomlayout::io::pairs_npz::PairsFile) -> Result<RunOutput> {
     let observer = roomlayout::pipeline::Observer {
         progress: &|_, _| {},
         partial: None,
+        notice: None,
     };
     roomlayout::pipeline::run_input(
         &room,

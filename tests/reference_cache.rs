@@ -29,6 +29,7 @@ fn run(dir: &Path) -> RunOutput {
         &Observer {
             progress: &|_, _| {},
             partial: None,
+            notice: None,
         },
         &AtomicBool::new(false),
     )

@@ -23,6 +23,7 @@ use glam::{DMat3, DVec3};
 use rayon::prelude::*;
 
 use super::camera::{estimate_focal, mean_rotation, pinhole_pointmap, resect};
+use super::sampled::{self, SampledPairs};
 use super::{check_pair_shapes, fuse_view, refine};
 use crate::geom::{Intrinsics, Pose, Sim3, weighted_procrustes};
 use crate::model::{AlignedScene, PairPrediction, Pointmap, Scale};
@@ -38,7 +39,8 @@ pub struct AlignOptions {
     pub iterations: usize,
     /// Arbitrary (pair scales normalised) or metric (pair scales fixed to 1).
     pub scale: Scale,
-    /// Pixel stride of the optimised grid of world points, in both directions.
+    /// Pixel stride of the optimised grid of world points, in both directions, for up to
+    /// [`sampled::MAX_SAMPLES_PER_ROUND`] samples a round; it doubles until the pairs fit.
     pub sample_stride: usize,
     /// DUSt3R's parametrisation: every round, each view's world points are projected onto
     /// a pinhole camera (pose, focal, one depth per pixel) fitted to them, so a view's
@@ -91,11 +93,6 @@ fn to_dvec(p: [f32; 3]) -> DVec3 {
     DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)
 }
 
-struct Prediction<'a> {
-    pair: usize,
-    map: &'a Pointmap,
-}
-
 /// Aligns the pair predictions of `view_count` views (their pointmap sizes are taken
 /// from the pairs). Every view must be the first view of some pair (a symmetrised graph),
 /// so that its camera can be read off; the pair graph must be connected.
@@ -120,6 +117,55 @@ pub fn align_cancellable(
     cancel: &std::sync::atomic::AtomicBool,
 ) -> Result<Alignment> {
     let sizes = check_pair_shapes(pairs, view_count)?;
+    let (w, h) = sizes.first().copied().unwrap_or((0, 0));
+    let stride = sampled::stride_for(pairs.len(), w, h, options.sample_stride);
+    let sampled = SampledPairs {
+        view_count,
+        sizes,
+        stride,
+        pairs: pairs
+            .par_iter()
+            .map(|p| sampled::sample_pair(p, stride))
+            .collect(),
+    };
+    let full: Vec<(usize, &PairPrediction)> = pairs.iter().enumerate().collect();
+    align_sampled(&sampled, &full, options, cancel)
+}
+
+/// The alignment of sampled pairs ([`SampledPairs`], from a [`sampled::PairStore`] or
+/// [`align_cancellable`]); `full` holds the pairs kept at full resolution with their index
+/// in `sampled.pairs` (at least one led by each view): the focal lengths are estimated on
+/// them and the full-resolution world pointmaps fused from them. Checks `cancel` before
+/// every round.
+pub fn align_sampled(
+    sampled_pairs: &SampledPairs,
+    full: &[(usize, &PairPrediction)],
+    options: &AlignOptions,
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Result<Alignment> {
+    let view_count = sampled_pairs.view_count;
+    let pairs = &sampled_pairs.pairs;
+    let sizes = &sampled_pairs.sizes;
+    if view_count < 2 {
+        return Err(Error::Invalid(format!(
+            "alignment needs at least 2 views, got {view_count}"
+        )));
+    }
+    if sizes.len() != view_count {
+        return Err(Error::Invalid(format!(
+            "alignment: {} view sizes for {view_count} views",
+            sizes.len()
+        )));
+    }
+    if let Some((e, _)) = full.iter().find(|(e, p)| {
+        pairs
+            .get(*e)
+            .is_none_or(|s| (s.first, s.second) != (p.first, p.second))
+    }) {
+        return Err(Error::Invalid(format!(
+            "alignment: full-resolution pair {e} is not pair {e} of the sampled pairs"
+        )));
+    }
     for v in 0..view_count {
         if !pairs.iter().any(|p| p.first == v) {
             return Err(Error::Invalid(format!(
@@ -127,21 +173,13 @@ pub fn align_cancellable(
             )));
         }
     }
-    let stride = options.sample_stride.max(1);
+    let stride = sampled_pairs.stride.max(1);
     let samples: Vec<Vec<usize>> = sizes
         .iter()
-        .map(|&(w, h)| {
-            (0..h as usize)
-                .step_by(stride)
-                .flat_map(|y| {
-                    (0..w as usize)
-                        .step_by(stride)
-                        .map(move |x| y * w as usize + x)
-                })
-                .collect()
-        })
+        .map(|&(w, h)| sampled::sample_grid(w, h, stride))
         .collect();
-    let predictions: Vec<Vec<Prediction>> = (0..view_count)
+    // Each view's predictions: (pair, side), side 0 the pair's first view.
+    let predictions: Vec<Vec<(usize, usize)>> = (0..view_count)
         .map(|v| {
             pairs
                 .iter()
@@ -149,16 +187,10 @@ pub fn align_cancellable(
                 .flat_map(|(e, p)| {
                     let mut out = Vec::new();
                     if p.first == v {
-                        out.push(Prediction {
-                            pair: e,
-                            map: &p.points_first,
-                        });
+                        out.push((e, 0));
                     }
                     if p.second == v {
-                        out.push(Prediction {
-                            pair: e,
-                            map: &p.points_second,
-                        });
+                        out.push((e, 1));
                     }
                     out
                 })
@@ -166,12 +198,10 @@ pub fn align_cancellable(
         })
         .collect();
     // Maximum spanning tree over unordered view pairs (Kruskal with union-find).
-    let mean_conf =
-        |m: &Pointmap| m.confidence.iter().map(|c| *c as f64).sum::<f64>() / m.len().max(1) as f64;
     let mut edges: Vec<(f64, usize)> = pairs
         .iter()
         .enumerate()
-        .map(|(e, p)| (mean_conf(&p.points_first) * mean_conf(&p.points_second), e))
+        .map(|(e, p)| (p.mean_confidence[0] * p.mean_confidence[1], e))
         .collect();
     edges.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     let mut parent: Vec<usize> = (0..view_count).collect();
@@ -199,54 +229,60 @@ pub fn align_cancellable(
             tree.len() + 1
         )));
     }
+    // The sampled predictions and their base weights log(conf) (0 where not confident),
+    // per pair and per side (0: first view, 1: second view).
+    let weight = |c: f32| if c > 0.0 { (c as f64).ln() } else { 0.0 };
+    let sampled: Vec<[(Vec<DVec3>, Vec<f64>); 2]> = pairs
+        .par_iter()
+        .map(|p| {
+            p.sides.each_ref().map(|side| {
+                (
+                    side.points.iter().map(|&x| to_dvec(x)).collect(),
+                    side.confidence.iter().map(|&c| weight(c)).collect(),
+                )
+            })
+        })
+        .collect();
+    if let Some((e, k)) = pairs.iter().enumerate().find_map(|(e, p)| {
+        (0..2)
+            .find(|&k| sampled[e][k].0.len() != samples[[p.first, p.second][k]].len())
+            .map(|k| (e, k))
+    }) {
+        return Err(Error::Invalid(format!(
+            "alignment: pair {e} side {k} has {} samples, its view's grid {}",
+            sampled[e][k].0.len(),
+            samples[[pairs[e].first, pairs[e].second][k]].len()
+        )));
+    }
     // Initial world points on the sample grid, propagated from the root.
     let root_pair = edges[0].1;
     let root = pairs[root_pair].first;
     let mut world: Vec<Option<Vec<DVec3>>> = vec![None; view_count];
-    world[root] = Some(
-        samples[root]
-            .iter()
-            .map(|&i| to_dvec(pairs[root_pair].points_first.points[i]))
-            .collect(),
-    );
-    let weight = |m: &Pointmap, i: usize| {
-        if m.is_valid(i) {
-            (m.confidence[i] as f64).ln()
-        } else {
-            0.0
-        }
-    };
+    world[root] = Some(sampled[root_pair][0].0.clone());
     let mut pending = tree.clone();
     while !pending.is_empty() {
         let before = pending.len();
         pending.retain(|&e| {
             let p = &pairs[e];
-            let (known, new, known_map, new_map) =
-                match (world[p.first].is_some(), world[p.second].is_some()) {
-                    (true, false) => (p.first, p.second, &p.points_first, &p.points_second),
-                    (false, true) => (p.second, p.first, &p.points_second, &p.points_first),
-                    _ => return world[p.first].is_none() || world[p.second].is_none(),
-                };
-            let target = world[known].as_deref().unwrap_or(&[]);
-            let src: Vec<DVec3> = samples[known]
-                .iter()
-                .map(|&i| to_dvec(known_map.points[i]))
-                .collect();
-            let weights: Vec<f64> = samples[known]
-                .iter()
-                .map(|&i| weight(known_map, i))
-                .collect();
-            let sim =
-                weighted_procrustes(&src, target, &weights, options.scale == Scale::Arbitrary)
-                    .unwrap_or(Sim3 {
-                        scale: 1.0,
-                        rotation: DMat3::IDENTITY,
-                        translation: DVec3::ZERO,
-                    });
-            world[new] = Some(
-                samples[new]
+            let (known, new) = match (world[p.first].is_some(), world[p.second].is_some()) {
+                (true, false) => (0, 1),
+                (false, true) => (1, 0),
+                _ => return world[p.first].is_none() || world[p.second].is_none(),
+            };
+            let views = [p.first, p.second];
+            let target = world[views[known]].as_deref().unwrap_or(&[]);
+            let (src, weights) = &sampled[e][known];
+            let sim = weighted_procrustes(src, target, weights, options.scale == Scale::Arbitrary)
+                .unwrap_or(Sim3 {
+                    scale: 1.0,
+                    rotation: DMat3::IDENTITY,
+                    translation: DVec3::ZERO,
+                });
+            world[views[new]] = Some(
+                sampled[e][new]
+                    .0
                     .iter()
-                    .map(|&i| sim.transform_point(to_dvec(new_map.points[i])))
+                    .map(|&x| sim.transform_point(x))
                     .collect(),
             );
             false
@@ -256,22 +292,6 @@ pub fn align_cancellable(
         }
     }
     let mut world: Vec<Vec<DVec3>> = world.into_iter().map(|w| w.unwrap_or_default()).collect();
-    // The sampled predictions and their base weights log(conf) (0 where not confident),
-    // per pair and per side (0: first view, 1: second view).
-    let sampled: Vec<[(Vec<DVec3>, Vec<f64>); 2]> = pairs
-        .par_iter()
-        .map(|p| {
-            [(p.first, &p.points_first), (p.second, &p.points_second)].map(|(view, map)| {
-                (
-                    samples[view]
-                        .iter()
-                        .map(|&i| to_dvec(map.points[i]))
-                        .collect(),
-                    samples[view].iter().map(|&i| weight(map, i)).collect(),
-                )
-            })
-        })
-        .collect();
     // Alternation.
     let n_pairs = pairs.len();
     let mut sims = vec![
@@ -295,7 +315,7 @@ pub fn align_cancellable(
     // range (DUSt3R's clip) and a first focal per view (Weiszfeld on its own pointmaps).
     let offsets: Vec<Vec<(f64, f64)>> = samples
         .iter()
-        .zip(&sizes)
+        .zip(sizes)
         .map(|(list, &(w, h))| {
             list.iter()
                 .map(|&i| {
@@ -312,15 +332,15 @@ pub fn align_cancellable(
             (0.5 * base, 3.5 * base)
         })
         .collect();
+    // Each view's own-frame full-resolution pointmaps (X^{v,v} of the kept pairs it leads).
+    let own_full = |v: usize| -> Vec<&Pointmap> {
+        full.iter()
+            .filter(|(_, p)| p.first == v)
+            .map(|(_, p)| &p.points_first)
+            .collect()
+    };
     let initial_focal: Vec<f64> = (0..view_count)
-        .map(|v| {
-            let own: Vec<&Pointmap> = pairs
-                .iter()
-                .filter(|p| p.first == v)
-                .map(|p| &p.points_first)
-                .collect();
-            estimate_focal(&own).unwrap_or(focal_range[v].0 * 2.0)
-        })
+        .map(|v| estimate_focal(&own_full(v)).unwrap_or(focal_range[v].0 * 2.0))
         .collect();
     let mut cameras: Vec<Option<Pose>> = vec![None; view_count];
     let mut loss = f64::INFINITY;
@@ -369,12 +389,11 @@ pub fn align_cancellable(
                 (0..samples[v].len())
                     .map(|s| {
                         let (mut sum, mut total) = (DVec3::ZERO, 0.0);
-                        for pr in &predictions[v] {
-                            let k = if pairs[pr.pair].first == v { 0 } else { 1 };
-                            let (points, base) = &sampled[pr.pair][k];
-                            let wt = base[s] * irls[pr.pair][k][s];
+                        for &(e, k) in &predictions[v] {
+                            let (points, base) = &sampled[e][k];
+                            let wt = base[s] * irls[e][k][s];
                             if wt > 0.0 {
-                                sum += sims[pr.pair].transform_point(points[s]) * wt;
+                                sum += sims[e].transform_point(points[s]) * wt;
                                 total += wt;
                             }
                         }
@@ -396,10 +415,7 @@ pub fn align_cancellable(
                         .map(|s| {
                             predictions[v]
                                 .iter()
-                                .map(|pr| {
-                                    let k = if pairs[pr.pair].first == v { 0 } else { 1 };
-                                    sampled[pr.pair][k].1[s] * irls[pr.pair][k][s]
-                                })
+                                .map(|&(e, k)| sampled[e][k].1[s] * irls[e][k][s])
                                 .sum()
                         })
                         .collect();
@@ -419,34 +435,33 @@ pub fn align_cancellable(
                 world[v] = points;
             }
         }
-        let (mut weighted, mut count) = (0.0, 0usize);
-        let mut per_pair: Vec<[Vec<f64>; 2]> = Vec::with_capacity(n_pairs);
-        for (e, p) in pairs.iter().enumerate() {
-            let mut sides: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
-            for (k, view) in [p.first, p.second].into_iter().enumerate() {
-                let (points, base) = &sampled[e][k];
-                sides[k] = (0..points.len())
-                    .map(|s| world[view][s].distance(sims[e].transform_point(points[s])))
-                    .collect();
-                for s in 0..points.len() {
-                    if base[s] > 0.0 {
-                        weighted += base[s] * sides[k][s];
-                        count += 1;
+        // Residuals, and IRLS weights 1/r that turn the squared problem into DUSt3R's
+        // unsquared distances, per pair in parallel. (A Cauchy fall-off beyond 4, 10 or 25
+        // times the median residual made the cameras worse on the realistic oracle's pairs:
+        // 1.12°, 1.01° and 0.99° against 0.97°.)
+        let partial: Vec<(f64, usize)> = irls
+            .par_iter_mut()
+            .enumerate()
+            .map(|(e, pair_irls)| {
+                let p = &pairs[e];
+                let (mut weighted, mut count) = (0.0, 0usize);
+                for (k, view) in [p.first, p.second].into_iter().enumerate() {
+                    let (points, base) = &sampled[e][k];
+                    for s in 0..points.len() {
+                        let r = world[view][s].distance(sims[e].transform_point(points[s]));
+                        if base[s] > 0.0 {
+                            weighted += base[s] * r;
+                            count += 1;
+                        }
+                        pair_irls[k][s] = 1.0 / r.max(1e-6);
                     }
                 }
-            }
-            per_pair.push(sides);
-        }
-        // IRLS weights 1/r turn the squared problem into DUSt3R's unsquared distances. (A
-        // Cauchy fall-off beyond 4, 10 or 25 times the median residual made the cameras
-        // worse on the realistic oracle's pairs: 1.12°, 1.01° and 0.99° against 0.97°.)
-        for (e, sides) in per_pair.into_iter().enumerate() {
-            for (k, side) in sides.into_iter().enumerate() {
-                for (s, r) in side.into_iter().enumerate() {
-                    irls[e][k][s] = 1.0 / r.max(1e-6);
-                }
-            }
-        }
+                (weighted, count)
+            })
+            .collect();
+        let (weighted, count) = partial
+            .iter()
+            .fold((0.0, 0usize), |(w, c), &(pw, pc)| (w + pw, c + pc));
         let new_loss = weighted / count.max(1) as f64;
         let converged = (loss - new_loss).abs() <= CONVERGED_RELATIVE_CHANGE * new_loss.max(1e-12);
         loss = new_loss;
@@ -468,7 +483,7 @@ pub fn align_cancellable(
             .iter()
             .enumerate()
             .filter(|(_, p)| p.first == v)
-            .map(|(e, p)| (e, mean_conf(&p.points_first)))
+            .map(|(e, p)| (e, p.mean_confidence[0]))
             .collect();
         let fits: Vec<(Sim3, f64)> = led
             .iter()
@@ -501,12 +516,7 @@ pub fn align_cancellable(
             if options.pinhole {
                 return Ok(initial_focal[v]);
             }
-            let own: Vec<&Pointmap> = pairs
-                .iter()
-                .filter(|p| p.first == v)
-                .map(|p| &p.points_first)
-                .collect();
-            estimate_focal(&own).ok_or_else(|| {
+            estimate_focal(&own_full(v)).ok_or_else(|| {
                 Error::Degenerate(format!(
                     "view {v}: no confident point to estimate the focal length from"
                 ))
@@ -586,22 +596,21 @@ pub fn align_cancellable(
     let points_world = (0..view_count)
         .into_par_iter()
         .map(|v| {
-            let with_similarity: Vec<(&Pointmap, Sim3)> = predictions[v]
+            let with_similarity: Vec<(&Pointmap, Sim3)> = full
                 .iter()
-                .map(|pr| (pr.map, aligned[pr.pair]))
+                .flat_map(|&(e, p)| {
+                    let first = (p.first == v).then_some((&p.points_first, aligned[e]));
+                    let second = (p.second == v).then_some((&p.points_second, aligned[e]));
+                    first.into_iter().chain(second)
+                })
                 .collect();
             if options.points_on_rays {
-                let own: Vec<&Pointmap> = pairs
-                    .iter()
-                    .filter(|p| p.first == v)
-                    .map(|p| &p.points_first)
-                    .collect();
                 pinhole_pointmap(
                     sizes[v].0,
                     sizes[v].1,
                     &world_from_cam[v],
                     focal_px[v],
-                    &own,
+                    &own_full(v),
                     &with_similarity,
                 )
             } else {

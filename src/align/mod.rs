@@ -7,6 +7,7 @@
 pub mod camera;
 pub mod global;
 mod refine;
+pub mod sampled;
 
 use glam::DVec3;
 use nalgebra::{DMatrix, DVector};

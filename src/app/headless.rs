@@ -126,6 +126,7 @@ pub fn open_and_run(
     let observer = Observer {
         progress,
         partial: None,
+        notice: None,
     };
     let output = worker::run(&loaded, &state.options, &observer, &AtomicBool::new(false))?;
     state.set_output(output);

@@ -140,6 +140,9 @@ impl RoomLayoutApp {
                 Event::Partial { job, partial } if Some(job) == self.run_job => {
                     self.state.take_partial(partial);
                 }
+                Event::Notice { job, line } if Some(job) == self.run_job => {
+                    self.state.status = Some(line);
+                }
                 Event::Finished { job, output } if Some(job) == self.run_job => {
                     self.run_job = None;
                     let seconds = self

@@ -61,6 +61,13 @@ pub enum Event {
         /// Output.
         partial: Partial,
     },
+    /// A line for the person watching (the pair graph, photos that resemble no other).
+    Notice {
+        /// Job number.
+        job: u64,
+        /// The line.
+        line: String,
+    },
     /// The run finished.
     Finished {
         /// Job number.
@@ -183,9 +190,16 @@ fn run_reporting(
             wake();
         }
     };
+    let notice = |line: String| {
+        let _order = sink.lock();
+        if events.send(Event::Notice { job, line }).is_ok() {
+            wake();
+        }
+    };
     let observer = Observer {
         progress: &progress,
         partial: Some(&partial),
+        notice: Some(&notice),
     };
     run(loaded, options, &observer, cancel)
 }

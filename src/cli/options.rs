@@ -29,8 +29,10 @@ pub(super) struct PipelineArgs {
     #[arg(long, value_enum, default_value_t = Poses::Align)]
     poses: Poses,
     /// Which view pairs the pointmap network runs on: `auto` (complete up to 8 photos, else
-    /// each photo with its next 3), `complete`, `swin-K` (each with its next K, cyclically)
-    /// or `oneref[-ID]` (one reference with every other); both orders of each pair.
+    /// similar-4; swin-3 for a pairs file, which has no photos to compare), `complete`,
+    /// `swin-K` (each with its next K, cyclically), `similar-K` (each with its K most
+    /// similar photos, plus a spanning set) or `oneref[-ID]` (one reference with every
+    /// other); both orders of each pair.
     #[arg(long, default_value = "auto", value_parser = roomlayout::model::PairGraph::parse)]
     graph: roomlayout::model::PairGraph,
     /// Wall clustering: the paper's greedy Algorithm 1 or the global minimum-cut partition.

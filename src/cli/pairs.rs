@@ -41,8 +41,10 @@ pub(super) fn pairs(args: PairsArgs) -> anyhow::Result<()> {
     let (with_focal, detections) = (args.with_focal, args.detections.as_deref());
     let room = roomlayout::io::structured3d::read_single_room(room_path)?;
     let oracle = Oracle::new(&room, options.oracle.clone())?;
-    let wanted = graph.pairs(room.views.len())?;
-    let pairs = wanted
+    let choice = roomlayout::pipeline::choose_pair_graph(&room, graph)?;
+    eprintln!("{choice}");
+    let pairs = choice
+        .pairs
         .par_iter()
         .map(|&(i, j)| oracle.predict(&room, i, j))
         .collect::<roomlayout::Result<Vec<_>>>()?;

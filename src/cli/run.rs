@@ -91,9 +91,12 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
             seen.push((stage, Instant::now()));
         }
     };
+    // The pair graph is printed before the network runs on it.
+    let notice = |line: String| spinner.println(line);
     let observer = Observer {
         progress: &progress,
         partial: None,
+        notice: Some(&notice),
     };
     let run_started = Instant::now();
     let output = run_input(&room, &source, options, &observer, &AtomicBool::new(false))
@@ -132,6 +135,19 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
             mean(metrics.views.iter().map(|v| v[2])),
             mean(metrics.views.iter().map(|v| v[3])),
         );
+        if let Some(errors) = metrics.pose_errors.as_ref().filter(|e| !e.is_empty()) {
+            let mut rotation: Vec<f64> = errors.iter().map(|e| e.rotation_deg).collect();
+            rotation.sort_by(f64::total_cmp);
+            let at = |q: f64| rotation[((rotation.len() - 1) as f64 * q).round() as usize];
+            println!(
+                "cameras against ground truth, over all {} photo pairs: relative rotation error mean {:.3}°, median {:.3}°, 95th percentile {:.3}°, max {:.3}°",
+                rotation.len(),
+                mean(rotation.iter().copied()),
+                at(0.5),
+                at(0.95),
+                at(1.0)
+            );
+        }
     }
     let seen = first_reports.into_inner().unwrap_or_default();
     println!(

@@ -3,6 +3,7 @@
 //! [`planes_from_pointmap`] (f1 from a pointmap alone); [`reference`] (the authors' cached
 //! f1/f2 outputs).
 
+pub mod descriptor;
 #[cfg(feature = "onnx")]
 pub mod onnx;
 pub mod oracle;

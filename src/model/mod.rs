@@ -13,7 +13,10 @@ mod reference;
 mod room;
 
 pub use edit::{Edit, RegionKind, Surface, WallEnd, WallRef};
-pub use graph::{AUTO_COMPLETE_MAX_VIEWS, AUTO_WINDOW, PairGraph};
+pub use graph::{
+    AUTO_COMPLETE_MAX_VIEWS, AUTO_NEIGHBOURS, AUTO_WINDOW, GraphChoice, PairGraph, WEAK_SIMILARITY,
+    WeakView, check_connected,
+};
 pub use layout::{
     Clusters, FittedPlane, Layout, LayoutJunction, LayoutLine, LayoutPlane, Measurements,
     MergeMethod, Orientation, RegionRef, RejectedRegion, SegmentSteps, ViewPlanes, WallGeometry,

@@ -92,7 +92,9 @@ pub fn sample_views(
         |(lo, hi), p| (lo.min(*p), hi.max(*p)),
     );
     let mut accepted: Vec<Probe> = Vec::new();
-    for _ in 0..600 {
+    // 600 candidates are plenty for a few views; a walk-through of a hundred or more
+    // needs more of them (the room's free spots and directions thin out).
+    for _ in 0..600.max(40 * count) {
         if accepted.len() == count {
             break;
         }

@@ -53,6 +53,7 @@ fn run_onnx(room: &RoomInput, detector: Option<PathBuf>, runtime: RuntimeChoice)
     let observer = Observer {
         progress: &|_, _| {},
         partial: None,
+        notice: None,
     };
     run_observed(room, &run_options, &observer, &AtomicBool::new(false)).unwrap()
 }
