@@ -349,7 +349,7 @@ fn run_takes_a_pair_graph_and_refuses_an_unknown_one() {
     assert!(!bad.status.success());
     let stderr = String::from_utf8_lossy(&bad.stderr);
     assert!(
-        stderr.contains("`ring`: expected auto, complete, swin-K or oneref[-ID]"),
+        stderr.contains("`ring`: expected auto, complete, swin-K, similar-K or oneref[-ID]"),
         "{stderr}"
     );
     // A reference view the room lacks is named with the view count.

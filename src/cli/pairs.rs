@@ -19,7 +19,7 @@ pub(super) struct PairsArgs {
     /// The file to write.
     #[arg(long, default_value = "pairs.npz")]
     out: PathBuf,
-    /// Pairs to write: complete, swin-K or oneref[-ID] (symmetrised).
+    /// Pairs to write: complete, swin-K, similar-K (chosen from the photos) or oneref[-ID] (symmetrised).
     #[arg(long, default_value = "complete", value_parser = PairGraph::parse)]
     graph: PairGraph,
     /// Also write the network-resolution focal lengths (a network does not know them).
