@@ -58,14 +58,16 @@ impl Stage {
 pub struct RunOutput {
     /// f1 per view.
     pub detections: Vec<ViewDetections>,
-    /// f2 per ordered pair.
+    /// f2 per ordered pair kept at full resolution: every pair of the graph, unless they
+    /// exceed the pair store's budget ([`PairStore`]: then each photo's most confident led
+    /// pairs; [`Self::pair_graph`] lists them all).
     pub pairs: Vec<PairPrediction>,
     /// The pair graph the network ran on; `None` for given pairs (a pairs file, the
     /// authors' cache).
     pub pair_graph: Option<GraphChoice>,
     /// Cameras and fused pointmaps.
     pub scene: AlignedScene,
-    /// Each pair's solved scale (pair unit → world unit).
+    /// The solved scale (pair unit → world unit) of each pair in [`Self::pairs`].
     pub pair_scales: Vec<f64>,
     /// Gravity's up (world frame).
     pub up: DVec3,
