@@ -77,49 +77,58 @@ pub fn check_pair_shapes(pairs: &[PairPrediction], view_count: usize) -> Result<
     }
     let mut sizes: Vec<Option<(u32, u32)>> = vec![None; view_count];
     for (e, pair) in pairs.iter().enumerate() {
-        if pair.first == pair.second {
-            return Err(Error::Invalid(format!(
-                "pair {e} pairs view {} with itself",
-                pair.first
-            )));
-        }
-        for (view, points, role) in [
-            (pair.first, &pair.points_first, "first"),
-            (pair.second, &pair.points_second, "second"),
-        ] {
-            let size = sizes.get_mut(view).ok_or_else(|| {
-                Error::Invalid(format!(
-                    "pair {e} ({}, {}): view {view} does not exist ({view_count} views)",
-                    pair.first, pair.second
-                ))
-            })?;
-            let this = (points.width, points.height);
-            match size {
-                Some(s) if *s != this => {
-                    return Err(Error::Invalid(format!(
-                        "pair {e} ({}, {}): the {role} pointmap is {}×{} but view {view}'s other pointmaps are {}×{}",
-                        pair.first, pair.second, this.0, this.1, s.0, s.1
-                    )));
-                }
-                _ => *size = Some(this),
-            }
-            points.check_finite(&format!(
-                "pair {e} ({}, {}) {role} pointmap",
-                pair.first, pair.second
-            ))?;
-            if !(0..points.len()).any(|i| points.is_valid(i)) {
-                return Err(Error::Invalid(format!(
-                    "pair {e} ({}, {}): the {role} pointmap has no pixel with confidence above {MIN_CONFIDENCE}",
-                    pair.first, pair.second
-                )));
-            }
-        }
+        check_pair(e, pair, &mut sizes)?;
     }
     sizes
         .into_iter()
         .enumerate()
         .map(|(view, s)| s.ok_or_else(|| Error::Invalid(format!("view {view} is in no pair"))))
         .collect()
+}
+
+/// Checks pair `e` against the view sizes seen so far (`sizes`, one slot per view, filled
+/// as pairs are checked): views in range and not equal, one size per view, finite
+/// values, a confident pixel on each side.
+pub fn check_pair(e: usize, pair: &PairPrediction, sizes: &mut [Option<(u32, u32)>]) -> Result<()> {
+    if pair.first == pair.second {
+        return Err(Error::Invalid(format!(
+            "pair {e} pairs view {} with itself",
+            pair.first
+        )));
+    }
+    let view_count = sizes.len();
+    for (view, points, role) in [
+        (pair.first, &pair.points_first, "first"),
+        (pair.second, &pair.points_second, "second"),
+    ] {
+        let size = sizes.get_mut(view).ok_or_else(|| {
+            Error::Invalid(format!(
+                "pair {e} ({}, {}): view {view} does not exist ({view_count} views)",
+                pair.first, pair.second
+            ))
+        })?;
+        let this = (points.width, points.height);
+        match size {
+            Some(s) if *s != this => {
+                return Err(Error::Invalid(format!(
+                    "pair {e} ({}, {}): the {role} pointmap is {}×{} but view {view}'s other pointmaps are {}×{}",
+                    pair.first, pair.second, this.0, this.1, s.0, s.1
+                )));
+            }
+            _ => *size = Some(this),
+        }
+        points.check_finite(&format!(
+            "pair {e} ({}, {}) {role} pointmap",
+            pair.first, pair.second
+        ))?;
+        if !(0..points.len()).any(|i| points.is_valid(i)) {
+            return Err(Error::Invalid(format!(
+                "pair {e} ({}, {}): the {role} pointmap has no pixel with confidence above {MIN_CONFIDENCE}",
+                pair.first, pair.second
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Fuses a view's predictions, each with its similarity to the world, into one world

@@ -200,8 +200,8 @@ impl PairStore {
     /// per view, finite values, a confident pixel on each side), samples it and keeps it
     /// at full resolution if the budget allows.
     pub fn add(&mut self, index: usize, pair: PairPrediction) -> Result<()> {
-        let (first, second) = (pair.first, pair.second);
-        let what = format!("pair {index} ({first}, {second})");
+        let first = pair.first;
+        let what = format!("pair {index} ({first}, {})", pair.second);
         if index >= self.pair_count {
             return Err(Error::Invalid(format!(
                 "{what}: the pair list has {} pairs",
@@ -211,39 +211,7 @@ impl PairStore {
         if self.sampled[index].is_some() {
             return Err(Error::Invalid(format!("{what}: given twice")));
         }
-        if first == second {
-            return Err(Error::Invalid(format!(
-                "pair {index} pairs view {first} with itself"
-            )));
-        }
-        for (view, map, role) in [
-            (first, &pair.points_first, "first"),
-            (second, &pair.points_second, "second"),
-        ] {
-            let size = self.sizes.get_mut(view).ok_or_else(|| {
-                Error::Invalid(format!(
-                    "{what}: view {view} does not exist ({} views)",
-                    self.view_count
-                ))
-            })?;
-            let this = (map.width, map.height);
-            match size {
-                Some(s) if *s != this => {
-                    return Err(Error::Invalid(format!(
-                        "{what}: the {role} pointmap is {}×{} but view {view}'s other pointmaps are {}×{}",
-                        this.0, this.1, s.0, s.1
-                    )));
-                }
-                _ => *size = Some(this),
-            }
-            map.check_finite(&format!("{what} {role} pointmap"))?;
-            if !(0..map.len()).any(|i| map.is_valid(i)) {
-                return Err(Error::Invalid(format!(
-                    "{what}: the {role} pointmap has no pixel with confidence above {}",
-                    crate::model::MIN_CONFIDENCE
-                )));
-            }
-        }
+        super::check_pair(index, &pair, &mut self.sizes)?;
         let stride = *self.stride.get_or_insert_with(|| {
             stride_for(
                 self.pair_count,

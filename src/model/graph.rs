@@ -95,23 +95,19 @@ impl PairGraph {
         if text == "complete" {
             return Ok(PairGraph::Complete);
         }
-        if let Some(k) = text.strip_prefix("swin-") {
-            let k: usize = k
-                .parse()
-                .map_err(|_| format!("`{text}`: expected swin-K with K a whole number"))?;
-            if k == 0 {
-                return Err(format!("`{text}`: K must be at least 1"));
+        // `NAME-K` with K a whole number of at least 1.
+        let count = |name: &str, k: &str| -> std::result::Result<usize, String> {
+            match k.parse::<usize>() {
+                Ok(0) => Err(format!("`{text}`: K must be at least 1")),
+                Ok(k) => Ok(k),
+                Err(_) => Err(format!("`{text}`: expected {name}-K with K a whole number")),
             }
-            return Ok(PairGraph::SlidingWindow(k));
+        };
+        if let Some(k) = text.strip_prefix("swin-") {
+            return count("swin", k).map(PairGraph::SlidingWindow);
         }
         if let Some(k) = text.strip_prefix("similar-") {
-            let k: usize = k
-                .parse()
-                .map_err(|_| format!("`{text}`: expected similar-K with K a whole number"))?;
-            if k == 0 {
-                return Err(format!("`{text}`: K must be at least 1"));
-            }
-            return Ok(PairGraph::Similar(k));
+            return count("similar", k).map(PairGraph::Similar);
         }
         if text == "oneref" {
             return Ok(PairGraph::OneReference(0));
