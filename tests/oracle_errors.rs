@@ -150,11 +150,13 @@ fn x_ii_is_predicted_anew_in_each_pair_and_bent() {
         .points_first
         .points
         .iter()
-        .zip(&view.points_cam)
-        .find(|(_, q)| q.z > 0.0)
+        .zip(&view.filled_cam)
+        .zip(&view.labels)
+        .find(|((_, q), &label)| label != NO_PLANE && q.z > 0.0)
+        .map(|(pq, _)| pq)
         .map(|(p, q)| p[2] as f64 / q.z)
         .unwrap();
-    for (i, q) in view.points_cam.iter().enumerate() {
+    for (i, q) in view.filled_cam.iter().enumerate() {
         if view.labels[i] != NO_PLANE {
             assert!((p.points_first.points[i][2] as f64 / scale - q.z).abs() < 1e-4 * q.z.max(1.0));
         }

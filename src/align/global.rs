@@ -14,15 +14,18 @@
 //! stride [`AlignOptions::sample_stride`]; the final pointmaps at full resolution are the
 //! confidence-weighted means of the aligned predictions. Cameras follow from the pair
 //! similarities whose first view they are (a pair's first camera is the origin of its
-//! frame): rotation by the chordal mean, centre by the weighted mean. Initialisation is
-//! DUSt3R's maximum spanning tree (edge score mean(conf_i)·mean(conf_j), poses propagated
-//! by weighted Procrustes with scale); focal lengths come from Weiszfeld's algorithm on
-//! each view's own-frame pointmaps.
+//! frame): rotation by the chordal mean, centre by the weighted mean. Initialisation
+//! solves the pose graph of all pairs at once ([`super::pose_graph`]: rotation averaging,
+//! then log-scales and centres by least squares); DUSt3R's maximum spanning tree (edge
+//! score mean(conf_i)·mean(conf_j), poses propagated by weighted Procrustes with scale) is
+//! the fallback where that cannot be fitted, and its root fixes the world frame. Focal
+//! lengths come from Weiszfeld's algorithm on each view's own-frame pointmaps.
 
 use glam::{DMat3, DVec3};
 use rayon::prelude::*;
 
 use super::camera::{estimate_focal, mean_rotation, pinhole_pointmap, resect};
+use super::pose_graph;
 use super::sampled::{self, SampledPairs};
 use super::{check_pair_shapes, fuse_view, refine};
 use crate::geom::{Intrinsics, Pose, Sim3, weighted_procrustes};
@@ -254,44 +257,30 @@ pub fn align_sampled(
             samples[[pairs[e].first, pairs[e].second][k]].len()
         )));
     }
-    // Initial world points on the sample grid, propagated from the root.
-    let root_pair = edges[0].1;
-    let root = pairs[root_pair].first;
-    let mut world: Vec<Option<Vec<DVec3>>> = vec![None; view_count];
-    world[root] = Some(sampled[root_pair][0].0.clone());
-    let mut pending = tree.clone();
-    while !pending.is_empty() {
-        let before = pending.len();
-        pending.retain(|&e| {
-            let p = &pairs[e];
-            let (known, new) = match (world[p.first].is_some(), world[p.second].is_some()) {
-                (true, false) => (0, 1),
-                (false, true) => (1, 0),
-                _ => return world[p.first].is_none() || world[p.second].is_none(),
-            };
-            let views = [p.first, p.second];
-            let target = world[views[known]].as_deref().unwrap_or(&[]);
-            let (src, weights) = &sampled[e][known];
-            let sim = weighted_procrustes(src, target, weights, options.scale == Scale::Arbitrary)
-                .unwrap_or(Sim3 {
-                    scale: 1.0,
-                    rotation: DMat3::IDENTITY,
-                    translation: DVec3::ZERO,
-                });
-            world[views[new]] = Some(
-                sampled[e][new]
-                    .0
-                    .iter()
-                    .map(|&x| sim.transform_point(x))
-                    .collect(),
-            );
-            false
-        });
-        if pending.len() == before {
-            break;
-        }
-    }
-    let mut world: Vec<Vec<DVec3>> = world.into_iter().map(|w| w.unwrap_or_default()).collect();
+    // The gauge: the first view of the most confident pair is the world frame.
+    let root = pairs[edges[0].1].first;
+    // Initial world points on the sample grid: from the pose graph solved over all pairs
+    // (`pose_graph`), else propagated from the root along the tree.
+    let views_of_pairs: Vec<pose_graph::PairView> = pairs
+        .iter()
+        .zip(&sampled)
+        .map(|(p, [a, b])| pose_graph::PairView {
+            first: p.first,
+            second: p.second,
+            score: p.mean_confidence[0] * p.mean_confidence[1],
+            sides: [(a.0.as_slice(), a.1.as_slice()), (b.0.as_slice(), b.1.as_slice())],
+        })
+        .collect();
+    let solved = pose_graph::initial_world_points(
+        &views_of_pairs,
+        view_count,
+        options.scale == Scale::Arbitrary,
+    );
+    drop(views_of_pairs);
+    let mut world = match solved {
+        Some(world) => world,
+        None => propagate_along_tree(pairs, &sampled, &edges, &tree, view_count, options),
+    };
     // Alternation.
     let n_pairs = pairs.len();
     let mut sims = vec![
@@ -630,4 +619,53 @@ pub fn align_sampled(
         final_loss: loss,
         iterations: rounds,
     })
+}
+
+/// Initial world points on the sample grid, propagated from the most confident pair's
+/// first view along the spanning tree `tree` (DUSt3R's initialisation).
+fn propagate_along_tree(
+    pairs: &[sampled::SampledPair],
+    sampled: &[[(Vec<DVec3>, Vec<f64>); 2]],
+    edges: &[(f64, usize)],
+    tree: &[usize],
+    view_count: usize,
+    options: &AlignOptions,
+) -> Vec<Vec<DVec3>> {
+    let root_pair = edges[0].1;
+    let root = pairs[root_pair].first;
+    let mut world: Vec<Option<Vec<DVec3>>> = vec![None; view_count];
+    world[root] = Some(sampled[root_pair][0].0.clone());
+    let mut pending = tree.to_vec();
+    while !pending.is_empty() {
+        let before = pending.len();
+        pending.retain(|&e| {
+            let p = &pairs[e];
+            let (known, new) = match (world[p.first].is_some(), world[p.second].is_some()) {
+                (true, false) => (0, 1),
+                (false, true) => (1, 0),
+                _ => return world[p.first].is_none() || world[p.second].is_none(),
+            };
+            let views = [p.first, p.second];
+            let target = world[views[known]].as_deref().unwrap_or(&[]);
+            let (src, weights) = &sampled[e][known];
+            let sim = weighted_procrustes(src, target, weights, options.scale == Scale::Arbitrary)
+                .unwrap_or(Sim3 {
+                    scale: 1.0,
+                    rotation: DMat3::IDENTITY,
+                    translation: DVec3::ZERO,
+                });
+            world[views[new]] = Some(
+                sampled[e][new]
+                    .0
+                    .iter()
+                    .map(|&x| sim.transform_point(x))
+                    .collect(),
+            );
+            false
+        });
+        if pending.len() == before {
+            break;
+        }
+    }
+    world.into_iter().map(|w| w.unwrap_or_default()).collect()
 }

@@ -6,6 +6,7 @@
 
 pub mod camera;
 pub mod global;
+mod pose_graph;
 mod refine;
 pub mod sampled;
 

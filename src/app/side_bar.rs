@@ -132,7 +132,7 @@ impl RoomLayoutApp {
                         PairGraph::SlidingWindow(1),
                         PairGraph::SlidingWindow(2),
                         PairGraph::SlidingWindow(3),
-                        PairGraph::Similar(4),
+                        PairGraph::Similar(8),
                         PairGraph::OneReference(0),
                     ] {
                         ui.selectable_value(&mut o.pairs, graph, graph.to_string());
@@ -140,7 +140,7 @@ impl RoomLayoutApp {
                 })
                 .response
                 .on_hover_text(
-                    "which photo pairs the pointmap network runs on: auto is complete up to 8 photos, else each photo with its 4 most similar photos (similar-4, joined by a spanning set)",
+                    "which photo pairs the pointmap network runs on: auto is complete up to 8 photos, else each photo with its 8 most similar photos (similar-8, joined by a spanning set)",
                 );
             egui::ComboBox::from_label("wall merge")
                 .selected_text(match o.merge {

@@ -92,7 +92,15 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
         }
     };
     // The pair graph is printed before the network runs on it.
-    let notice = |line: String| spinner.println(line);
+    // A hidden spinner (no terminal: a log, a pipe) drops its `println`s, so the line then
+    // goes to stderr directly.
+    let notice = |line: String| {
+        if spinner.is_hidden() {
+            eprintln!("{line}");
+        } else {
+            spinner.println(line);
+        }
+    };
     let observer = Observer {
         progress: &progress,
         partial: None,

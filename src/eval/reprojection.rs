@@ -208,7 +208,7 @@ pub(super) fn view_metrics(
     } / photo_scale;
     let (mut sq, mut count) = (0.0, 0usize);
     for i in 0..gt_labels.len() {
-        let g = truth.points_cam[i].z;
+        let g = truth.filled_cam[i].z;
         let p = depth[i] as f64 * depth_scale;
         if gt_labels[i] != NO_PLANE && g > 0.0 && p > 0.0 {
             sq += (p.min(50.0) - g.min(50.0)).powi(2);

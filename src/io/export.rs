@@ -270,8 +270,19 @@ pub fn layout_obj(layout: &Layout) -> String {
 /// Binary little-endian PLY of the confident fused points: `x y z` (float), `red green
 /// blue` (uchar, from the photo), `view` (ushort), `confidence` (float).
 pub fn cloud_ply(room: &RoomInput, scene: &AlignedScene) -> Result<Vec<u8>> {
-    let mut body = Vec::new();
-    let mut count = 0usize;
+    // One buffer of the exact size (200 photos' clouds are hundreds of MB: a growing
+    // buffer and a copy behind the header would hold them two or three times over).
+    let count: usize = scene
+        .points_world
+        .iter()
+        .map(|points| (0..points.len()).filter(|&i| points.is_valid(i)).count())
+        .sum();
+    let header = format!(
+        "ply\nformat binary_little_endian 1.0\ncomment roomlayout fused plane pointmap (world frame)\nelement vertex {count}\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nproperty ushort view\nproperty float confidence\nend_header\n"
+    );
+    const VERTEX_BYTES: usize = 3 * 4 + 3 + 2 + 4;
+    let mut out = Vec::with_capacity(header.len() + count * VERTEX_BYTES);
+    out.extend_from_slice(header.as_bytes());
     for (view, (points, k)) in scene.points_world.iter().zip(&scene.intrinsics).enumerate() {
         let image = &room
             .views
@@ -285,19 +296,13 @@ pub fn cloud_ply(room: &RoomInput, scene: &AlignedScene) -> Result<Vec<u8>> {
             }
             let color = g.photo_color(image, i as u32 % k.width, i as u32 / k.width);
             for c in points.points[i] {
-                body.extend_from_slice(&c.to_le_bytes());
+                out.extend_from_slice(&c.to_le_bytes());
             }
-            body.extend_from_slice(&color);
-            body.extend_from_slice(&(view as u16).to_le_bytes());
-            body.extend_from_slice(&points.confidence[i].to_le_bytes());
-            count += 1;
+            out.extend_from_slice(&color);
+            out.extend_from_slice(&(view as u16).to_le_bytes());
+            out.extend_from_slice(&points.confidence[i].to_le_bytes());
         }
     }
-    let header = format!(
-        "ply\nformat binary_little_endian 1.0\ncomment roomlayout fused plane pointmap (world frame)\nelement vertex {count}\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nproperty ushort view\nproperty float confidence\nend_header\n"
-    );
-    let mut out = header.into_bytes();
-    out.extend(body);
     Ok(out)
 }
 

@@ -53,10 +53,9 @@ pub struct OracleView {
     pub world_from_cam: Pose,
     /// Plane label per pixel (index into the view's ground-truth planes) or [`NO_PLANE`].
     pub labels: Vec<u16>,
-    /// Exact occlusion-free plane points, camera frame (OpenCV, metres); zero where unlabelled.
-    pub points_cam: Vec<DVec3>,
-    /// Exact points of every pixel (camera frame, metres): unlabelled pixels take the
-    /// nearest labelled pixel's plane along their ray, as a network answers everywhere.
+    /// Exact points of every pixel (camera frame, metres): a labelled pixel's is its
+    /// plane's occlusion-free point; unlabelled pixels take the nearest labelled pixel's
+    /// plane along their ray, as a network answers everywhere.
     pub filled_cam: Vec<DVec3>,
     /// Per pixel, the distance to the nearest label boundary (pixels, capped at 255):
     /// where boundary bleeding mixes depths.
@@ -144,25 +143,25 @@ impl Oracle {
                         }
                     }
                 }
-                let mut oracle_view = OracleView {
-                    intrinsics: k,
-                    world_from_cam: gt.world_from_cam,
-                    boundary_distance_px: pointmap::boundary_distance(&labels, w, h, u8::MAX),
-                    labels,
-                    points_cam,
-                    filled_cam: Vec::new(),
-                    bend: Vec::new(),
-                    kinds: gt.planes.iter().map(|p| p.kind).collect(),
-                    plane_ids: gt.planes.iter().map(|p| p.id).collect(),
-                };
                 let planes: Vec<_> = gt.planes.iter().map(|p| p.plane_cam).collect();
-                oracle_view.filled_cam =
-                    pointmap::fill_unlabelled(&oracle_view, &planes).ok_or_else(|| {
+                let filled_cam = pointmap::fill_unlabelled(&k, &labels, &points_cam, &planes)
+                    .ok_or_else(|| {
                         Error::Invalid(format!(
                             "room {} view {}: no pixel shows a layout plane; the oracle has nothing to predict",
                             room.name, view.name
                         ))
                     })?;
+                drop(points_cam);
+                let mut oracle_view = OracleView {
+                    intrinsics: k,
+                    world_from_cam: gt.world_from_cam,
+                    boundary_distance_px: pointmap::boundary_distance(&labels, w, h, u8::MAX),
+                    labels,
+                    filled_cam,
+                    bend: Vec::new(),
+                    kinds: gt.planes.iter().map(|p| p.kind).collect(),
+                    plane_ids: gt.planes.iter().map(|p| p.id).collect(),
+                };
                 let mut rng =
                     ChaCha8Rng::seed_from_u64(mix(options.seed, index as u64 + 1, 0xBE4D));
                 oracle_view.bend = if errors.bend_frac > 0.0 {
@@ -232,10 +231,11 @@ impl PointmapNetwork for Oracle {
             .normalize_or(DVec3::Y);
         let angle = (self.errors.pair_rotation_deg * gaussian(&mut rng)).to_radians();
         let mut depths: Vec<f64> = b
-            .points_cam
+            .filled_cam
             .iter()
-            .filter(|p| p.z > 0.0)
-            .map(|p| p.z)
+            .zip(&b.labels)
+            .filter(|&(p, &label)| label != NO_PLANE && p.z > 0.0)
+            .map(|(p, _)| p.z)
             .collect();
         depths.sort_by(f64::total_cmp);
         let median_depth = depths.get(depths.len() / 2).copied().unwrap_or(1.0);

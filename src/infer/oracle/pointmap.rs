@@ -25,14 +25,15 @@ const WILD_CONFIDENCE_SHARE: f64 = 0.6;
 /// depth where that plane is behind the camera or more than 3× farther). `None` when
 /// no pixel is labelled.
 pub(super) fn fill_unlabelled(
-    view: &OracleView,
+    k: &crate::geom::Intrinsics,
+    labels: &[u16],
+    points_cam: &[DVec3],
     planes: &[crate::geom::Plane],
 ) -> Option<Vec<DVec3>> {
-    let k = &view.intrinsics;
     let (w, h) = (k.width as usize, k.height as usize);
     let mut nearest: Vec<u32> = vec![u32::MAX; w * h];
     let mut queue = std::collections::VecDeque::new();
-    for (i, &l) in view.labels.iter().enumerate() {
+    for (i, &l) in labels.iter().enumerate() {
         if l != NO_PLANE {
             nearest[i] = i as u32;
             queue.push_back(i);
@@ -64,13 +65,13 @@ pub(super) fn fill_unlabelled(
     }
     let points = (0..w * h)
         .map(|i| {
-            if view.labels[i] != NO_PLANE {
-                return view.points_cam[i];
+            if labels[i] != NO_PLANE {
+                return points_cam[i];
             }
             let source = nearest[i] as usize;
-            let source_depth = view.points_cam[source].z;
+            let source_depth = points_cam[source].z;
             let (u, v) = ((i % w) as f64 + 0.5, (i / w) as f64 + 0.5);
-            let plane = &planes[view.labels[source] as usize];
+            let plane = &planes[labels[source] as usize];
             let z = crate::geom::plane_depth_at(k, plane, u, v)
                 .filter(|&z| z < 3.0 * source_depth)
                 .unwrap_or(source_depth);
