@@ -56,6 +56,7 @@ fn main() -> anyhow::Result<()> {
                 &room,
                 &output.scene,
                 &session.edits,
+                None,
             )?;
             write_session(&export.join("room.roomlayout.json"), &session)?;
         }

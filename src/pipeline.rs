@@ -75,13 +75,70 @@ pub struct RunOutput {
     pub thresholds: Thresholds,
     /// g1 per view.
     pub views: Vec<ViewPlanes>,
-    /// g2.
+    /// g2, over the views of [`Self::room_views`].
     pub clusters: Clusters,
-    /// The layout.
+    /// The layout of the room of [`Self::room_views`].
     pub layout: Layout,
+    /// The views of the room that `clusters` and `layout` are of, ascending: every view
+    /// when the photos show one room, else the first room's ([`crate::layout::rooms`]).
+    pub room_views: Vec<usize>,
+    /// The capture's other rooms, when its photos show several (a flat), in the order of
+    /// their first views; empty for one room.
+    pub other_rooms: Vec<RoomPart>,
     /// The room's ground truth re-rendered at the network resolution (noise-free; the
     /// oracle's own views), for evaluation without rendering it again.
     pub ground_truth: Option<Vec<crate::infer::oracle::OracleView>>,
+}
+
+/// One room of a capture of several: its views, its own wall merge and its layout.
+#[derive(Clone, Debug)]
+pub struct RoomPart {
+    /// Its views, ascending.
+    pub views: Vec<usize>,
+    /// g2 over those views.
+    pub clusters: Clusters,
+    /// Its layout.
+    pub layout: Layout,
+}
+
+impl RunOutput {
+    /// Every room of the run: the first (`clusters`, `layout`, as edited by whoever holds
+    /// this output) then the others; one entry for one room.
+    pub fn rooms(&self) -> Vec<(&[usize], &Clusters, &Layout)> {
+        std::iter::once((self.room_views.as_slice(), &self.clusters, &self.layout))
+            .chain(
+                self.other_rooms
+                    .iter()
+                    .map(|r| (r.views.as_slice(), &r.clusters, &r.layout)),
+            )
+            .collect()
+    }
+
+    /// Number of rooms the photos show (1 for one room).
+    pub fn room_count(&self) -> usize {
+        1 + self.other_rooms.len()
+    }
+
+    /// This output with room `k` of [`Self::rooms`] first (its clusters and layout in
+    /// `clusters`, `layout` and `room_views`, the ones edits apply to) and the first in its
+    /// place: the same rooms, with rooms 0 and `k` swapped.
+    pub fn with_first_room(&self, k: usize) -> Result<RunOutput> {
+        let mut out = self.clone();
+        if k == 0 {
+            return Ok(out);
+        }
+        let Some(other) = out.other_rooms.get_mut(k - 1) else {
+            return Err(Error::Invalid(format!(
+                "there is no room {} (the run has {})",
+                k + 1,
+                self.room_count()
+            )));
+        };
+        std::mem::swap(&mut out.room_views, &mut other.views);
+        std::mem::swap(&mut out.clusters, &mut other.clusters);
+        std::mem::swap(&mut out.layout, &mut other.layout);
+        Ok(out)
+    }
 }
 
 fn check_cancel(cancel: &AtomicBool) -> Result<()> {
@@ -620,13 +677,50 @@ fn from_scene(
     progress(Stage::Planes, 1.0);
     observer.emit(|| Partial::Views(views.clone()));
     check_cancel(cancel)?;
+    // The rooms the photos show, each merged and assembled on its own.
+    let groups = crate::layout::rooms::group_views(&scene, &detections, &views, up, &thresholds);
+    let room_count = groups.len();
     progress(Stage::Merge, 0.0);
-    let clusters = merge(&views, up, options.merge, &thresholds)?;
-    progress(Stage::Merge, 1.0);
-    observer.emit(|| Partial::Clusters(Box::new(clusters.clone())));
-    progress(Stage::Assemble, 0.0);
-    let layout = assemble(&views, &clusters, scene.scale, &thresholds)?;
+    let mut rooms = Vec::with_capacity(room_count);
+    for (k, group) in groups.into_iter().enumerate() {
+        let room_planes: Vec<ViewPlanes> = if room_count == 1 {
+            views.clone()
+        } else {
+            views
+                .iter()
+                .filter(|v| group.binary_search(&v.view).is_ok())
+                .cloned()
+                .collect()
+        };
+        let clusters = merge(&room_planes, up, options.merge, &thresholds)?;
+        progress(Stage::Merge, (k + 1) as f64 / room_count as f64);
+        if k == 0 {
+            observer.emit(|| Partial::Clusters(Box::new(clusters.clone())));
+        }
+        progress(Stage::Assemble, k as f64 / room_count as f64);
+        let layout = assemble(&room_planes, &clusters, scene.scale, &thresholds).map_err(|e| {
+            if room_count == 1 {
+                e
+            } else {
+                Error::Degenerate(format!(
+                    "room {} of {room_count} (views {group:?}): {e}",
+                    k + 1
+                ))
+            }
+        })?;
+        rooms.push(RoomPart {
+            views: group,
+            clusters,
+            layout,
+        });
+    }
     progress(Stage::Assemble, 1.0);
+    let mut rooms = rooms.into_iter();
+    let Some(first) = rooms.next() else {
+        return Err(Error::Invalid("g2: no views to merge".into()));
+    };
+    let (room_views, clusters, layout) = (first.views, first.clusters, first.layout);
+    let other_rooms: Vec<RoomPart> = rooms.collect();
     Ok(RunOutput {
         detections,
         pairs,
@@ -638,6 +732,8 @@ fn from_scene(
         views,
         clusters,
         layout,
+        room_views,
+        other_rooms,
         ground_truth: None,
     })
 }
@@ -705,9 +801,21 @@ pub fn kind_edits(edits: &[Edit]) -> BTreeMap<RegionRef, RegionKind> {
 /// and g2 again with the region kinds `kinds`. A region not in f1's detections, or given
 /// a plane kind its plane cannot have (a vertical "floor"), is the error, with the reason.
 pub fn rekind(output: &RunOutput, kinds: &BTreeMap<RegionRef, RegionKind>) -> Result<Rekinded> {
-    let mut views = output.views.clone();
+    // The edited room's views only: g2 merges one room.
+    let mut views: Vec<ViewPlanes> = output
+        .views
+        .iter()
+        .filter(|v| output.room_views.binary_search(&v.view).is_ok())
+        .cloned()
+        .collect();
     let touched: BTreeSet<usize> = kinds.keys().map(|r| r.view).collect();
     for &view in &touched {
+        if view < output.detections.len() && output.room_views.binary_search(&view).is_err() {
+            return Err(Error::Invalid(format!(
+                "edit: view {view} is not a view of the room being edited (its views are {:?})",
+                output.room_views
+            )));
+        }
         let Some(detections) = output.detections.get(view) else {
             return Err(Error::Invalid(format!(
                 "edit: there is no view {view} (the run has {})",

@@ -63,8 +63,11 @@ fn a_fake_slow_stage_acknowledges_cancel_within_100_ms() {
 }
 
 /// How long a job takes uncancelled, and how long after Cancel it stops when cancelled
-/// `after` from its start.
-fn cancel_latency(job: impl Fn() -> Job, after: Duration) -> (Duration, Duration, String) {
+/// `after(uncancelled time)` from its start.
+fn cancel_latency(
+    job: impl Fn() -> Job,
+    after: impl Fn(Duration) -> Duration,
+) -> (Duration, Duration, String) {
     let mut worker = Worker::start(Arc::new(|| {})).unwrap();
     let start = Instant::now();
     let number = worker.submit(job()).unwrap();
@@ -72,18 +75,19 @@ fn cancel_latency(job: impl Fn() -> Job, after: Duration) -> (Duration, Duration
     assert!(message.is_none(), "{message:?}");
     let full = end - start;
     let number = worker.submit(job()).unwrap();
-    std::thread::sleep(after);
+    std::thread::sleep(after(full));
     let cancelled_at = Instant::now();
     worker.cancel();
     let (message, end) = wait_end(&worker, number, Duration::from_secs(600));
     (full, end - cancelled_at, message.unwrap_or_default())
 }
 
-/// Generating the demo room stops between its views: cancelled a third of the way in,
-/// it fails as cancelled well before it would have ended.
+/// Generating the demo room stops between its views: cancelled a fifth of the way in (of
+/// the time it takes uncancelled: a fixed delay outlived the whole generation on a fast
+/// run), it fails as cancelled well before it would have ended.
 #[test]
 fn the_demo_generation_stops_between_views() {
-    let (full, latency, message) = cancel_latency(|| Job::Demo, Duration::from_millis(300));
+    let (full, latency, message) = cancel_latency(|| Job::Demo, |full| full / 5);
     eprintln!("demo room: {full:?} in all, cancel acknowledged in {latency:?}");
     assert!(message.contains("cancelled"), "{message}");
     assert!(latency < full / 2, "{latency:?} of {full:?}");
@@ -98,7 +102,7 @@ fn an_oracle_run_stops_early() {
             loaded: loaded.clone(),
             options: Default::default(),
         },
-        Duration::from_millis(100),
+        |_| Duration::from_millis(100),
     );
     eprintln!("oracle run: {full:?} in all, cancel acknowledged in {latency:?}");
     assert!(message.contains("cancelled"), "{message}");

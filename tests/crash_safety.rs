@@ -90,6 +90,20 @@ fn check_parses(path: &Path) -> Result<(), String> {
             Some(line) => Err(format!("unknown line {line:?}")),
             None => Ok(()),
         }
+    } else if name.ends_with(".svg") {
+        let text = std::str::from_utf8(&bytes).map_err(|e| e.to_string())?;
+        if text.starts_with("<svg") && text.trim_end().ends_with("</svg>") {
+            Ok(())
+        } else {
+            Err(format!("not a whole SVG ({} bytes)", bytes.len()))
+        }
+    } else if name.ends_with(".dxf") {
+        let text = std::str::from_utf8(&bytes).map_err(|e| e.to_string())?;
+        if text.trim_end().ends_with("EOF") {
+            Ok(())
+        } else {
+            Err(format!("a DXF without its EOF ({} bytes)", bytes.len()))
+        }
     } else {
         Err("an unexpected file".into())
     }

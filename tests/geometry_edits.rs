@@ -408,7 +408,8 @@ fn the_export_and_the_floor_plan_hold_the_edited_walls() {
     let edited = layout(&out, &edits).unwrap();
     let factor = edited.metres_per_unit.unwrap();
     let dir = tempfile::tempdir().unwrap();
-    roomlayout::io::export::write_layout(dir.path(), &edited, &room, &out.scene, &edits).unwrap();
+    roomlayout::io::export::write_layout(dir.path(), &edited, &room, &out.scene, &edits, None)
+        .unwrap();
 
     let file = roomlayout::io::export::read_layout_file(&dir.path().join("layout.json")).unwrap();
     assert_eq!(file.metres_per_unit, Some(factor));

@@ -28,6 +28,17 @@ fn exact_oracle_with_gt_poses_recovers_the_planes() {
                 ..RunOptions::default()
             };
             let output = run(&room, &run_options, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+            // One room is never split into several (layout::rooms).
+            assert!(
+                output.other_rooms.is_empty(),
+                "{}: split into {:?}",
+                room.name,
+                output
+                    .rooms()
+                    .iter()
+                    .map(|r| r.0.to_vec())
+                    .collect::<Vec<_>>()
+            );
             let metrics = evaluate_room(&room, &output, true).unwrap();
             eprintln!(
                 "{merge:?} {}: gt {} pred {} tp {:?} views {:?}",
@@ -77,6 +88,17 @@ fn planes_from_the_pointmap_alone_find_the_visible_planes() {
             ..RunOptions::default()
         };
         let output = run(&room, &run_options, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+        // One room is never split into several (layout::rooms).
+        assert!(
+            output.other_rooms.is_empty(),
+            "{}: split into {:?}",
+            room.name,
+            output
+                .rooms()
+                .iter()
+                .map(|r| r.0.to_vec())
+                .collect::<Vec<_>>()
+        );
         let metrics = evaluate_room(&room, &output, true).unwrap();
         found += metrics.true_positives[1];
         visible += metrics.gt_planes;
@@ -110,6 +132,17 @@ fn planes_from_noisy_pointmaps_are_mostly_right() {
             ..RunOptions::default()
         };
         let output = run(&room, &run_options, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+        // One room is never split into several (layout::rooms).
+        assert!(
+            output.other_rooms.is_empty(),
+            "{}: split into {:?}",
+            room.name,
+            output
+                .rooms()
+                .iter()
+                .map(|r| r.0.to_vec())
+                .collect::<Vec<_>>()
+        );
         let metrics = evaluate_room(&room, &output, true).unwrap();
         found += metrics.true_positives[1];
         visible += metrics.gt_planes;
@@ -123,5 +156,107 @@ fn planes_from_noisy_pointmaps_are_mostly_right() {
     assert!(
         precision >= 0.7 && recall >= 0.8,
         "precision {precision}, recall {recall}"
+    );
+}
+
+/// A flat of three rooms, photographed room by room and run as one capture: the photos are
+/// grouped into the three rooms they were taken in, each room gets its own layout, and
+/// each layout scores against its own room's ground truth (the target: P/R at
+/// 10°/0.15 m ≥ 0.95 with the oracle at its default noise). The flat is written in the
+/// Structured3D format, read back whole from its scene folder, and its `layout.json` lists
+/// the three rooms.
+#[test]
+fn a_three_room_flat_gives_three_layouts_each_right_against_its_own_room() {
+    use roomlayout::eval::evaluate_rooms;
+    use roomlayout::synth::{Shape, generate_flat};
+    let options = SynthOptions {
+        views: 6..=8,
+        width: 640,
+        height: 360,
+        focal_px: 381.0,
+        shapes: vec![Shape::Rectangle],
+        ..SynthOptions::default()
+    };
+    let flat = generate_flat(0, 0, &options, 3).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    flat.write(dir.path()).unwrap();
+    let room =
+        roomlayout::io::structured3d::read_single_room(&dir.path().join("scene_00000")).unwrap();
+    let truth = room.ground_truth.as_ref().unwrap();
+    assert_eq!(truth.rooms.len(), 3);
+    let expected_views: usize = flat.rooms.iter().map(|r| r.views.len()).sum();
+    assert_eq!(room.views.len(), expected_views);
+    let output = run(
+        &room,
+        &RunOptions::default(),
+        &|_, _| {},
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    // The grouping is the ground truth's, room by room.
+    let room_of_view = room.truth_room_of_views();
+    let rooms = output.rooms();
+    assert_eq!(
+        rooms.len(),
+        3,
+        "rooms found: {:?}",
+        rooms.iter().map(|r| r.0).collect::<Vec<_>>()
+    );
+    for (views, _, layout) in &rooms {
+        let first = room_of_view[views[0]];
+        assert!(
+            views.iter().all(|&v| room_of_view[v] == first),
+            "{views:?} mixes rooms"
+        );
+        let taken_there = room_of_view.iter().filter(|&&r| r == first).count();
+        assert_eq!(
+            views.len(),
+            taken_there,
+            "{views:?} misses photos of its room"
+        );
+        assert_eq!(layout.counts().1, 1, "one floor per room");
+    }
+    for score in evaluate_rooms(&room, &output, false).unwrap() {
+        let tp = score.score.true_positives[1] as f64;
+        let precision = tp / score.score.predicted_planes.max(1) as f64;
+        let recall = tp / score.score.gt_planes.max(1) as f64;
+        eprintln!(
+            "room {}: {:?}, P {precision:.3} R {recall:.3}",
+            score.truth_room, score.score
+        );
+        assert!(
+            score.run_room.is_some(),
+            "room {} not found",
+            score.truth_room
+        );
+        assert!(
+            precision >= 0.95 && recall >= 0.95,
+            "room {}: P {precision} R {recall}",
+            score.truth_room
+        );
+    }
+    // layout.json lists every room with its cameras.
+    let out = tempfile::tempdir().unwrap();
+    let listed: Vec<(&[usize], &roomlayout::model::Layout)> =
+        rooms.iter().map(|(v, _, l)| (*v, *l)).collect();
+    roomlayout::io::export::write_layout(
+        out.path(),
+        &output.layout,
+        &room,
+        &output.scene,
+        &[],
+        Some((&listed, 0)),
+    )
+    .unwrap();
+    let file = roomlayout::io::export::read_layout_file(&out.path().join("layout.json")).unwrap();
+    assert_eq!(file.rooms.len(), 3);
+    for (record, (views, _, layout)) in file.rooms.iter().zip(&rooms) {
+        let names: Vec<&str> = views.iter().map(|&v| room.views[v].name.as_str()).collect();
+        assert_eq!(record.cameras, names);
+        assert_eq!(record.planes.len(), layout.planes.len());
+    }
+    assert_eq!(
+        file.rooms[0].planes, file.planes,
+        "room 1 is the file's own layout"
     );
 }

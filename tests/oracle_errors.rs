@@ -152,7 +152,7 @@ fn x_ii_is_predicted_anew_in_each_pair_and_bent() {
         .iter()
         .zip(&view.filled_cam)
         .zip(&view.labels)
-        .find(|((_, q), &label)| label != NO_PLANE && q.z > 0.0)
+        .find(|((_, q), label)| **label != NO_PLANE && q.z > 0.0)
         .map(|(pq, _)| pq)
         .map(|(p, q)| p[2] as f64 / q.z)
         .unwrap();

@@ -124,7 +124,11 @@ fn write_cache(dir: &Path, seed: u64) -> roomlayout::model::RoomInput {
     for (v, view) in oracle.views.iter().enumerate() {
         for (i, p) in view.filled_cam.iter().enumerate() {
             // Unlabelled pixels: the camera centre, not confident (as the exact points were).
-            let p = if view.labels[i] != NO_PLANE { *p } else { glam::DVec3::ZERO };
+            let p = if view.labels[i] != NO_PLANE {
+                *p
+            } else {
+                glam::DVec3::ZERO
+            };
             let world = view.world_from_cam.transform_point(p);
             points.extend([world.x as f32, world.y as f32, world.z as f32]);
             confidence.push(view.labels[i] != NO_PLANE);

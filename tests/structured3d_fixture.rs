@@ -179,8 +179,15 @@ fn the_pipeline_recovers_the_fixture_room_exactly_and_exports_it() {
     );
     // Export and read back: cameras at the photo resolution, row-major poses.
     let dir = tempfile::tempdir().unwrap();
-    roomlayout::io::export::write_layout(dir.path(), &output.layout, &room, &output.scene, &[])
-        .unwrap();
+    roomlayout::io::export::write_layout(
+        dir.path(),
+        &output.layout,
+        &room,
+        &output.scene,
+        &[],
+        None,
+    )
+    .unwrap();
     let file = roomlayout::io::export::read_layout_file(&dir.path().join("layout.json")).unwrap();
     let text = std::fs::read_to_string(dir.path().join("layout.json")).unwrap();
     let json: serde_json::Value = serde_json::from_str(&text).unwrap();

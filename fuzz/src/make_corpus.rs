@@ -222,7 +222,8 @@ fn main() -> Fallible<()> {
     let cancel = std::sync::atomic::AtomicBool::new(false);
     let run = roomlayout::pipeline::run(&room, &RunOptions::default(), &|_, _| {}, &cancel)
         .map_err(shown)?;
-    let layout = io::export::layout_file(&run.layout, &room, &run.scene, &edits).map_err(shown)?;
+    let layout =
+        io::export::layout_file(&run.layout, &room, &run.scene, &edits, None).map_err(shown)?;
     put(
         &out,
         "layout_file",

@@ -268,7 +268,10 @@ pub fn align_sampled(
             first: p.first,
             second: p.second,
             score: p.mean_confidence[0] * p.mean_confidence[1],
-            sides: [(a.0.as_slice(), a.1.as_slice()), (b.0.as_slice(), b.1.as_slice())],
+            sides: [
+                (a.0.as_slice(), a.1.as_slice()),
+                (b.0.as_slice(), b.1.as_slice()),
+            ],
         })
         .collect();
     let solved = pose_graph::initial_world_points(

@@ -133,7 +133,8 @@ pub(super) fn initial_world_points(
         let rows: Vec<(usize, usize, f64, f64)> = relatives
             .iter()
             .map(|r| {
-                let step = rotations[r.first] * r.first_from_second.translation
+                let step = rotations[r.first]
+                    * r.first_from_second.translation
                     * log_scales[r.first].exp();
                 (r.first, r.second, r.weight, step[axis])
             })
@@ -209,7 +210,7 @@ fn average_rotations(relatives: &[Relative], view_count: usize) -> Option<Vec<DM
                 if estimate.dot(current) < 0.0 {
                     estimate = -estimate;
                 }
-                sum = sum + estimate * w;
+                sum += estimate * w;
             }
             if sum.length_squared() > 0.0 {
                 let next = sum.normalize();
@@ -296,7 +297,9 @@ mod tests {
     #[test]
     fn rotations_from_consistent_relatives_come_back_up_to_one_rotation() {
         let truth: Vec<DMat3> = (0..6)
-            .map(|k| DMat3::from_axis_angle(DVec3::new(1.0, 2.0, k as f64).normalize(), 0.3 * k as f64))
+            .map(|k| {
+                DMat3::from_axis_angle(DVec3::new(1.0, 2.0, k as f64).normalize(), 0.3 * k as f64)
+            })
             .collect();
         let mut relatives = Vec::new();
         for (i, j) in [(0, 1), (1, 2), (2, 3), (3, 4), (4, 5), (5, 0), (1, 4)] {

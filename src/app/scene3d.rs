@@ -14,7 +14,9 @@ use crate::model::{AlignedScene, Layout, PlaneKind, ViewDetections};
 use crate::render::callback::ViewCallback;
 use crate::render::camera::OrbitCamera;
 use crate::render::gpu::{ColorMode, FrameParams, LineVertex, Palette, PointVertex, Versioned};
-use crate::render::style::{Slots, bounds, frustum_lines, layout_lines, region_roles};
+use crate::render::style::{
+    Slots, bounds, frustum_lines, layout_lines, other_room_lines, region_roles,
+};
 
 /// Layer keys of the renderer's buffers.
 const POINTS: u64 = 1;
@@ -235,7 +237,14 @@ impl SceneData {
                 (
                     self.slots
                         .palette(&region_roles(&r.clusters), &selected, views),
-                    layout_lines(&r.layout, &selected, cross),
+                    {
+                        // The capture's other rooms, greyed, around the edited one.
+                        let mut lines = layout_lines(&r.layout, &selected, cross);
+                        for other in &r.output.other_rooms {
+                            lines.extend(other_room_lines(&other.layout));
+                        }
+                        lines
+                    },
                     r.output.up,
                 )
             }

@@ -205,6 +205,7 @@ impl RoomLayoutApp {
                 .request_repaint_after(std::time::Duration::from_millis(100));
         }
         ui.separator();
+        self.room_selector_ui(ui);
         self.edit_bar_ui(ui);
         ui.separator();
         self.measure_ui(ui);
@@ -238,6 +239,47 @@ impl RoomLayoutApp {
             );
         });
         ui.label(RichText::new(format!("autosave: {}", self.state.session_path.display())).small());
+    }
+
+    /// For a capture of several rooms: which room the panels show and the edits apply to.
+    fn room_selector_ui(&mut self, ui: &mut egui::Ui) {
+        let rooms = self.state.rooms();
+        if rooms.len() < 2 {
+            return;
+        }
+        let names: Vec<String> = match &self.state.loaded {
+            Some(l) => rooms
+                .iter()
+                .enumerate()
+                .map(|(k, views)| {
+                    let first = views
+                        .first()
+                        .and_then(|&v| l.room.views.get(v))
+                        .map(|v| v.name.as_str())
+                        .unwrap_or("?");
+                    format!("room {} ({} photos, from {first})", k + 1, views.len())
+                })
+                .collect(),
+            None => return,
+        };
+        let mut chosen = self.state.active_room;
+        egui::ComboBox::from_label("room")
+            .selected_text(names.get(chosen).cloned().unwrap_or_default())
+            .show_ui(ui, |ui| {
+                for (k, name) in names.iter().enumerate() {
+                    ui.selectable_value(&mut chosen, k, name);
+                }
+            })
+            .response
+            .on_hover_text(format!(
+                "the photos show {} rooms: the panels show this one and edits apply to it (each room keeps its own edits; the others are drawn grey in 3D)",
+                rooms.len()
+            ));
+        if chosen != self.state.active_room {
+            // The session records the room and keeps every room's edits: autosaved.
+            self.after_edit(|state| state.select_room(chosen));
+        }
+        ui.separator();
     }
 
     /// The edit controls for the selection, and undo/redo.

@@ -2,13 +2,13 @@
 //! loaded input, the run's outputs, the edit history, the selection, sessions and export.
 //! Every method is plain Rust over owned data, so tests can drive it without a window.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use crate::edit::History;
 use crate::io::input::InputSource;
-use crate::io::session::{SessionFile, SessionInput, write_session};
+use crate::io::session::{RoomEdits, SessionFile, SessionInput, write_session};
 use crate::model::AlignedScene;
 use crate::model::RunOptions;
 use crate::model::{
@@ -102,6 +102,14 @@ pub struct AppState {
     pub error: Option<String>,
     /// The last status message.
     pub status: Option<String>,
+    /// The last finished run as the pipeline gave it; `result` holds it with the room
+    /// being edited first ([`Self::select_room`]).
+    base_output: Option<Arc<RunOutput>>,
+    /// The room being inspected and edited, for a capture of several rooms (index into
+    /// the run's rooms; `history` is its edit list).
+    pub active_room: usize,
+    /// The edit lists of the capture's other rooms, by room.
+    parked: BTreeMap<usize, History>,
 }
 
 impl AppState {
@@ -120,6 +128,9 @@ impl AppState {
             style_generation: 1,
             error: None,
             status: None,
+            base_output: None,
+            active_room: 0,
+            parked: BTreeMap::new(),
         }
     }
 
@@ -130,9 +141,17 @@ impl AppState {
         self.result = None;
         self.partial = PartialOutputs::default();
         self.selection = Selection::default();
+        self.base_output = None;
+        self.parked.clear();
+        self.active_room = 0;
         self.history = match session {
             Some(s) => {
                 self.options = s.options;
+                self.active_room = s.room;
+                for other in s.other_rooms {
+                    self.parked
+                        .insert(other.room, History::new(other.edits, other.undone));
+                }
                 History::new(s.edits, s.undone)
             }
             None => History::default(),
@@ -155,7 +174,64 @@ impl AppState {
     /// Takes a finished run and replays the history's edits on it. Edits that no longer
     /// apply (the run changed) are dropped from the first failing one, and the error says so.
     pub fn set_output(&mut self, output: RunOutput) {
-        let output = Arc::new(output);
+        let base = Arc::new(output);
+        let mut note = None;
+        if self.active_room >= base.room_count() {
+            note = Some(format!(
+                "the session's room {} is not in this run ({} room(s)): showing room 1; the edits of the missing rooms are dropped",
+                self.active_room + 1,
+                base.room_count()
+            ));
+            self.active_room = 0;
+            self.history = History::default();
+        }
+        let count = base.room_count();
+        self.parked.retain(|room, _| *room < count);
+        let installed = match base.with_first_room(self.active_room) {
+            Ok(o) => Arc::new(o),
+            Err(_) => base.clone(),
+        };
+        self.base_output = Some(base);
+        self.install(installed);
+        if let Some(n) = note {
+            self.error = Some(n);
+        }
+    }
+
+    /// The rooms of the last finished run, each as its views, in the run's order (one for
+    /// one room; none before a run).
+    pub fn rooms(&self) -> Vec<Vec<usize>> {
+        self.base_output
+            .as_ref()
+            .map(|b| b.rooms().into_iter().map(|(v, _, _)| v.to_vec()).collect())
+            .unwrap_or_default()
+    }
+
+    /// Makes room `k` of the run the one inspected and edited: the current room's edit
+    /// list is kept aside (and saved in the session), room `k`'s is taken up.
+    pub fn select_room(&mut self, k: usize) -> Result<(), String> {
+        let base = self
+            .base_output
+            .clone()
+            .ok_or("no rooms to choose from: run the pipeline first")?;
+        if k == self.active_room {
+            return Ok(());
+        }
+        let installed = base.with_first_room(k).map_err(|e| e.to_string())?;
+        let history = std::mem::take(&mut self.history);
+        if !history.applied().is_empty() || !history.undone().is_empty() {
+            self.parked.insert(self.active_room, history);
+        }
+        self.history = self.parked.remove(&k).unwrap_or_default();
+        self.active_room = k;
+        self.install(Arc::new(installed));
+        self.status = Some(format!("room {} of {}", k + 1, base.room_count()));
+        Ok(())
+    }
+
+    /// Takes `output` (the run with the active room first) and replays the history's
+    /// edits on it.
+    fn install(&mut self, output: Arc<RunOutput>) {
         let edits = self.history.applied().to_vec();
         let mut rekinded = None;
         let mut replay = |count: usize| {
@@ -488,6 +564,16 @@ impl AppState {
         let mut s = SessionFile::new(loaded.input.clone(), self.options.clone());
         s.edits = self.history.applied().to_vec();
         s.undone = self.history.undone().to_vec();
+        s.room = self.active_room;
+        s.other_rooms = self
+            .parked
+            .iter()
+            .map(|(room, history)| RoomEdits {
+                room: *room,
+                edits: history.applied().to_vec(),
+                undone: history.undone().to_vec(),
+            })
+            .collect();
         Some(s)
     }
 
@@ -500,6 +586,35 @@ impl AppState {
     /// Saves the session to its own path (after every edit).
     pub fn autosave(&self) -> Result<(), String> {
         self.save_session(&self.session_path)
+    }
+
+    /// Every room's views and layout as edited, in the run's order, for a capture of
+    /// several rooms (empty for one): the active room's as shown, the others' with their
+    /// kept edit lists replayed.
+    fn room_layouts(&self) -> Result<Vec<(Vec<usize>, Layout)>, String> {
+        let (Some(base), Some(result)) = (&self.base_output, &self.result) else {
+            return Ok(Vec::new());
+        };
+        if base.room_count() < 2 {
+            return Ok(Vec::new());
+        }
+        (0..base.room_count())
+            .map(|r| {
+                if r == self.active_room {
+                    return Ok((result.output.room_views.clone(), result.layout.clone()));
+                }
+                let output = base.with_first_room(r).map_err(|e| e.to_string())?;
+                let layout = match self.parked.get(&r) {
+                    Some(h) if !h.applied().is_empty() => {
+                        edited_run(&output, h.applied(), &mut None)
+                            .map_err(|e| format!("room {}: {e}", r + 1))?
+                            .1
+                    }
+                    _ => output.layout.clone(),
+                };
+                Ok((output.room_views.clone(), layout))
+            })
+            .collect()
     }
 
     /// Exports the corrected layout into `export_dir`: `layout.json`, `layout.obj`,
@@ -528,8 +643,13 @@ impl AppState {
             result.output.clone(),
             self.history.applied().to_vec(),
         );
+        let rooms = self.room_layouts().map_err(|e| format!("export: {e}"))?;
+        let shown = self.active_room;
         Ok(move || {
-            crate::io::export::write_layout(&dir, &layout, &room, &output.scene, &edits)
+            let listed: Vec<(&[usize], &Layout)> =
+                rooms.iter().map(|(v, l)| (v.as_slice(), l)).collect();
+            let rooms = (!listed.is_empty()).then_some((listed.as_slice(), shown));
+            crate::io::export::write_layout(&dir, &layout, &room, &output.scene, &edits, rooms)
                 .map_err(|e| format!("export: {e}"))?;
             Ok(dir)
         })
@@ -551,4 +671,127 @@ pub fn layout_walls(layout: &Layout) -> Vec<(WallRef, WallGeometry)> {
             Some((wall, w))
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+    use super::*;
+
+    /// A two-room flat run once: the state shows room 1, switches to room 2 with its own
+    /// edit list, keeps both rooms' edits in the session and in a reopened one, and exports
+    /// both rooms with room 2 as the file's own layout.
+    #[test]
+    fn a_flat_is_inspected_and_edited_room_by_room() {
+        use crate::synth::{Shape, SynthOptions, generate_flat};
+        let options = SynthOptions {
+            views: 4..=4,
+            width: 640,
+            height: 360,
+            focal_px: 381.0,
+            shapes: vec![Shape::Rectangle],
+            ..SynthOptions::default()
+        };
+        let room = generate_flat(3, 0, &options, 2)
+            .unwrap()
+            .to_room_input()
+            .unwrap();
+        let output = crate::pipeline::run(
+            &room,
+            &RunOptions::default(),
+            &|_, _| {},
+            &std::sync::atomic::AtomicBool::new(false),
+        )
+        .unwrap();
+        assert_eq!(
+            output.room_count(),
+            2,
+            "{:?}",
+            output
+                .rooms()
+                .iter()
+                .map(|r| r.0.to_vec())
+                .collect::<Vec<_>>()
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let mut state = AppState::new(dir.path().join("s.roomlayout.json"), dir.path().join("out"));
+        let loaded = Loaded {
+            input: SessionInput::Path {
+                path: dir.path().join("flat"),
+            },
+            room: Arc::new(room),
+            source: Arc::new(InputSource::Photos),
+        };
+        state.set_loaded(loaded.clone(), None);
+        state.set_output(output.clone());
+        let rooms = state.rooms();
+        assert_eq!(rooms.len(), 2);
+        assert_eq!(state.active_room, 0);
+        let shown = |s: &AppState| s.result.as_ref().unwrap().output.room_views.clone();
+        assert_eq!(shown(&state), rooms[0]);
+        // An edit on room 1: a wall marked as not a wall.
+        let first_wall = |s: &AppState| s.result.as_ref().unwrap().clusters.segments[0].region;
+        let walls = |s: &AppState| s.result.as_ref().unwrap().layout.counts().0;
+        let room1_walls = walls(&state);
+        let region1 = first_wall(&state);
+        state.edit(Edit::NotWall { region: region1 }).unwrap();
+        assert_eq!(state.history.applied().len(), 1);
+        // Room 2: its own views and clusters, no edits yet; an edit of room 1's views is refused.
+        state.select_room(1).unwrap();
+        assert_eq!(state.active_room, 1);
+        assert_eq!(shown(&state), rooms[1]);
+        assert!(state.history.applied().is_empty());
+        let region2 = first_wall(&state);
+        assert!(rooms[1].contains(&region2.view));
+        state.edit(Edit::NotWall { region: region2 }).unwrap();
+        assert!(state.edit(Edit::Split { region: region1 }).is_err());
+        // The session holds both rooms' edits.
+        let session = state.session().unwrap();
+        assert_eq!(session.room, 1);
+        assert_eq!(session.edits, vec![Edit::NotWall { region: region2 }]);
+        assert_eq!(session.other_rooms.len(), 1);
+        assert_eq!(session.other_rooms[0].room, 0);
+        assert_eq!(
+            session.other_rooms[0].edits,
+            vec![Edit::NotWall { region: region1 }]
+        );
+        // Export: both rooms, each as edited; the file's own layout is room 2's.
+        let exported = state.export().unwrap();
+        let file = crate::io::export::read_layout_file(&exported.join("layout.json")).unwrap();
+        assert_eq!(file.rooms.len(), 2);
+        assert_eq!(file.room, 1);
+        assert_eq!(file.rooms[1].planes, file.planes);
+        assert_eq!(file.edits, vec![Edit::NotWall { region: region2 }]);
+        let room1_exported = file.rooms[0]
+            .planes
+            .iter()
+            .filter(|p| p.kind == PlaneKind::Wall)
+            .count();
+        // Back to room 1: its edit is there again.
+        state.select_room(0).unwrap();
+        assert_eq!(
+            state.history.applied(),
+            &[Edit::NotWall { region: region1 }]
+        );
+        assert_eq!(walls(&state), room1_exported);
+        // A reopened session puts every room's edits back after the run.
+        let mut reopened = AppState::new(
+            dir.path().join("t.roomlayout.json"),
+            dir.path().join("out2"),
+        );
+        reopened.set_loaded(loaded, Some(session));
+        reopened.set_output(output);
+        assert_eq!(reopened.active_room, 1);
+        assert_eq!(
+            reopened.history.applied(),
+            &[Edit::NotWall { region: region2 }]
+        );
+        reopened.select_room(0).unwrap();
+        assert_eq!(
+            reopened.history.applied(),
+            &[Edit::NotWall { region: region1 }]
+        );
+        assert!(room1_walls >= walls(&reopened));
+        assert!(reopened.select_room(2).is_err());
+    }
 }

@@ -6,7 +6,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use anyhow::Context;
-use roomlayout::eval::{evaluate_room, mean};
+use roomlayout::eval::{evaluate_room, evaluate_rooms, mean};
 use roomlayout::io::export::write_layout;
 use roomlayout::io::input::{InputKind, InputSource, open_as, open_input};
 use roomlayout::model::{PoseSource, RoomInput};
@@ -111,7 +111,13 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
         .with_context(|| format!("reconstructing {}", room.name))?;
     let run_finished = Instant::now();
     spinner.finish_and_clear();
-    write_layout(out, &output.layout, &room, &output.scene, &[])
+    let rooms: Vec<(&[usize], &roomlayout::model::Layout)> = if output.other_rooms.is_empty() {
+        Vec::new()
+    } else {
+        output.rooms().into_iter().map(|(v, _, l)| (v, l)).collect()
+    };
+    let listed = (!rooms.is_empty()).then_some((rooms.as_slice(), 0));
+    write_layout(out, &output.layout, &room, &output.scene, &[], listed)
         .context("exporting the layout (nothing of a previous export was changed)")?;
     let (walls, floors, ceilings) = output.layout.counts();
     println!("{}: {} views", room.name, room.views.len());
@@ -123,6 +129,21 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
         output.clusters.cluster_ids().len(),
         output.clusters.method
     );
+    if !output.other_rooms.is_empty() {
+        println!(
+            "the photos show {} rooms; layout.json lists them all (rooms), the other files hold room 1",
+            output.other_rooms.len() + 1
+        );
+        for (k, (views, _, layout)) in output.rooms().into_iter().enumerate() {
+            let (walls, floors, ceilings) = layout.counts();
+            let names: Vec<&str> = views.iter().map(|&v| room.views[v].name.as_str()).collect();
+            println!(
+                "  room {}: {walls} wall(s), {floors} floor, {ceilings} ceiling, from views {}",
+                k + 1,
+                names.join(", ")
+            );
+        }
+    }
     for view in &output.views {
         for rejected in &view.rejected {
             println!(
@@ -131,7 +152,23 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
             );
         }
     }
-    if room.ground_truth.is_some() {
+    let truth_rooms = room.ground_truth.as_ref().map_or(0, |t| t.rooms.len());
+    if truth_rooms > 1 {
+        let poses_given = options.poses == PoseSource::GroundTruth;
+        for score in evaluate_rooms(&room, &output, poses_given)? {
+            let tp = score.score.true_positives[1] as f64;
+            println!(
+                "ground-truth room {}: {} — plane precision {:.3}, recall {:.3} (10°, 0.15 m)",
+                score.truth_room,
+                match score.run_room {
+                    Some(k) => format!("room {} ({} views)", k + 1, score.views.len()),
+                    None => "no room found".to_string(),
+                },
+                tp / score.score.predicted_planes.max(1) as f64,
+                tp / score.score.gt_planes.max(1) as f64,
+            );
+        }
+    } else if room.ground_truth.is_some() {
         let metrics = evaluate_room(&room, &output, options.poses == PoseSource::GroundTruth)?;
         let tp = metrics.true_positives[1] as f64;
         println!(

@@ -14,9 +14,13 @@ pub(super) struct SynthArgs {
     /// Output dataset root (scene_00000, scene_00001, … are written inside).
     #[arg(long)]
     out: PathBuf,
-    /// Number of scenes (one room each).
+    /// Number of scenes (one room each, or `--rooms` rooms each).
     #[arg(long, default_value_t = 1)]
     scenes: usize,
+    /// Rooms per scene: above 1, each scene is a flat of this many rooms side by side
+    /// (one storey, closed doors), each photographed on its own with `--views` views.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=64))]
+    rooms: u32,
     /// Seed: the same seed gives the same files.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -42,6 +46,7 @@ pub(super) fn synth(args: SynthArgs) -> anyhow::Result<()> {
     let SynthArgs {
         out,
         scenes,
+        rooms,
         seed,
         views,
         size,
@@ -68,23 +73,41 @@ pub(super) fn synth(args: SynthArgs) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     let mut views = 0;
     for index in 0..scenes {
-        let scene = synth::generate_scene(seed, index, &options)
-            .with_context(|| format!("generating scene {index}"))?;
-        scene
-            .write(&out)
-            .with_context(|| format!("writing {}", out.join(&scene.scene_name).display()))?;
-        views += scene.views.len();
-        bar.set_message(format!(
-            "last: {} ({}, {} views)",
-            scene.scene_name,
-            scene.shape.name(),
-            scene.views.len()
-        ));
+        if rooms > 1 {
+            let flat = synth::generate_flat(seed, index, &options, rooms as usize)
+                .with_context(|| format!("generating flat {index}"))?;
+            flat.write(&out)
+                .with_context(|| format!("writing {}", out.join(&flat.scene_name).display()))?;
+            let flat_views: usize = flat.rooms.iter().map(|r| r.views.len()).sum();
+            views += flat_views;
+            bar.set_message(format!(
+                "last: {} ({rooms} rooms, {flat_views} views)",
+                flat.scene_name
+            ));
+        } else {
+            let scene = synth::generate_scene(seed, index, &options)
+                .with_context(|| format!("generating scene {index}"))?;
+            scene
+                .write(&out)
+                .with_context(|| format!("writing {}", out.join(&scene.scene_name).display()))?;
+            views += scene.views.len();
+            bar.set_message(format!(
+                "last: {} ({}, {} views)",
+                scene.scene_name,
+                scene.shape.name(),
+                scene.views.len()
+            ));
+        }
         bar.inc(1);
     }
     bar.finish_and_clear();
+    let of_rooms = if rooms > 1 {
+        format!(" of {rooms} rooms each")
+    } else {
+        String::new()
+    };
     println!(
-        "wrote {scenes} scene(s), {views} view(s) to {} in {:.1} s",
+        "wrote {scenes} scene(s){of_rooms}, {views} view(s) to {} in {:.1} s",
         out.display(),
         started.elapsed().as_secs_f64()
     );

@@ -145,6 +145,40 @@ pub fn gt_from_prediction(
     Ok((Pose::new(rotation, translation), scale))
 }
 
+/// The similarity from the prediction's world to the ground truth's fitted to every
+/// camera at once, for captures too wide for one camera's rotation ([`gt_from_prediction`]
+/// takes one; a degree of its error moves a wall 10 m away by 17 cm): rotation the mean
+/// of the cameras' `R_gt · R_predᵀ` (quaternions), scale the mean ratio of camera
+/// distances, translation the mean of `t_gt − s · R · t_pred`.
+pub fn gt_from_prediction_all_cameras(
+    predicted: &[Pose],
+    truth: &[Pose],
+    poses_given: bool,
+) -> Result<(Pose, f64)> {
+    // Its checks and its scale.
+    let (_, scale) = gt_from_prediction(predicted, truth, poses_given)?;
+    if poses_given {
+        return Ok((Pose::IDENTITY, 1.0));
+    }
+    let first = glam::DQuat::from_mat3(&(truth[0].rotation * predicted[0].rotation.transpose()));
+    let mut sum = glam::DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0);
+    for (p, g) in predicted.iter().zip(truth) {
+        let mut q = glam::DQuat::from_mat3(&(g.rotation * p.rotation.transpose()));
+        if q.dot(first) < 0.0 {
+            q = -q;
+        }
+        sum += q;
+    }
+    let rotation = glam::DMat3::from_quat(sum.normalize());
+    let translation = predicted
+        .iter()
+        .zip(truth)
+        .map(|(p, g)| g.translation - rotation * p.translation * scale)
+        .sum::<glam::DVec3>()
+        / predicted.len() as f64;
+    Ok((Pose::new(rotation, translation), scale))
+}
+
 fn plane_to_gt(plane: &Plane, gt_from_pred: &Pose, scale: f64) -> Plane {
     let normal = gt_from_pred.transform_vector(plane.normal);
     Plane {
@@ -424,6 +458,110 @@ pub fn evaluate_room(
         wall_end_errors_m,
         footprint_iou,
     })
+}
+
+/// One room of a capture of several, scored against its own ground truth.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RoomScore {
+    /// The ground-truth room (its id).
+    pub truth_room: String,
+    /// The run's room matched to it (index into [`RunOutput::rooms`]): the one most of
+    /// whose views were taken there; `None` when no run room was (then nothing is found).
+    pub run_room: Option<usize>,
+    /// The run room's views, ascending.
+    pub views: Vec<usize>,
+    /// Its planes against the ground-truth room's visible ones ([`score_planes`]).
+    pub score: PlaneScore,
+}
+
+/// Scores every room of a run over a flat's photos against its own ground truth: each
+/// run room is matched to the ground-truth room where most of its views were taken, and
+/// its layout's planes are scored against that room's visible planes alone. The run is
+/// one reconstruction, so its world is mapped to the ground truth's once, with the
+/// similarity fitted to all its cameras ([`gt_from_prediction_all_cameras`]). A ground-truth room no run room matches counts with nothing found; when two
+/// run rooms match one ground-truth room, the one with more views counts.
+pub fn evaluate_rooms(
+    room: &RoomInput,
+    output: &RunOutput,
+    poses_given: bool,
+) -> Result<Vec<RoomScore>> {
+    let truth = room
+        .ground_truth
+        .as_ref()
+        .ok_or_else(|| Error::Invalid(format!("eval: room {} has no ground truth", room.name)))?;
+    let room_of_view = room.truth_room_of_views();
+    let runs = output.rooms();
+    // Per ground-truth room, the run room with most views there.
+    let mut best: std::collections::BTreeMap<&str, (usize, usize)> = Default::default();
+    for (k, (views, _, _)) in runs.iter().enumerate() {
+        let mut votes: std::collections::BTreeMap<&str, usize> = Default::default();
+        for &v in views.iter() {
+            if let Some(Some(id)) = room_of_view.get(v) {
+                *votes.entry(id).or_default() += 1;
+            }
+        }
+        if let Some((id, count)) = votes
+            .into_iter()
+            .max_by_key(|&(id, n)| (n, std::cmp::Reverse(id)))
+            && best.get(id).is_none_or(|&(_, n)| count > n)
+        {
+            best.insert(id, (k, count));
+        }
+    }
+    let rendered;
+    let truth_views: &[OracleView] = match &output.ground_truth {
+        Some(views) => views,
+        None => {
+            rendered = Oracle::new(room, OracleOptions::exact(0))?.views;
+            &rendered
+        }
+    };
+    let true_poses: Vec<Pose> = truth_views.iter().map(|v| v.world_from_cam).collect();
+    let (gt_from_pred, scale) =
+        gt_from_prediction_all_cameras(&output.scene.world_from_cam, &true_poses, poses_given)?;
+    let mut scores = Vec::with_capacity(truth.rooms.len());
+    for truth_room in &truth.rooms {
+        let in_room: Vec<OracleView> = truth_views
+            .iter()
+            .zip(&room_of_view)
+            .filter(|(_, id)| **id == Some(truth_room.id.as_str()))
+            .map(|(v, _)| v.clone())
+            .collect();
+        if in_room.is_empty() {
+            continue;
+        }
+        let visible = visible_plane_ids(&in_room);
+        let gt_planes: Vec<Plane> = truth
+            .planes
+            .iter()
+            .filter(|p| truth_room.plane_ids.contains(&p.id) && visible.contains(&p.id))
+            .map(|p| p.plane)
+            .collect();
+        let (run_room, views, predicted) = match best.get(truth_room.id.as_str()) {
+            Some(&(k, _)) => {
+                let (views, _, layout) = runs[k];
+                let predicted: Vec<Plane> = layout
+                    .planes
+                    .iter()
+                    .map(|p| plane_to_gt(&p.plane, &gt_from_pred, scale))
+                    .collect();
+                (Some(k), views.to_vec(), predicted)
+            }
+            None => (None, Vec::new(), Vec::new()),
+        };
+        scores.push(RoomScore {
+            truth_room: truth_room.id.clone(),
+            run_room,
+            views,
+            score: PlaneScore {
+                gt_planes: gt_planes.len(),
+                predicted_planes: predicted.len(),
+                true_positives: PLANE_THRESHOLDS
+                    .map(|(a, d, _)| count_plane_matches(&predicted, &gt_planes, a, d)),
+            },
+        });
+    }
+    Ok(scores)
 }
 
 /// Mean of the finite values (NaN when there are none), for reports.

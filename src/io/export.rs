@@ -125,18 +125,106 @@ pub struct LayoutFile {
     /// (`move_wall`, `rotate_wall`, `move_wall_end`, `add_wall`, `delete_wall`,
     /// `set_height`, `set_known_length`; docs/formats.md).
     pub edits: Vec<Edit>,
+    /// Every room, when the photos show several (a flat), in the run's order, each with
+    /// the cameras it was reconstructed from; room `room` is the layout above (the same
+    /// planes, lines and junctions, as edited). Absent for one room.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub rooms: Vec<RoomRecord>,
+    /// Which of `rooms` the file's own layout is (0, and absent, for one room).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub room: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
+/// One room of a capture of several, in `layout.json`'s `rooms`: the same fields as the
+/// file's own layout, for this room, and the names of its cameras.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RoomRecord {
+    /// Names of the cameras (in `cameras`) of the photos taken in this room.
+    pub cameras: Vec<String>,
+    /// Its layout frame (y up, walls axis-aligned) to world.
+    pub world_from_layout: Pose,
+    /// Floor height in its layout frame.
+    pub floor_y: Option<f64>,
+    /// Ceiling height in its layout frame.
+    pub ceiling_y: Option<f64>,
+    /// Its planes: floor, ceiling, walls in order around the room.
+    pub planes: Vec<PlaneRecord>,
+    /// Its lines.
+    pub lines: Vec<LineRecord>,
+    /// Its junctions.
+    pub junctions: Vec<JunctionRecord>,
+    /// Its planes × planes, 1 where two planes share a line.
+    pub plane_adjacency: Vec<Vec<u8>>,
+    /// Its lines × lines, 1 where two lines share a junction.
+    pub line_adjacency: Vec<Vec<u8>>,
+    /// Its wall plane ids in order around the room.
+    pub wall_order: Vec<usize>,
 }
 
 fn array(p: DVec3) -> [f64; 3] {
     p.to_array()
 }
 
-/// Builds the `layout.json` content of a run.
+fn plane_records(layout: &Layout) -> Vec<PlaneRecord> {
+    layout
+        .planes
+        .iter()
+        .map(|p| PlaneRecord {
+            id: p.id,
+            kind: p.kind,
+            normal: array(p.plane.normal),
+            offset: p.plane.offset,
+            polygon: p.polygon.iter().map(|v| array(*v)).collect(),
+            members: p.members.clone(),
+            source: if p.wall.is_some_and(|w| w.drawn.is_some()) {
+                PlaneSource::Drawn
+            } else {
+                PlaneSource::Detected
+            },
+            wall: p.wall,
+        })
+        .collect()
+}
+
+fn line_records(layout: &Layout) -> Vec<LineRecord> {
+    layout
+        .lines
+        .iter()
+        .map(|l| LineRecord {
+            planes: l.planes,
+            endpoints: [array(l.endpoints[0]), array(l.endpoints[1])],
+        })
+        .collect()
+}
+
+fn junction_records(layout: &Layout) -> Vec<JunctionRecord> {
+    layout
+        .junctions
+        .iter()
+        .map(|j| JunctionRecord {
+            point: array(j.point),
+            planes: j.planes.clone(),
+            lines: j.lines.clone(),
+        })
+        .collect()
+}
+
+/// The layouts of a capture's rooms with their views (indices into the room input's
+/// views), in the run's order, and which of them is the file's own layout.
+pub type RoomLayouts<'a> = Option<(&'a [(&'a [usize], &'a Layout)], usize)>;
+
+/// Builds the `layout.json` content of a run: `layout` (with the `edits` it carries),
+/// and, for a capture of several rooms, every room's layout in `rooms`.
 pub fn layout_file(
     layout: &Layout,
     room: &RoomInput,
     scene: &AlignedScene,
     edits: &[Edit],
+    rooms: RoomLayouts,
 ) -> Result<LayoutFile> {
     let cameras = room
         .views
@@ -159,6 +247,38 @@ pub fn layout_file(
             })
         })
         .collect::<Result<Vec<_>>>()?;
+    let (listed, shown) = rooms.unwrap_or((&[], 0));
+    let rooms = listed
+        .iter()
+        .map(|&(views, room_layout)| {
+            let cameras = views
+                .iter()
+                .map(|&v| {
+                    room.views
+                        .get(v)
+                        .map(|view| view.name.clone())
+                        .ok_or_else(|| {
+                            Error::Invalid(format!(
+                                "export: a room lists view {v}, but the input has {} views",
+                                room.views.len()
+                            ))
+                        })
+                })
+                .collect::<Result<Vec<_>>>()?;
+            Ok(RoomRecord {
+                cameras,
+                world_from_layout: room_layout.world_from_layout,
+                floor_y: room_layout.floor_y,
+                ceiling_y: room_layout.ceiling_y,
+                planes: plane_records(room_layout),
+                lines: line_records(room_layout),
+                junctions: junction_records(room_layout),
+                plane_adjacency: room_layout.plane_adjacency.clone(),
+                line_adjacency: room_layout.line_adjacency.clone(),
+                wall_order: room_layout.wall_order.clone(),
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
     Ok(LayoutFile {
         format: LAYOUT_FORMAT.into(),
         version: LAYOUT_VERSION,
@@ -168,45 +288,15 @@ pub fn layout_file(
         floor_y: layout.floor_y,
         ceiling_y: layout.ceiling_y,
         cameras,
-        planes: layout
-            .planes
-            .iter()
-            .map(|p| PlaneRecord {
-                id: p.id,
-                kind: p.kind,
-                normal: array(p.plane.normal),
-                offset: p.plane.offset,
-                polygon: p.polygon.iter().map(|v| array(*v)).collect(),
-                members: p.members.clone(),
-                source: if p.wall.is_some_and(|w| w.drawn.is_some()) {
-                    PlaneSource::Drawn
-                } else {
-                    PlaneSource::Detected
-                },
-                wall: p.wall,
-            })
-            .collect(),
-        lines: layout
-            .lines
-            .iter()
-            .map(|l| LineRecord {
-                planes: l.planes,
-                endpoints: [array(l.endpoints[0]), array(l.endpoints[1])],
-            })
-            .collect(),
-        junctions: layout
-            .junctions
-            .iter()
-            .map(|j| JunctionRecord {
-                point: array(j.point),
-                planes: j.planes.clone(),
-                lines: j.lines.clone(),
-            })
-            .collect(),
+        planes: plane_records(layout),
+        lines: line_records(layout),
+        junctions: junction_records(layout),
         plane_adjacency: layout.plane_adjacency.clone(),
         line_adjacency: layout.line_adjacency.clone(),
         wall_order: layout.wall_order.clone(),
         edits: edits.to_vec(),
+        rooms,
+        room: shown,
     })
 }
 
@@ -309,15 +399,17 @@ pub fn cloud_ply(room: &RoomInput, scene: &AlignedScene) -> Result<Vec<u8>> {
 /// Writes `layout.json`, `layout.obj`, `layout.glb`, `cloud.ply`, `floorplan.svg` and
 /// `floorplan.dxf` into `dir`, all or none ([`write_atomic_all`](super::write_atomic_all)): on an error (a full disk) the
 /// previous export is left as it was. `edits` are the hand edits the layout carries
-/// (recorded in the JSON).
+/// (recorded in the JSON). The other files hold `layout`; `layout.json` also lists
+/// every room of `rooms` (a capture of several; empty for one room).
 pub fn write_layout(
     dir: &Path,
     layout: &Layout,
     room: &RoomInput,
     scene: &AlignedScene,
     edits: &[Edit],
+    rooms: RoomLayouts,
 ) -> Result<()> {
-    let file = layout_file(layout, room, scene, edits)?;
+    let file = layout_file(layout, room, scene, edits, rooms)?;
     let json_path = dir.join("layout.json");
     let json = serde_json::to_vec_pretty(&file).map_err(|cause| Error::Json {
         path: json_path.clone(),

@@ -47,6 +47,29 @@ pub struct SessionFile {
     /// Edits undone and not replaced (the redo list, next first).
     #[serde(default)]
     pub undone: Vec<Edit>,
+    /// The room `edits` and `undone` belong to, for a capture of several rooms (index
+    /// into the run's rooms; 0, and absent, for one room).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub room: usize,
+    /// The edits of the capture's other rooms, each with its room (absent for one room).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub other_rooms: Vec<RoomEdits>,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
+/// The edit list of one room of a capture of several, in a session.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RoomEdits {
+    /// The room (index into the run's rooms).
+    pub room: usize,
+    /// Its applied edits, in order.
+    pub edits: Vec<Edit>,
+    /// Its undone edits that can be redone.
+    #[serde(default)]
+    pub undone: Vec<Edit>,
 }
 
 impl SessionFile {
@@ -59,6 +82,8 @@ impl SessionFile {
             options,
             edits: Vec::new(),
             undone: Vec::new(),
+            room: 0,
+            other_rooms: Vec::new(),
         }
     }
 }
@@ -81,6 +106,16 @@ pub fn parse_session(path: &Path, bytes: &[u8]) -> Result<SessionFile> {
     let file: SessionFile = parse_json(path, bytes)?;
     check_count(path, "edits", file.edits.len(), MAX_EDITS)?;
     check_count(path, "undone edits", file.undone.len(), MAX_EDITS)?;
+    check_count(path, "other rooms", file.other_rooms.len(), MAX_EDITS)?;
+    for other in &file.other_rooms {
+        check_count(path, "edits of another room", other.edits.len(), MAX_EDITS)?;
+        check_count(
+            path,
+            "undone edits of another room",
+            other.undone.len(),
+            MAX_EDITS,
+        )?;
+    }
     if file.format != SESSION_FORMAT || file.version != SESSION_VERSION {
         return Err(Error::format(
             path,

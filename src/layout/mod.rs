@@ -5,6 +5,7 @@ pub mod assemble;
 pub mod merge;
 mod min_cut;
 pub mod render;
+pub mod rooms;
 pub mod single_view;
 
 use crate::model::Scale;

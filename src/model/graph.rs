@@ -386,8 +386,13 @@ mod tests {
             .choose(n, Some(&ring_similarity(n)))
             .unwrap();
         assert_eq!(choice.graph, PairGraph::Similar(AUTO_NEIGHBOURS));
-        // On a ring the 4 most similar are the 2 on each side: a sliding window of 2.
-        assert_eq!(choice.pairs, PairGraph::SlidingWindow(2).pairs(n).unwrap());
+        // On a ring the K most similar are the K/2 on each side: a sliding window of K/2.
+        assert_eq!(
+            choice.pairs,
+            PairGraph::SlidingWindow(AUTO_NEIGHBOURS / 2)
+                .pairs(n)
+                .unwrap()
+        );
         assert!(choice.weak_views.is_empty());
         // Two groups that resemble nothing across: the spanning set still joins them.
         let mut two = vec![0f32; n * n];

@@ -35,6 +35,6 @@ pub use reference::{
     DETECTIONS_FILE, DetectionBox, ImageDetections, POINTMAPS_FILE, ReferenceCache,
 };
 pub use room::{
-    PlaneKind, RoomGroundTruth, RoomInput, RoomPlane, Scale, View, ViewGroundTruth, ViewPlane,
-    WallEnds,
+    PlaneKind, RoomGroundTruth, RoomInput, RoomPlane, Scale, TruthRoom, View, ViewGroundTruth,
+    ViewPlane, WallEnds,
 };

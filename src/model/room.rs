@@ -91,6 +91,9 @@ pub struct ViewGroundTruth {
     pub plane_depth: DepthMap,
     /// The sensor/renderer depth, furniture included, when the dataset has one.
     pub depth: Option<DepthMap>,
+    /// The room the view was taken in (Structured3D: its `2D_rendering/<roomID>` folder),
+    /// one of [`RoomGroundTruth::rooms`].
+    pub room_id: String,
 }
 
 /// A layout plane as one view sees it.
@@ -118,6 +121,71 @@ pub struct RoomGroundTruth {
     /// Each wall's two floor corners (world, metres), where the annotation's junctions
     /// give them: the extreme junctions along the wall that lie on the wall and the floor.
     pub wall_ends: Vec<WallEnds>,
+    /// The rooms these planes belong to: one for a room, several for a flat (a scene read
+    /// whole), each with its plane ids.
+    pub rooms: Vec<TruthRoom>,
+}
+
+/// One annotated room of a capture: its id and its planes' ids.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TruthRoom {
+    /// The room id (Structured3D: the `2D_rendering/<roomID>` folder name).
+    pub id: String,
+    /// Its planes' ids in [`RoomGroundTruth::planes`].
+    pub plane_ids: Vec<u32>,
+}
+
+impl RoomInput {
+    /// The views taken in ground-truth room `room_id`, with that room's planes only: one
+    /// room of a flat as it would be read alone. `None` when no view was taken there or
+    /// the input has no ground truth.
+    pub fn truth_room(&self, room_id: &str) -> Option<RoomInput> {
+        let truth = self.ground_truth.as_ref()?;
+        let room = truth.rooms.iter().find(|r| r.id == room_id)?;
+        let views: Vec<View> = self
+            .views
+            .iter()
+            .filter(|v| {
+                v.ground_truth
+                    .as_ref()
+                    .is_some_and(|g| g.room_id == room_id)
+            })
+            .cloned()
+            .collect();
+        if views.is_empty() {
+            return None;
+        }
+        let keep = |id: u32| room.plane_ids.contains(&id);
+        Some(RoomInput {
+            name: format!("{}/{}", self.name, room_id),
+            source: self.source.clone(),
+            views,
+            ground_truth: Some(RoomGroundTruth {
+                planes: truth
+                    .planes
+                    .iter()
+                    .filter(|p| keep(p.id))
+                    .copied()
+                    .collect(),
+                world_up: truth.world_up,
+                wall_ends: truth
+                    .wall_ends
+                    .iter()
+                    .filter(|w| keep(w.id))
+                    .copied()
+                    .collect(),
+                rooms: vec![room.clone()],
+            }),
+        })
+    }
+
+    /// Ground-truth room of each view (`None` without ground truth).
+    pub fn truth_room_of_views(&self) -> Vec<Option<&str>> {
+        self.views
+            .iter()
+            .map(|v| v.ground_truth.as_ref().map(|g| g.room_id.as_str()))
+            .collect()
+    }
 }
 
 /// The annotated floor corners of one wall.

@@ -263,6 +263,27 @@ pub fn layout_lines(layout: &Layout, selected: &[usize], cross: f64) -> Vec<Line
     out
 }
 
+/// Colour of the layouts of a capture's rooms other than the one being edited.
+pub const OTHER_ROOM_RGB: [u8; 3] = [140, 140, 150];
+
+/// The wireframe of a room other than the one being edited (a capture of several rooms):
+/// its planes' outlines and its lines, in [`OTHER_ROOM_RGB`].
+pub fn other_room_lines(layout: &Layout) -> Vec<LineVertex> {
+    let mut out = Vec::new();
+    for plane in &layout.planes {
+        let n = plane.polygon.len();
+        for i in 0..n {
+            out.push(vertex(plane.polygon[i], OTHER_ROOM_RGB));
+            out.push(vertex(plane.polygon[(i + 1) % n], OTHER_ROOM_RGB));
+        }
+    }
+    for line in &layout.lines {
+        out.push(vertex(line.endpoints[0], OTHER_ROOM_RGB));
+        out.push(vertex(line.endpoints[1], OTHER_ROOM_RGB));
+    }
+    out
+}
+
 /// The box holding the confident points (min, max), or `None` when there are none.
 pub fn bounds(points: &[PointVertex], min_confidence: f32) -> Option<(Vec3, Vec3)> {
     let mut iter = points

@@ -7,6 +7,7 @@
 //! that each see several planes and overlap each other. Everything is drawn from one
 //! seeded generator: the same `(seed, index)` gives the same scene, byte for byte.
 
+mod flat;
 mod footprint;
 mod furnish;
 mod layout2d;
@@ -22,6 +23,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::json;
 
+pub use flat::{SynthFlat, generate_flat};
 pub use footprint::Shape;
 pub use scene::RoomGeometry;
 
@@ -127,11 +129,21 @@ pub(super) fn pick<T: Copy>(rng: &mut impl Rng, items: &[T]) -> T {
     items[rng.random_range(0..items.len())]
 }
 
+/// The first plane, junction and line id of a room's annotation: 0 for a scene of one
+/// room; past the previous rooms' ids in a flat, whose rooms share one annotation.
+#[derive(Clone, Copy, Debug, Default)]
+struct FirstIds {
+    plane: u32,
+    junction: u32,
+    line: u32,
+}
+
 fn annotation(
     room: &RoomGeometry,
     world_from_local: &Pose,
     room_id: i64,
     room_type: &str,
+    first: FirstIds,
 ) -> (Annotation3d, Vec<(i64, DVec3)>) {
     let n = room.footprint.len();
     let mm = |p: DVec3| (world_from_local.transform_point(p) * 1000.0).to_array();
@@ -143,7 +155,7 @@ fn annotation(
     let mut corners_local = Vec::with_capacity(2 * n);
     for i in 0..n {
         for top in [false, true] {
-            let id = (2 * i + top as usize) as u32;
+            let id = first.junction + (2 * i + top as usize) as u32;
             junctions.push(Junction3d {
                 id,
                 coordinate: mm(corner(i, top)),
@@ -159,21 +171,21 @@ fn annotation(
         let edge = (corner(i + 1, false) - corner(i, false)).normalize();
         let direction = world_from_local.transform_vector(edge).to_array();
         lines.push(Line3dRecord {
-            id: (3 * i) as u32,
+            id: first.line + (3 * i) as u32,
             point: mm(corner(i, false)),
             direction,
         });
         line_junctions.push([2 * i, 2 * ((i + 1) % n)]);
         line_planes.push([0, 2 + i]);
         lines.push(Line3dRecord {
-            id: (3 * i + 1) as u32,
+            id: first.line + (3 * i + 1) as u32,
             point: mm(corner(i, true)),
             direction,
         });
         line_junctions.push([2 * i + 1, 2 * ((i + 1) % n) + 1]);
         line_planes.push([1, 2 + i]);
         lines.push(Line3dRecord {
-            id: (3 * i + 2) as u32,
+            id: first.line + (3 * i + 2) as u32,
             point: mm(corner(i, false)),
             direction: world_from_local.transform_vector(DVec3::Z).to_array(),
         });
@@ -184,7 +196,7 @@ fn annotation(
         .map(|face| {
             let plane = room.face_plane(face).transformed(world_from_local);
             AnnotationPlane {
-                id: face as u32,
+                id: first.plane + face as u32,
                 kind: match face {
                     0 => "floor",
                     1 => "ceiling",
@@ -243,29 +255,8 @@ pub fn generate_scene_cancellable(
     options: &SynthOptions,
     cancel: &std::sync::atomic::AtomicBool,
 ) -> Result<SynthScene> {
+    let intrinsics = checked_intrinsics(options)?;
     let (&min_views, &max_views) = (options.views.start(), options.views.end());
-    if min_views == 0 || max_views < min_views {
-        return Err(Error::Invalid(format!(
-            "synth: views must be a range MIN..MAX with 1 ≤ MIN ≤ MAX, got {min_views}..{max_views}"
-        )));
-    }
-    if options.shapes.is_empty() {
-        return Err(Error::Invalid(
-            "synth: no footprint shapes to draw from".into(),
-        ));
-    }
-    let intrinsics = Intrinsics::centred(
-        options.width,
-        options.height,
-        options.focal_px,
-        options.focal_px,
-    )?;
-    if intrinsics.width < 64 || intrinsics.height < 36 {
-        return Err(Error::Invalid(format!(
-            "synth: images must be at least 64×36 pixels, got {}×{}",
-            intrinsics.width, intrinsics.height
-        )));
-    }
     let mut rng = scene_rng(seed, index);
     let scene_name = format!("scene_{index:05}");
     for _attempt in 0..25 {
@@ -316,6 +307,34 @@ pub fn generate_scene_cancellable(
     )))
 }
 
+/// The photos' intrinsics of `options`, after checking the options can make a scene.
+fn checked_intrinsics(options: &SynthOptions) -> Result<Intrinsics> {
+    let (&min_views, &max_views) = (options.views.start(), options.views.end());
+    if min_views == 0 || max_views < min_views {
+        return Err(Error::Invalid(format!(
+            "synth: views must be a range MIN..MAX with 1 ≤ MIN ≤ MAX, got {min_views}..{max_views}"
+        )));
+    }
+    if options.shapes.is_empty() {
+        return Err(Error::Invalid(
+            "synth: no footprint shapes to draw from".into(),
+        ));
+    }
+    let intrinsics = Intrinsics::centred(
+        options.width,
+        options.height,
+        options.focal_px,
+        options.focal_px,
+    )?;
+    if intrinsics.width < 64 || intrinsics.height < 36 {
+        return Err(Error::Invalid(format!(
+            "synth: images must be at least 64×36 pixels, got {}×{}",
+            intrinsics.width, intrinsics.height
+        )));
+    }
+    Ok(intrinsics)
+}
+
 /// Everything a scene is made from; [`build_scene`] renders it. Lets tests build rooms
 /// of any footprint (rectilinear or not) seen from chosen cameras.
 #[derive(Clone, Debug)]
@@ -356,6 +375,15 @@ pub fn build_scene_cancellable(
     parts: SceneParts,
     cancel: &std::sync::atomic::AtomicBool,
 ) -> Result<SynthScene> {
+    build_scene_with_ids(parts, FirstIds::default(), cancel)
+}
+
+/// [`build_scene_cancellable`] with the annotation's ids starting at `first`.
+fn build_scene_with_ids(
+    parts: SceneParts,
+    first: FirstIds,
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Result<SynthScene> {
     let SceneParts {
         scene_name,
         room_id,
@@ -380,7 +408,8 @@ pub fn build_scene_cancellable(
             )));
         }
     }
-    let (annotation, corners_local) = annotation(&room, &world_from_local, room_id, room_type);
+    let (annotation, corners_local) =
+        annotation(&room, &world_from_local, room_id, room_type, first);
     let plane_ids: Vec<u32> = annotation.planes.iter().map(|p| p.id).collect();
     let room_id_text = room_id.to_string();
     let mut views = Vec::with_capacity(local_from_cams.len());
@@ -475,7 +504,13 @@ pub fn demo_room_cancellable(cancel: &std::sync::atomic::AtomicBool) -> Result<R
         shapes: vec![Shape::L],
         ..SynthOptions::default()
     };
-    let mut room = generate_scene_cancellable(2025, 0, &options, cancel)?.to_room_input()?;
+    let scene = generate_scene_cancellable(2025, 0, &options, cancel)?;
+    // Reading the scene back (masks and plane depth rasterised per view) is a good part of
+    // the time: a cancel during the generation's last view stops here.
+    if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+        return Err(Error::Cancelled);
+    }
+    let mut room = scene.to_room_input()?;
     room.name = "demo (synthetic L-shaped room)".into();
     Ok(room)
 }

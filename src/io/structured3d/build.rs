@@ -12,8 +12,8 @@ use super::files::{
 use super::{CAMERA_POSE_FILE, DEPTH_FILE, LAYOUT_FILE, RGB_FILES};
 use crate::geom::{Intrinsics, Plane, fill_polygon, plane_depth_at};
 use crate::model::{
-    DepthMap, NO_PLANE, PlaneKind, PlaneLabels, RoomGroundTruth, RoomInput, RoomPlane, View,
-    ViewGroundTruth, ViewPlane, WallEnds,
+    DepthMap, NO_PLANE, PlaneKind, PlaneLabels, RoomGroundTruth, RoomInput, RoomPlane, TruthRoom,
+    View, ViewGroundTruth, ViewPlane, WallEnds,
 };
 use crate::{Error, Result};
 
@@ -230,24 +230,66 @@ pub fn build_room(
     if views.is_empty() {
         return Err(Error::Invalid(format!("room {name}: no views")));
     }
-    let planes = room_planes(annotation, annotation_path, room_id)?;
-    let views = views
-        .into_iter()
-        .map(build_view)
-        .collect::<Result<Vec<_>>>()?;
+    build_flat(
+        name,
+        annotation,
+        annotation_path,
+        vec![(room_id.to_string(), views)],
+    )
+}
+
+/// Builds a capture of several rooms of one scene (a flat) from its parsed files: the
+/// planes of every room, and every room's views in order. With more than one room, views
+/// are named `ROOMID/VIEW`; each view's truth names its room.
+pub fn build_flat(
+    name: &str,
+    annotation: &Annotation3d,
+    annotation_path: &Path,
+    rooms: Vec<(String, Vec<ViewFiles>)>,
+) -> Result<RoomInput> {
+    let several = rooms.len() > 1;
+    let mut planes: Vec<RoomPlane> = Vec::new();
+    let mut truth_rooms = Vec::with_capacity(rooms.len());
+    let mut all_views = Vec::new();
+    for (room_id, views) in rooms {
+        if views.is_empty() {
+            return Err(Error::Invalid(format!(
+                "room {name}{}: no views",
+                if several {
+                    format!(" {room_id}")
+                } else {
+                    String::new()
+                }
+            )));
+        }
+        let room_planes = room_planes(annotation, annotation_path, &room_id)?;
+        truth_rooms.push(TruthRoom {
+            id: room_id.clone(),
+            plane_ids: room_planes.iter().map(|p| p.id).collect(),
+        });
+        planes.extend(room_planes);
+        for files in views {
+            let mut view = build_view(files, &room_id)?;
+            if several {
+                view.name = format!("{room_id}/{}", view.name);
+            }
+            all_views.push(view);
+        }
+    }
     Ok(RoomInput {
         name: name.to_string(),
         source: None,
-        views,
+        views: all_views,
         ground_truth: Some(RoomGroundTruth {
             wall_ends: wall_ends(annotation, &planes),
             planes,
             world_up: DVec3::Z,
+            rooms: truth_rooms,
         }),
     })
 }
 
-fn build_view(files: ViewFiles) -> Result<View> {
+fn build_view(files: ViewFiles, room_id: &str) -> Result<View> {
     let (width, height) = files.rgb.dimensions();
     let rgb_path = files.dir.join(&files.rgb_name);
     if width == 0 || height == 0 {
@@ -292,6 +334,7 @@ fn build_view(files: ViewFiles) -> Result<View> {
             labels,
             plane_depth,
             depth: Some(depth),
+            room_id: room_id.to_string(),
         }),
     })
 }

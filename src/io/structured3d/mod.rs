@@ -15,8 +15,8 @@ mod write;
 use std::path::{Path, PathBuf};
 
 pub use build::{
-    DepthMillimetres, ViewFiles, build_room, render_plane_labels_and_depth, room_planes,
-    view_planes,
+    DepthMillimetres, ViewFiles, build_flat, build_room, render_plane_labels_and_depth,
+    room_planes, view_planes,
 };
 pub use files::{
     Annotation3d, AnnotationPlane, CameraPose, Junction3d, LayoutJson, LayoutJunction, LayoutPlane,
@@ -215,16 +215,7 @@ pub fn read_room_cancellable(
         ));
     }
     let annotation = parse_annotation(&annotation_path, &super::read_file(&annotation_path)?)?;
-    let views = location
-        .view_dirs
-        .iter()
-        .map(|dir| {
-            if cancel.load(std::sync::atomic::Ordering::Relaxed) {
-                return Err(Error::Cancelled);
-            }
-            ViewFiles::read(dir)
-        })
-        .collect::<Result<Vec<_>>>()?;
+    let views = read_views(location, cancel)?;
     let mut room = build_room(
         &location.name(),
         &annotation,
@@ -236,7 +227,61 @@ pub fn read_room_cancellable(
     Ok(room)
 }
 
-/// Reads the one room at `path` (a room folder, or a scene/root holding exactly one room).
+fn read_views(
+    location: &RoomLocation,
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Result<Vec<ViewFiles>> {
+    location
+        .view_dirs
+        .iter()
+        .map(|dir| {
+            if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+                return Err(Error::Cancelled);
+            }
+            ViewFiles::read(dir)
+        })
+        .collect()
+}
+
+/// Reads every room of one scene with views as one capture (a flat): its views are all
+/// the rooms' views, named `ROOMID/VIEW`, and its ground truth holds every room's planes,
+/// each view naming its room ([`crate::model::TruthRoom`]). Rooms without views are left
+/// out; `rooms` must all be of one scene.
+pub fn read_flat_cancellable(
+    rooms: &[RoomLocation],
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Result<RoomInput> {
+    let with_views: Vec<&RoomLocation> = rooms.iter().filter(|r| !r.view_dirs.is_empty()).collect();
+    let Some(first) = with_views.first() else {
+        return Err(Error::Invalid(
+            "a flat needs at least one room with views (perspective/full/<position>/)".into(),
+        ));
+    };
+    if let Some(other) = with_views.iter().find(|r| r.scene_dir != first.scene_dir) {
+        return Err(Error::format(
+            &other.room_dir,
+            format!(
+                "is in another scene than {}; a flat is one scene's rooms",
+                first.room_dir.display()
+            ),
+        ));
+    }
+    if with_views.len() == 1 {
+        return read_room_cancellable(first, cancel);
+    }
+    let annotation_path = first.annotation_path();
+    let annotation = parse_annotation(&annotation_path, &super::read_file(&annotation_path)?)?;
+    let parts = with_views
+        .iter()
+        .map(|room| Ok((room.room_id.clone(), read_views(room, cancel)?)))
+        .collect::<Result<Vec<_>>>()?;
+    let mut flat = build_flat(&first.scene_name, &annotation, &annotation_path, parts)?;
+    flat.source = Some(first.scene_dir.clone());
+    Ok(flat)
+}
+
+/// Reads the one room at `path` (a room folder, or a scene/root holding exactly one room),
+/// or the rooms of the one scene at `path` as a flat ([`read_flat_cancellable`]).
 pub fn read_single_room(path: &Path) -> Result<RoomInput> {
     read_single_room_cancellable(path, &std::sync::atomic::AtomicBool::new(false))
 }
@@ -250,10 +295,13 @@ pub fn read_single_room_cancellable(
     let rooms = find_rooms(path)?;
     match rooms.as_slice() {
         [room] => read_room_cancellable(room, cancel),
+        [first, ..] if rooms.iter().all(|r| r.scene_dir == first.scene_dir) => {
+            read_flat_cancellable(&rooms, cancel)
+        }
         _ => Err(Error::format(
             path,
             format!(
-                "expected one room, found {} (give a room folder scene_XXXXX/2D_rendering/<roomID>)",
+                "expected one room or one scene's rooms (a flat), found {} rooms of several scenes (give a scene folder scene_XXXXX or a room folder scene_XXXXX/2D_rendering/<roomID>)",
                 rooms.len()
             ),
         )),
