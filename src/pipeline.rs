@@ -303,9 +303,30 @@ pub fn run_observed(
 /// [`PairGraph::Similar`] (and [`PairGraph::Auto`] above
 /// [`crate::model::AUTO_COMPLETE_MAX_VIEWS`] photos) compares the photos' descriptors.
 pub fn choose_pair_graph(room: &RoomInput, graph: PairGraph) -> Result<GraphChoice> {
+    choose_pair_graph_with(room, graph, None)
+}
+
+/// [`choose_pair_graph`] comparing `descriptors` (one per photo: the pointmap encoder's
+/// tokens, [`crate::infer::onnx::pointmap::OnnxPointmapNetwork::encode_and_describe`])
+/// instead of the photos' pixels, when given.
+pub fn choose_pair_graph_with(
+    room: &RoomInput,
+    graph: PairGraph,
+    descriptors: Option<&[crate::infer::descriptor::PhotoDescriptor]>,
+) -> Result<GraphChoice> {
     let n = room.views.len();
-    let similarity = match graph.resolve_for_photos(n) {
-        PairGraph::Similar(_) => {
+    let similarity = match (graph.resolve_for_photos(n), descriptors) {
+        (PairGraph::Similar(_), Some(given)) => {
+            if given.len() != n {
+                return Err(Error::Invalid(format!(
+                    "room {}: {} photo descriptors for {n} photos",
+                    room.name,
+                    given.len()
+                )));
+            }
+            Some(crate::infer::descriptor::similarities(given)?)
+        }
+        (PairGraph::Similar(_), None) => {
             let descriptors: Vec<_> = room
                 .views
                 .par_iter()
@@ -345,23 +366,60 @@ fn run_onnx(
         .as_ref()
         .map(|path| crate::infer::onnx::detector::OnnxDetector::load(path, &models.options))
         .transpose()?;
-    let graph = choose_pair_graph(room, options.pairs)?;
+    // A split graph's encoder describes the photos for `similar-K` (its tokens, averaged),
+    // encoding each photo once for the decoder as well; the pixels describe them otherwise.
+    let (encoded, graph) = match options.pairs.resolve_for_photos(room.views.len()) {
+        PairGraph::Similar(k) => {
+            // The encoder's share of the stage: at most 2·n·K ordered pairs follow.
+            let n = room.views.len();
+            let batches = (2 * n * k).div_ceil(network.batch_size().max(1));
+            let share = n as f64 / (n + batches) as f64;
+            match network.encode_and_describe(
+                room,
+                &|f| progress(Stage::Pointmaps, share * f),
+                cancel,
+            )? {
+                Some((encoded, descriptors)) => (
+                    Some(encoded),
+                    choose_pair_graph_with(room, options.pairs, Some(&descriptors))?,
+                ),
+                None => (None, choose_pair_graph(room, options.pairs)?),
+            }
+        }
+        _ => (None, choose_pair_graph(room, options.pairs)?),
+    };
     observer.tell(|| graph.to_string());
-    let pairs = network.predict_pairs(
+    // As with the oracle, each pair is sampled as the network gives it and only as many as
+    // the budget allows stay at full resolution (the network's size is the photos').
+    let size = room.views.first().map_or(Ok((0, 0)), |v| {
+        crate::model::NetworkGeometry::for_image(v.image.width(), v.image.height())
+            .map(|g| (g.width, g.height))
+    })?;
+    let mut store = PairStore::new(
+        room.views.len(),
+        graph.pairs.len(),
+        size,
+        AlignOptions::default().sample_stride,
+    );
+    network.predict_pairs_into(
         room,
         &graph.pairs,
+        encoded,
         &|f| progress(Stage::Pointmaps, f),
         cancel,
+        &mut |k, prediction| store.add(k, prediction),
     )?;
+    let stored = store.finish()?;
+    let pairs = &stored.full;
     check_cancel(cancel)?;
     progress(Stage::Detect, 0.0);
     let detections = match &detector {
-        None => detect_in_pointmaps(&pairs, room.views.len())?,
+        None => detect_in_pointmaps(pairs, room.views.len())?,
         Some(detector) => (0..room.views.len())
             .map(|v| {
                 let photo = &room.views[v].image;
                 let boxes = detector.detect_boxes(photo)?;
-                let own = own_pointmap(&pairs, v)?;
+                let own = own_pointmap(pairs, v)?;
                 let geometry =
                     crate::model::NetworkGeometry::for_image(photo.width(), photo.height())?;
                 let regions = crate::infer::reference::regions_from_boxes(own, &boxes, &geometry)?;
@@ -374,7 +432,7 @@ fn run_onnx(
     observer.emit(|| Partial::Detections(detections.clone()));
     check_cancel(cancel)?;
     let mut output = finish(
-        AlignInput::All(pairs),
+        AlignInput::Stored(stored),
         detections,
         None,
         room.views.len(),

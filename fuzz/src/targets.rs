@@ -259,6 +259,12 @@ pub fn onnx_model(bytes: &[u8]) -> Result<(), String> {
         .as_ref()
         .map_err(Clone::clone)?;
     let path = dir.path().join("model.onnx");
+    // One scratch file for the process: calls from several threads (the regression tests
+    // run in parallel) take turns, or one would load the file another is writing.
+    static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _turn = TURN
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
     std::fs::write(&path, content).map_err(|e| format!("{}: {e}", path.display()))?;
     let options = OnnxOptions {
         runtime: RuntimeChoice::Tract,

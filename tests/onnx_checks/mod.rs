@@ -154,6 +154,14 @@ pub fn split_matches_single(runtime: RuntimeChoice) {
         .unwrap();
         split_form_checks(&split, &room, &pairs, &single);
     }
+    // The one-graph model has no encoder of its own: the pixels describe its photos.
+    let one_graph = OnnxPointmapNetwork::load(&pair_files(), &options(runtime)).unwrap();
+    assert!(
+        one_graph
+            .encode_and_describe(&room, &|_| {}, &AtomicBool::new(false))
+            .unwrap()
+            .is_none()
+    );
 }
 
 fn split_form_checks(
@@ -184,6 +192,49 @@ fn split_form_checks(
     assert_eq!(fractions.len(), 5, "{fractions:?}");
     assert!(fractions.windows(2).all(|w| w[0] < w[1]), "{fractions:?}");
     assert_eq!(fractions.last(), Some(&1.0));
+
+    // The encoder once per photo, with a descriptor from its tokens for the pair graph:
+    // unit vectors, one per photo, equal for equal photos; decoding on those encodings
+    // gives the same predictions, reporting only the decoder's runs after them.
+    let mut twin = room.clone();
+    twin.views.push(room.views[0].clone());
+    let described = std::sync::Mutex::new(Vec::new());
+    let (encoded, descriptors) = split
+        .encode_and_describe(
+            &twin,
+            &|f| described.lock().unwrap().push(f),
+            &AtomicBool::new(false),
+        )
+        .unwrap()
+        .expect("a split graph describes its photos");
+    assert_eq!(descriptors.len(), twin.views.len());
+    assert_eq!(described.into_inner().unwrap().last(), Some(&1.0));
+    for d in &descriptors {
+        let norm = d.0.iter().map(|x| x * x).sum::<f32>().sqrt();
+        assert!((norm - 1.0).abs() < 1e-4, "{norm}");
+    }
+    assert_eq!(descriptors[0], descriptors[3]);
+    let similar = roomlayout::infer::descriptor::similarities(&descriptors).unwrap();
+    assert!((similar[3] - 1.0).abs() < 1e-4, "{similar:?}");
+    let mut streamed: Vec<Option<roomlayout::model::PairPrediction>> = vec![None; pairs.len()];
+    let decoder_reports = std::sync::Mutex::new(0usize);
+    split
+        .predict_pairs_into(
+            &twin,
+            pairs,
+            Some(encoded),
+            &|_| *decoder_reports.lock().unwrap() += 1,
+            &AtomicBool::new(false),
+            &mut |k, p| {
+                streamed[k] = Some(p);
+                Ok(())
+            },
+        )
+        .unwrap();
+    let streamed: Vec<_> = streamed.into_iter().map(Option::unwrap).collect();
+    assert_eq!(streamed, single);
+    // 2 batches of 2 pairs: no photo encoded again.
+    assert_eq!(decoder_reports.into_inner().unwrap(), 2);
 
     // Cancelled before it starts: nothing runs, and the error says so.
     let cancelled = split.predict_pairs(room, pairs, &|_| {}, &AtomicBool::new(true));

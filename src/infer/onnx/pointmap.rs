@@ -66,6 +66,53 @@ pub fn preprocess(photo: &image::RgbImage) -> Result<NetworkImage> {
     Ok(NetworkImage { geometry, chw })
 }
 
+/// A split graph's encoder outputs of some photos, by view
+/// ([`OnnxPointmapNetwork::encode_and_describe`]).
+pub struct EncodedViews(BTreeMap<usize, Vec<Blob>>);
+
+/// A photo's descriptor from its encoder outputs: the first floating-point one, either
+/// tokens `[1, N, C]` (DUSt3R's `feat`) averaged over its N tokens, or a feature map
+/// `[1, C, H, W]` averaged over its H × W positions, as a unit vector.
+fn token_descriptor(blobs: &[Blob]) -> Option<crate::infer::descriptor::PhotoDescriptor> {
+    blobs.iter().find_map(|blob| {
+        let Blob::F32(shape, data) = blob else {
+            return None;
+        };
+        let size = |d: i64| usize::try_from(d).ok().filter(|&d| d > 0);
+        // (positions, channels, whether channels come last).
+        let (positions, channels, channels_last) = match shape.as_slice() {
+            [1, n, c] | [n, c] => (size(*n)?, size(*c)?, true),
+            [1, c, h, w] => (size(*h)? * size(*w)?, size(*c)?, false),
+            _ => return None,
+        };
+        if data.len() != positions * channels {
+            return None;
+        }
+        let mut mean = vec![0f32; channels];
+        if channels_last {
+            for token in data.chunks_exact(channels) {
+                for (m, x) in mean.iter_mut().zip(token) {
+                    *m += x / positions as f32;
+                }
+            }
+        } else {
+            for (m, plane) in mean.iter_mut().zip(data.chunks_exact(positions)) {
+                *m = plane.iter().sum::<f32>() / positions as f32;
+            }
+        }
+        let norm = mean.iter().map(|x| x * x).sum::<f32>().sqrt();
+        if !norm.is_finite() {
+            return None;
+        }
+        if norm > 0.0 {
+            for x in &mut mean {
+                *x /= norm;
+            }
+        }
+        Some(crate::infer::descriptor::PhotoDescriptor(mean))
+    })
+}
+
 /// A tensor taken out of a run, kept to feed another model.
 #[derive(Clone, Debug)]
 enum Blob {
@@ -362,7 +409,8 @@ impl OnnxPointmapNetwork {
         )
     }
 
-    fn batch_size(&self) -> usize {
+    /// Pairs per run of the model (its fixed batch, else the chosen one).
+    pub(crate) fn batch_size(&self) -> usize {
         self.fixed_batch.unwrap_or(self.batch)
     }
 
@@ -381,6 +429,57 @@ impl OnnxPointmapNetwork {
         Ok(())
     }
 
+    /// A split graph's encoder run once on every photo of `room`, with a global descriptor
+    /// of each photo from its tokens (the first floating-point encoder output: `N × C`
+    /// tokens averaged over N, or a `C × H × W` map over H × W, made a unit vector): what the `similar-K` pair graph
+    /// compares before any pair is decoded. The encodings are kept for
+    /// [`Self::predict_pairs_into`], so no photo is encoded twice. `None` for a one-graph
+    /// model, which has no encoder of its own (the pixels' descriptor is used then).
+    /// `progress(fraction of the photos)` after each photo.
+    pub fn encode_and_describe(
+        &self,
+        room: &RoomInput,
+        progress: &dyn Fn(f64),
+        cancel: &AtomicBool,
+    ) -> Result<Option<(EncodedViews, Vec<crate::infer::descriptor::PhotoDescriptor>)>> {
+        let Form::Split {
+            encoder,
+            shape_type,
+            features,
+            ..
+        } = &self.form
+        else {
+            return Ok(None);
+        };
+        let every: Vec<(usize, usize)> = (0..room.views.len()).map(|v| (v, v)).collect();
+        let (images, _) = self.preprocess_views(room, &every)?;
+        let mut session = encoder
+            .lock()
+            .map_err(|_| Error::Invalid("pointmap encoder: a previous run panicked".into()))?;
+        let mut encoded = BTreeMap::new();
+        let mut descriptors = Vec::with_capacity(room.views.len());
+        for v in 0..room.views.len() {
+            if cancel.load(Ordering::Relaxed) {
+                return Err(Error::Cancelled);
+            }
+            let blobs = self.encode_one(
+                &mut session,
+                v,
+                image_of(&images, v)?,
+                *shape_type,
+                features,
+            )?;
+            descriptors.push(token_descriptor(&blobs).ok_or_else(|| {
+                Error::Invalid(format!(
+                    "pointmap encoder: view {v}: no floating-point output of tokens [1, N, C] or a feature map [1, C, H, W] to describe the photo by"
+                ))
+            })?);
+            encoded.insert(v, blobs);
+            progress((v + 1) as f64 / room.views.len().max(1) as f64);
+        }
+        Ok(Some((EncodedViews(encoded), descriptors)))
+    }
+
     /// Predicts `pairs` of `room`'s views (results in the order of `pairs`), in batches;
     /// `progress(fraction)` after each network run (an encoding or a batch of pairs);
     /// `cancel` is checked before each run.
@@ -396,13 +495,40 @@ impl OnnxPointmapNetwork {
         progress: &dyn Fn(f64),
         cancel: &AtomicBool,
     ) -> Result<Vec<PairPrediction>> {
+        let mut slots: Vec<Option<PairPrediction>> = (0..pairs.len()).map(|_| None).collect();
+        self.predict_pairs_into(room, pairs, None, progress, cancel, &mut |k, prediction| {
+            if let Some(slot) = slots.get_mut(k) {
+                *slot = Some(prediction);
+            }
+            Ok(())
+        })?;
+        slots
+            .into_iter()
+            .map(|p| p.ok_or_else(|| Error::Invalid("pointmap model: a pair was not run".into())))
+            .collect()
+    }
+
+    /// [`Self::predict_pairs`], handing each pair to `sink` (with its index in `pairs`) as
+    /// soon as the network gives it, so a caller can sample it and let it go
+    /// ([`crate::align::sampled::PairStore`]) instead of holding every pair at full size.
+    /// Pairs come in the order they run, not in the order of `pairs`. `encoded` are photos
+    /// the split graph's encoder already ran on ([`Self::encode_and_describe`]).
+    pub fn predict_pairs_into(
+        &self,
+        room: &RoomInput,
+        pairs: &[(usize, usize)],
+        encoded: Option<EncodedViews>,
+        progress: &dyn Fn(f64),
+        cancel: &AtomicBool,
+        sink: &mut dyn FnMut(usize, PairPrediction) -> Result<()>,
+    ) -> Result<()> {
         let (images, (w, h)) = self.preprocess_views(room, pairs)?;
         match &self.form {
             Form::Pair {
                 session,
                 shape_types,
             } => {
-                let mut out = Vec::with_capacity(pairs.len());
+                let mut done = 0usize;
                 for chunk in pairs.chunks(self.batch_size()) {
                     if cancel.load(Ordering::Relaxed) {
                         return Err(Error::Cancelled);
@@ -427,10 +553,13 @@ impl OnnxPointmapNetwork {
                             ));
                         }
                     }
-                    out.extend(self.run_batch(session, inputs, chunk, (w, h))?);
-                    progress(out.len() as f64 / pairs.len().max(1) as f64);
+                    for prediction in self.run_batch(session, inputs, chunk, (w, h))? {
+                        sink(done, prediction)?;
+                        done += 1;
+                    }
+                    progress(done as f64 / pairs.len().max(1) as f64);
                 }
-                Ok(out)
+                Ok(())
             }
             Form::Split {
                 encoder,
@@ -443,8 +572,10 @@ impl OnnxPointmapNetwork {
                 pairs,
                 (encoder, decoder),
                 (*shape_type, features),
+                encoded.map(|e| e.0).unwrap_or_default(),
                 progress,
                 cancel,
+                sink,
             ),
         }
     }
@@ -507,11 +638,13 @@ impl OnnxPointmapNetwork {
         pairs: &[(usize, usize)],
         (encoder, decoder): (&Mutex<Session>, &Mutex<Session>),
         (shape_type, names): (Option<TensorElementType>, &[String]),
+        mut encoded: BTreeMap<usize, Vec<Blob>>,
         progress: &dyn Fn(f64),
         cancel: &AtomicBool,
-    ) -> Result<Vec<PairPrediction>> {
+        sink: &mut dyn FnMut(usize, PairPrediction) -> Result<()>,
+    ) -> Result<()> {
         if pairs.is_empty() {
-            return Ok(Vec::new());
+            return Ok(());
         }
         // Photos in the order the pairs first need them; pairs in the order their later
         // photo is encoded (stable, so ties keep the caller's order).
@@ -525,13 +658,19 @@ impl OnnxPointmapNetwork {
         let mut schedule: Vec<usize> = (0..pairs.len()).collect();
         schedule.sort_by_key(|&k| rank(pairs[k].0).max(rank(pairs[k].1)));
         let runs_total = (order.len() + pairs.len().div_ceil(self.batch_size())) as f64;
-        let mut encoded: BTreeMap<usize, Vec<Blob>> = BTreeMap::new();
-        let mut runs = 0usize;
+        // Photos encoded beforehand count as runs done.
+        encoded.retain(|v, _| order.contains(v));
+        let mut runs = encoded.len();
         if !self.overlap_encoder {
             let mut session = encoder
                 .lock()
                 .map_err(|_| Error::Invalid("pointmap encoder: a previous run panicked".into()))?;
-            for &v in &order {
+            let missing: Vec<usize> = order
+                .iter()
+                .copied()
+                .filter(|v| !encoded.contains_key(v))
+                .collect();
+            for v in missing {
                 if cancel.load(Ordering::Relaxed) {
                     return Err(Error::Cancelled);
                 }
@@ -583,8 +722,6 @@ impl OnnxPointmapNetwork {
                 }
             });
             let result = (|| {
-                let mut slots: Vec<Option<PairPrediction>> =
-                    (0..pairs.len()).map(|_| None).collect();
                 for chunk_indices in schedule.chunks(self.batch_size()) {
                     let chunk: Vec<(usize, usize)> =
                         chunk_indices.iter().map(|&k| pairs[k]).collect();
@@ -633,17 +770,12 @@ impl OnnxPointmapNetwork {
                     }
                     let predictions = self.run_batch(decoder, inputs, &chunk, (w, h))?;
                     for (&k, prediction) in chunk_indices.iter().zip(predictions) {
-                        slots[k] = Some(prediction);
+                        sink(k, prediction)?;
                     }
                     runs += 1;
                     progress(runs as f64 / runs_total);
                 }
-                slots
-                    .into_iter()
-                    .map(|p| {
-                        p.ok_or_else(|| Error::Invalid("pointmap model: a pair was not run".into()))
-                    })
-                    .collect()
+                Ok(())
             })();
             // Tells the encoder thread to stop after its current photo when this side ended
             // early; the scope then waits for it.
