@@ -9,7 +9,7 @@ use std::sync::atomic::AtomicBool;
 use glam::DVec3;
 use roomlayout::infer::PointmapNetwork;
 use roomlayout::infer::onnx::pointmap::OnnxPointmapNetwork;
-use roomlayout::model::{Backend, RunOptions};
+use roomlayout::model::{Backend, PairGraph, RunOptions};
 use roomlayout::model::{OnnxModels, OnnxOptions, PointmapModelFiles, RuntimeChoice};
 use roomlayout::model::{PlaneKind, RoomInput, View};
 use roomlayout::pipeline::{Observer, RunOutput, run_observed};
@@ -330,6 +330,27 @@ pub fn whole_path(runtime: RuntimeChoice) {
             p.offset.abs() / unit
         );
     }
+    // The split model on a `similar-K` graph: the photos compared by the encoder's outputs
+    // (each encoded once), the pairs streamed into the pair store; the same room comes out.
+    let split_options = RunOptions {
+        backend: Backend::Onnx(OnnxModels {
+            pointmap: split_files(),
+            detector: None,
+            options: options(runtime),
+        }),
+        pairs: PairGraph::Similar(1),
+        ..RunOptions::default()
+    };
+    let observer = Observer {
+        progress: &|_, _| {},
+        partial: None,
+        notice: None,
+    };
+    let split = run_observed(&room, &split_options, &observer, &AtomicBool::new(false)).unwrap();
+    let graph = split.pair_graph.as_ref().unwrap();
+    assert_eq!(graph.graph, PairGraph::Similar(1));
+    assert_eq!(split.pairs.len(), graph.pairs.len());
+    assert_eq!(split.layout.counts(), (3, 1, 1));
 }
 
 /// Models with other names, ranks or dtypes, or without an output, are refused with what
