@@ -187,6 +187,8 @@ impl AppState {
         }
         let count = base.room_count();
         self.parked.retain(|room, _| *room < count);
+        // `active_room` is within the run's rooms here (checked above), so this cannot
+        // fail; room 1 stands in should it ever.
         let installed = match base.with_first_room(self.active_room) {
             Ok(o) => Arc::new(o),
             Err(_) => base.clone(),
