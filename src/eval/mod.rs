@@ -394,21 +394,25 @@ fn compare_planes<'a>(
     })
 }
 
+/// The run's re-rendered ground truth when it has one, else rendered here.
+fn run_truth_views<'a>(
+    room: &RoomInput,
+    output: &'a RunOutput,
+) -> Result<std::borrow::Cow<'a, [OracleView]>> {
+    Ok(match &output.ground_truth {
+        Some(views) => std::borrow::Cow::Borrowed(views.as_slice()),
+        None => std::borrow::Cow::Owned(Oracle::new(room, OracleOptions::exact(0))?.views),
+    })
+}
+
 /// Evaluates one room's run against its ground truth.
 pub fn evaluate_room(
     room: &RoomInput,
     output: &RunOutput,
     poses_given: bool,
 ) -> Result<RoomMetrics> {
-    // The run's re-rendered ground truth when it has one, else rendered here.
-    let rendered;
-    let truth_views: &[OracleView] = match &output.ground_truth {
-        Some(views) => views,
-        None => {
-            rendered = Oracle::new(room, OracleOptions::exact(0))?.views;
-            &rendered
-        }
-    };
+    let truth_views = run_truth_views(room, output)?;
+    let truth_views: &[OracleView] = &truth_views;
     let layout_planes: Vec<Plane> = output.layout.planes.iter().map(|p| p.plane).collect();
     let compared = compare_planes(
         room,
@@ -508,14 +512,8 @@ pub fn evaluate_rooms(
             best.insert(id, (k, count));
         }
     }
-    let rendered;
-    let truth_views: &[OracleView] = match &output.ground_truth {
-        Some(views) => views,
-        None => {
-            rendered = Oracle::new(room, OracleOptions::exact(0))?.views;
-            &rendered
-        }
-    };
+    let truth_views = run_truth_views(room, output)?;
+    let truth_views: &[OracleView] = &truth_views;
     let true_poses: Vec<Pose> = truth_views.iter().map(|v| v.world_from_cam).collect();
     let (gt_from_pred, scale) =
         gt_from_prediction_all_cameras(&output.scene.world_from_cam, &true_poses, poses_given)?;

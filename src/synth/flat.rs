@@ -16,11 +16,11 @@ use glam::{DMat3, DVec2, DVec3};
 use rand::Rng;
 use serde_json::json;
 
+use super::RoomGeometry;
 use super::{
-    FirstIds, ROOM_TYPES, SceneParts, SynthOptions, SynthScene, WALL_PAINTS, build_scene_with_ids,
-    checked_intrinsics, footprint, pick, scene_rng, views,
+    FirstIds, ROOM_TYPES, SceneParts, SynthOptions, SynthScene, build_scene_with_ids,
+    checked_intrinsics, dress, footprint, pick, scene_rng, views,
 };
-use super::{RoomGeometry, furnish};
 use crate::geom::Pose;
 use crate::io::structured3d::{Annotation3d, build_flat, write_room};
 use crate::model::RoomInput;
@@ -81,13 +81,7 @@ pub fn generate_flat(
                 .map(|p| p + shift)
                 .collect();
             let mut room = RoomGeometry::new(outline, height_m);
-            room.wall_colour = DVec3::from_array(pick(&mut rng, &WALL_PAINTS)) * 0.7;
-            room.floor_colour = DVec3::new(0.42, 0.26, 0.13) * rng.random_range(0.7..1.3);
-            if options.furniture {
-                furnish::furnish(&mut room, &mut rng);
-            }
-            furnish::decorate(&mut room, &mut rng);
-            furnish::light(&mut room, &mut rng);
+            dress(&mut room, options, &mut rng);
             let view_count = rng.random_range(min_views..=max_views);
             if let Some(local_from_cams) =
                 views::sample_views(&room, &intrinsics, view_count, &mut rng)

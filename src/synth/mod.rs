@@ -263,13 +263,7 @@ pub fn generate_scene_cancellable(
         let shape = pick(&mut rng, &options.shapes);
         let height_m = rng.random_range(2.4..3.4);
         let mut room = RoomGeometry::new(footprint::footprint(shape, &mut rng)?, height_m);
-        room.wall_colour = DVec3::from_array(pick(&mut rng, &WALL_PAINTS)) * 0.7;
-        room.floor_colour = DVec3::new(0.42, 0.26, 0.13) * rng.random_range(0.7..1.3);
-        if options.furniture {
-            furnish(&mut room, &mut rng);
-        }
-        decorate(&mut room, &mut rng);
-        light(&mut room, &mut rng);
+        dress(&mut room, options, &mut rng);
         let view_count = rng.random_range(min_views..=max_views);
         let Some(local_from_cams) = views::sample_views(&room, &intrinsics, view_count, &mut rng)
         else {
@@ -305,6 +299,17 @@ pub fn generate_scene_cancellable(
     Err(Error::Degenerate(format!(
         "synth: scene {index} (seed {seed}): found no room admitting {min_views}..{max_views} overlapping views in 25 attempts"
     )))
+}
+
+/// Paints a room, furnishes it (unless `options` says not to), decorates and lights it.
+fn dress(room: &mut RoomGeometry, options: &SynthOptions, rng: &mut impl Rng) {
+    room.wall_colour = DVec3::from_array(pick(rng, &WALL_PAINTS)) * 0.7;
+    room.floor_colour = DVec3::new(0.42, 0.26, 0.13) * rng.random_range(0.7..1.3);
+    if options.furniture {
+        furnish(room, rng);
+    }
+    decorate(room, rng);
+    light(room, rng);
 }
 
 /// The photos' intrinsics of `options`, after checking the options can make a scene.
