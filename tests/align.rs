@@ -237,6 +237,64 @@ fn streamed_pairs_align_like_the_list_and_within_a_small_budget() {
     assert_eq!(budgeted.pair_scales.len(), pairs.len());
 }
 
+/// A view that keeps one of its led pairs at full resolution takes its focal length from
+/// all of them (on their samples): the kept pair alone, 10 % off, would give a focal 10 %
+/// off; the other three are exact.
+#[test]
+fn the_focal_of_a_budgeted_view_comes_from_all_its_pairs() {
+    use roomlayout::align::global::align_sampled;
+    use roomlayout::align::sampled::PairStore;
+    let room = small_room(35, 0, 5..=5);
+    let (oracle, mut pairs) = predict(&room, 0.0, PairGraph::Complete);
+    let n = room.views.len();
+    let size = (pairs[0].points_first.width, pairs[0].points_first.height);
+    // Each view's first led pair: the most confident (so the one kept), its own-frame
+    // points pulled towards the optical axis as a 10 % longer focal length would.
+    for v in 0..n {
+        let e = pairs.iter().position(|p| p.first == v).unwrap();
+        let own = &mut pairs[e].points_first;
+        for (p, c) in own.points.iter_mut().zip(own.confidence.iter_mut()) {
+            p[0] /= 1.1;
+            p[1] /= 1.1;
+            *c *= 1.5;
+        }
+    }
+    let pair_bytes = 2 * size.0 as usize * size.1 as usize * 16;
+    let mut store = PairStore::with_budget(n, pairs.len(), size, 4, n * pair_bytes);
+    for (e, p) in pairs.iter().enumerate() {
+        store.add(e, p.clone()).unwrap();
+    }
+    let stored = store.finish().unwrap();
+    assert_eq!(stored.full.len(), n, "one led pair per view");
+    for v in 0..n {
+        let kept = stored.full.iter().find(|p| p.first == v).unwrap();
+        assert_eq!(
+            kept.points_first,
+            pairs[pairs.iter().position(|p| p.first == v).unwrap()].points_first
+        );
+    }
+    let full: Vec<_> = stored
+        .full_index
+        .iter()
+        .copied()
+        .zip(&stored.full)
+        .collect();
+    let options = AlignOptions {
+        refine_iterations: 0,
+        ..AlignOptions::default()
+    };
+    let alignment = align_sampled(&stored.sampled, &full, &options, &Default::default()).unwrap();
+    for (v, (f, view)) in alignment.focal_px.iter().zip(&oracle.views).enumerate() {
+        let error = f / view.intrinsics.fx - 1.0;
+        assert!(
+            error.abs() < 0.04,
+            "view {v}: focal {f} vs {} ({:+.1} %)",
+            view.intrinsics.fx,
+            100.0 * error
+        );
+    }
+}
+
 #[test]
 fn bad_input_is_explained() {
     let room = small_room(34, 0, 4..=4);

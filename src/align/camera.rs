@@ -13,21 +13,24 @@ fn to_dvec(p: [f32; 3]) -> DVec3 {
     DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)
 }
 
+/// One point for the focal estimate: its pixel's offset from the principal point, its
+/// normalised camera coordinates (x/z, y/z) and its weight.
+struct FocalSample {
+    du: f64,
+    dv: f64,
+    qx: f64,
+    qy: f64,
+    weight: f64,
+}
+
 /// Weiszfeld focal estimate from a camera-frame pointmap (principal point at the centre):
 /// the f minimising Σ w ‖(pixel − c) − f · (x/z, y/z)‖, started from the closed-form
 /// least-squares value and refined by 10 reweightings; clipped like DUSt3R to
-/// [0.5, 3.5] × max(W, H) / (2 tan 30°).
+/// [0.5, 3.5] × max(W, H) / (2 tan 30°). Every third pixel of each map, weighted by
+/// log(confidence).
 pub fn estimate_focal(maps: &[&Pointmap]) -> Option<f64> {
     let first = maps.first()?;
     let (w, h) = (first.width as f64, first.height as f64);
-    /// (pixel − principal point, normalised camera coordinates, weight).
-    struct FocalSample {
-        du: f64,
-        dv: f64,
-        qx: f64,
-        qy: f64,
-        weight: f64,
-    }
     let mut samples: Vec<FocalSample> = Vec::new();
     for map in maps {
         for i in (0..map.len()).step_by(3) {
@@ -51,12 +54,40 @@ pub fn estimate_focal(maps: &[&Pointmap]) -> Option<f64> {
             });
         }
     }
+    weiszfeld_focal(&samples, (w, h))
+}
+
+/// [`estimate_focal`] on sampled camera-frame pointmaps of one `size` (pixels) view: each
+/// side is (points, weights) on the view's sample grid, whose pixel offsets from the
+/// principal point are `offsets`; a sample of weight 0 is not confident and left out.
+pub fn estimate_focal_sampled(
+    size: (u32, u32),
+    offsets: &[(f64, f64)],
+    sides: &[(&[DVec3], &[f64])],
+) -> Option<f64> {
+    let samples: Vec<FocalSample> = sides
+        .iter()
+        .flat_map(|(points, weights)| points.iter().zip(weights.iter()).zip(offsets))
+        .filter(|((p, w), _)| **w > 0.0 && p.z > 1e-9)
+        .map(|((p, w), &(du, dv))| FocalSample {
+            du,
+            dv,
+            qx: p.x / p.z,
+            qy: p.y / p.z,
+            weight: *w,
+        })
+        .collect();
+    weiszfeld_focal(&samples, (size.0 as f64, size.1 as f64))
+}
+
+/// The Weiszfeld focal of `samples` of a `w × h` view, clipped (see [`estimate_focal`]).
+fn weiszfeld_focal(samples: &[FocalSample], (w, h): (f64, f64)) -> Option<f64> {
     if samples.is_empty() {
         return None;
     }
     let solve = |current: Option<f64>| {
         let (mut num, mut den) = (0.0, 0.0);
-        for s in &samples {
+        for s in samples {
             let wt = match current {
                 None => s.weight,
                 Some(f) => {

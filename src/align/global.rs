@@ -24,7 +24,9 @@
 use glam::{DMat3, DVec3};
 use rayon::prelude::*;
 
-use super::camera::{estimate_focal, mean_rotation, pinhole_pointmap, resect};
+use super::camera::{
+    estimate_focal, estimate_focal_sampled, mean_rotation, pinhole_pointmap, resect,
+};
 use super::pose_graph;
 use super::sampled::{self, SampledPairs};
 use super::{check_pair_shapes, fuse_view, refine};
@@ -324,6 +326,9 @@ pub fn align_sampled(
             (0.5 * base, 3.5 * base)
         })
         .collect();
+    // Each view's focal from its own-frame pointmaps X^{v,e} of every pair e it leads: at
+    // full resolution when all of them are kept so, else on their samples (a view that
+    // keeps one led pair of ten would otherwise carry that pair's focal error alone).
     // Each view's own-frame full-resolution pointmaps (X^{v,v} of the kept pairs it leads).
     let own_full = |v: usize| -> Vec<&Pointmap> {
         full.iter()
@@ -331,8 +336,22 @@ pub fn align_sampled(
             .map(|(_, p)| &p.points_first)
             .collect()
     };
+    let view_focal = |v: usize| -> Option<f64> {
+        let own_full = own_full(v);
+        let led: Vec<(&[DVec3], &[f64])> = pairs
+            .iter()
+            .zip(&sampled)
+            .filter(|(p, _)| p.first == v)
+            .map(|(_, [first, _])| (first.0.as_slice(), first.1.as_slice()))
+            .collect();
+        if own_full.len() == led.len() {
+            estimate_focal(&own_full)
+        } else {
+            estimate_focal_sampled(sizes[v], &offsets[v], &led)
+        }
+    };
     let initial_focal: Vec<f64> = (0..view_count)
-        .map(|v| estimate_focal(&own_full(v)).unwrap_or(focal_range[v].0 * 2.0))
+        .map(|v| view_focal(v).unwrap_or(focal_range[v].0 * 2.0))
         .collect();
     let mut cameras: Vec<Option<Pose>> = vec![None; view_count];
     let mut loss = f64::INFINITY;
@@ -508,7 +527,7 @@ pub fn align_sampled(
             if options.pinhole {
                 return Ok(initial_focal[v]);
             }
-            estimate_focal(&own_full(v)).ok_or_else(|| {
+            view_focal(v).ok_or_else(|| {
                 Error::Degenerate(format!(
                     "view {v}: no confident point to estimate the focal length from"
                 ))

@@ -140,7 +140,7 @@ impl RoomLayoutApp {
                 })
                 .response
                 .on_hover_text(
-                    "which photo pairs the pointmap network runs on: auto is complete up to 8 photos, else each photo with its 8 most similar photos (similar-8, joined by a spanning set)",
+                    "which photo pairs the pointmap network runs on: auto is complete up to 8 photos, else each photo with its 12 most similar photos (similar-12, joined by a spanning set)",
                 );
             egui::ComboBox::from_label("wall merge")
                 .selected_text(match o.merge {

@@ -29,7 +29,7 @@ pub(super) struct PipelineArgs {
     #[arg(long, value_enum, default_value_t = Poses::Align)]
     poses: Poses,
     /// Which view pairs the pointmap network runs on: `auto` (complete up to 8 photos, else
-    /// similar-8; swin-3 for a pairs file, which has no photos to compare), `complete`,
+    /// similar-12; swin-3 for a pairs file, which has no photos to compare), `complete`,
     /// `swin-K` (each with its next K, cyclically), `similar-K` (each with its K most
     /// similar photos, plus a spanning set) or `oneref[-ID]` (one reference with every
     /// other); both orders of each pair.

@@ -9,7 +9,7 @@ pub const AUTO_COMPLETE_MAX_VIEWS: usize = 8;
 pub const AUTO_WINDOW: usize = 3;
 /// [`PairGraph::Auto`] pairs each photo with this many most similar photos above
 /// [`AUTO_COMPLETE_MAX_VIEWS`] ([`PairGraph::Similar`]).
-pub const AUTO_NEIGHBOURS: usize = 8;
+pub const AUTO_NEIGHBOURS: usize = 12;
 /// A photo whose best similarity to any other is below this is reported as resembling
 /// none ([`GraphChoice::weak_views`]): the spanning set links it, but its pairs may share
 /// nothing.
