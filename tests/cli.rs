@@ -393,3 +393,61 @@ fn a_closed_pipe_on_stdout_ends_quietly() {
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert_eq!(out.status.code(), Some(141), "{stderr}");
 }
+
+/// `pairs` writes the oracle's predictions of the `--graph` pairs (as `run` would use them)
+/// with the room's cameras, and `align` reads them back.
+#[test]
+fn pairs_writes_the_graphs_pairs_and_align_reads_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let synth = roomlayout(&[
+        "synth",
+        "--out",
+        data.to_str().unwrap(),
+        "--views",
+        "4",
+        "--size",
+        "320x180",
+        "--focal",
+        "190",
+    ]);
+    assert!(
+        synth.status.success(),
+        "{}",
+        String::from_utf8_lossy(&synth.stderr)
+    );
+    let scene = data.join("scene_00000");
+    for (graph, count) in [("complete", 12), ("swin-1", 8), ("auto", 12)] {
+        let file = dir.path().join(format!("{graph}.npz"));
+        let out = roomlayout(&[
+            "pairs",
+            scene.to_str().unwrap(),
+            "--graph",
+            graph,
+            "--out",
+            file.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "{graph}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let read = roomlayout::io::pairs_npz::read_pairs_npz(&file).unwrap();
+        assert_eq!(read.view_count, 4, "{graph}");
+        assert_eq!(read.pairs.len(), count, "{graph}");
+        assert_eq!(read.gt_world_from_cam.map(|c| c.len()), Some(4), "{graph}");
+    }
+    let report = dir.path().join("align.json");
+    let align = roomlayout(&[
+        "align",
+        dir.path().join("complete.npz").to_str().unwrap(),
+        "--json",
+        report.to_str().unwrap(),
+    ]);
+    assert!(
+        align.status.success(),
+        "{}",
+        String::from_utf8_lossy(&align.stderr)
+    );
+    assert!(report.is_file());
+}

@@ -7,7 +7,6 @@ use rayon::prelude::*;
 use roomlayout::infer::oracle::Oracle;
 use roomlayout::infer::{PlaneDetector, PointmapNetwork};
 use roomlayout::io::pairs_npz::{PairsFile, write_pairs_npz};
-use roomlayout::model::PairGraph;
 
 use super::options::PipelineArgs;
 
@@ -19,9 +18,6 @@ pub(super) struct PairsArgs {
     /// The file to write.
     #[arg(long, default_value = "pairs.npz")]
     out: PathBuf,
-    /// Pairs to write: complete, swin-K, similar-K (chosen from the photos) or oneref[-ID] (symmetrised).
-    #[arg(long, default_value = "complete", value_parser = PairGraph::parse)]
-    graph: PairGraph,
     /// Also write the network-resolution focal lengths (a network does not know them).
     #[arg(long)]
     with_focal: bool,
@@ -37,7 +33,9 @@ pub(super) struct PairsArgs {
 /// as NonCuboid's boxes, when asked).
 pub(super) fn pairs(args: PairsArgs) -> anyhow::Result<()> {
     let options = &args.pipeline.options()?;
-    let (room_path, out, graph) = (args.room.as_path(), args.out.as_path(), args.graph);
+    // The pairs are `--graph`'s, as `run` would use them (one option for both: a second
+    // `graph` here clashed with it and made clap refuse every `pairs` command line).
+    let (room_path, out, graph) = (args.room.as_path(), args.out.as_path(), options.pairs);
     let (with_focal, detections) = (args.with_focal, args.detections.as_deref());
     let room = roomlayout::io::structured3d::read_single_room(room_path)?;
     let oracle = Oracle::new(&room, options.oracle.clone())?;
