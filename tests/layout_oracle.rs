@@ -260,3 +260,53 @@ fn a_three_room_flat_gives_three_layouts_each_right_against_its_own_room() {
         "room 1 is the file's own layout"
     );
 }
+
+/// Sixty photos of one room at the oracle's default noise: the detector's invented and
+/// mislabelled regions, which so many photos have many of, make walls that one photo of
+/// the many looking at their place saw; the merge leaves them out and says so, and the
+/// room's walls all come back.
+#[test]
+fn walls_few_of_many_photos_saw_are_left_out() {
+    use roomlayout::synth::Shape;
+    let options = SynthOptions {
+        views: 60..=60,
+        width: 320,
+        height: 180,
+        focal_px: 190.0,
+        shapes: vec![Shape::Rectangle, Shape::L],
+        ..SynthOptions::default()
+    };
+    let room = generate_scene(0, 0, &options)
+        .unwrap()
+        .to_room_input()
+        .unwrap();
+    let output = run(
+        &room,
+        &RunOptions::default(),
+        &|_, _| {},
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    let unseen = &output.clusters.unseen;
+    assert!(!unseen.is_empty(), "no wall was left out");
+    for wall in unseen {
+        assert!(
+            wall.behind_walls || (wall.seen_by as f64) < 0.1 * wall.looked_at_by as f64,
+            "{wall:?}"
+        );
+        assert!(
+            wall.regions
+                .iter()
+                .all(|r| output.clusters.segments.iter().all(|s| s.region != *r)),
+            "{wall:?} is still in the clusters"
+        );
+    }
+    let metrics = evaluate_room(&room, &output, false).unwrap();
+    let precision = metrics.true_positives[1] as f64 / metrics.predicted_planes as f64;
+    let recall = metrics.true_positives[1] as f64 / metrics.gt_planes as f64;
+    eprintln!("left out {unseen:?}; precision {precision:.3} recall {recall:.3}");
+    assert!(
+        precision >= 0.95 && recall >= 0.95,
+        "precision {precision} recall {recall}"
+    );
+}

@@ -129,6 +129,22 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
         output.clusters.cluster_ids().len(),
         output.clusters.method
     );
+    for unseen in &output.clusters.unseen {
+        let regions: Vec<String> = unseen
+            .regions
+            .iter()
+            .map(|r| format!("{} region {}", room.views[r.view].name, r.region))
+            .collect();
+        let why = if unseen.behind_walls {
+            "the photos that saw it see its place through a wall".to_string()
+        } else {
+            format!(
+                "seen by {} of the {} photos that look at its place",
+                unseen.seen_by, unseen.looked_at_by
+            )
+        };
+        println!("left out a wall ({why}): {}", regions.join(", "));
+    }
     if !output.other_rooms.is_empty() {
         println!(
             "the photos show {} rooms; layout.json lists them all (rooms), the other files hold room 1",

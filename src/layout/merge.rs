@@ -26,7 +26,8 @@ use super::Thresholds;
 use super::min_cut::{components, minimum_cut};
 use crate::geom::{Plane, Pose};
 use crate::model::{
-    Clusters, FittedPlane, MergeMethod, Orientation, RegionRef, SegmentSteps, ViewPlanes,
+    Clusters, FittedPlane, MergeMethod, Orientation, RegionRef, SegmentSteps, UnseenWall,
+    ViewPlanes,
 };
 use crate::{Error, Result};
 
@@ -322,6 +323,8 @@ pub fn merge(
     for (s, c) in segments.iter_mut().zip(assignment) {
         s.cluster = c;
     }
+    let unseen = unseen_walls(views, &segments, &world_from_layout);
+    segments.retain(|s| !unseen.iter().any(|u| u.regions.contains(&s.region)));
     Ok(Clusters {
         world_from_layout,
         manhattan_angle_rad: alpha,
@@ -332,7 +335,157 @@ pub fn merge(
         oblique_directions,
         segments,
         method,
+        unseen,
     })
+}
+
+/// A wall cluster is left out when at least [`UNSEEN_MIN_LOOKERS`] photos look at its
+/// place and fewer than this fraction of them saw it.
+pub const UNSEEN_FRACTION: f64 = 0.1;
+/// Photos that must look at a wall's place before its support is judged: below it, a wall
+/// one photo saw stays (a small capture cannot tell).
+pub const UNSEEN_MIN_LOOKERS: usize = 10;
+/// Share of the image's width and height left out at each border when asking whether a
+/// photo looks at a point.
+const LOOK_BORDER: f64 = 0.05;
+
+/// The wall clusters of `segments` (their clusters assigned) that the photos looking at
+/// their place do not see: a photo *looks at* a cluster when a member segment's midpoint
+/// (world frame) projects inside its image, in front of it, with no segment of a cluster
+/// seen by more photos crossing the line of sight on the floor plan (layout x-z, the
+/// frame of `world_from_layout`). A wall the detector invented over furniture, or a
+/// mislabelled region, is seen by one photo of the many that look there; a real wall by
+/// most of them. A cluster seen by fewer than [`UNSEEN_FRACTION`] of the photos that see
+/// the best-seen wall, whose every photo sees its place through a wall of better support
+/// (a fit of points behind a wall, or a region mislabelled across surfaces), is left out
+/// too. Clusters are judged from the best seen down, so only walls of better support
+/// occlude.
+fn unseen_walls(
+    views: &[ViewPlanes],
+    segments: &[SegmentSteps],
+    world_from_layout: &Pose,
+) -> Vec<UnseenWall> {
+    let layout_from_world = world_from_layout.inverse();
+    let on_plan = |p: DVec3| {
+        let q = layout_from_world.transform_point(p);
+        DVec2::new(q.x, q.z)
+    };
+    let view_of = |v: usize| views.iter().find(|planes| planes.view == v);
+    let mut clusters: Vec<(usize, Vec<usize>)> = Vec::new();
+    for (i, s) in segments.iter().enumerate() {
+        match clusters.iter_mut().find(|(c, _)| *c == s.cluster) {
+            Some((_, members)) => members.push(i),
+            None => clusters.push((s.cluster, vec![i])),
+        }
+    }
+    let support = |members: &[usize]| {
+        let mut seen: Vec<usize> = members.iter().map(|&i| segments[i].region.view).collect();
+        seen.sort_unstable();
+        seen.dedup();
+        seen
+    };
+    let mut judged: Vec<(Vec<usize>, Vec<usize>)> = clusters
+        .into_iter()
+        .map(|(_, members)| (support(&members), members))
+        .collect();
+    judged.sort_by_key(|(seen, _)| std::cmp::Reverse(seen.len()));
+    let best_support = judged.first().map_or(0, |(seen, _)| seen.len());
+    let mut occluders: Vec<[DVec2; 2]> = Vec::new();
+    let mut unseen = Vec::new();
+    let mut k = 0;
+    while k < judged.len() {
+        // Clusters of one support are judged together, against better-seen walls only.
+        let level = judged[k].0.len();
+        let end = judged[k..]
+            .iter()
+            .position(|(seen, _)| seen.len() != level)
+            .map_or(judged.len(), |n| k + n);
+        let mut kept_segments = Vec::new();
+        for (seen, members) in &judged[k..end] {
+            let midpoints: Vec<DVec3> = members
+                .iter()
+                .filter_map(|&i| {
+                    let s = &segments[i];
+                    let wall = view_of(s.region.view)?.walls.get(s.wall)?;
+                    Some((wall.ends[0] + wall.ends[1]) / 2.0)
+                })
+                .collect();
+            let sight_lines: Vec<(DVec2, DVec2)> = members
+                .iter()
+                .filter_map(|&i| {
+                    let s = &segments[i];
+                    let view = view_of(s.region.view)?;
+                    let wall = view.walls.get(s.wall)?;
+                    Some((
+                        on_plan(view.camera_centre),
+                        on_plan((wall.ends[0] + wall.ends[1]) / 2.0),
+                    ))
+                })
+                .collect();
+            let behind_walls = (seen.len() as f64) < UNSEEN_FRACTION * best_support as f64
+                && !sight_lines.is_empty()
+                && sight_lines
+                    .iter()
+                    .all(|&(a, b)| occluders.iter().any(|o| crosses(a, b, o[0], o[1])));
+            let looked_at_by = views
+                .iter()
+                .filter(|v| {
+                    seen.binary_search(&v.view).is_ok()
+                        || midpoints.iter().any(|&p| {
+                            looks_at(v, p)
+                                && !occluders.iter().any(|o| {
+                                    crosses(on_plan(v.camera_centre), on_plan(p), o[0], o[1])
+                                })
+                        })
+                })
+                .count();
+            let rarely_seen = looked_at_by >= UNSEEN_MIN_LOOKERS
+                && (seen.len() as f64) < UNSEEN_FRACTION * looked_at_by as f64;
+            if rarely_seen || behind_walls {
+                unseen.push(UnseenWall {
+                    regions: members.iter().map(|&i| segments[i].region).collect(),
+                    seen_by: seen.len(),
+                    looked_at_by,
+                    behind_walls,
+                });
+            } else {
+                kept_segments.extend(members.iter().map(|&i| segments[i].snapped));
+            }
+        }
+        occluders.extend(kept_segments);
+        k = end;
+    }
+    unseen
+}
+
+/// Whether world point `p` is in front of view `v`'s camera and inside its image, less a
+/// border of [`LOOK_BORDER`].
+fn looks_at(v: &ViewPlanes, p: DVec3) -> bool {
+    let q = v.world_from_cam.inverse().transform_point(p);
+    if q.z <= 1e-9 {
+        return false;
+    }
+    let k = &v.intrinsics;
+    let (u, w) = (k.fx * q.x / q.z + k.cx, k.fy * q.y / q.z + k.cy);
+    let (width, height) = (k.width as f64, k.height as f64);
+    u >= LOOK_BORDER * width
+        && u <= (1.0 - LOOK_BORDER) * width
+        && w >= LOOK_BORDER * height
+        && w <= (1.0 - LOOK_BORDER) * height
+}
+
+/// Whether segment `a`–`b` crosses segment `c`–`d` strictly inside both (2D), away from
+/// the sight line's ends (the camera and the wall's own midpoint).
+fn crosses(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
+    let r = b - a;
+    let s = d - c;
+    let denominator = r.perp_dot(s);
+    if denominator.abs() < 1e-12 {
+        return false;
+    }
+    let t = (c - a).perp_dot(s) / denominator;
+    let u = (c - a).perp_dot(r) / denominator;
+    (0.02..=0.98).contains(&t) && (0.0..=1.0).contains(&u)
 }
 
 fn class_order(segments: &[SegmentSteps]) -> Vec<Orientation> {

@@ -241,6 +241,8 @@ pub fn single_view_with_kinds(
     let mut out = ViewPlanes {
         view,
         camera_centre,
+        world_from_cam: scene.world_from_cam[view],
+        intrinsics: scene.intrinsics[view],
         floors: Vec::new(),
         ceilings: Vec::new(),
         walls: Vec::new(),

@@ -59,6 +59,10 @@ pub struct ViewPlanes {
     pub view: usize,
     /// Camera centre (world frame).
     pub camera_centre: DVec3,
+    /// The view's camera (world frame), for what it can see.
+    pub world_from_cam: crate::geom::Pose,
+    /// Its intrinsics (pixels of its pointmap).
+    pub intrinsics: crate::geom::Intrinsics,
     /// Floor regions.
     pub floors: Vec<FittedPlane>,
     /// Ceiling regions.
@@ -147,6 +151,26 @@ pub struct Clusters {
     pub segments: Vec<SegmentSteps>,
     /// How the clusters were made.
     pub method: MergeMethod,
+    /// Wall clusters the merge left out because most of the photos that look at their
+    /// place do not see them (their segments are not in `segments`).
+    pub unseen: Vec<UnseenWall>,
+}
+
+/// A wall cluster left out of the merge: fewer than
+/// [`crate::layout::merge::UNSEEN_FRACTION`] of the photos that look at its place, with
+/// no wall of better support in between, saw it; or it is seen by fewer than that
+/// fraction of the best-seen wall's photos, and those see its place through a wall.
+#[derive(Clone, Debug, PartialEq)]
+pub struct UnseenWall {
+    /// Its segments' regions.
+    pub regions: Vec<RegionRef>,
+    /// Photos with a segment in it.
+    pub seen_by: usize,
+    /// Photos whose image holds some of its segments' midpoints unoccluded, those
+    /// included.
+    pub looked_at_by: usize,
+    /// Every photo that saw it sees its place through a wall of better support.
+    pub behind_walls: bool,
 }
 
 impl Clusters {

@@ -19,8 +19,8 @@ pub use graph::{
 };
 pub use layout::{
     Clusters, FittedPlane, Layout, LayoutJunction, LayoutLine, LayoutPlane, Measurements,
-    MergeMethod, Orientation, RegionRef, RejectedRegion, SegmentSteps, ViewPlanes, WallGeometry,
-    WallSegment,
+    MergeMethod, Orientation, RegionRef, RejectedRegion, SegmentSteps, UnseenWall, ViewPlanes,
+    WallGeometry, WallSegment,
 };
 pub use network::{NETWORK_LONG_EDGE, NetworkGeometry, REFERENCE_PHOTO_SIZE};
 pub use onnx_models::{
