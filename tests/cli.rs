@@ -395,7 +395,8 @@ fn a_closed_pipe_on_stdout_ends_quietly() {
 }
 
 /// `pairs` writes the oracle's predictions of the `--graph` pairs (as `run` would use them)
-/// with the room's cameras, and `align` reads them back.
+/// with the room's cameras, and `align` aligns the pairs a file holds (a sparse graph's
+/// too) unless `--graph` asks for others.
 #[test]
 fn pairs_writes_the_graphs_pairs_and_align_reads_them() {
     let dir = tempfile::tempdir().unwrap();
@@ -437,10 +438,11 @@ fn pairs_writes_the_graphs_pairs_and_align_reads_them() {
         assert_eq!(read.pairs.len(), count, "{graph}");
         assert_eq!(read.gt_world_from_cam.map(|c| c.len()), Some(4), "{graph}");
     }
+    let sparse = dir.path().join("swin-1.npz");
     let report = dir.path().join("align.json");
     let align = roomlayout(&[
         "align",
-        dir.path().join("complete.npz").to_str().unwrap(),
+        sparse.to_str().unwrap(),
         "--json",
         report.to_str().unwrap(),
     ]);
@@ -449,5 +451,15 @@ fn pairs_writes_the_graphs_pairs_and_align_reads_them() {
         "{}",
         String::from_utf8_lossy(&align.stderr)
     );
-    assert!(report.is_file());
+    assert!(String::from_utf8_lossy(&align.stdout).contains("4 views, 8 pairs"));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert_eq!(json["world_from_cam"].as_array().map(|a| a.len()), Some(4));
+    let complete = roomlayout(&["align", sparse.to_str().unwrap(), "--graph", "complete"]);
+    assert!(!complete.status.success());
+    assert!(
+        String::from_utf8_lossy(&complete.stderr).contains("the complete graph needs pair"),
+        "{}",
+        String::from_utf8_lossy(&complete.stderr)
+    );
 }

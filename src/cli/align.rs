@@ -15,9 +15,10 @@ use serde_json::json;
 pub(super) struct AlignArgs {
     /// DUSt3R-style pair predictions (see the README's formats).
     pairs: PathBuf,
-    /// Pairs to use: complete, swin-K or oneref[-ID] (symmetrised).
-    #[arg(long, default_value = "complete", value_parser = PairGraph::parse)]
-    graph: PairGraph,
+    /// Pairs to use: complete, swin-K or oneref[-ID] (symmetrised); without it, every pair
+    /// the file holds.
+    #[arg(long, value_parser = PairGraph::parse)]
+    graph: Option<PairGraph>,
     /// Maximum alternation rounds.
     #[arg(long, default_value_t = 40)]
     iters: usize,
@@ -53,21 +54,27 @@ pub(super) fn align(args: AlignArgs) -> anyhow::Result<()> {
     };
     let (path, graph, json_path) = (args.pairs.as_path(), args.graph, args.json.as_deref());
     let file = roomlayout::io::pairs_npz::read_pairs_npz(path)?;
-    let wanted = graph.pairs(file.view_count)?;
-    let mut pairs = Vec::with_capacity(wanted.len());
-    for (i, j) in &wanted {
-        let pair = file
-            .pairs
-            .iter()
-            .find(|p| (p.first, p.second) == (*i, *j))
-            .with_context(|| {
-                format!(
-                    "{}: the {graph:?} graph needs pair ({i}, {j}), which the file does not have",
-                    path.display()
-                )
-            })?;
-        pairs.push(pair.clone());
-    }
+    let pairs = match graph {
+        None => file.pairs,
+        Some(graph) => {
+            let wanted = graph.pairs(file.view_count)?;
+            let mut pairs = Vec::with_capacity(wanted.len());
+            for (i, j) in &wanted {
+                let pair = file
+                    .pairs
+                    .iter()
+                    .find(|p| (p.first, p.second) == (*i, *j))
+                    .with_context(|| {
+                        format!(
+                            "{}: the {graph} graph needs pair ({i}, {j}), which the file does not have",
+                            path.display()
+                        )
+                    })?;
+                pairs.push(pair.clone());
+            }
+            pairs
+        }
+    };
     let started = Instant::now();
     let alignment = align_pairs(&pairs, file.view_count, &options)
         .with_context(|| format!("aligning {}", path.display()))?;
