@@ -93,18 +93,31 @@ def main():
     parser.add_argument("--roomlayout", default="target/release/roomlayout")
     parser.add_argument("--niter", type=int, default=300)
     parser.add_argument("--json", help="write the per-file figures here")
+    parser.add_argument("--pixel-stride", type=int, default=1,
+                        help="keep every N-th pixel of the pointmaps in both directions (both "
+                             "aligners see the same cut file), for pairs too many for DUSt3R's "
+                             "optimiser at full size on a CPU")
     args = parser.parse_args()
     rows = []
-    for path in args.pairs:
+    scratch = tempfile.TemporaryDirectory()
+    for source in args.pairs:
+        path = source
         data = dict(np.load(path))
         if "gt_world_from_cam" not in data:
             sys.exit(f"{path}: no gt_world_from_cam to score against")
+        if args.pixel_stride > 1:
+            k = args.pixel_stride
+            data = {name: (np.ascontiguousarray(a[:, k // 2::k, k // 2::k])
+                           if name.startswith("pred") else a)
+                    for name, a in data.items()}
+            path = f"{scratch.name}/{len(rows)}.npz"
+            np.savez(path, **data)
         truth = data["gt_world_from_cam"].astype(float)
         ours, our_s = roomlayout_align(args.roomlayout, path)
         theirs, their_s = dust3r_align(data, args.niter)
         e_ours, e_theirs = relative_errors(ours, truth), relative_errors(theirs, truth)
         row = {
-            "file": path,
+            "file": source,
             "views": len(truth),
             "ours_rotation_deg": float(np.mean([e[0] for e in e_ours])),
             "ours_translation_deg": float(np.mean([e[1] for e in e_ours])),
@@ -116,7 +129,7 @@ def main():
             "pairs_dust3r": e_theirs,
         }
         rows.append(row)
-        print(f"{path}: {row['views']} views | ours rot {row['ours_rotation_deg']:.2f}° "
+        print(f"{source}: {row['views']} views | ours rot {row['ours_rotation_deg']:.2f}° "
               f"trans {row['ours_translation_deg']:.2f}° {our_s:.2f} s | DUSt3R GA rot "
               f"{row['dust3r_rotation_deg']:.2f}° trans {row['dust3r_translation_deg']:.2f}° {their_s:.1f} s",
               flush=True)
