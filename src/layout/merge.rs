@@ -402,41 +402,30 @@ fn unseen_walls(
             .map_or(judged.len(), |n| k + n);
         let mut kept_segments = Vec::new();
         for (seen, members) in &judged[k..end] {
-            let midpoints: Vec<DVec3> = members
-                .iter()
-                .filter_map(|&i| {
-                    let s = &segments[i];
-                    let wall = view_of(s.region.view)?.walls.get(s.wall)?;
-                    Some((wall.ends[0] + wall.ends[1]) / 2.0)
-                })
-                .collect();
-            let sight_lines: Vec<(DVec2, DVec2)> = members
+            // Each member's midpoint (world frame) and the camera that saw it.
+            let sightings: Vec<(DVec3, DVec3)> = members
                 .iter()
                 .filter_map(|&i| {
                     let s = &segments[i];
                     let view = view_of(s.region.view)?;
                     let wall = view.walls.get(s.wall)?;
-                    Some((
-                        on_plan(view.camera_centre),
-                        on_plan((wall.ends[0] + wall.ends[1]) / 2.0),
-                    ))
+                    Some(((wall.ends[0] + wall.ends[1]) / 2.0, view.camera_centre))
                 })
                 .collect();
+            let occluded = |camera: DVec3, p: DVec3| {
+                let (a, b) = (on_plan(camera), on_plan(p));
+                occluders.iter().any(|o| crosses(a, b, o[0], o[1]))
+            };
             let behind_walls = (seen.len() as f64) < UNSEEN_FRACTION * best_support as f64
-                && !sight_lines.is_empty()
-                && sight_lines
-                    .iter()
-                    .all(|&(a, b)| occluders.iter().any(|o| crosses(a, b, o[0], o[1])));
+                && !sightings.is_empty()
+                && sightings.iter().all(|&(p, camera)| occluded(camera, p));
             let looked_at_by = views
                 .iter()
                 .filter(|v| {
                     seen.binary_search(&v.view).is_ok()
-                        || midpoints.iter().any(|&p| {
-                            looks_at(v, p)
-                                && !occluders.iter().any(|o| {
-                                    crosses(on_plan(v.camera_centre), on_plan(p), o[0], o[1])
-                                })
-                        })
+                        || sightings
+                            .iter()
+                            .any(|&(p, _)| looks_at(v, p) && !occluded(v.camera_centre, p))
                 })
                 .count();
             let rarely_seen = looked_at_by >= UNSEEN_MIN_LOOKERS
