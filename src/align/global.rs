@@ -326,9 +326,6 @@ pub fn align_sampled(
             (0.5 * base, 3.5 * base)
         })
         .collect();
-    // Each view's focal from its own-frame pointmaps X^{v,e} of every pair e it leads: at
-    // full resolution when all of them are kept so, else on their samples (a view that
-    // keeps one led pair of ten would otherwise carry that pair's focal error alone).
     // Each view's own-frame full-resolution pointmaps (X^{v,v} of the kept pairs it leads).
     let own_full = |v: usize| -> Vec<&Pointmap> {
         full.iter()
@@ -336,6 +333,9 @@ pub fn align_sampled(
             .map(|(_, p)| &p.points_first)
             .collect()
     };
+    // Each view's focal from its own-frame pointmaps X^{v,e} of every pair e it leads: at
+    // full resolution when all of them are kept so, else on their samples (a view that
+    // keeps one led pair of ten would otherwise carry that pair's focal error alone).
     let view_focal = |v: usize| -> Option<f64> {
         let own_full = own_full(v);
         let led: Vec<(&[DVec3], &[f64])> = pairs
