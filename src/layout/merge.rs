@@ -371,6 +371,8 @@ fn unseen_walls(
         DVec2::new(q.x, q.z)
     };
     let view_of = |v: usize| views.iter().find(|planes| planes.view == v);
+    // Each view's camera inverted once: every cluster asks every view about its points.
+    let cam_from_world: Vec<Pose> = views.iter().map(|v| v.world_from_cam.inverse()).collect();
     let mut clusters: Vec<(usize, Vec<usize>)> = Vec::new();
     for (i, s) in segments.iter().enumerate() {
         match clusters.iter_mut().find(|(c, _)| *c == s.cluster) {
@@ -421,11 +423,12 @@ fn unseen_walls(
                 && sightings.iter().all(|&(p, camera)| occluded(camera, p));
             let looked_at_by = views
                 .iter()
-                .filter(|v| {
+                .zip(&cam_from_world)
+                .filter(|(v, cam_from_world)| {
                     seen.binary_search(&v.view).is_ok()
-                        || sightings
-                            .iter()
-                            .any(|&(p, _)| looks_at(v, p) && !occluded(v.camera_centre, p))
+                        || sightings.iter().any(|&(p, _)| {
+                            looks_at(v, cam_from_world, p) && !occluded(v.camera_centre, p)
+                        })
                 })
                 .count();
             let rarely_seen = looked_at_by >= UNSEEN_MIN_LOOKERS
@@ -447,10 +450,10 @@ fn unseen_walls(
     unseen
 }
 
-/// Whether world point `p` is in front of view `v`'s camera and inside its image, less a
-/// border of [`LOOK_BORDER`].
-fn looks_at(v: &ViewPlanes, p: DVec3) -> bool {
-    let q = v.world_from_cam.inverse().transform_point(p);
+/// Whether world point `p` is in front of view `v`'s camera (`cam_from_world`, the inverse
+/// of its `world_from_cam`) and inside its image, less a border of [`LOOK_BORDER`].
+fn looks_at(v: &ViewPlanes, cam_from_world: &Pose, p: DVec3) -> bool {
+    let q = cam_from_world.transform_point(p);
     if q.z <= 1e-9 {
         return false;
     }
