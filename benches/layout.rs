@@ -54,7 +54,8 @@ fn f3(c: &mut Criterion) {
                             single_view(scene, v, &output.detections[v], f, up, &thresholds)
                         })
                         .collect();
-                    let clusters = merge(&views, up, method, &thresholds).unwrap();
+                    let clusters =
+                        merge(&views, up, method, &thresholds, Some(&scene.points_world)).unwrap();
                     black_box(assemble(&views, &clusters, scene.scale, &thresholds).unwrap())
                 })
             },

@@ -85,6 +85,9 @@ pub struct RunOutput {
     /// The capture's other rooms, when its photos show several (a flat), in the order of
     /// their first views; empty for one room.
     pub other_rooms: Vec<RoomPart>,
+    /// Why the photos were grouped into those rooms: the links, joins and partitions
+    /// ([`crate::layout::rooms::RoomGrouping`]).
+    pub room_grouping: crate::layout::rooms::RoomGrouping,
     /// The room's ground truth re-rendered at the network resolution (noise-free; the
     /// oracle's own views), for evaluation without rendering it again.
     pub ground_truth: Option<Vec<crate::infer::oracle::OracleView>>,
@@ -736,7 +739,9 @@ fn from_scene(
     observer.emit(|| Partial::Views(views.clone()));
     check_cancel(cancel)?;
     // The rooms the photos show, each merged and assembled on its own.
-    let groups = crate::layout::rooms::group_views(&scene, &detections, &views, up, &thresholds);
+    let room_grouping =
+        crate::layout::rooms::group_views(&scene, &detections, &views, up, &thresholds);
+    let groups = room_grouping.rooms.clone();
     let room_count = groups.len();
     progress(Stage::Merge, 0.0);
     let mut rooms = Vec::with_capacity(room_count);
@@ -750,7 +755,13 @@ fn from_scene(
                 .cloned()
                 .collect()
         };
-        let clusters = merge(&room_planes, up, options.merge, &thresholds)?;
+        let clusters = merge(
+            &room_planes,
+            up,
+            options.merge,
+            &thresholds,
+            Some(&scene.points_world),
+        )?;
         progress(Stage::Merge, (k + 1) as f64 / room_count as f64);
         if k == 0 {
             observer.emit(|| Partial::Clusters(Box::new(clusters.clone())));
@@ -792,6 +803,7 @@ fn from_scene(
         layout,
         room_views,
         other_rooms,
+        room_grouping,
         ground_truth: None,
     })
 }
@@ -945,6 +957,7 @@ pub fn rekind(output: &RunOutput, kinds: &BTreeMap<RegionRef, RegionKind>) -> Re
         output.up,
         output.clusters.method,
         &output.thresholds,
+        Some(&output.scene.points_world),
     )?;
     Ok(Rekinded {
         kinds: kinds.clone(),

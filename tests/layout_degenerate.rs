@@ -147,7 +147,14 @@ fn no_wall_at_all_gives_floor_and_ceiling_only() {
     for v in &mut views {
         v.walls.clear();
     }
-    let clusters = merge(&views, output.up, MergeMethod::Greedy, &output.thresholds).unwrap();
+    let clusters = merge(
+        &views,
+        output.up,
+        MergeMethod::Greedy,
+        &output.thresholds,
+        None,
+    )
+    .unwrap();
     assert!(clusters.segments.is_empty());
     let layout = assemble(&views, &clusters, Scale::Metric, &output.thresholds).unwrap();
     let (walls, floors, ceilings) = layout.counts();
@@ -156,7 +163,16 @@ fn no_wall_at_all_gives_floor_and_ceiling_only() {
     assert!(floors == 1 || ceilings == 1);
     assert!(layout.lines.is_empty() && layout.junctions.is_empty());
     // And no view at all is an error.
-    assert!(merge(&[], output.up, MergeMethod::Global, &output.thresholds).is_err());
+    assert!(
+        merge(
+            &[],
+            output.up,
+            MergeMethod::Global,
+            &output.thresholds,
+            None
+        )
+        .is_err()
+    );
 }
 
 #[test]
@@ -253,7 +269,14 @@ fn no_floor_visible_gives_walls_and_ceiling() {
     for v in &mut views {
         v.floors.clear();
     }
-    let clusters = merge(&views, output.up, MergeMethod::Greedy, &output.thresholds).unwrap();
+    let clusters = merge(
+        &views,
+        output.up,
+        MergeMethod::Greedy,
+        &output.thresholds,
+        None,
+    )
+    .unwrap();
     let layout = assemble(&views, &clusters, Scale::Metric, &output.thresholds).unwrap();
     let (walls, floors, ceilings) = layout.counts();
     assert_eq!(floors, 0);
@@ -282,7 +305,14 @@ fn walls_all_parallel_give_walls_without_corners_between_them() {
     }
     let kept: usize = views.iter().map(|v| v.walls.len()).sum();
     assert!(kept >= 1);
-    let clusters = merge(&views, output.up, MergeMethod::Greedy, &output.thresholds).unwrap();
+    let clusters = merge(
+        &views,
+        output.up,
+        MergeMethod::Greedy,
+        &output.thresholds,
+        None,
+    )
+    .unwrap();
     let layout = assemble(&views, &clusters, Scale::Metric, &output.thresholds).unwrap();
     let walls: Vec<_> = layout
         .planes

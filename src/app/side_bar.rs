@@ -243,6 +243,7 @@ impl RoomLayoutApp {
 
     /// For a capture of several rooms: which room the panels show and the edits apply to.
     fn room_selector_ui(&mut self, ui: &mut egui::Ui) {
+        self.room_grouping_ui(ui);
         let rooms = self.state.rooms();
         if rooms.len() < 2 {
             return;
@@ -280,6 +281,41 @@ impl RoomLayoutApp {
             self.after_edit(|state| state.select_room(chosen));
         }
         ui.separator();
+    }
+
+    /// Why the photos were grouped into the rooms the run found: which photos share a
+    /// floor or a wall face, which groups were joined, and what keeps rooms apart.
+    fn room_grouping_ui(&mut self, ui: &mut egui::Ui) {
+        let (Some(grouping), Some(loaded)) = (self.state.room_grouping(), &self.state.loaded)
+        else {
+            return;
+        };
+        if loaded.room.views.len() < 2 {
+            return;
+        }
+        let name = |v: usize| {
+            loaded
+                .room
+                .views
+                .get(v)
+                .map_or_else(|| v.to_string(), |view| view.name.clone())
+        };
+        let lines = grouping.explain(&name);
+        let rooms = grouping.rooms.len();
+        egui::CollapsingHeader::new(format!(
+            "Photos grouped into {rooms} room{}",
+            if rooms == 1 { "" } else { "s" }
+        ))
+        .id_salt("room grouping")
+        .show(ui, |ui| {
+            for line in &lines {
+                ui.label(RichText::new(line).small());
+            }
+        })
+        .header_response
+        .on_hover_text(
+            "why the photos are one room or several: photos that see the same floor or wall face are one room; groups of them are joined unless a wall seen from both sides, or closing both rooms in, stands between them",
+        );
     }
 
     /// The edit controls for the selection, and undo/redo.

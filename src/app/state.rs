@@ -200,6 +200,11 @@ impl AppState {
         }
     }
 
+    /// Why the last finished run grouped its photos into its rooms (none before a run).
+    pub fn room_grouping(&self) -> Option<&crate::layout::rooms::RoomGrouping> {
+        self.base_output.as_ref().map(|b| &b.room_grouping)
+    }
+
     /// The rooms of the last finished run, each as its views, in the run's order (one for
     /// one room; none before a run).
     pub fn rooms(&self) -> Vec<Vec<usize>> {

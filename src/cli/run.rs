@@ -160,6 +160,16 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
             );
         }
     }
+    if room.views.len() > 1 {
+        let name = |v: usize| {
+            room.views
+                .get(v)
+                .map_or_else(|| v.to_string(), |view| view.name.clone())
+        };
+        for line in output.room_grouping.explain(&name) {
+            println!("  {line}");
+        }
+    }
     for view in &output.views {
         for rejected in &view.rejected {
             println!(
@@ -196,6 +206,34 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
             mean(metrics.views.iter().map(|v| v[2])),
             mean(metrics.views.iter().map(|v| v[3])),
         );
+        if !metrics.missed_planes.is_empty() || !metrics.unmatched_planes.is_empty() {
+            let missed: Vec<String> = metrics
+                .missed_planes
+                .iter()
+                .map(|(id, kind)| format!("{} {id}", kind.name()))
+                .collect();
+            let unmatched: Vec<String> = metrics
+                .unmatched_planes
+                .iter()
+                .map(|&k| match output.layout.planes.get(k) {
+                    Some(p) => format!("{} {k}", p.kind.name()),
+                    None => format!("plane {k}"),
+                })
+                .collect();
+            println!(
+                "  missed (ground-truth plane ids): {}; matching nothing (layout plane indices): {}",
+                if missed.is_empty() {
+                    "none".to_string()
+                } else {
+                    missed.join(", ")
+                },
+                if unmatched.is_empty() {
+                    "none".to_string()
+                } else {
+                    unmatched.join(", ")
+                },
+            );
+        }
         if let Some(errors) = metrics.pose_errors.as_ref().filter(|e| !e.is_empty()) {
             let mut rotation: Vec<f64> = errors.iter().map(|e| e.rotation_deg).collect();
             rotation.sort_by(f64::total_cmp);

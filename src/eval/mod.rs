@@ -77,6 +77,14 @@ pub struct RoomMetrics {
     /// Bird's-eye IoU of the layout's floor polygon with the annotated footprint; `None`
     /// when the annotation's walls do not close into one.
     pub footprint_iou: Option<f64>,
+    /// The visible ground-truth planes no layout plane matches at 10°/0.15 m, as
+    /// `(annotation plane id, kind)`: the walls a run lost.
+    #[serde(default)]
+    pub missed_planes: Vec<(u32, crate::model::PlaneKind)>,
+    /// The layout planes (indices into its `planes`) that match no visible ground-truth
+    /// plane at 10°/0.15 m: the planes a run invented or put in the wrong place.
+    #[serde(default)]
+    pub unmatched_planes: Vec<usize>,
 }
 
 /// A view metric that is NaN (not measurable) is `null` in JSON and NaN again when read.
@@ -276,13 +284,58 @@ pub fn pose_accuracy(errors: &[PairPoseError]) -> (f64, f64, f64) {
     (rra, rta, maa)
 }
 
-/// Room plane ids covering at least [`MIN_REGION_PIXELS`] pixels of some view, sorted.
-fn visible_plane_ids(truth_views: &[OracleView]) -> Vec<u32> {
-    let mut visible: Vec<u32> = Vec::new();
+/// Room plane ids covering at least [`MIN_REGION_PIXELS`] pixels of some view, however
+/// thin, sorted.
+fn shown_plane_ids(truth_views: &[OracleView]) -> Vec<u32> {
+    let mut shown: Vec<u32> = Vec::new();
     for view in truth_views {
         let mut counts = vec![0usize; view.kinds.len()];
         for &l in &view.labels {
             if let Some(c) = counts.get_mut(l as usize) {
+                *c += 1;
+            }
+        }
+        for (k, &c) in counts.iter().enumerate() {
+            if c >= MIN_REGION_PIXELS
+                && let Some(id) = view.plane_ids[k]
+            {
+                shown.push(id);
+            }
+        }
+    }
+    shown.sort_unstable();
+    shown.dedup();
+    shown
+}
+
+/// A ground-truth plane counts as visible where a view shows it at least this many pixels
+/// (network resolution) away from its boundary with other planes and from the image's
+/// edge: a sliver only a few pixels wide, along a corner or the image's edge, is where a
+/// network's confidence is low (its surface kinks there) and its points fix no orientation.
+pub const VISIBLE_INTERIOR_PX: u8 = 3;
+
+/// Room plane ids covering at least [`MIN_REGION_PIXELS`] pixels of some view at least
+/// [`VISIBLE_INTERIOR_PX`] from the plane's boundary and the image's edge, sorted.
+fn visible_plane_ids(truth_views: &[OracleView]) -> Vec<u32> {
+    let mut visible: Vec<u32> = Vec::new();
+    for view in truth_views {
+        let (width, height) = (
+            view.intrinsics.width as usize,
+            view.intrinsics.height as usize,
+        );
+        let mut counts = vec![0usize; view.kinds.len()];
+        for (i, &l) in view.labels.iter().enumerate() {
+            let (x, y) = (i % width.max(1), i / width.max(1));
+            let from_edge = x
+                .min(y)
+                .min(width - 1 - x)
+                .min(height.saturating_sub(1 + y));
+            let interior = view
+                .boundary_distance_px
+                .get(i)
+                .is_some_and(|&d| d >= VISIBLE_INTERIOR_PX)
+                && from_edge >= VISIBLE_INTERIOR_PX as usize;
+            if interior && let Some(c) = counts.get_mut(l as usize) {
                 *c += 1;
             }
         }
@@ -330,7 +383,7 @@ pub fn score_planes(
     let compared = compare_planes(room, &truth_views, planes, world_from_cam, poses_given)?;
     Ok(PlaneScore {
         gt_planes: compared.gt_planes.len(),
-        predicted_planes: compared.predicted.len(),
+        predicted_planes: compared.counted.len(),
         true_positives: compared.true_positives(),
     })
 }
@@ -345,6 +398,10 @@ struct ComparedPlanes<'a> {
     gt_planes: Vec<Plane>,
     /// The predicted planes mapped by `gt_from_pred` and `scale`.
     predicted: Vec<Plane>,
+    /// The indices of the predicted planes that count: all but those matching, at
+    /// 10°/0.15 m, no visible plane but a plane the views show only as slivers (neither
+    /// required of a run nor counted against it).
+    counted: Vec<usize>,
     /// The prediction-to-ground-truth similarity ([`gt_from_prediction`]).
     gt_from_pred: Pose,
     /// Its scale.
@@ -352,10 +409,40 @@ struct ComparedPlanes<'a> {
 }
 
 impl ComparedPlanes<'_> {
-    fn true_positives(&self) -> [usize; 4] {
-        PLANE_THRESHOLDS
-            .map(|(a, d, _)| count_plane_matches(&self.predicted, &self.gt_planes, a, d))
+    /// The predicted planes that count ([`Self::counted`]).
+    fn counted_planes(&self) -> Vec<Plane> {
+        self.counted.iter().map(|&k| self.predicted[k]).collect()
     }
+
+    fn true_positives(&self) -> [usize; 4] {
+        let counted = self.counted_planes();
+        PLANE_THRESHOLDS.map(|(a, d, _)| count_plane_matches(&counted, &self.gt_planes, a, d))
+    }
+}
+
+/// The planes of `truth` some view shows only as slivers: at least [`MIN_REGION_PIXELS`]
+/// pixels, but not [`visible_plane_ids`]'s.
+fn sliver_planes(truth: &[crate::model::RoomPlane], truth_views: &[OracleView]) -> Vec<Plane> {
+    let (visible, shown) = (visible_plane_ids(truth_views), shown_plane_ids(truth_views));
+    truth
+        .iter()
+        .filter(|p| !visible.contains(&p.id) && shown.contains(&p.id))
+        .map(|p| p.plane)
+        .collect()
+}
+
+/// The indices of `predicted` that count in precision: all but those that match no
+/// plane of `visible` at 10°/0.15 m and match one of `slivers` (a plane the views show
+/// only as a sliver: neither required of a run nor counted against it).
+fn counted_predictions(predicted: &[Plane], visible: &[Plane], slivers: &[Plane]) -> Vec<usize> {
+    let (angle, distance, _) = PLANE_THRESHOLDS[1];
+    let matched = plane_matches(predicted, visible, angle, distance);
+    (0..predicted.len())
+        .filter(|&k| {
+            matched.iter().any(|&(p, _)| p == k)
+                || plane_matches(&predicted[k..=k], slivers, angle, distance).is_empty()
+        })
+        .collect()
 }
 
 /// Maps `planes` (world of `world_from_cam`) into the ground truth's frame with the
@@ -372,6 +459,7 @@ fn compare_planes<'a>(
         .as_ref()
         .ok_or_else(|| Error::Invalid(format!("eval: room {} has no ground truth", room.name)))?;
     let visible = visible_plane_ids(truth_views);
+    let slivers = sliver_planes(&gt.planes, truth_views);
     let gt_visible: Vec<&crate::model::RoomPlane> = gt
         .planes
         .iter()
@@ -384,11 +472,13 @@ fn compare_planes<'a>(
         .iter()
         .map(|p| plane_to_gt(p, &gt_from_pred, scale))
         .collect();
+    let counted = counted_predictions(&predicted, &gt_planes, &slivers);
     Ok(ComparedPlanes {
         gt,
         gt_visible,
         gt_planes,
         predicted,
+        counted,
         gt_from_pred,
         scale,
     })
@@ -428,6 +518,18 @@ pub fn evaluate_room(
             .into_iter()
             .map(|(p, g)| (p, compared.gt_visible[g].id))
             .collect();
+    let missed_planes = compared
+        .gt_visible
+        .iter()
+        .filter(|p| !matched.iter().any(|&(_, id)| id == p.id))
+        .map(|p| (p.id, p.kind))
+        .collect();
+    let unmatched_planes = compared
+        .counted
+        .iter()
+        .copied()
+        .filter(|&k| !matched.iter().any(|&(p, _)| p == k))
+        .collect();
     let (gt_from_pred, scale) = (compared.gt_from_pred, compared.scale);
     let (wall_end_errors_m, footprint_iou) =
         extent::room_extent(&output.layout, compared.gt, &matched, &gt_from_pred, scale);
@@ -452,7 +554,7 @@ pub fn evaluate_room(
     Ok(RoomMetrics {
         room: room.name.clone(),
         gt_planes: compared.gt_planes.len(),
-        predicted_planes: compared.predicted.len(),
+        predicted_planes: compared.counted.len(),
         true_positives,
         views,
         pose_errors: (!poses_given).then(|| {
@@ -461,6 +563,8 @@ pub fn evaluate_room(
         }),
         wall_end_errors_m,
         footprint_iou,
+        missed_planes,
+        unmatched_planes,
     })
 }
 
@@ -529,6 +633,13 @@ pub fn evaluate_rooms(
             continue;
         }
         let visible = visible_plane_ids(&in_room);
+        let in_truth_room: Vec<crate::model::RoomPlane> = truth
+            .planes
+            .iter()
+            .filter(|p| truth_room.plane_ids.contains(&p.id))
+            .cloned()
+            .collect();
+        let slivers = sliver_planes(&in_truth_room, &in_room);
         let gt_planes: Vec<Plane> = truth
             .planes
             .iter()
@@ -543,7 +654,11 @@ pub fn evaluate_rooms(
                     .iter()
                     .map(|p| plane_to_gt(&p.plane, &gt_from_pred, scale))
                     .collect();
-                (Some(k), views.to_vec(), predicted)
+                let counted: Vec<Plane> = counted_predictions(&predicted, &gt_planes, &slivers)
+                    .into_iter()
+                    .map(|k| predicted[k])
+                    .collect();
+                (Some(k), views.to_vec(), counted)
             }
             None => (None, Vec::new(), Vec::new()),
         };

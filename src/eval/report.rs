@@ -122,6 +122,10 @@ pub struct RoomSummary {
     pub wall_end_error_m: Option<f64>,
     /// Its footprint IoU.
     pub footprint_iou: Option<f64>,
+    /// Ground-truth planes no layout plane matches at 10°/0.15 m: `(id, kind)`.
+    pub missed_planes: Vec<(u32, crate::model::PlaneKind)>,
+    /// Layout planes (indices) matching no ground-truth plane at 10°/0.15 m.
+    pub unmatched_planes: Vec<usize>,
 }
 
 /// Pools `outcomes`; `poses_given` leaves the pose figures out.
@@ -226,6 +230,8 @@ pub fn pool(outcomes: &[RoomOutcome], poses_given: bool) -> Report {
                 true_positives: m.true_positives,
                 wall_end_error_m: Summary::of(&m.wall_end_errors_m).mean,
                 footprint_iou: m.footprint_iou,
+                missed_planes: m.missed_planes.clone(),
+                unmatched_planes: m.unmatched_planes.clone(),
             })
             .collect(),
     }
@@ -254,6 +260,8 @@ mod tests {
             }]),
             wall_end_errors_m: vec![0.1, 0.3],
             footprint_iou: Some(0.8),
+            missed_planes: Vec::new(),
+            unmatched_planes: Vec::new(),
         })
     }
 

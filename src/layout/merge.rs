@@ -23,10 +23,11 @@
 use glam::{DMat3, DVec2, DVec3};
 
 use super::Thresholds;
+use super::gaps::{GapProbe, GapVerdict};
 use super::min_cut::{components, minimum_cut};
 use crate::geom::{Plane, Pose};
 use crate::model::{
-    Clusters, FittedPlane, MergeMethod, Orientation, RegionRef, SegmentSteps, UnseenWall,
+    Clusters, FittedPlane, MergeMethod, Orientation, Pointmap, RegionRef, SegmentSteps, UnseenWall,
     ViewPlanes,
 };
 use crate::{Error, Result};
@@ -90,6 +91,8 @@ fn crossing(u: DVec2, position: f64, t: &SegmentSteps, margin: f64) -> Option<f6
 struct Compatibility<'a> {
     segments: &'a [SegmentSteps],
     thresholds: &'a Thresholds,
+    /// What the pointmaps show in gaps along wall lines, when the merge has them.
+    gaps: Option<&'a GapProbe<'a>>,
 }
 
 impl Compatibility<'_> {
@@ -136,7 +139,21 @@ impl Compatibility<'_> {
             return false;
         }
         Self::touching(a.1, b.1, t.intersection_margin)
-            || !self.crossed(class, u, (a.0 + b.0) / 2.0, a.1, b.1)
+            || (!self.crossed(class, u, (a.0 + b.0) / 2.0, a.1, b.1)
+                && !self.interrupted(u, (a.0 + b.0) / 2.0, a.1, b.1))
+    }
+
+    /// Whether the photos show something other than the wall in the gap between the
+    /// extents `a` and `b` on the line at `position` ([`GapVerdict::Interrupted`]): two
+    /// walls on one plane.
+    fn interrupted(&self, u: DVec2, position: f64, a: (f64, f64), b: (f64, f64)) -> bool {
+        let Some(gaps) = self.gaps else {
+            return false;
+        };
+        let (from, to) = (a.1.min(b.1), a.0.max(b.0));
+        let margin = self.thresholds.intersection_margin;
+        to - from > 2.0 * margin
+            && gaps.verdict(u, position, (from + margin, to - margin)) == GapVerdict::Interrupted
     }
 
     /// Whether two extents overlap or their gap is within `margin`.
@@ -155,24 +172,24 @@ impl Compatibility<'_> {
         {
             return true;
         }
+        let position = (a.position + b.position) / 2.0;
         a.orientation == b.orientation
             && (a.position - b.position).abs() < 0.5 * self.thresholds.merge_proximity
-            && !self.crossed(
-                a.orientation,
-                a.direction,
-                (a.position + b.position) / 2.0,
-                a.extent,
-                b.extent,
-            )
+            && !self.crossed(a.orientation, a.direction, position, a.extent, b.extent)
+            && !self.interrupted(a.direction, position, a.extent, b.extent)
     }
 }
 
-/// g2: fuses floors and ceilings and clusters the walls of all views.
+/// g2: fuses floors and ceilings and clusters the walls of all views. With the views'
+/// fused world pointmaps (`points_world`, indexed by view), two pieces of wall on one line
+/// stay apart where the photos show something else in the gap between them
+/// ([`GapProbe`]).
 pub fn merge(
     views: &[ViewPlanes],
     up: DVec3,
     method: MergeMethod,
     thresholds: &Thresholds,
+    points_world: Option<&[Pointmap]>,
 ) -> Result<Clusters> {
     if views.is_empty() {
         return Err(Error::Invalid("g2: no views to merge".into()));
@@ -316,9 +333,27 @@ pub fn merge(
             }
         })
         .collect();
-    let assignment = match method {
-        MergeMethod::Greedy => greedy(&segments, thresholds),
-        MergeMethod::Global => global(&segments, thresholds),
+    let heights = layout_heights(views, floor, ceiling, &world_from_layout);
+    let probe = points_world.map(|points| {
+        GapProbe::new(
+            views,
+            points,
+            world_from_layout,
+            heights,
+            thresholds.merge_proximity,
+            thresholds.merge_proximity / 2.0,
+        )
+    });
+    let assignment = {
+        let check = Compatibility {
+            segments: &segments,
+            thresholds,
+            gaps: probe.as_ref(),
+        };
+        match method {
+            MergeMethod::Greedy => greedy(&check),
+            MergeMethod::Global => global(&check),
+        }
     };
     for (s, c) in segments.iter_mut().zip(assignment) {
         s.cluster = c;
@@ -337,6 +372,36 @@ pub fn merge(
         method,
         unseen,
     })
+}
+
+/// The floor's and the ceiling's heights in the layout frame (its y): from the fused
+/// planes where the views saw them, else the lowest and highest wall inliers.
+fn layout_heights(
+    views: &[ViewPlanes],
+    floor: Option<Plane>,
+    ceiling: Option<Plane>,
+    world_from_layout: &Pose,
+) -> (f64, f64) {
+    let origin = world_from_layout.translation;
+    let up = world_from_layout.transform_vector(DVec3::Y);
+    // The height above `origin` along `up` where `plane` crosses the vertical through it.
+    let height_of = |plane: Plane| {
+        let along = plane.normal.dot(up);
+        (along.abs() > 1e-9).then(|| -plane.signed_distance(origin) / along)
+    };
+    let walls = views.iter().flat_map(|v| v.walls.iter());
+    let origin_height = origin.dot(up);
+    let lowest = walls
+        .clone()
+        .map(|w| w.height_range.0 - origin_height)
+        .fold(f64::INFINITY, f64::min);
+    let highest = walls
+        .map(|w| w.height_range.1 - origin_height)
+        .fold(f64::NEG_INFINITY, f64::max);
+    (
+        floor.and_then(height_of).unwrap_or(lowest),
+        ceiling.and_then(height_of).unwrap_or(highest),
+    )
 }
 
 /// A wall cluster is left out when at least [`UNSEEN_MIN_LOOKERS`] photos look at its
@@ -491,11 +556,8 @@ fn class_order(segments: &[SegmentSteps]) -> Vec<Orientation> {
 /// cluster that holds no segment of their view (unless the two touch: a split
 /// detection); a cluster's extent is the union of its members' extents and its position
 /// their length-weighted mean.
-fn greedy(segments: &[SegmentSteps], thresholds: &Thresholds) -> Vec<usize> {
-    let check = Compatibility {
-        segments,
-        thresholds,
-    };
+fn greedy(check: &Compatibility) -> Vec<usize> {
+    let segments = check.segments;
     let mut assignment = vec![usize::MAX; segments.len()];
     let mut next = 0;
     for class in class_order(segments) {
@@ -564,11 +626,8 @@ fn greedy(segments: &[SegmentSteps], thresholds: &Thresholds) -> Vec<usize> {
 /// close and how overlapping they are; a connected part that still holds an incompatible
 /// pair (two segments of one view, or a crossed gap) is split along its minimum cut,
 /// recursively, until every part is consistent.
-fn global(segments: &[SegmentSteps], thresholds: &Thresholds) -> Vec<usize> {
-    let check = Compatibility {
-        segments,
-        thresholds,
-    };
+fn global(check: &Compatibility) -> Vec<usize> {
+    let (segments, thresholds) = (check.segments, check.thresholds);
     let mut assignment = vec![usize::MAX; segments.len()];
     let mut next = 0;
     for class in class_order(segments) {
@@ -664,8 +723,13 @@ mod tests {
             crossing_wall,
         ];
         let t = Thresholds::metric();
-        let greedy = greedy(&segments, &t);
-        let global = global(&segments, &t);
+        let check = Compatibility {
+            segments: &segments,
+            thresholds: &t,
+            gaps: None,
+        };
+        let greedy = greedy(&check);
+        let global = global(&check);
         // Greedy (by position, ties by index): B joins A first, C is left alone.
         assert_eq!(greedy[0], greedy[1]);
         assert_ne!(greedy[1], greedy[2]);
@@ -681,13 +745,21 @@ mod tests {
         // One view, two regions 1 m apart on one line, nothing crossing between them.
         let segments = vec![segment(0, 0, (0.0, 1.0)), segment(0, 1, (2.0, 3.0))];
         let t = Thresholds::metric();
-        for clusters in [greedy(&segments, &t), global(&segments, &t)] {
+        let check = |segments: &[SegmentSteps]| {
+            let check = Compatibility {
+                segments,
+                thresholds: &t,
+                gaps: None,
+            };
+            [greedy(&check), global(&check)]
+        };
+        for clusters in check(&segments) {
             assert_eq!(clusters[0], clusters[1]);
         }
         // 15 cm apart across the line (a niche, a pillar): still two.
         let mut apart = segments.clone();
         apart[1].position = 2.15;
-        for clusters in [greedy(&apart, &t), global(&apart, &t)] {
+        for clusters in check(&apart) {
             assert_ne!(clusters[0], clusters[1]);
         }
     }

@@ -2,6 +2,7 @@
 //! the final layout ([`assemble`]); [`render`] draws a layout into a camera.
 
 pub mod assemble;
+pub mod gaps;
 pub mod merge;
 mod min_cut;
 pub mod render;
