@@ -6,8 +6,14 @@
 //! lie on one plane (the end walls of a U's arms, the walls either side of a recess). The
 //! pointmaps tell which: where a photo looks at the gap near the top of the wall, above the
 //! furniture, its points lie on the wall's plane when the wall goes on, and off it when it
-//! does not (on the wall across the recess in front, or down the recess behind). A gap no
-//! photo sees says nothing, and the merge's other rules decide.
+//! does not: behind it (down the recess between the two walls) or in front. In front is
+//! either the room's own wall closing a notch (the wall between a U's arms), with nothing
+//! of the room between it and the line, or an occluder with the room going on behind it
+//! (an L's inner corner hiding part of the far wall): floor seen between the line and the
+//! occluder tells the second from the first. A gap no photo sees says nothing, and the
+//! merge's other rules decide.
+
+use std::collections::HashSet;
 
 use glam::{DVec2, DVec3};
 
@@ -51,7 +57,16 @@ pub struct GapProbe<'a> {
     tolerance: f64,
     /// The gap is sampled every this along the wall (world units).
     step: f64,
+    /// Floor cells (layout x–z, of side `step`) holding at least
+    /// [`MIN_POINTS_PER_FLOOR_CELL`] confident points at the floor's height.
+    floor_cells: HashSet<(i64, i64)>,
 }
+
+/// A floor cell counts as seen with at least this many confident points in it.
+const MIN_POINTS_PER_FLOOR_CELL: usize = 3;
+/// The room goes on behind an occluder when at least this many floor cells were seen
+/// between the wall's line and it.
+const MIN_FLOOR_CELLS_BEHIND_OCCLUDER: usize = 2;
 
 impl<'a> GapProbe<'a> {
     /// A probe over `views` whose fused world pointmaps are `points_world` (indexed by
@@ -69,13 +84,38 @@ impl<'a> GapProbe<'a> {
         let views_with_points: Vec<usize> = (0..views.len())
             .filter(|&k| points_world.get(views[k].view).is_some())
             .collect();
-        let points = views_with_points
+        let points: Vec<&Pointmap> = views_with_points
             .iter()
             .filter_map(|&k| points_world.get(views[k].view))
             .collect();
         let cam_from_world = views_with_points
             .iter()
             .map(|&k| views[k].world_from_cam.inverse())
+            .collect();
+        let step = step.max(1e-9);
+        let layout_from_world = world_from_layout.inverse();
+        let mut counts: std::collections::HashMap<(i64, i64), usize> = Default::default();
+        for map in &points {
+            for (i, p) in map.points.iter().enumerate() {
+                if !map.is_valid(i) {
+                    continue;
+                }
+                let q = layout_from_world.transform_point(DVec3::new(
+                    p[0] as f64,
+                    p[1] as f64,
+                    p[2] as f64,
+                ));
+                if (q.y - floor_y).abs() <= tolerance / 2.0 {
+                    *counts
+                        .entry(((q.x / step).floor() as i64, (q.z / step).floor() as i64))
+                        .or_default() += 1;
+                }
+            }
+        }
+        let floor_cells = counts
+            .into_iter()
+            .filter(|&(_, n)| n >= MIN_POINTS_PER_FLOOR_CELL)
+            .map(|(c, _)| c)
             .collect();
         GapProbe {
             views,
@@ -85,7 +125,8 @@ impl<'a> GapProbe<'a> {
             floor_y,
             ceiling_y,
             tolerance,
-            step: step.max(1e-9),
+            step,
+            floor_cells,
         }
     }
 
@@ -102,7 +143,10 @@ impl<'a> GapProbe<'a> {
         let along = ((to - from) / self.step)
             .ceil()
             .clamp(1.0, MAX_SAMPLES_ALONG as f64) as usize;
-        let (mut on, mut off) = (0usize, 0usize);
+        let (mut on, mut behind) = (0usize, 0usize);
+        // In front: how far in front of the line, per sample, and on which side of it (the
+        // looking camera's, along `m`: +1 or −1).
+        let mut in_front: Vec<(f64, f64)> = Vec::new();
         for i in 0..along {
             let s = from + (to - from) * (i as f64 + 0.5) / along as f64;
             let plan = u * s + m * position;
@@ -113,29 +157,92 @@ impl<'a> GapProbe<'a> {
                     .transform_point(DVec3::new(plan.x, y, plan.y));
                 for (k, cam_from_world) in self.cam_from_world.iter().enumerate() {
                     match self.look(k, cam_from_world, sample, normal_world) {
-                        Some(true) => on += 1,
-                        Some(false) => off += 1,
+                        Some((d, _)) if d.abs() <= self.tolerance => on += 1,
+                        Some((d, side)) if d > 0.0 => in_front.push((d, side)),
+                        Some(_) => behind += 1,
                         None => {}
                     }
                 }
             }
         }
-        if std::env::var("RL_DEBUG_GAPS").is_ok() {
-            eprintln!("gap u {u:?} pos {position:.3} [{from:.3}, {to:.3}] on {on} off {off}");
-        }
+        let off = behind + in_front.len();
         if on + off < MIN_GAP_POINTS {
-            GapVerdict::Unseen
-        } else if off > on && false {
-            GapVerdict::Interrupted
+            return GapVerdict::Unseen;
+        }
+        if on >= off {
+            return GapVerdict::Continues;
+        }
+        if behind >= in_front.len() {
+            return GapVerdict::Interrupted;
+        }
+        // Mostly in front: the room's own wall closing a notch, or an occluder with the
+        // room going on behind it, where some photo saw its floor.
+        let mut depths: Vec<f64> = in_front.iter().map(|&(d, _)| d).collect();
+        depths.sort_by(f64::total_cmp);
+        let depth = depths[depths.len() / 2];
+        let side = if in_front.iter().map(|&(_, side)| side).sum::<f64>() >= 0.0 {
+            1.0
         } else {
-            GapVerdict::Continues
+            -1.0
+        };
+        match self.floor_between(u, m * side, position * side, (from, to), depth) {
+            Some(false) => GapVerdict::Interrupted,
+            // The room goes on behind the occluder, or the strip is too small to tell.
+            Some(true) | None => GapVerdict::Unseen,
         }
     }
 
-    /// Whether view `k`'s point where it looks at `sample` (world) lies on the vertical
-    /// plane through `sample` with horizontal normal `normal`; `None` when the view does not
-    /// look there (behind it, outside its image, grazing, or no confident point).
-    fn look(&self, k: usize, cam_from_world: &Pose, sample: DVec3, normal: DVec3) -> Option<bool> {
+    /// Whether floor was seen between the line at `position` (along its normal `m`,
+    /// which points to the cameras' side) and `depth` in front of it, over the gap
+    /// `from`–`to` along `u`, over its middle half (in front of the pieces' ends, which
+    /// may stop short of the corners, lies the floor before them) and a cell from the
+    /// line and from the occluder; `None` when that strip is less than two cells across
+    /// either way (too small to tell).
+    fn floor_between(
+        &self,
+        u: DVec2,
+        m: DVec2,
+        position: f64,
+        (from, to): (f64, f64),
+        depth: f64,
+    ) -> Option<bool> {
+        let mut seen: HashSet<(i64, i64)> = HashSet::new();
+        let inset = (0.25 * (to - from)).max(2.0 * self.step);
+        let (along, across) = (to - from - 2.0 * inset, depth - 2.0 * self.step);
+        if along < 2.0 * self.step || across < 2.0 * self.step {
+            return None;
+        }
+        let mut s = from + inset;
+        while s <= to - inset {
+            let mut t = self.step;
+            while t <= depth - self.step {
+                let p = u * s + m * (position + t);
+                let cell = (
+                    (p.x / self.step).floor() as i64,
+                    (p.y / self.step).floor() as i64,
+                );
+                if self.floor_cells.contains(&cell) {
+                    seen.insert(cell);
+                }
+                t += self.step / 2.0;
+            }
+            s += self.step / 2.0;
+        }
+        Some(seen.len() >= MIN_FLOOR_CELLS_BEHIND_OCCLUDER)
+    }
+
+    /// How far in front of the vertical plane through `sample` (world; horizontal normal
+    /// `normal`) view `k`'s point lies where it looks at `sample`, towards the view's
+    /// camera (negative: behind the plane), and the camera's side of the plane along
+    /// `normal` (±1); `None` when the view does not look there
+    /// (behind it, outside its image, grazing, or no confident point).
+    fn look(
+        &self,
+        k: usize,
+        cam_from_world: &Pose,
+        sample: DVec3,
+        normal: DVec3,
+    ) -> Option<(f64, f64)> {
         let view = self.views.get(k)?;
         let points = self.points.get(k)?;
         let camera = view.camera_centre;
@@ -164,10 +271,9 @@ impl<'a> GapProbe<'a> {
         }
         let p = points.points[i];
         let observed = DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64);
-        let d = normal.dot(observed - sample);
-        if std::env::var("RL_DEBUG_GAPS").is_ok() {
-            eprintln!("   view {} d {d:.3} (camera side {facing:.2})", view.view);
-        }
-        Some(d.abs() <= self.tolerance)
+        Some((
+            normal.dot(observed - sample) * facing.signum(),
+            facing.signum(),
+        ))
     }
 }
