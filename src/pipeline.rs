@@ -477,8 +477,29 @@ fn own_pointmap(pairs: &[PairPrediction], view: usize) -> Result<&crate::model::
 fn detect_in_pointmaps(pairs: &[PairPrediction], view_count: usize) -> Result<Vec<ViewDetections>> {
     (0..view_count)
         .map(|v| {
-            crate::infer::planes_from_pointmap::planes_from_pointmap(own_pointmap(pairs, v)?)
-                .map_err(|e| Error::Invalid(format!("view {v}: {e}")))
+            let d =
+                crate::infer::planes_from_pointmap::planes_from_pointmap(own_pointmap(pairs, v)?)
+                    .map_err(|e| Error::Invalid(format!("view {v}: {e}")));
+            if std::env::var("RL_DEBUG_REGIONS").is_ok() {
+                if let Ok(d) = &d {
+                    for r in &d.regions {
+                        let w = d.width as u32;
+                        let xs: Vec<u32> = r.pixels.iter().map(|p| p % w).collect();
+                        let ys: Vec<u32> = r.pixels.iter().map(|p| p / w).collect();
+                        eprintln!(
+                            "view {v} region {} {:?} px {} bbox x {}..{} y {}..{}",
+                            r.id,
+                            r.kind,
+                            r.pixels.len(),
+                            xs.iter().min().unwrap(),
+                            xs.iter().max().unwrap(),
+                            ys.iter().min().unwrap(),
+                            ys.iter().max().unwrap()
+                        );
+                    }
+                }
+            }
+            d
         })
         .collect()
 }

@@ -8,7 +8,9 @@
 //! most confident unvisited pixels over 4-neighbours whose normal is within
 //! [`GROW_ANGLE_DEG`] of the region's mean normal and whose point lies within
 //! [`DISTANCE_TOLERANCE`] of its depth of the region's plane. Regions smaller than
-//! [`MIN_REGION_PIXELS`](super::oracle::MIN_REGION_PIXELS) are dropped; regions that touch
+//! [`MIN_REGION_PIXELS`](super::oracle::MIN_REGION_PIXELS), or with fewer pixels than that
+//! whose whole stencil window is theirs (strips along a crease, where the stencil blends
+//! two planes), are dropped; regions that touch
 //! across the thin unassigned strips at plane boundaries (within 4 pixels) and whose planes
 //! agree (5°, 2 % of depth) are merged. Kind by gravity, taken as the camera's up (−y,
 //! photos are upright): a normal within 20° of up is a floor if the plane is below the
@@ -326,6 +328,14 @@ pub fn planes_from_pointmap(map: &Pointmap) -> Result<ViewDetections> {
             continue;
         }
         pixels.sort_unstable();
+        // A strip along a crease, where the stencil straddles two planes, or along the
+        // image's edge, has (almost) no pixel whose whole stencil window is its own: it is
+        // no plane of its own, and its points cannot orient one.
+        if interior_pixels(&pixels, map.width as usize, map.height as usize, STENCIL)
+            < super::oracle::MIN_REGION_PIXELS
+        {
+            continue;
+        }
         let (normal, centroid) = plane_of(&pixels);
         let along_up = normal.dot(up);
         let height = centroid.dot(up); // above the camera when positive
@@ -350,6 +360,40 @@ pub fn planes_from_pointmap(map: &Pointmap) -> Result<ViewDetections> {
         height: map.height,
         regions: out,
     })
+}
+
+/// The pixels of `pixels` (sorted indices into a `width × height` image) whose square
+/// window of half-width `radius` lies inside the image and inside the region.
+fn interior_pixels(pixels: &[u32], width: usize, height: usize, radius: usize) -> usize {
+    let mut mask = vec![false; width * height];
+    for &p in pixels {
+        if let Some(m) = mask.get_mut(p as usize) {
+            *m = true;
+        }
+    }
+    // Rows first: a pixel is inside horizontally when its row window is all in.
+    let run = |mask: &[bool], index: &dyn Fn(usize) -> usize, len: usize| -> Vec<bool> {
+        let mut out = vec![false; len];
+        let mut streak = 0usize;
+        for k in 0..len {
+            streak = if mask[index(k)] { streak + 1 } else { 0 };
+            if streak > 2 * radius {
+                out[k - radius] = true;
+            }
+        }
+        out
+    };
+    let mut horizontal = vec![false; width * height];
+    for y in 0..height {
+        let row = run(&mask, &|x| y * width + x, width);
+        horizontal[y * width..(y + 1) * width].copy_from_slice(&row);
+    }
+    let mut count = 0;
+    for x in 0..width {
+        let column = run(&horizontal, &|y| y * width + x, height);
+        count += column.iter().filter(|&&b| b).count();
+    }
+    count
 }
 
 #[cfg(test)]

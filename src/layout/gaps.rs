@@ -34,7 +34,9 @@ const MAX_SAMPLES_ALONG: usize = 24;
 /// What the photos show in a gap.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum GapVerdict {
-    /// Most points looking at the gap lie on the wall's plane: one wall.
+    /// Most points looking at the gap lie on the wall's plane, or a quarter of them (at
+    /// least half of [`MIN_GAP_POINTS`]: the photos that do not see it there had it hidden):
+    /// one wall.
     Continues,
     /// Most lie off it, in front or behind: two walls on one plane.
     Interrupted,
@@ -169,7 +171,8 @@ impl<'a> GapProbe<'a> {
         if on + off < MIN_GAP_POINTS {
             return GapVerdict::Unseen;
         }
-        if on >= off {
+        // Where some photos see the wall go on, others only had it hidden.
+        if on >= off || (2 * on >= MIN_GAP_POINTS && 4 * on >= on + off) {
             return GapVerdict::Continues;
         }
         if behind >= in_front.len() {

@@ -358,6 +358,7 @@ pub fn merge(
     for (s, c) in segments.iter_mut().zip(assignment) {
         s.cluster = c;
     }
+    join_opposite_faces(&mut segments, views, &world_from_layout, thresholds);
     let unseen = unseen_walls(views, &segments, &world_from_layout);
     segments.retain(|s| !unseen.iter().any(|u| u.regions.contains(&s.region)));
     Ok(Clusters {
@@ -372,6 +373,76 @@ pub fn merge(
         method,
         unseen,
     })
+}
+
+/// Joins clusters that are one plane seen from its two sides: one class, lines within the
+/// merge proximity, extents overlapping by more than the intersection margin, and the
+/// cameras of one on the other side of the line from the other's. One room's photos
+/// cannot see a wall's two faces (a partition between rooms is merged room by room), so
+/// the two are one wall whose orientation a view got the wrong way round, and one plane
+/// never appears twice with opposite normals.
+fn join_opposite_faces(
+    segments: &mut [SegmentSteps],
+    views: &[ViewPlanes],
+    world_from_layout: &Pose,
+    thresholds: &Thresholds,
+) {
+    let layout_from_world = world_from_layout.inverse();
+    let camera_on_plan = |view: usize| {
+        views.iter().find(|v| v.view == view).map(|v| {
+            let q = layout_from_world.transform_point(v.camera_centre);
+            DVec2::new(q.x, q.z)
+        })
+    };
+    loop {
+        // Per cluster: class, direction, length-weighted position, extent, and the mean
+        // side of its cameras along the line's normal.
+        let mut ids: Vec<usize> = segments.iter().map(|s| s.cluster).collect();
+        ids.sort_unstable();
+        ids.dedup();
+        let summary: Vec<(usize, Orientation, f64, (f64, f64), f64)> = ids
+            .iter()
+            .filter_map(|&id| {
+                let members: Vec<&SegmentSteps> =
+                    segments.iter().filter(|s| s.cluster == id).collect();
+                let first = members.first()?;
+                let m = DVec2::new(-first.direction.y, first.direction.x);
+                let length: f64 = members.iter().map(|s| s.length().max(1e-9)).sum();
+                let position = members
+                    .iter()
+                    .map(|s| s.position * s.length().max(1e-9))
+                    .sum::<f64>()
+                    / length;
+                let extent = members
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |e, s| {
+                        (e.0.min(s.extent.0), e.1.max(s.extent.1))
+                    });
+                let side: f64 = members
+                    .iter()
+                    .filter_map(|s| camera_on_plan(s.region.view))
+                    .map(|c| (m.dot(c) - position).signum())
+                    .sum();
+                Some((id, first.orientation, position, extent, side))
+            })
+            .collect();
+        let pair = summary.iter().enumerate().find_map(|(i, a)| {
+            summary[i + 1..].iter().find_map(|b| {
+                let overlap = a.3.1.min(b.3.1) - a.3.0.max(b.3.0);
+                (a.1 == b.1
+                    && (a.2 - b.2).abs() < thresholds.merge_proximity
+                    && overlap > thresholds.intersection_margin
+                    && a.4 * b.4 < 0.0)
+                    .then_some((a.0, b.0))
+            })
+        });
+        let Some((keep, gone)) = pair else {
+            break;
+        };
+        for s in segments.iter_mut().filter(|s| s.cluster == gone) {
+            s.cluster = keep;
+        }
+    }
 }
 
 /// The floor's and the ceiling's heights in the layout frame (its y): from the fused

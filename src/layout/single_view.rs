@@ -129,6 +129,17 @@ pub fn fit_regions(
                             fit.inlier_rms, spread
                         ));
                     }
+                    // A plane through (nearly) its own camera is seen edge-on: no surface a
+                    // photo shows is, but a fit across a crease (points of two planes along
+                    // their edge, all close to the plane through the edge and the camera) is.
+                    let edge_on = plane.signed_distance(camera).abs()
+                        / centroid.distance(camera).max(1e-12);
+                    if edge_on < MIN_FACING {
+                        return reject(format!(
+                            "its plane passes {:.1} % of its distance from the camera: seen edge-on (a fit across a crease)",
+                            100.0 * edge_on
+                        ));
+                    }
                     RegionFit::Fitted(
                         FittedPlane {
                             region: reference,
@@ -153,6 +164,10 @@ pub fn fit_regions(
 
 /// At most this many confident pixels of a region (a fixed-stride subsample) are fitted.
 pub const MAX_FIT_POINTS: usize = 12_000;
+
+/// A region's plane must pass at least this fraction of the region's distance from its
+/// camera (sin 1.7°): a plane closer to the camera is seen edge-on.
+pub const MIN_FACING: f64 = 0.03;
 
 /// Largest orientation uncertainty (degrees) of a usable region fit.
 pub const MAX_ORIENTATION_UNCERTAINTY_DEG: f64 = 4.0;

@@ -1,0 +1,374 @@
+//! The peer gate: rooms made by a generator this project did not write
+//! (`../shared/tools/gen_rooms.py`: its own geometry, shading and camera placement; every
+//! footprint, rect, L, U and T, several seeds), and the project's own `synth` rooms, through
+//! every input path the project has, with exact inputs: the Structured3D folder (the oracle,
+//! aligned and known cameras), its `pairs.npz` (pairs only: planes from the pointmaps, our
+//! alignment), the authors' cache format written from it, and the photos through the ONNX
+//! path with an exact stand-in network (`tools/make_exact_standin.py`). Every room must
+//! come back with plane precision and recall 1.000 at 10°/0.15 m and as one room.
+//!
+//! Needs python3 with numpy, opencv-python-headless, matplotlib and onnx (`.ci/run`
+//! installs them); without them the tests fail and say so.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+/// Seeds of the peer generator; each gives one room of every footprint.
+const PEER_SEEDS: [u64; 3] = [11, 23, 37];
+/// Seeds of the project's own synth (4 rooms each).
+const SYNTH_SEEDS: [u64; 2] = [3, 5];
+
+fn roomlayout() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_roomlayout"))
+}
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Runs a command, returning its stdout and stderr together; panics with both on failure.
+fn output(command: &mut Command, what: &str) -> String {
+    let out = command
+        .output()
+        .unwrap_or_else(|e| panic!("{what}: could not start: {e}"));
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.status.success(), "{what} failed:\n{text}");
+    text
+}
+
+fn python_ready() {
+    let check = Command::new("python3")
+        .args(["-c", "import numpy, cv2, matplotlib, onnx"])
+        .output();
+    match check {
+        Ok(out) if out.status.success() => {}
+        _ => panic!(
+            "the peer gate needs python3 with numpy, opencv-python-headless, matplotlib and onnx \
+             (pip install numpy opencv-python-headless matplotlib onnx; .ci/run installs them)"
+        ),
+    }
+}
+
+/// The generated datasets: (the peer rooms' root, the synth rooms' root), made once.
+fn datasets() -> &'static (tempfile::TempDir, PathBuf, PathBuf) {
+    static DATA: OnceLock<(tempfile::TempDir, PathBuf, PathBuf)> = OnceLock::new();
+    DATA.get_or_init(|| {
+        python_ready();
+        let dir = tempfile::tempdir().unwrap();
+        let peer = dir.path().join("peer");
+        for (k, seed) in PEER_SEEDS.iter().enumerate() {
+            output(
+                Command::new("python3")
+                    .arg(repo().join("../shared/tools/gen_rooms.py"))
+                    .arg("--out")
+                    .arg(&peer)
+                    .args(["--scenes", "4", "--size", "320x180", "--noise", "0"])
+                    .args(["--seed", &seed.to_string()])
+                    .args(["--scene-base", &(30000 + 100 * k).to_string()])
+                    .args(["--room-base", &(1000 + 100 * k).to_string()]),
+                "the peer generator",
+            );
+        }
+        let synth = dir.path().join("synth");
+        for (k, seed) in SYNTH_SEEDS.iter().enumerate() {
+            output(
+                roomlayout()
+                    .arg("synth")
+                    .arg("--out")
+                    .arg(synth.join(format!("s{k}")))
+                    .args(["--scenes", "4", "--size", "320x180"])
+                    .args(["--seed", &seed.to_string()]),
+                "synth",
+            );
+        }
+        (dir, peer, synth)
+    })
+}
+
+/// Every room folder (`scene_*/2D_rendering/<room>`) under `root`, sorted.
+fn rooms(root: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut scenes: Vec<PathBuf> = walk(root)
+        .into_iter()
+        .filter(|p| p.file_name().is_some_and(|n| n == "2D_rendering"))
+        .collect();
+    scenes.sort();
+    for rendering in scenes {
+        let mut inside: Vec<PathBuf> = std::fs::read_dir(&rendering)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.is_dir())
+            .collect();
+        inside.sort();
+        out.extend(inside);
+    }
+    assert!(!out.is_empty(), "no rooms under {}", root.display());
+    out
+}
+
+fn walk(root: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![root.to_path_buf()];
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path.clone());
+                out.push(path);
+            }
+        }
+    }
+    out
+}
+
+/// The scene folder of a room folder.
+fn scene_of(room: &Path) -> PathBuf {
+    room.parent().unwrap().parent().unwrap().to_path_buf()
+}
+
+/// Precision and recall at 10°/0.15 m from `run`'s "against ground truth" line.
+fn run_scores(text: &str) -> (f64, f64) {
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("against ground truth"))
+        .unwrap_or_else(|| panic!("no score in:\n{text}"));
+    let number = |key: &str| -> f64 {
+        let rest = &line[line.find(key).unwrap() + key.len()..];
+        rest.trim_start()
+            .split(|c: char| c == ',' || c == ' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    (number("precision"), number("recall"))
+}
+
+/// Precision and recall at 10°/0.15 m from `score`'s output.
+fn score_scores(text: &str) -> (f64, f64) {
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("10deg_0.15m"))
+        .unwrap_or_else(|| panic!("no score in:\n{text}"));
+    let words: Vec<&str> = line.split_whitespace().collect();
+    (words[2].parse().unwrap(), words[4].parse().unwrap())
+}
+
+/// Asserts one room, P = R = 1.
+fn assert_exact(path: &str, room: &Path, text: &str, (p, r): (f64, f64)) {
+    assert!(
+        !text.contains("the photos show"),
+        "{path}, {}: one room reported as several:\n{text}",
+        room.display()
+    );
+    assert!(
+        p == 1.0 && r == 1.0,
+        "{path}, {}: plane precision {p}, recall {r} with exact inputs:\n{text}",
+        room.display()
+    );
+}
+
+/// The Structured3D folder through the oracle with exact inputs, aligned and known cameras.
+fn structured3d_path(root: &Path) {
+    let out = tempfile::tempdir().unwrap();
+    for room in rooms(root) {
+        for poses in ["align", "gt"] {
+            let text = output(
+                roomlayout()
+                    .arg("run")
+                    .arg(scene_of(&room))
+                    .args([
+                        "--input-as",
+                        "structured3d",
+                        "--noise",
+                        "0",
+                        "--poses",
+                        poses,
+                    ])
+                    .arg("--out")
+                    .arg(out.path()),
+                "run",
+            );
+            assert_exact(
+                &format!("structured3d, poses {poses}"),
+                &room,
+                &text,
+                run_scores(&text),
+            );
+        }
+    }
+}
+
+/// A room's pairs file alone (planes from the pointmaps, our alignment), scored against it.
+fn pairs_path(root: &Path, write_pairs: bool) {
+    let out = tempfile::tempdir().unwrap();
+    for room in rooms(root) {
+        let pairs = room.join("pairs.npz");
+        if write_pairs {
+            output(
+                roomlayout()
+                    .arg("pairs")
+                    .arg(scene_of(&room))
+                    .args(["--noise", "0", "--out"])
+                    .arg(&pairs),
+                "pairs",
+            );
+        }
+        let text = output(
+            roomlayout()
+                .arg("run")
+                .arg(&pairs)
+                .arg("--out")
+                .arg(out.path()),
+            "run on pairs.npz",
+        );
+        let scored = output(
+            roomlayout()
+                .arg("score")
+                .arg(scene_of(&room))
+                .arg(out.path().join("layout.json")),
+            "score",
+        );
+        assert_exact("pairs.npz", &room, &text, score_scores(&scored));
+    }
+}
+
+/// The stand-in network (and, with `cache`, the authors' cache) of a room; `None` when the
+/// stand-in cannot tell two of its photos apart (identical pictures: no network could).
+fn standin(room: &Path, dir: &Path, cache: Option<&Path>) -> Option<PathBuf> {
+    let model = dir.join(format!(
+        "{}.onnx",
+        scene_of(room).file_name().unwrap().to_string_lossy()
+    ));
+    let mut command = Command::new("python3");
+    command
+        .arg(repo().join("tools/make_exact_standin.py"))
+        .arg(room)
+        .arg(&model);
+    if let Some(cache) = cache {
+        command.arg("--cache").arg(cache);
+    }
+    let out = command.output().unwrap();
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    if out.status.code() == Some(3) {
+        eprintln!("{}: {text}", room.display());
+        return None;
+    }
+    assert!(
+        out.status.success(),
+        "make_exact_standin.py failed:\n{text}"
+    );
+    Some(model)
+}
+
+/// The authors' cache format written from each room, run and scored against the room.
+fn cache_path(root: &Path) {
+    let work = tempfile::tempdir().unwrap();
+    let out = work.path().join("out");
+    for room in rooms(root) {
+        let cache = work.path().join("cache");
+        if standin(&room, work.path(), Some(&cache)).is_none() {
+            continue;
+        }
+        let text = output(
+            roomlayout().arg("run").arg(&cache).arg("--out").arg(&out),
+            "run on the authors' cache",
+        );
+        let scored = output(
+            roomlayout()
+                .arg("score")
+                .arg(scene_of(&room))
+                .arg(out.join("layout.json")),
+            "score",
+        );
+        assert_exact("the authors' cache", &room, &text, score_scores(&scored));
+    }
+}
+
+/// The photos through the ONNX path with the exact stand-in network, regions from the
+/// pointmaps. Returns how many rooms ran.
+fn onnx_path(root: &Path) -> usize {
+    let work = tempfile::tempdir().unwrap();
+    let mut ran = 0;
+    for room in rooms(root) {
+        let Some(model) = standin(&room, work.path(), None) else {
+            continue;
+        };
+        let text = output(
+            roomlayout()
+                .arg("run")
+                .arg(scene_of(&room))
+                .args(["--input-as", "structured3d", "--backend", "onnx"])
+                .arg("--pointmap-model")
+                .arg(&model)
+                .arg("--out")
+                .arg(work.path().join("out")),
+            "run through ONNX",
+        );
+        assert_exact(
+            "ONNX with the exact stand-in",
+            &room,
+            &text,
+            run_scores(&text),
+        );
+        ran += 1;
+    }
+    ran
+}
+
+#[test]
+fn peer_rooms_come_back_exact_from_the_structured3d_folder() {
+    structured3d_path(&datasets().1);
+}
+
+#[test]
+fn synth_rooms_come_back_exact_from_the_structured3d_folder() {
+    structured3d_path(&datasets().2);
+}
+
+#[test]
+fn peer_rooms_come_back_exact_from_their_pairs_files() {
+    pairs_path(&datasets().1, false);
+}
+
+#[test]
+fn synth_rooms_come_back_exact_from_their_pairs_files() {
+    pairs_path(&datasets().2, true);
+}
+
+#[test]
+fn peer_rooms_come_back_exact_from_the_authors_cache_format() {
+    cache_path(&datasets().1);
+}
+
+#[test]
+fn synth_rooms_come_back_exact_from_the_authors_cache_format() {
+    cache_path(&datasets().2);
+}
+
+#[test]
+fn peer_rooms_come_back_exact_through_onnx() {
+    let ran = onnx_path(&datasets().1);
+    assert!(
+        ran * 4 >= PEER_SEEDS.len() * 4 * 3,
+        "only {ran} peer rooms ran through ONNX"
+    );
+}
+
+#[test]
+fn synth_rooms_come_back_exact_through_onnx() {
+    let ran = onnx_path(&datasets().2);
+    assert!(
+        ran * 4 >= SYNTH_SEEDS.len() * 4 * 3,
+        "only {ran} synth rooms ran through ONNX"
+    );
+}
