@@ -270,8 +270,23 @@ pub fn run_observed(
     check_cancel(cancel)?;
     progress(Stage::Detect, 0.0);
     let detections = match options.detector {
-        DetectorSource::Oracle => (0..room.views.len())
+        DetectorSource::OracleMasks => (0..room.views.len())
             .map(|v| oracle.detect(room, v))
+            .collect::<Result<Vec<_>>>()?,
+        // NonCuboid's boxes, turned into regions on each view's own pointmap as the real
+        // detector's are.
+        DetectorSource::Boxes => (0..room.views.len())
+            .map(|v| {
+                let boxes = oracle.detect_boxes(room, v)?;
+                let photo = &room.views[v].image;
+                let geometry =
+                    crate::model::NetworkGeometry::for_image(photo.width(), photo.height())?;
+                crate::infer::reference::regions_from_boxes(
+                    own_pointmap(&stored.full, v)?,
+                    &boxes,
+                    &geometry,
+                )
+            })
             .collect::<Result<Vec<_>>>()?,
         DetectorSource::PlanesFromPointmap => detect_in_pointmaps(&stored.full, room.views.len())?,
     };
@@ -477,29 +492,8 @@ fn own_pointmap(pairs: &[PairPrediction], view: usize) -> Result<&crate::model::
 fn detect_in_pointmaps(pairs: &[PairPrediction], view_count: usize) -> Result<Vec<ViewDetections>> {
     (0..view_count)
         .map(|v| {
-            let d =
-                crate::infer::planes_from_pointmap::planes_from_pointmap(own_pointmap(pairs, v)?)
-                    .map_err(|e| Error::Invalid(format!("view {v}: {e}")));
-            if std::env::var("RL_DEBUG_REGIONS").is_ok() {
-                if let Ok(d) = &d {
-                    for r in &d.regions {
-                        let w = d.width as u32;
-                        let xs: Vec<u32> = r.pixels.iter().map(|p| p % w).collect();
-                        let ys: Vec<u32> = r.pixels.iter().map(|p| p / w).collect();
-                        eprintln!(
-                            "view {v} region {} {:?} px {} bbox x {}..{} y {}..{}",
-                            r.id,
-                            r.kind,
-                            r.pixels.len(),
-                            xs.iter().min().unwrap(),
-                            xs.iter().max().unwrap(),
-                            ys.iter().min().unwrap(),
-                            ys.iter().max().unwrap()
-                        );
-                    }
-                }
-            }
-            d
+            crate::infer::planes_from_pointmap::planes_from_pointmap(own_pointmap(pairs, v)?)
+                .map_err(|e| Error::Invalid(format!("view {v}: {e}")))
         })
         .collect()
 }

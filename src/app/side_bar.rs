@@ -112,11 +112,15 @@ impl RoomLayoutApp {
                 });
             egui::ComboBox::from_label("regions")
                 .selected_text(match o.detector {
-                    DetectorSource::Oracle => "oracle",
+                    DetectorSource::Boxes => "detector boxes",
+                    DetectorSource::OracleMasks => "oracle masks",
                     DetectorSource::PlanesFromPointmap => "from the pointmap",
                 })
                 .show_ui(ui, |ui| {
-                    ui.selectable_value(&mut o.detector, DetectorSource::Oracle, "oracle");
+                    ui.selectable_value(&mut o.detector, DetectorSource::Boxes, "detector boxes")
+                        .on_hover_text("boxes with a class and a score, as NonCuboid gives them, turned into regions on the pointmaps");
+                    ui.selectable_value(&mut o.detector, DetectorSource::OracleMasks, "oracle masks")
+                        .on_hover_text("the oracle's masks: the dataset's labels with mask errors");
                     ui.selectable_value(
                         &mut o.detector,
                         DetectorSource::PlanesFromPointmap,

@@ -195,8 +195,10 @@ enum Backend {
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
 enum Detector {
-    /// The backend's plane detector (the oracle: the dataset's masks).
+    /// The backend's plane detector as NonCuboid gives it: boxes turned into regions on the pointmaps (the oracle: boxes from the ground truth with NonCuboid-like errors; ONNX: the detector model)
     Backend,
+    /// The oracle's masks: the dataset's labels with mask errors, as regions
+    Masks,
     /// Plane regions found in each view's own pointmap.
     Pointmap,
 }
@@ -277,7 +279,8 @@ impl PipelineArgs {
                 seed: self.seed,
             },
             detector: match self.detector {
-                Detector::Backend => DetectorSource::Oracle,
+                Detector::Backend => DetectorSource::Boxes,
+                Detector::Masks => DetectorSource::OracleMasks,
                 Detector::Pointmap => DetectorSource::PlanesFromPointmap,
             },
             poses: match self.poses {

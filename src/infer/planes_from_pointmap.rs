@@ -169,14 +169,7 @@ pub fn planes_from_pointmap(map: &Pointmap) -> Result<ViewDetections> {
             }
         }
     }
-    // Noise: the median relative residual of small window fits.
-    let (_, small_residuals) = window_planes(map, STENCIL);
-    let mut finite: Vec<f64> = small_residuals
-        .into_iter()
-        .filter(|r| r.is_finite())
-        .collect();
-    finite.sort_by(f64::total_cmp);
-    let noise = finite.get(finite.len() / 2).copied().unwrap_or(0.0);
+    let noise = relative_noise(map);
     let noisy = noise > NOISY_ABOVE;
     // On a noisy map the blended normals along plane boundaries form bands of their own;
     // bands are thin, planes are not.
@@ -362,6 +355,18 @@ pub fn planes_from_pointmap(map: &Pointmap) -> Result<ViewDetections> {
     })
 }
 
+/// A pointmap's noise: the median RMS residual of plane fits over 5×5 windows, relative to
+/// the depth (0 for exact planes; 0.005 for the realistic oracle's per-pixel noise).
+pub fn relative_noise(map: &Pointmap) -> f64 {
+    let (_, small_residuals) = window_planes(map, STENCIL);
+    let mut finite: Vec<f64> = small_residuals
+        .into_iter()
+        .filter(|r| r.is_finite())
+        .collect();
+    finite.sort_by(f64::total_cmp);
+    finite.get(finite.len() / 2).copied().unwrap_or(0.0)
+}
+
 /// The pixels of `pixels` (sorted indices into a `width × height` image) whose square
 /// window of half-width `radius` lies inside the image and inside the region.
 fn interior_pixels(pixels: &[u32], width: usize, height: usize, radius: usize) -> usize {
@@ -421,6 +426,26 @@ mod tests {
         }
         let n = points.len();
         Pointmap::new(width, height, points, vec![10.0; n]).unwrap()
+    }
+
+    #[test]
+    fn a_strip_along_a_crease_has_no_interior_and_a_block_has() {
+        let (w, h) = (40, 30);
+        // A strip 4 pixels wide and 20 high: no 5×5 window inside it.
+        let strip: Vec<u32> = (5..25)
+            .flat_map(|y| (10..14).map(move |x| (y * w + x) as u32))
+            .collect();
+        assert_eq!(interior_pixels(&strip, w, h, 2), 0);
+        // A 10×8 block: its interior is 6×4.
+        let block: Vec<u32> = (5..13)
+            .flat_map(|y| (10..20).map(move |x| (y * w + x) as u32))
+            .collect();
+        assert_eq!(interior_pixels(&block, w, h, 2), 24);
+        // Touching the image's edge: the window must lie inside the image too.
+        let edge: Vec<u32> = (0..8)
+            .flat_map(|y| (0..10).map(move |x| (y * w + x) as u32))
+            .collect();
+        assert_eq!(interior_pixels(&edge, w, h, 2), 6 * 4);
     }
 
     #[test]

@@ -8,7 +8,8 @@
 //!
 //! f1: the detector gives boxes, g1 needs regions. Each box becomes the confident pixels
 //! inside it that lie on the box's dominant plane: a robust plane fit over the box's points
-//! (inliers within [`BOX_PLANE_TOLERANCE`] of their depth), then every pixel goes to the
+//! (inliers within [`BOX_PLANE_TOLERANCE`] of their depth, or [`NOISE_TOLERANCE_FACTOR`]
+//! times the pointmap's measured noise when that is more), then every pixel goes to the
 //! box whose plane it lies closest to (relative to its depth), among the boxes that hold it
 //! and within the tolerance. So a wall box's floor pixels go to the floor box, and the
 //! overlap of two wall boxes is split where the walls meet. Regions under
@@ -18,6 +19,7 @@
 use glam::DVec3;
 
 use super::oracle::MIN_REGION_PIXELS;
+use super::planes_from_pointmap::relative_noise;
 use crate::align::camera::estimate_focal;
 use crate::geom::{Intrinsics, RobustPlaneOptions, fit_plane_robust};
 use crate::model::{
@@ -29,6 +31,9 @@ use crate::{Error, Result};
 /// Largest distance of a pixel's point from its box's plane, as a fraction of the point's
 /// distance from the camera.
 pub const BOX_PLANE_TOLERANCE: f64 = 0.01;
+/// On a noisy pointmap the tolerance is at least this many times its measured noise
+/// ([`relative_noise`]).
+pub const NOISE_TOLERANCE_FACTOR: f64 = 3.0;
 
 fn vec3(p: [f32; 3]) -> DVec3 {
     DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)
@@ -98,6 +103,9 @@ pub(crate) fn regions_from_boxes(
     geometry: &NetworkGeometry,
 ) -> Result<ViewDetections> {
     let (w, h) = (map.width as usize, map.height as usize);
+    // A box's plane takes the pixels within the tolerance of it, widened to three times a
+    // noisy pointmap's own noise (a network's points scatter about their planes).
+    let tolerance = BOX_PLANE_TOLERANCE.max(NOISE_TOLERANCE_FACTOR * relative_noise(map));
     // Per pixel: (relative distance to the closest box plane, that box).
     let mut best: Vec<Option<(f64, usize)>> = vec![None; w * h];
     for (b, detection) in boxes.iter().enumerate() {
@@ -120,18 +128,15 @@ pub(crate) fn regions_from_boxes(
         let mut depths: Vec<f64> = points.iter().map(|p| p.length()).collect();
         depths.sort_by(f64::total_cmp);
         let median_depth = depths[depths.len() / 2];
-        let fit = fit_plane_robust(
-            &points,
-            &vec![1.0; points.len()],
-            &RobustPlaneOptions {
-                inlier_threshold: BOX_PLANE_TOLERANCE * median_depth,
-                seed: b as u64,
-                ..RobustPlaneOptions::default()
-            },
-        )?;
+        let options = RobustPlaneOptions {
+            inlier_threshold: tolerance * median_depth,
+            seed: b as u64,
+            ..RobustPlaneOptions::default()
+        };
+        let fit = fit_plane_robust(&points, &vec![1.0; points.len()], &options)?;
         for (&i, p) in inside.iter().zip(&points) {
             let relative = fit.plane.signed_distance(*p).abs() / p.length().max(1e-12);
-            if relative < BOX_PLANE_TOLERANCE && best[i].is_none_or(|(d, _)| relative < d) {
+            if relative < tolerance && best[i].is_none_or(|(d, _)| relative < d) {
                 best[i] = Some((relative, b));
             }
         }

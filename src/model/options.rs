@@ -19,8 +19,15 @@ pub enum PoseSource {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DetectorSource {
-    /// The oracle's regions (the dataset's masks).
-    Oracle,
+    /// The backend's detector as NonCuboid gives it: boxes with a class and a score,
+    /// turned into regions on each view's pointmap ([`regions_from_boxes`](crate::infer::reference)).
+    /// The oracle emits boxes from the ground truth with NonCuboid-like errors; the ONNX
+    /// backend runs its detector model (or finds planes in the pointmaps without one).
+    Boxes,
+    /// The oracle's masks: the dataset's labels with mask errors, as regions (the name
+    /// `oracle` is what sessions written before the box detector hold).
+    #[serde(rename = "oracle")]
+    OracleMasks,
     /// Regions found in each view's own pointmap ([`planes_from_pointmap`](crate::infer::planes_from_pointmap)).
     PlanesFromPointmap,
 }
@@ -64,7 +71,7 @@ impl Default for RunOptions {
         RunOptions {
             backend: Backend::Oracle,
             oracle: OracleOptions::default(),
-            detector: DetectorSource::Oracle,
+            detector: DetectorSource::Boxes,
             poses: PoseSource::Align,
             pairs: PairGraph::Auto,
             merge: MergeMethod::Greedy,

@@ -62,10 +62,14 @@ pub struct ErrorModel {
     pub wrong_kind_prob: f64,
     /// Detector: scores are 1 − this × U(0, 1).
     pub score_drop: f64,
+    /// Box detector: each box edge moves by N(0, σ²) × the box's width (left and right
+    /// edges) or height (top and bottom), as NonCuboid's boxes miss the planes' extents.
+    #[serde(default)]
+    pub box_corner_frac: f64,
 }
 
 /// The components by name, in the order the README lists them.
-pub const COMPONENTS: [&str; 19] = [
+pub const COMPONENTS: [&str; 20] = [
     "depth_noise_frac",
     "bend_frac",
     "repredict_bend_frac",
@@ -85,6 +89,7 @@ pub const COMPONENTS: [&str; 19] = [
     "false_region_prob",
     "wrong_kind_prob",
     "score_drop",
+    "box_corner_frac",
 ];
 
 impl ErrorModel {
@@ -133,6 +138,7 @@ impl ErrorModel {
         false_region_prob: 0.0,
         wrong_kind_prob: 0.0,
         score_drop: 0.0,
+        box_corner_frac: 0.0,
     };
 
     /// The earlier mild model at level 1.
@@ -147,6 +153,7 @@ impl ErrorModel {
         miss_small_prob: 0.16,
         small_region_px: 300.0,
         score_drop: 0.1,
+        box_corner_frac: 0.02,
         ..ErrorModel::EXACT
     };
 
@@ -171,6 +178,7 @@ impl ErrorModel {
         false_region_prob: 0.15,
         wrong_kind_prob: 0.05,
         score_drop: 0.3,
+        box_corner_frac: 0.05,
     };
 
     /// Every magnitude and probability times `level` (probabilities capped at 0.9; the
@@ -197,6 +205,7 @@ impl ErrorModel {
             false_region_prob: p(self.false_region_prob),
             wrong_kind_prob: p(self.wrong_kind_prob),
             score_drop: (self.score_drop * level).min(0.9),
+            box_corner_frac: self.box_corner_frac * level,
         }
     }
 
@@ -221,6 +230,7 @@ impl ErrorModel {
             "false_region_prob" => &mut self.false_region_prob,
             "wrong_kind_prob" => &mut self.wrong_kind_prob,
             "score_drop" => &mut self.score_drop,
+            "box_corner_frac" => &mut self.box_corner_frac,
             _ => return None,
         })
     }

@@ -258,6 +258,42 @@ impl PointmapNetwork for Oracle {
     }
 }
 
+impl Oracle {
+    /// NonCuboid's output for view `view_index`: boxes with a class and a score, in the
+    /// photo's pixels (as the real detector's), under the error model
+    /// ([`detector::detect_boxes`]); the pipeline turns them into regions on the view's
+    /// pointmap with the real detector's code.
+    pub fn detect_boxes(
+        &self,
+        room: &RoomInput,
+        view_index: usize,
+    ) -> Result<Vec<crate::model::DetectionBox>> {
+        let view = self.view(view_index)?;
+        let photo = room.views.get(view_index).ok_or_else(|| {
+            Error::Invalid(format!(
+                "oracle: room {} has no view {view_index}",
+                room.name
+            ))
+        })?;
+        let geometry = NetworkGeometry::for_image(photo.image.width(), photo.image.height())?;
+        let mut rng =
+            ChaCha8Rng::seed_from_u64(mix(self.options.seed, view_index as u64 + 1, 0xB0C5E5));
+        Ok(detector::detect_boxes(view, &self.errors, &mut rng)
+            .into_iter()
+            .map(|(rect, kind, score)| crate::model::DetectionBox {
+                rect_px: [
+                    (rect[0] + geometry.crop_x) / geometry.scale,
+                    (rect[1] + geometry.crop_y) / geometry.scale,
+                    (rect[2] + geometry.crop_x) / geometry.scale,
+                    (rect[3] + geometry.crop_y) / geometry.scale,
+                ],
+                score: score as f64,
+                kind,
+            })
+            .collect())
+    }
+}
+
 impl PlaneDetector for Oracle {
     fn detect(&self, _room: &RoomInput, view_index: usize) -> Result<ViewDetections> {
         let view = self.view(view_index)?;

@@ -227,8 +227,8 @@ pub fn raw_confidence(
 
 /// One prediction of a view's pointmap in its own camera frame, with its confidence
 /// (1 + exp(raw)): the exact points bent (the view's own field times this prediction's),
-/// bled across plane boundaries, scaled by an implied focal error, noisy per pixel, then
-/// sprinkled with wild patches.
+/// bled across plane boundaries, scaled by an implied focal error, noisy per pixel and
+/// sprinkled with wild patches; the confidence is computed from those points.
 pub(super) fn predict_view(
     view: &OracleView,
     model: &ErrorModel,
@@ -278,7 +278,10 @@ pub(super) fn predict_view(
             )
         })
         .collect();
-    let mut raw = raw_confidence(&points, w, h, model.confidence_jitter, rng);
+    // Wild patches first: the confidence is computed from the points as the network
+    // output them, wild ones included (their edges are kinks it sees); a wild pixel then
+    // keeps only part of its confidence (a network is loosely less sure where it errs).
+    let mut wild = Vec::new();
     if model.wild_fraction > 0.0 {
         let patches = (model.wild_fraction * n as f64 / 20.0).round() as usize;
         for _ in 0..patches {
@@ -290,11 +293,17 @@ pub(super) fn predict_view(
                     if (x - cx).pow(2) + (y - cy).pow(2) <= radius * radius {
                         let i = y as usize * w + x as usize;
                         points[i] *= 1.0 + off;
-                        raw[i] *= WILD_CONFIDENCE_SHARE;
+                        wild.push(i);
                     }
                 }
             }
         }
+    }
+    let mut raw = raw_confidence(&points, w, h, model.confidence_jitter, rng);
+    wild.sort_unstable();
+    wild.dedup();
+    for i in wild {
+        raw[i] *= WILD_CONFIDENCE_SHARE;
     }
     let confidence = raw.iter().map(|r| (1.0 + r.exp()) as f32).collect();
     (points, confidence)
