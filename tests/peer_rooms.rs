@@ -1,3 +1,4 @@
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 //! The peer gate: rooms made by a generator this project did not write
 //! (`../shared/tools/gen_rooms.py`: its own geometry, shading and camera placement; every
 //! footprint, rect, L, U and T, several seeds), and the project's own `synth` rooms, through
@@ -140,7 +141,7 @@ fn run_scores(text: &str) -> (f64, f64) {
     let number = |key: &str| -> f64 {
         let rest = &line[line.find(key).unwrap() + key.len()..];
         rest.trim_start()
-            .split(|c: char| c == ',' || c == ' ')
+            .split([',', ' '])
             .next()
             .unwrap()
             .parse()

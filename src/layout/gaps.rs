@@ -136,7 +136,9 @@ impl<'a> GapProbe<'a> {
     /// `u` of the layout's x–z plane) on the wall line at `position` (its coordinate along
     /// the line's normal `(−u.y, u.x)`).
     pub fn verdict(&self, u: DVec2, position: f64, (from, to): (f64, f64)) -> GapVerdict {
-        if !(to > from) || !(self.ceiling_y > self.floor_y) {
+        if to.partial_cmp(&from) != Some(std::cmp::Ordering::Greater)
+            || self.ceiling_y.partial_cmp(&self.floor_y) != Some(std::cmp::Ordering::Greater)
+        {
             return GapVerdict::Unseen;
         }
         let m = DVec2::new(-u.y, u.x);

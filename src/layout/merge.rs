@@ -375,6 +375,11 @@ pub fn merge(
     })
 }
 
+/// A cluster as [`join_opposite_faces`] compares them: its id, class, length-weighted
+/// position, extent along its class direction, and the summed side (±1 each) of its
+/// members' cameras along the line's normal.
+type ClusterSummary = (usize, Orientation, f64, (f64, f64), f64);
+
 /// Joins clusters that are one plane seen from its two sides: one class, lines within the
 /// merge proximity, extents overlapping by more than the intersection margin, and the
 /// cameras of one on the other side of the line from the other's. One room's photos
@@ -400,7 +405,7 @@ fn join_opposite_faces(
         let mut ids: Vec<usize> = segments.iter().map(|s| s.cluster).collect();
         ids.sort_unstable();
         ids.dedup();
-        let summary: Vec<(usize, Orientation, f64, (f64, f64), f64)> = ids
+        let summary: Vec<ClusterSummary> = ids
             .iter()
             .filter_map(|&id| {
                 let members: Vec<&SegmentSteps> =
