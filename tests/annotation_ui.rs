@@ -229,10 +229,31 @@ fn every_annotation_edit_through_the_window_then_undo_and_redo() {
     let put = if end == 0 { g.extent.0 } else { g.extent.1 };
     assert!((put - along).abs() < 1e-9, "{put} vs {along}");
 
-    // 4. Turn the selected wall by its handle with Shift: 15° steps.
-    h.state_mut().state_mut().select_wall(Some(moved));
+    // 4. Turn the selected wall by its handle with Shift: 15° steps. The handle sits on
+    // the wall's normal side: a wall whose handle points into the room keeps it on screen.
+    let walls_now = walls(&h);
+    let room_centre = walls_now
+        .iter()
+        .map(|(_, g)| {
+            let [a, b] = g.ends();
+            (a + b) / 2.0
+        })
+        .sum::<DVec2>()
+        / walls_now.len() as f64;
+    let inward = |g: &WallGeometry| {
+        let [a, b] = g.ends();
+        let mid = (a + b) / 2.0;
+        let normal = DVec2::new(-g.direction.y, g.direction.x);
+        (mid + normal * 28.0 * upp).distance(room_centre) - mid.distance(room_centre)
+    };
+    let turned_wall = walls_now
+        .iter()
+        .min_by(|a, b| inward(&a.1).total_cmp(&inward(&b.1)))
+        .map(|(r, _)| *r)
+        .unwrap();
+    h.state_mut().state_mut().select_wall(Some(turned_wall));
     h.run_steps(2);
-    let g = wall(&h, moved);
+    let g = wall(&h, turned_wall);
     let [a, b] = g.ends();
     let centre = (a + b) / 2.0;
     let normal = DVec2::new(-g.direction.y, g.direction.x);
@@ -243,13 +264,13 @@ fn every_annotation_edit_through_the_window_then_undo_and_redo() {
     let Edit::RotateWall { wall: w, angle_rad } = last_edit(&h) else {
         panic!("{:?}", last_edit(&h))
     };
-    assert_eq!(w, moved);
+    assert_eq!(w, turned_wall);
     assert!(
         (angle_rad.to_degrees().abs() - 15.0).abs() < 1e-6,
         "Shift snaps the turn to 15°: {}°",
         angle_rad.to_degrees()
     );
-    let g2 = wall(&h, moved);
+    let g2 = wall(&h, turned_wall);
     let turned_by = g.direction.angle_to(g2.direction).to_degrees();
     assert!((turned_by.abs() - 15.0).abs() < 1e-6, "{turned_by}");
 

@@ -252,7 +252,16 @@ fn eval_writes_the_report_with_every_key() {
         let r = report["plane_recall"][key].as_f64().unwrap();
         assert!((0.0..=1.0).contains(&p) && (0.0..=1.0).contains(&r));
     }
-    assert!(report["plane_recall"]["10deg_0.15m"].as_f64().unwrap() >= 0.99);
+    // Its ground-truth planes count in the pooled recall with nothing found.
+    let skipped_truth = report["rooms_failed"][0]["gt_planes"].as_u64().unwrap();
+    assert!(skipped_truth >= 1, "{skipped_truth}");
+    assert_eq!(report["rooms_failed_unknown_gt"], 0);
+    let evaluated_recall = report["plane_recall_evaluated_only"]["10deg_0.15m"]
+        .as_f64()
+        .unwrap();
+    assert!(evaluated_recall >= 0.99, "{evaluated_recall}");
+    let pooled_recall = report["plane_recall"]["10deg_0.15m"].as_f64().unwrap();
+    assert!(pooled_recall < evaluated_recall, "{pooled_recall}");
     for key in ["re_iou", "re_pe", "re_ee", "re_rmse", "seconds"] {
         assert!(report[key].is_number(), "{key}");
     }

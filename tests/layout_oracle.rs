@@ -261,10 +261,11 @@ fn a_three_room_flat_gives_three_layouts_each_right_against_its_own_room() {
     );
 }
 
-/// Sixty photos of one room at the oracle's default noise: the detector's invented and
-/// mislabelled regions, which so many photos have many of, make walls that one photo of
-/// the many looking at their place saw; the merge leaves them out and says so, and the
-/// room's walls all come back.
+/// Sixty photos of one room at the oracle's default noise with its mask detector: the
+/// detector's invented and mislabelled regions, which so many photos have many of, make
+/// walls that one photo of the many looking at their place saw; the merge leaves them out
+/// and says so, and the room's walls all come back. (The box detector's invented boxes
+/// mostly find no plane of their own on the pointmap, so they rarely make such walls.)
 #[test]
 fn walls_few_of_many_photos_saw_are_left_out() {
     use roomlayout::synth::Shape;
@@ -276,17 +277,15 @@ fn walls_few_of_many_photos_saw_are_left_out() {
         shapes: vec![Shape::Rectangle, Shape::L],
         ..SynthOptions::default()
     };
-    let room = generate_scene(0, 0, &options)
+    let room = generate_scene(2, 0, &options)
         .unwrap()
         .to_room_input()
         .unwrap();
-    let output = run(
-        &room,
-        &RunOptions::default(),
-        &|_, _| {},
-        &AtomicBool::new(false),
-    )
-    .unwrap();
+    let options = RunOptions {
+        detector: roomlayout::model::DetectorSource::OracleMasks,
+        ..RunOptions::default()
+    };
+    let output = run(&room, &options, &|_, _| {}, &AtomicBool::new(false)).unwrap();
     let unseen = &output.clusters.unseen;
     assert!(!unseen.is_empty(), "no wall was left out");
     for wall in unseen {

@@ -193,6 +193,12 @@ fn print_report(
     for f in failed {
         println!("  failed: {}: {}", f.room, f.reason);
     }
+    if pooled.rooms_failed_unknown_gt > 0 {
+        println!(
+            "  {} failed room(s) excluded from the pooled precision and recall: their ground truth could not be read",
+            pooled.rooms_failed_unknown_gt
+        );
+    }
     if let Some(path) = json_path {
         let bytes = serde_json::to_vec_pretty(report).context("serialising the report")?;
         roomlayout::io::write_atomic(path, &bytes)?;

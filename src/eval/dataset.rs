@@ -293,13 +293,16 @@ fn evaluate_rooms(
         .enumerate()
         .filter(|(place, _)| mine(*place))
         .map(|(place, s)| {
+            // A room with one view still has ground truth: it counts in the pooled
+            // recall with nothing found (none when it cannot be read: no views at all).
+            let room = read_room(&s.location).ok();
             (
                 place,
                 RoomOutcome::Failed(FailedRoom {
                     room: s.room.clone(),
                     reason: s.reason.clone(),
-                    gt_planes: None,
-                    views: None,
+                    gt_planes: room.as_ref().and_then(|r| ground_truth_plane_count(r).ok()),
+                    views: room.as_ref().map(|r| r.views.len()),
                 }),
             )
         })

@@ -369,7 +369,7 @@ pub fn relative_noise(map: &Pointmap) -> f64 {
 
 /// The pixels of `pixels` (sorted indices into a `width × height` image) whose square
 /// window of half-width `radius` lies inside the image and inside the region.
-fn interior_pixels(pixels: &[u32], width: usize, height: usize, radius: usize) -> usize {
+pub(crate) fn interior_pixels(pixels: &[u32], width: usize, height: usize, radius: usize) -> usize {
     let mut mask = vec![false; width * height];
     for &p in pixels {
         if let Some(m) = mask.get_mut(p as usize) {

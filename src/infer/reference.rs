@@ -19,7 +19,7 @@
 use glam::DVec3;
 
 use super::oracle::MIN_REGION_PIXELS;
-use super::planes_from_pointmap::relative_noise;
+use super::planes_from_pointmap::{STENCIL, interior_pixels, relative_noise};
 use crate::align::camera::estimate_focal;
 use crate::geom::{Intrinsics, RobustPlaneOptions, fit_plane_robust};
 use crate::model::{
@@ -95,6 +95,53 @@ pub fn detections_from_boxes(cache: &ReferenceCache) -> Result<Vec<ViewDetection
         .collect()
 }
 
+/// `pixels` (sorted indices into a `width × height` image) without their 4-connected
+/// pieces that are strips: no pixel whose [`STENCIL`] window is the piece's own. Where a
+/// box's plane cuts another surface inside the box (a wall's plane through the floor or a
+/// side wall at their crease), that surface's points within the tolerance form such a
+/// strip, and it would stretch the wall's extent to where the wall is not.
+fn without_strips(pixels: &[u32], width: usize, height: usize) -> Vec<u32> {
+    let mut taken = vec![false; width * height];
+    let mut inside = vec![false; width * height];
+    for &p in pixels {
+        if let Some(m) = inside.get_mut(p as usize) {
+            *m = true;
+        }
+    }
+    let mut kept = Vec::new();
+    for &start in pixels {
+        let start = start as usize;
+        if start >= inside.len() || taken[start] {
+            continue;
+        }
+        let mut piece = vec![start as u32];
+        taken[start] = true;
+        let mut next = 0;
+        while let Some(&p) = piece.get(next) {
+            next += 1;
+            let (x, y) = (p as usize % width, p as usize / width);
+            let neighbours = [
+                (x > 0).then(|| p as usize - 1),
+                (x + 1 < width).then(|| p as usize + 1),
+                (y > 0).then(|| p as usize - width),
+                (y + 1 < height).then(|| p as usize + width),
+            ];
+            for q in neighbours.into_iter().flatten() {
+                if inside[q] && !taken[q] {
+                    taken[q] = true;
+                    piece.push(q as u32);
+                }
+            }
+        }
+        piece.sort_unstable();
+        if interior_pixels(&piece, width, height, STENCIL) > 0 {
+            kept.extend(piece);
+        }
+    }
+    kept.sort_unstable();
+    kept
+}
+
 /// The regions of one view from its boxes (photo pixels of the photo `geometry` describes)
 /// on its pointmap in its own camera frame: see the module comment.
 pub(crate) fn regions_from_boxes(
@@ -147,6 +194,10 @@ pub(crate) fn regions_from_boxes(
             pixels[*b].push(i as u32);
         }
     }
+    let pixels: Vec<Vec<u32>> = pixels
+        .into_iter()
+        .map(|p| without_strips(&p, w, h))
+        .collect();
     let regions = boxes
         .iter()
         .zip(pixels)

@@ -185,6 +185,12 @@ impl<'a> GapProbe<'a> {
         let mut depths: Vec<f64> = in_front.iter().map(|&(d, _)| d).collect();
         depths.sort_by(f64::total_cmp);
         let depth = depths[depths.len() / 2];
+        // A surface farther in front than the gap is wide is an occluder casting its
+        // shadow on the wall (a notch that deep shows its sides, which the merge's
+        // crossing rule sees): it says nothing about the wall.
+        if depth > to - from {
+            return GapVerdict::Unseen;
+        }
         let side = if in_front.iter().map(|&(_, side)| side).sum::<f64>() >= 0.0 {
             1.0
         } else {

@@ -111,17 +111,20 @@ impl Compatibility<'_> {
         a: (f64, f64),
         b: (f64, f64),
     ) -> bool {
-        let (g0, g1) = {
-            let inner0 = a.1.min(b.1);
-            let inner1 = a.0.max(b.0);
-            (inner0.min(inner1), inner0.max(inner1))
-        };
+        // The first extent along the line, then the second.
+        let (first, second) = if a.0 <= b.0 { (a, b) } else { (b, a) };
+        let (g0, g1) = (first.1.min(second.0), first.1.max(second.0));
         let margin = self.thresholds.intersection_margin;
+        // Beyond a piece's inner end by at most the margin and less than half the piece:
+        // a wall meeting a short piece at its far end is that piece's corner, not a wall
+        // between the pieces.
+        let before = margin.min(0.5 * (first.1 - first.0).max(0.0));
+        let after = margin.min(0.5 * (second.1 - second.0).max(0.0));
         self.segments
             .iter()
             .filter(|t| t.orientation != class)
             .filter_map(|t| crossing(u, position, t, margin))
-            .any(|x| x >= g0 - margin && x <= g1 + margin)
+            .any(|x| x >= g0 - before && x <= g1 + after)
     }
 
     /// Whether a segment (or cluster) with `(position, extent)` may join another: their

@@ -74,6 +74,8 @@ pub struct SkippedRoom {
     pub room: String,
     /// Why it was skipped.
     pub reason: String,
+    /// Where it lives (its ground truth can still be read and counted).
+    pub location: RoomLocation,
 }
 
 fn sorted_subdirs(dir: &Path) -> Result<Vec<PathBuf>> {
@@ -179,6 +181,7 @@ pub fn split_multiview(rooms: Vec<RoomLocation>) -> (Vec<RoomLocation>, Vec<Skip
                     room.view_dirs.len(),
                     room.room_dir.join("perspective/full").display()
                 ),
+                location: room,
             });
         } else {
             usable.push(room);
