@@ -216,3 +216,31 @@ pub(crate) fn regions_from_boxes(
         regions,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 20×12 image: a solid 8×8 block of a box's plane, and a 2-pixel-wide strip of
+    /// another surface lying near that plane (a crease), not touching the block.
+    #[test]
+    fn a_box_keeps_its_solid_piece_and_drops_a_strip_along_a_crease() {
+        let (w, h) = (20usize, 12usize);
+        let block: Vec<u32> = (2..10)
+            .flat_map(|y| (1..9).map(move |x| (y * w + x) as u32))
+            .collect();
+        let strip: Vec<u32> = (0..h)
+            .flat_map(|y| (15..17).map(move |x| (y * w + x) as u32))
+            .collect();
+        let mut pixels: Vec<u32> = block.iter().chain(&strip).copied().collect();
+        pixels.sort_unstable();
+        assert_eq!(without_strips(&pixels, w, h), block);
+        // A strip touching the block is part of its piece and stays.
+        let touching: Vec<u32> = (2..10).map(|y| (y * w + 9) as u32).collect();
+        let mut joined: Vec<u32> = block.iter().chain(&touching).copied().collect();
+        joined.sort_unstable();
+        assert_eq!(without_strips(&joined, w, h), joined);
+        // Nothing but strips: nothing left.
+        assert!(without_strips(&strip, w, h).is_empty());
+    }
+}

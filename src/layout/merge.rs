@@ -844,6 +844,38 @@ mod tests {
     }
 
     #[test]
+    fn a_wall_at_a_short_pieces_far_end_is_its_corner_not_a_wall_between() {
+        // A (view 0) and a short piece B (view 1, 6 cm long) on one line, 1 m apart; a
+        // wall of the other class meets the line at B's far end (the room's corner).
+        let mut corner_wall = segment(2, 0, (2.0, 4.0));
+        corner_wall.orientation = Orientation::AlongZ;
+        corner_wall.direction = DVec2::Y;
+        corner_wall.snapped = [DVec2::new(2.06, 2.0), DVec2::new(2.06, 4.0)];
+        corner_wall.position = 2.06;
+        let mut segments = vec![
+            segment(0, 0, (0.0, 1.0)),
+            segment(1, 0, (2.0, 2.06)),
+            corner_wall,
+        ];
+        let t = Thresholds::metric();
+        let clusters = |segments: &[SegmentSteps]| {
+            let check = Compatibility {
+                segments,
+                thresholds: &t,
+                gaps: None,
+            };
+            greedy(&check)
+        };
+        let together = clusters(&segments);
+        assert_eq!(together[0], together[1]);
+        // The same wall meeting the line inside the gap stands between them.
+        segments[2].snapped = [DVec2::new(1.9, 2.0), DVec2::new(1.9, 4.0)];
+        segments[2].position = 1.9;
+        let apart = clusters(&segments);
+        assert_ne!(apart[0], apart[1]);
+    }
+
+    #[test]
     fn angle_folding() {
         assert!(
             (fold_line(std::f64::consts::PI * 0.75) + std::f64::consts::PI * 0.25).abs() < 1e-12
