@@ -185,9 +185,10 @@ impl<'a> GapProbe<'a> {
         let mut depths: Vec<f64> = in_front.iter().map(|&(d, _)| d).collect();
         depths.sort_by(f64::total_cmp);
         let depth = depths[depths.len() / 2];
-        // A surface farther in front than the gap is wide is an occluder casting its
-        // shadow on the wall (a notch that deep shows its sides, which the merge's
-        // crossing rule sees): it says nothing about the wall.
+        // A surface farther in front than the gap is wide is taken for an occluder
+        // casting its shadow on the wall, which says nothing about the wall. A notch that
+        // deep usually shows its side walls, which the merge's crossing rule sees; one
+        // whose sides were not detected is merged across (docs/evaluation.md).
         if depth > to - from {
             return GapVerdict::Unseen;
         }
