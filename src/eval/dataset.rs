@@ -299,7 +299,7 @@ fn evaluate_rooms(
             (
                 place,
                 RoomOutcome::Failed(FailedRoom {
-                    room: s.room.clone(),
+                    room: s.location.name(),
                     reason: s.reason.clone(),
                     gt_planes: room.as_ref().and_then(|r| ground_truth_plane_count(r).ok()),
                     views: room.as_ref().map(|r| r.views.len()),

@@ -369,7 +369,22 @@ pub fn relative_noise(map: &Pointmap) -> f64 {
 
 /// The pixels of `pixels` (sorted indices into a `width × height` image) whose square
 /// window of half-width `radius` lies inside the image and inside the region.
-pub(crate) fn interior_pixels(pixels: &[u32], width: usize, height: usize, radius: usize) -> usize {
+fn interior_pixels(pixels: &[u32], width: usize, height: usize, radius: usize) -> usize {
+    interior_mask(pixels, width, height, radius)
+        .iter()
+        .filter(|&&b| b)
+        .count()
+}
+
+/// Per pixel of the `width × height` image: whether its square window of half-width
+/// `radius` lies inside the image and inside `pixels` (indices). A window is 4-connected,
+/// so an interior pixel's window lies inside one connected piece of `pixels`.
+pub(crate) fn interior_mask(
+    pixels: &[u32],
+    width: usize,
+    height: usize,
+    radius: usize,
+) -> Vec<bool> {
     let mut mask = vec![false; width * height];
     for &p in pixels {
         if let Some(m) = mask.get_mut(p as usize) {
@@ -393,12 +408,14 @@ pub(crate) fn interior_pixels(pixels: &[u32], width: usize, height: usize, radiu
         let row = run(&mask, &|x| y * width + x, width);
         horizontal[y * width..(y + 1) * width].copy_from_slice(&row);
     }
-    let mut count = 0;
+    let mut interior = vec![false; width * height];
     for x in 0..width {
         let column = run(&horizontal, &|y| y * width + x, height);
-        count += column.iter().filter(|&&b| b).count();
+        for (y, inside) in column.into_iter().enumerate() {
+            interior[y * width + x] = inside;
+        }
     }
-    count
+    interior
 }
 
 #[cfg(test)]

@@ -19,7 +19,7 @@
 use glam::DVec3;
 
 use super::oracle::MIN_REGION_PIXELS;
-use super::planes_from_pointmap::{STENCIL, interior_pixels, relative_noise};
+use super::planes_from_pointmap::{STENCIL, interior_mask, relative_noise};
 use crate::align::camera::estimate_focal;
 use crate::geom::{Intrinsics, RobustPlaneOptions, fit_plane_robust};
 use crate::model::{
@@ -101,19 +101,21 @@ pub fn detections_from_boxes(cache: &ReferenceCache) -> Result<Vec<ViewDetection
 /// side wall at their crease), that surface's points within the tolerance form such a
 /// strip, and it would stretch the wall's extent to where the wall is not.
 fn without_strips(pixels: &[u32], width: usize, height: usize) -> Vec<u32> {
-    let mut taken = vec![false; width * height];
+    let interior = interior_mask(pixels, width, height, STENCIL);
     let mut inside = vec![false; width * height];
     for &p in pixels {
         if let Some(m) = inside.get_mut(p as usize) {
             *m = true;
         }
     }
+    let mut taken = vec![false; width * height];
     let mut kept = Vec::new();
     for &start in pixels {
         let start = start as usize;
         if start >= inside.len() || taken[start] {
             continue;
         }
+        // The 4-connected piece from `start`, breadth first.
         let mut piece = vec![start as u32];
         taken[start] = true;
         let mut next = 0;
@@ -133,8 +135,7 @@ fn without_strips(pixels: &[u32], width: usize, height: usize) -> Vec<u32> {
                 }
             }
         }
-        piece.sort_unstable();
-        if interior_pixels(&piece, width, height, STENCIL) > 0 {
+        if piece.iter().any(|&p| interior[p as usize]) {
             kept.extend(piece);
         }
     }

@@ -785,16 +785,22 @@ mod tests {
         }
     }
 
+    /// A wall of the other class (along z) at `x`, over `z` from `z.0` to `z.1`.
+    fn across(view: usize, x: f64, z: (f64, f64)) -> SegmentSteps {
+        let mut wall = segment(view, 0, z);
+        wall.orientation = Orientation::AlongZ;
+        wall.direction = DVec2::Y;
+        wall.snapped = [DVec2::new(x, z.0), DVec2::new(x, z.1)];
+        wall.position = x;
+        wall
+    }
+
     #[test]
     fn global_cut_beats_greedy_order_on_a_conflict() {
         // A and C: one view, 1 m apart on one line, with a wall of the other class
         // crossing between them (two walls). B, another view, touches A by 5 cm and
         // overlaps C by 50 cm: it belongs with C.
-        let mut crossing_wall = segment(2, 0, (1.0, 3.0));
-        crossing_wall.orientation = Orientation::AlongZ;
-        crossing_wall.direction = DVec2::Y;
-        crossing_wall.snapped = [DVec2::new(1.5, 1.0), DVec2::new(1.5, 3.0)];
-        crossing_wall.position = 1.5;
+        let crossing_wall = across(2, 1.5, (1.0, 3.0));
         let segments = vec![
             segment(0, 0, (0.0, 1.0)),
             segment(1, 0, (0.95, 2.5)),
@@ -847,15 +853,10 @@ mod tests {
     fn a_wall_at_a_short_pieces_far_end_is_its_corner_not_a_wall_between() {
         // A (view 0) and a short piece B (view 1, 6 cm long) on one line, 1 m apart; a
         // wall of the other class meets the line at B's far end (the room's corner).
-        let mut corner_wall = segment(2, 0, (2.0, 4.0));
-        corner_wall.orientation = Orientation::AlongZ;
-        corner_wall.direction = DVec2::Y;
-        corner_wall.snapped = [DVec2::new(2.06, 2.0), DVec2::new(2.06, 4.0)];
-        corner_wall.position = 2.06;
         let mut segments = vec![
             segment(0, 0, (0.0, 1.0)),
             segment(1, 0, (2.0, 2.06)),
-            corner_wall,
+            across(2, 2.06, (2.0, 4.0)),
         ];
         let t = Thresholds::metric();
         let clusters = |segments: &[SegmentSteps]| {
@@ -869,8 +870,7 @@ mod tests {
         let together = clusters(&segments);
         assert_eq!(together[0], together[1]);
         // The same wall meeting the line inside the gap stands between them.
-        segments[2].snapped = [DVec2::new(1.9, 2.0), DVec2::new(1.9, 4.0)];
-        segments[2].position = 1.9;
+        segments[2] = across(2, 1.9, (2.0, 4.0));
         let apart = clusters(&segments);
         assert_ne!(apart[0], apart[1]);
     }

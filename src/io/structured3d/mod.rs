@@ -70,12 +70,11 @@ impl RoomLocation {
 /// A room that a multi-view command skips, and why.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct SkippedRoom {
-    /// `scene/room`.
-    pub room: String,
+    /// Where it lives (its name is `location.name()`; its ground truth can still be read
+    /// and counted).
+    pub location: RoomLocation,
     /// Why it was skipped.
     pub reason: String,
-    /// Where it lives (its ground truth can still be read and counted).
-    pub location: RoomLocation,
 }
 
 fn sorted_subdirs(dir: &Path) -> Result<Vec<PathBuf>> {
@@ -175,7 +174,6 @@ pub fn split_multiview(rooms: Vec<RoomLocation>) -> (Vec<RoomLocation>, Vec<Skip
     for room in rooms {
         if room.view_dirs.len() < 2 {
             skipped.push(SkippedRoom {
-                room: room.name(),
                 reason: format!(
                     "{} perspective view(s) under {}; multi-view reconstruction needs at least 2",
                     room.view_dirs.len(),
