@@ -160,13 +160,18 @@ fn score_scores(text: &str) -> (f64, f64) {
     (words[2].parse().unwrap(), words[4].parse().unwrap())
 }
 
-/// Asserts one room, P = R = 1.
-fn assert_exact(path: &str, room: &Path, text: &str, (p, r): (f64, f64)) {
+/// Asserts that `run`'s output reports one room.
+fn assert_one_room(path: &str, room: &Path, text: &str) {
     assert!(
         !text.contains("the photos show"),
         "{path}, {}: one room reported as several:\n{text}",
         room.display()
     );
+}
+
+/// Asserts one room, P = R = 1.
+fn assert_exact(path: &str, room: &Path, text: &str, (p, r): (f64, f64)) {
+    assert_one_room(path, room, text);
     assert!(
         p == 1.0 && r == 1.0,
         "{path}, {}: plane precision {p}, recall {r} with exact inputs:\n{text}",
@@ -244,11 +249,7 @@ fn pairs_path(root: &Path, write_pairs: bool) {
         match PAIRS_SHORTFALLS.iter().find(|(name, _, _)| *name == scene) {
             // A known shortfall: one room, and no worse than today.
             Some(&(_, min_p, min_r)) if !write_pairs => {
-                assert!(
-                    !text.contains("the photos show"),
-                    "pairs.npz, {}: one room reported as several:\n{text}",
-                    room.display()
-                );
+                assert_one_room("pairs.npz", &room, &text);
                 assert!(
                     p >= min_p && r >= min_r,
                     "pairs.npz, {}: plane precision {p}, recall {r}, below its known {min_p} / {min_r}:\n{text}",
@@ -263,9 +264,9 @@ fn pairs_path(root: &Path, write_pairs: bool) {
 
 /// Peer rooms whose own `pairs.npz` (exact) does not yet come back exact through the
 /// pairs-only path, with the precision and recall they reach (docs/evaluation.md, "The
-/// peer gate"): planes from the pointmaps alone lose a wall in these U and L rooms (a
-/// notch's end wall merged with its coplanar twin, a wall seen only as a strip). Every
-/// other room and path must be exact; these must not get worse.
+/// peer gate"): with planes from the pointmaps alone each of these U and L rooms loses a
+/// wall (in `scene_30002` an arm's end wall, merged with its coplanar twin). Every other
+/// room and path must be exact; these must not get worse.
 const PAIRS_SHORTFALLS: [(&str, f64, f64); 3] = [
     ("scene_30002", 1.0, 0.875),
     ("scene_30201", 1.0, 0.83),
