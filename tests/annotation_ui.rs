@@ -9,124 +9,13 @@
 mod common;
 
 use common::settle;
+use common::ui::*;
 
-use std::path::Path;
-
-use eframe::egui::{self, Event, Key, Modifiers, PointerButton, Pos2};
-use egui_kittest::Harness;
+use eframe::egui::{self, Event, Key, Modifiers, PointerButton};
 use egui_kittest::kittest::Queryable;
 use glam::DVec2;
 use roomlayout::app::birdseye::Tool;
-use roomlayout::app::state::layout_walls;
-use roomlayout::app::{AppConfig, RoomLayoutApp};
-use roomlayout::model::{Edit, Layout, RegionKind, WallGeometry, WallRef};
-
-type App = Harness<'static, RoomLayoutApp>;
-
-fn harness(dir: &Path) -> App {
-    let config = AppConfig {
-        input: None,
-        session_path: dir.join("autosave.roomlayout.json"),
-        export_dir: dir.join("export"),
-        use_storage: false,
-        options: Default::default(),
-    };
-    Harness::builder()
-        .with_size(egui::vec2(1400.0, 900.0))
-        .with_pixels_per_point(1.0)
-        .with_step_dt(1.0 / 60.0)
-        .wgpu()
-        .build_eframe(move |cc| RoomLayoutApp::new(cc, config).unwrap())
-}
-
-fn layout(h: &App) -> Layout {
-    h.state().state().result.as_ref().unwrap().layout.clone()
-}
-
-fn walls(h: &App) -> Vec<(WallRef, WallGeometry)> {
-    layout_walls(&layout(h))
-}
-
-fn wall(h: &App, r: WallRef) -> WallGeometry {
-    walls(h)
-        .into_iter()
-        .find(|(w, _)| *w == r)
-        .unwrap_or_else(|| panic!("{r:?} is not in the layout"))
-        .1
-}
-
-fn screen(h: &App, p: DVec2) -> Pos2 {
-    h.state().birdseye().screen_pos([p.x, p.y]).unwrap()
-}
-
-/// Layout units per screen point of the bird's-eye plot.
-fn units_per_point(h: &App) -> f64 {
-    let a = screen(h, DVec2::ZERO);
-    let b = screen(h, DVec2::X);
-    1.0 / (b.x - a.x).abs() as f64
-}
-
-fn last_edit(h: &App) -> Edit {
-    h.state().state().history.applied().last().unwrap().clone()
-}
-
-fn no_error(h: &App) {
-    assert!(
-        h.state().state().error.is_none(),
-        "{:?}",
-        h.state().state().error
-    );
-}
-
-/// Presses at `from`, moves to `to` in steps and releases, holding `modifiers`.
-fn drag(h: &mut App, from: Pos2, to: Pos2, modifiers: Modifiers) {
-    h.event(Event::ModifiersChanged(modifiers));
-    h.event(Event::PointerMoved(from));
-    h.step();
-    h.event(Event::PointerButton {
-        pos: from,
-        button: PointerButton::Primary,
-        pressed: true,
-        modifiers,
-    });
-    h.step();
-    for k in 1..=6 {
-        h.event(Event::PointerMoved(from + (to - from) * (k as f32 / 6.0)));
-        h.step();
-    }
-    h.event(Event::PointerButton {
-        pos: to,
-        button: PointerButton::Primary,
-        pressed: false,
-        modifiers,
-    });
-    h.step();
-    h.event(Event::ModifiersChanged(Modifiers::NONE));
-    h.run_steps(3);
-}
-
-/// [`drag`] between two layout points of the bird's-eye plot.
-fn drag_plan(h: &mut App, from: DVec2, to: DVec2, modifiers: Modifiers) {
-    let (a, b) = (screen(h, from), screen(h, to));
-    drag(h, a, b, modifiers);
-}
-
-fn click_at(h: &mut App, pos: Pos2, button: PointerButton, modifiers: Modifiers) {
-    h.event(Event::ModifiersChanged(modifiers));
-    h.event(Event::PointerMoved(pos));
-    h.step();
-    for pressed in [true, false] {
-        h.event(Event::PointerButton {
-            pos,
-            button,
-            pressed,
-            modifiers,
-        });
-    }
-    h.step();
-    h.event(Event::ModifiersChanged(Modifiers::NONE));
-    h.run_steps(2);
-}
+use roomlayout::model::{Edit, RegionKind, WallGeometry, WallRef};
 
 #[test]
 fn every_annotation_edit_through_the_window_then_undo_and_redo() {

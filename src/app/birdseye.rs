@@ -536,7 +536,10 @@ pub fn birdseye_ui(
         .allow_boxed_zoom(false)
         .allow_double_click_reset(!editing)
         .x_axis_label("layout x")
-        .y_axis_label("layout z")
+        .y_axis_label("layout z (down)")
+        // Seen from above in the right-handed, y-up layout frame, with x to the right,
+        // z points down the screen (docs/formats.md, "Floor plan").
+        .invert_y(true)
         .show(ui, |plot| {
             // While editing, the plan holds still: no refitting to walls being moved.
             if editing {

@@ -54,7 +54,7 @@ impl RoomLayoutApp {
         match self.worker.submit(job) {
             Ok(n) => Some(n),
             Err(e) => {
-                self.state.error = Some(e);
+                self.state.report_error(e);
                 None
             }
         }
@@ -78,7 +78,8 @@ impl RoomLayoutApp {
     /// Runs the pipeline on the open input.
     pub fn start_run(&mut self) {
         let Some(loaded) = self.state.loaded.clone() else {
-            self.state.error = Some("nothing to run: open an input first".into());
+            self.state
+                .report_error("nothing to run: open an input first");
             return;
         };
         self.progress = RunProgress {
@@ -96,7 +97,7 @@ impl RoomLayoutApp {
     pub(super) fn cancel(&mut self) {
         if self.run_job.take().is_some() || self.open_job.take().is_some() {
             self.worker.cancel();
-            self.state.status = Some("cancelled".into());
+            self.state.report_status("cancelled");
         }
     }
 
@@ -124,7 +125,7 @@ impl RoomLayoutApp {
                     let reopened = session.is_some();
                     self.state.set_loaded(loaded, session.map(|s| *s));
                     if reopened {
-                        self.state.status = Some("session reopened".into());
+                        self.state.report_status("session reopened");
                     }
                     if self.run_after_open {
                         self.start_run();
@@ -141,7 +142,7 @@ impl RoomLayoutApp {
                     self.state.take_partial(partial);
                 }
                 Event::Notice { job, line } if Some(job) == self.run_job => {
-                    self.state.status = Some(line);
+                    self.state.report_status(line);
                 }
                 Event::Finished { job, output } if Some(job) == self.run_job => {
                     self.run_job = None;
@@ -150,10 +151,10 @@ impl RoomLayoutApp {
                         .started
                         .map(|s| s.elapsed().as_secs_f64())
                         .unwrap_or(0.0);
+                    // The run's own notes (edits it could not keep) follow this line.
+                    self.state
+                        .report_status(format!("reconstructed in {seconds:.1} s"));
                     self.state.set_output(*output);
-                    if self.state.error.is_none() {
-                        self.state.status = Some(format!("reconstructed in {seconds:.1} s"));
-                    }
                 }
                 Event::Failed { job, message }
                     if Some(job) == self.open_job || Some(job) == self.run_job =>
@@ -163,7 +164,7 @@ impl RoomLayoutApp {
                     } else {
                         self.run_job = None;
                     }
-                    self.state.error = Some(message);
+                    self.state.report_error(message);
                 }
                 _ => {} // Events of cancelled or replaced jobs.
             }
@@ -175,7 +176,7 @@ impl RoomLayoutApp {
         match result {
             Ok(v) => Some(v),
             Err(e) => {
-                self.state.error = Some(e);
+                self.state.report_error(e);
                 None
             }
         }
@@ -203,9 +204,9 @@ impl RoomLayoutApp {
         for done in self.writer.poll() {
             match (done.kind, done.result) {
                 (_, Ok(status)) if status.is_empty() => {}
-                (_, Ok(status)) => self.state.status = Some(status),
-                (WriteKind::Autosave, Err(e)) => self.state.error = Some(format!("autosave: {e}")),
-                (_, Err(e)) => self.state.error = Some(e),
+                (_, Ok(status)) => self.state.report_status(status),
+                (WriteKind::Autosave, Err(e)) => self.state.report_error(format!("autosave: {e}")),
+                (_, Err(e)) => self.state.report_error(e),
             }
         }
     }
@@ -242,7 +243,7 @@ impl RoomLayoutApp {
             });
         match spawned {
             Ok(_) => self.dialog = Some(PendingDialog { purpose, receiver }),
-            Err(e) => self.state.error = Some(format!("the file dialog: {e}")),
+            Err(e) => self.state.report_error(format!("the file dialog: {e}")),
         }
     }
 

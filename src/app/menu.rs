@@ -176,7 +176,9 @@ impl RoomLayoutApp {
             Action::Redo => self.after_edit(AppState::redo),
             Action::Move => match self.move_target {
                 Some(to) => self.after_edit(|s| s.move_selected_to(to)),
-                None => self.state.error = Some("choose a cluster under move to… first".into()),
+                None => self
+                    .state
+                    .report_error("choose a cluster under move to… first"),
             },
             Action::OpenDemo => self.open_demo(),
             Action::ToolSelect

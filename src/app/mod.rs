@@ -143,6 +143,8 @@ pub struct RoomLayoutApp {
     export_text: String,
     move_target: Option<usize>,
     show_help: bool,
+    /// The message log's window is open.
+    show_log: bool,
     has_gpu: bool,
     panels: Panels,
     model_check: Option<backend::ModelCheckState>,
@@ -193,6 +195,7 @@ impl RoomLayoutApp {
             export_text: config.export_dir.display().to_string(),
             move_target: None,
             show_help: false,
+            show_log: false,
             has_gpu,
             panels: Panels::default(),
             model_check: None,
@@ -296,6 +299,9 @@ impl eframe::App for RoomLayoutApp {
         }
         if self.show_help {
             self.help_window(&ctx);
+        }
+        if self.show_log {
+            self.message_log_ui(&ctx);
         }
     }
 

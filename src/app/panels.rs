@@ -113,7 +113,7 @@ pub fn panel_ui(
                 Some(birdseye::Picked::Boxed(regions)) => state.select_segments(&regions, false),
                 Some(birdseye::Picked::Wall(wall)) => state.select_wall(wall),
                 Some(birdseye::Picked::Edit(edit)) => return Some(edit),
-                Some(birdseye::Picked::Refused(reason)) => state.error = Some(reason),
+                Some(birdseye::Picked::Refused(reason)) => state.report_error(reason),
                 None => {}
             }
             None

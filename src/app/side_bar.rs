@@ -498,11 +498,31 @@ impl RoomLayoutApp {
             .num_columns(2)
             .show(ui, |ui| {
                 ui.label("floor area");
-                ui.label(show(m.floor_area, area_unit));
+                let area = ui.label(show(m.floor_area, area_unit));
+                if m.crosses_itself {
+                    area.on_hover_text("the walls' outline crosses itself: no area");
+                }
                 ui.end_row();
                 ui.label("perimeter");
                 ui.label(show(m.perimeter, len_unit));
                 ui.end_row();
+                ui.label("of it walls");
+                ui.label(format!("{:.2} {len_unit}", m.walls_length));
+                ui.end_row();
+                if m.open_gaps > 0 {
+                    ui.label("of it open");
+                    ui.colored_label(
+                        egui::Color32::from_rgb(240, 170, 60),
+                        format!(
+                            "{:.2} {len_unit} across {} gap(s) between walls that do not meet",
+                            m.open_length, m.open_gaps
+                        ),
+                    )
+                    .on_hover_text(
+                        "the outline (and the floor's area) closes straight across each gap",
+                    );
+                    ui.end_row();
+                }
                 ui.label("ceiling height");
                 ui.label(show(m.ceiling_height, len_unit));
                 ui.end_row();
@@ -636,7 +656,7 @@ impl RoomLayoutApp {
         });
         match edit {
             Some(Ok(edit)) => self.after_edit(|s| s.edit(edit)),
-            Some(Err(e)) => self.state.error = Some(e),
+            Some(Err(e)) => self.state.report_error(e),
             None => {}
         }
     }

@@ -98,10 +98,13 @@ pub struct AppState {
     pub data_generation: u64,
     /// Bumped whenever colours change (edits, selection).
     pub style_generation: u64,
-    /// The last error, shown until dismissed.
+    /// The status bar's message when it is an error (until dismissed or replaced by a
+    /// later message); set it with [`Self::report_error`].
     pub error: Option<String>,
-    /// The last status message.
+    /// The status bar's message when it is not an error; set with [`Self::report_status`].
     pub status: Option<String>,
+    /// Every message shown, oldest first, at most [`MESSAGE_LOG_LEN`].
+    log: std::collections::VecDeque<LoggedMessage>,
     /// The last finished run as the pipeline gave it; `result` holds it with the room
     /// being edited first ([`Self::select_room`]).
     base_output: Option<Arc<RunOutput>>,
@@ -112,7 +115,65 @@ pub struct AppState {
     parked: BTreeMap<usize, History>,
 }
 
+/// How many messages the log keeps.
+pub const MESSAGE_LOG_LEN: usize = 100;
+
+/// One message of the status bar's log.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoggedMessage {
+    /// An error (else a status line).
+    pub error: bool,
+    /// The text as shown.
+    pub text: String,
+    /// When it was shown, as the wall clock's `HH:MM:SS` (UTC).
+    pub at: String,
+}
+
 impl AppState {
+    /// Shows `text` as an error in the status bar, in place of any earlier message (which
+    /// stays in the log).
+    pub fn report_error(&mut self, text: impl Into<String>) {
+        let text = text.into();
+        self.log_message(true, &text);
+        self.status = None;
+        self.error = Some(text);
+    }
+
+    /// Shows `text` as the status bar's message, in place of any earlier one (an error
+    /// too: it stays in the log).
+    pub fn report_status(&mut self, text: impl Into<String>) {
+        let text = text.into();
+        self.log_message(false, &text);
+        self.error = None;
+        self.status = Some(text);
+    }
+
+    /// The messages shown so far, oldest first.
+    pub fn message_log(&self) -> impl DoubleEndedIterator<Item = &LoggedMessage> {
+        self.log.iter()
+    }
+
+    fn log_message(&mut self, error: bool, text: &str) {
+        let seconds = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_secs())
+            .unwrap_or(0);
+        let at = format!(
+            "{:02}:{:02}:{:02}",
+            seconds / 3600 % 24,
+            seconds / 60 % 60,
+            seconds % 60
+        );
+        if self.log.len() == MESSAGE_LOG_LEN {
+            self.log.pop_front();
+        }
+        self.log.push_back(LoggedMessage {
+            error,
+            text: text.to_string(),
+            at,
+        });
+    }
+
     /// An empty state saving sessions to `session_path` and exporting to `export_dir`.
     pub fn new(session_path: PathBuf, export_dir: PathBuf) -> Self {
         AppState {
@@ -128,6 +189,7 @@ impl AppState {
             style_generation: 1,
             error: None,
             status: None,
+            log: Default::default(),
             base_output: None,
             active_room: 0,
             parked: BTreeMap::new(),
@@ -196,7 +258,7 @@ impl AppState {
         self.base_output = Some(base);
         self.install(installed);
         if let Some(n) = note {
-            self.error = Some(n);
+            self.report_error(n);
         }
     }
 
@@ -232,7 +294,7 @@ impl AppState {
         self.history = self.parked.remove(&k).unwrap_or_default();
         self.active_room = k;
         self.install(Arc::new(installed));
-        self.status = Some(format!("room {} of {}", k + 1, base.room_count()));
+        self.report_status(format!("room {} of {}", k + 1, base.room_count()));
         Ok(())
     }
 
@@ -282,7 +344,7 @@ impl AppState {
         self.partial = PartialOutputs::default();
         self.selection = Selection::default();
         if let Some(n) = note {
-            self.error = Some(n);
+            self.report_error(n);
         }
         self.bump_data();
     }
@@ -422,7 +484,7 @@ impl AppState {
             self.history = before;
             return Err(e);
         }
-        self.status = Some(description);
+        self.report_status(description);
         Ok(())
     }
 
@@ -432,7 +494,7 @@ impl AppState {
             return Err("nothing to undo".into());
         };
         self.rebuild()?;
-        self.status = Some(format!("undid: {edit}"));
+        self.report_status(format!("undid: {edit}"));
         Ok(())
     }
 
@@ -442,7 +504,7 @@ impl AppState {
             return Err("nothing to redo".into());
         };
         self.rebuild()?;
-        self.status = Some(format!("redid: {edit}"));
+        self.report_status(format!("redid: {edit}"));
         Ok(())
     }
 

@@ -4,9 +4,12 @@
 //!
 //! Coordinates are the layout frame's floor plane, `(x, z)` (y up, walls axis-aligned),
 //! multiplied by [`Layout::metres_per_unit`]: metres when the run is metric or a known
-//! length was given, the run's unit otherwise (the SVG says which). In the SVG, `z` grows
-//! downwards, as seen from above with layout x to the right; the DXF keeps `(x, z)` as
-//! its `(X, Y)`, so its plan is the SVG's mirrored top to bottom.
+//! length was given, the run's unit otherwise (the SVG says which).
+//!
+//! Every plan is the one view from above in the right-handed, y-up layout frame: looking
+//! down −y with layout x to the right, layout z points down the page. The SVG's y (which
+//! grows downwards) is layout z; the DXF's Y (which grows upwards) is −z; the window's
+//! bird's-eye plan inverts its vertical axis to the same end.
 
 use glam::DVec2;
 
@@ -151,7 +154,8 @@ pub fn floorplan_svg(layout: &Layout) -> String {
     document.to_string()
 }
 
-/// `floorplan.dxf` (ASCII DXF, AutoCAD 2000 format): each wall a LINE from end to end, on the layer
+/// `floorplan.dxf` (ASCII DXF, AutoCAD 2000 format): each wall a LINE from end to end
+/// (X = layout x, Y = −layout z, so that it reads as seen from above), on the layer
 /// [`DXF_LAYER_WALLS`] or [`DXF_LAYER_DRAWN_WALLS`], the drawing's units metres when
 /// the layout has a scale (else unitless).
 pub fn floorplan_dxf(layout: &Layout) -> Result<Vec<u8>> {
@@ -174,8 +178,8 @@ pub fn floorplan_dxf(layout: &Layout) -> Result<Vec<u8>> {
     }
     for wall in &walls {
         let mut entity = Entity::new(EntityType::Line(Line::new(
-            dxf::Point::new(wall.from.x, wall.from.y, 0.0),
-            dxf::Point::new(wall.to.x, wall.to.y, 0.0),
+            dxf::Point::new(wall.from.x, -wall.from.y, 0.0),
+            dxf::Point::new(wall.to.x, -wall.to.y, 0.0),
         )));
         entity.common.layer = if wall.drawn {
             DXF_LAYER_DRAWN_WALLS
@@ -190,4 +194,74 @@ pub fn floorplan_dxf(layout: &Layout) -> Result<Vec<u8>> {
         .save(&mut bytes)
         .map_err(|e| Error::Invalid(format!("writing floorplan.dxf: {e}")))?;
     Ok(bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::test_rooms::{l_walls, walls_layout};
+
+    /// The `(x1, y1, x2, y2)` of every `<line id="wall-…">` of an SVG.
+    fn svg_wall_lines(svg: &str) -> Vec<[f64; 4]> {
+        svg.split("<line")
+            .skip(1)
+            .filter(|element| element.contains("id=\"wall-"))
+            .map(|element| {
+                let attribute = |name: &str| {
+                    let key = format!(" {name}=\"");
+                    let start = element.find(&key).unwrap() + key.len();
+                    let end = start + element[start..].find('"').unwrap();
+                    element[start..end].parse::<f64>().unwrap()
+                };
+                [
+                    attribute("x1"),
+                    attribute("y1"),
+                    attribute("x2"),
+                    attribute("y2"),
+                ]
+            })
+            .collect()
+    }
+
+    /// Whether a horizontal line at `y` spans `x` from `lo` to `hi` among `lines`.
+    fn has_horizontal(lines: &[[f64; 4]], y: f64, lo: f64, hi: f64) -> bool {
+        lines.iter().any(|l| {
+            (l[1] - y).abs() < 1e-6
+                && (l[3] - y).abs() < 1e-6
+                && (l[0].min(l[2]) - lo).abs() < 1e-6
+                && (l[0].max(l[2]) - hi).abs() < 1e-6
+        })
+    }
+
+    /// The L's cut-out quadrant (large x, large z) is at the bottom right of the plan
+    /// seen from above, in the SVG (y down) and in the DXF (Y up) alike.
+    #[test]
+    fn the_svg_and_the_dxf_show_the_l_from_above_the_same_way_round() {
+        let layout = walls_layout(&l_walls(), None);
+        let svg = floorplan_svg(&layout);
+        let lines = svg_wall_lines(&svg);
+        assert_eq!(lines.len(), 6);
+        // 100 SVG units a unit, margin 60: layout (x, z) → SVG (60 + 100 x, 60 + 100 z).
+        // The bottom edge (z = 4) spans only the left half; the notch's top (z = 2) the
+        // right half; the top edge (z = 0) all of it.
+        assert!(has_horizontal(&lines, 460.0, 60.0, 260.0), "{lines:?}");
+        assert!(has_horizontal(&lines, 260.0, 260.0, 460.0), "{lines:?}");
+        assert!(has_horizontal(&lines, 60.0, 60.0, 460.0), "{lines:?}");
+
+        let bytes = floorplan_dxf(&layout).unwrap();
+        let drawing = dxf::Drawing::load(&mut bytes.as_slice()).unwrap();
+        let dxf_lines: Vec<[f64; 4]> = drawing
+            .entities()
+            .filter_map(|e| match &e.specific {
+                dxf::entities::EntityType::Line(l) => Some([l.p1.x, l.p1.y, l.p2.x, l.p2.y]),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(dxf_lines.len(), 6);
+        // DXF Y = −z: the bottom of the drawing (Y = −4) spans the left half, the notch's
+        // top (Y = −2) the right half, the top (Y = 0) all of it.
+        assert!(has_horizontal(&dxf_lines, -4.0, 0.0, 2.0), "{dxf_lines:?}");
+        assert!(has_horizontal(&dxf_lines, -2.0, 2.0, 4.0), "{dxf_lines:?}");
+        assert!(has_horizontal(&dxf_lines, 0.0, 0.0, 4.0), "{dxf_lines:?}");
+    }
 }

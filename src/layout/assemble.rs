@@ -698,32 +698,13 @@ fn build_layout(
     let to_world = |p: DVec2, y: f64| world_from_layout.transform_point(DVec3::new(p.x, y, p.y));
     let mut planes: Vec<LayoutPlane> = Vec::new();
     let (bottom, top) = (floor_y.unwrap_or(0.0), ceiling_y.unwrap_or(0.0));
-    // Ends of the walls in order, for the floor and ceiling polygons.
-    let mut outline: Vec<DVec2> = Vec::new();
-    for (i, &w) in order.iter().enumerate() {
-        let wall = &walls[w];
-        // Leave each wall by the end nearest to the next wall.
-        let next = &walls[order[(i + 1) % order.len()]];
-        let gap = |e: usize| {
-            next.end(0)
-                .distance(wall.end(e))
-                .min(next.end(1).distance(wall.end(e)))
-        };
-        let exit = if order.len() > 1 && gap(0) < gap(1) {
-            0
-        } else {
-            1
-        };
-        for e in [1 - exit, exit] {
-            let p = wall.end(e);
-            if outline.last().is_none_or(|l| l.distance(p) > 1e-9) {
-                outline.push(p);
-            }
-        }
-    }
-    if outline.len() > 1 && outline[0].distance(outline[outline.len() - 1]) < 1e-9 {
-        outline.pop();
-    }
+    // The floor and ceiling polygons: the outline through the walls' ends in order, as
+    // `Layout::measurements` measures it.
+    let ends: Vec<[DVec2; 2]> = order
+        .iter()
+        .map(|&w| [walls[w].end(0), walls[w].end(1)])
+        .collect();
+    let outline = crate::model::outline_of_walls(&ends).corners;
     let floor_index = clusters.floor.map(|plane| {
         planes.push(LayoutPlane {
             id: planes.len(),

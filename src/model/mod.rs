@@ -17,10 +17,12 @@ pub use graph::{
     AUTO_COMPLETE_MAX_VIEWS, AUTO_NEIGHBOURS, AUTO_WINDOW, GraphChoice, PairGraph, WEAK_SIMILARITY,
     WeakView, check_connected,
 };
+#[cfg(test)]
+pub(crate) use layout::test_rooms;
 pub use layout::{
     Clusters, FittedPlane, Layout, LayoutJunction, LayoutLine, LayoutPlane, Measurements,
-    MergeMethod, Orientation, RegionRef, RejectedRegion, SegmentSteps, UnseenWall, ViewPlanes,
-    WallGeometry, WallSegment,
+    MergeMethod, Orientation, Outline, RegionRef, RejectedRegion, SegmentSteps, UnseenWall,
+    ViewPlanes, WallGeometry, WallSegment, outline_of_walls,
 };
 pub use network::{NETWORK_LONG_EDGE, NetworkGeometry, REFERENCE_PHOTO_SIZE};
 pub use onnx_models::{

@@ -4,6 +4,9 @@
 
 use std::path::PathBuf;
 
+#[cfg(feature = "gui")]
+pub mod ui;
+
 /// `../shared/fixtures` beside the repository (as CI lays it out), or `$ROOMLAYOUT_FIXTURES`.
 pub fn fixtures() -> PathBuf {
     std::env::var_os("ROOMLAYOUT_FIXTURES")

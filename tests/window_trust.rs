@@ -1,0 +1,111 @@
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+//! The window a person can trust, driven through egui_kittest on wgpu (lavapipe in CI):
+//! the plan drawn the right way round, and every message answered (a new one replaces an
+//! error, and all stay in the log).
+#![cfg(feature = "gui")]
+
+mod common;
+
+use common::settle;
+use common::ui::*;
+
+use eframe::egui;
+use egui_kittest::kittest::Queryable;
+use glam::DVec2;
+
+/// The bird's-eye plan is seen from above in the right-handed, y-up layout frame: x to
+/// the right, z down the screen; every wall runs the same way on screen as in
+/// `floorplan.svg` (whose y is layout z).
+#[test]
+fn the_plan_is_seen_from_above_as_the_svg_draws_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    settle(&mut h);
+    h.get_by_label("Bird's-eye").click();
+    h.run_steps(3);
+    let (origin, x, z) = (
+        screen(&h, DVec2::ZERO),
+        screen(&h, DVec2::X),
+        screen(&h, DVec2::Y),
+    );
+    assert!(
+        x.x > origin.x && (x.y - origin.y).abs() < 1e-3,
+        "{origin:?} {x:?}"
+    );
+    assert!(
+        z.y > origin.y && (z.x - origin.x).abs() < 1e-3,
+        "layout z points down: {origin:?} {z:?}"
+    );
+    let layout = layout(&h);
+    let svg = roomlayout::io::floorplan::floorplan_svg(&layout);
+    let (plan, _) = roomlayout::io::floorplan::plan_walls(&layout);
+    assert!(plan.len() >= 4);
+    for (i, w) in plan.iter().enumerate() {
+        let (a, b) = (screen(&h, w.from), screen(&h, w.to));
+        let element = svg
+            .split("<line")
+            .find(|e| e.contains(&format!("id=\"wall-{i}\"")))
+            .unwrap();
+        let attribute = |name: &str| -> f64 {
+            let key = format!(" {name}=\"");
+            let start = element.find(&key).unwrap() + key.len();
+            let end = start + element[start..].find('"').unwrap();
+            element[start..end].parse().unwrap()
+        };
+        let svg_dx = attribute("x2") - attribute("x1");
+        let svg_dy = attribute("y2") - attribute("y1");
+        let (dx, dy) = ((b.x - a.x) as f64, (b.y - a.y) as f64);
+        if svg_dx.abs() > 10.0 {
+            assert_eq!(svg_dx.signum(), dx.signum(), "wall {i}: {svg_dx} vs {dx}");
+        }
+        if svg_dy.abs() > 10.0 {
+            assert_eq!(svg_dy.signum(), dy.signum(), "wall {i}: {svg_dy} vs {dy}");
+        }
+    }
+}
+
+/// An error is replaced by the next message (here an export's), not kept until ×; both
+/// stay in the log, which the status bar's "log" button opens.
+#[test]
+fn a_later_message_replaces_an_error_and_both_stay_in_the_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    settle(&mut h);
+    let field = h.get_by_role_and_label(egui::Role::TextInput, "at");
+    field.focus();
+    field.type_text("three metres");
+    h.run_steps(2);
+    h.get_by_label("Set height").click();
+    h.run_steps(2);
+    let error = h.state().state().error.clone().expect("an error is shown");
+    assert!(error.contains("is not a length"), "{error}");
+    h.get_by_label_contains("error: \"three metres\"");
+    // Export: its status line replaces the error.
+    h.get_by_label("Export").click();
+    h.run_steps(2);
+    settle(&mut h);
+    assert_eq!(h.state().state().error, None);
+    let status = h.state().state().status.clone().unwrap();
+    assert!(status.contains("export"), "{status}");
+    assert!(
+        h.query_by_label_contains("error: \"three metres\"")
+            .is_none(),
+        "the error no longer shows"
+    );
+    let log: Vec<_> = h.state().state().message_log().cloned().collect();
+    let error_at = log.iter().position(|m| m.error && m.text == error).unwrap();
+    let status_at = log
+        .iter()
+        .position(|m| !m.error && m.text == status)
+        .unwrap();
+    assert!(error_at < status_at, "{log:?}");
+    // The log's window lists them.
+    h.get_by_label_contains("log (").click();
+    h.run_steps(2);
+    h.get_by_label_contains("is not a length");
+    assert_eq!(
+        h.query_all_by_label_contains(&status).count(),
+        2,
+        "the status bar and the log show the export's line"
+    );
+}
