@@ -109,3 +109,90 @@ fn a_later_message_replaces_an_error_and_both_stay_in_the_log() {
         "the status bar and the log show the export's line"
     );
 }
+
+/// A run that would drop edits asks first, says how many and which, and loses nothing:
+/// "Keep the current run" keeps every edit; "Take the new run" keeps those that still
+/// apply, saves the replaced session beside the autosave, and "Back to the previous run"
+/// brings the replaced run back with every edit.
+#[test]
+fn a_run_that_would_drop_edits_asks_first_and_nothing_is_lost() {
+    use roomlayout::model::{DetectorSource, Edit};
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    settle(&mut h);
+    // Every wall segment of the realistic run but one, taken out as "not a wall", one
+    // edit each.
+    let regions: Vec<_> = {
+        let clusters = &h.state().state().result.as_ref().unwrap().clusters;
+        clusters.segments.iter().map(|s| s.region).collect()
+    };
+    for region in &regions[..regions.len() - 1] {
+        h.state_mut()
+            .state_mut()
+            .edit(Edit::NotWall { region: *region })
+            .unwrap();
+    }
+    let edits = h.state().state().history.applied().to_vec();
+    let edited = layout(&h);
+    // The same room with planes found in the pointmaps: its regions are others.
+    h.state_mut().state_mut().options.oracle.noise = 0.0;
+    h.state_mut().state_mut().options.detector = DetectorSource::PlanesFromPointmap;
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::R);
+    h.step();
+    settle(&mut h);
+    let dropped = {
+        let pending = h
+            .state()
+            .state()
+            .pending_run
+            .as_ref()
+            .expect("the run asks");
+        assert!(!pending.dropped.is_empty());
+        assert_eq!(pending.kept.len() + pending.dropped.len(), edits.len());
+        pending.dropped.len()
+    };
+    h.get_by_label_contains(&format!(
+        "{dropped} of your {} edit(s) no longer apply",
+        edits.len()
+    ));
+    // Nothing has changed yet.
+    assert_eq!(h.state().state().history.applied(), edits.as_slice());
+    assert_eq!(layout(&h), edited);
+    h.get_by_label("Keep the current run").click();
+    h.run_steps(2);
+    assert!(h.state().state().pending_run.is_none());
+    assert_eq!(h.state().state().history.applied(), edits.as_slice());
+    assert_eq!(layout(&h), edited);
+    // Again, and take it this time.
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::R);
+    h.step();
+    settle(&mut h);
+    h.get_by_label(&format!("Take the new run ({dropped} dropped)"))
+        .click();
+    h.run_steps(2);
+    settle(&mut h);
+    let kept = h.state().state().history.applied().len();
+    assert_eq!(kept, edits.len() - dropped);
+    let error = h
+        .state()
+        .state()
+        .error
+        .clone()
+        .expect("the dropped edits are listed");
+    assert!(error.contains(&format!("dropped {dropped}")), "{error}");
+    // The replaced session is kept beside the autosave; the autosave holds the new one.
+    let before = roomlayout::io::session::read_session(
+        &dir.path().join("autosave.before-run.roomlayout.json"),
+    )
+    .unwrap();
+    assert_eq!(before.edits, edits);
+    let autosave =
+        roomlayout::io::session::read_session(&dir.path().join("autosave.roomlayout.json"))
+            .unwrap();
+    assert_eq!(autosave.edits.len(), kept);
+    // Back to the previous run: every edit and the edited layout return.
+    h.get_by_label("Back to the previous run").click();
+    h.run_steps(2);
+    assert_eq!(h.state().state().history.applied(), edits.as_slice());
+    assert_eq!(layout(&h), edited);
+}

@@ -104,9 +104,9 @@ pub struct PictureOptions {
 
 /// Opens `input` (a room, pairs.npz, photo folder or session; `None`: the demo room) and
 /// runs the pipeline to the end on this thread, as the window's worker does, edits of a
-/// session replayed. `options` is used unless the session brings its own. A session edit
-/// that no longer applies is dropped with the ones after it, and `state.error` says so,
-/// as the window's status bar would.
+/// session replayed. `options` is used unless the session brings its own. Session edits
+/// that no longer apply are left out (there is no one to ask), and `state.error` lists
+/// them, as the window's status bar would.
 pub fn open_and_run(
     input: Option<&Path>,
     options: &RunOptions,
@@ -130,6 +130,9 @@ pub fn open_and_run(
     };
     let output = worker::run(&loaded, &state.options, &observer, &AtomicBool::new(false))?;
     state.set_output(output);
+    if state.pending_run.is_some() {
+        state.take_pending_run()?;
+    }
     Ok(state)
 }
 

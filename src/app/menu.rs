@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use eframe::egui::{self, Key, KeyboardShortcut, Modifiers, RichText};
 
 use super::state::AppState;
+use super::writer::WriteKind;
 use super::{RoomLayoutApp, Tab};
 
 /// Every action, with its shortcut (shown in tooltips, menus and the F1 overlay).
@@ -276,6 +277,16 @@ impl RoomLayoutApp {
                 {
                     self.show_help = !self.show_help;
                 }
+                if self.state.has_previous_run()
+                    && ui
+                        .button("Back to the previous run")
+                        .on_hover_text(
+                            "the run a newer one replaced, with all its edits (the newer one can be brought back the same way)",
+                        )
+                        .clicked()
+                {
+                    self.after_edit(AppState::restore_previous_run);
+                }
             });
         });
     }
@@ -314,5 +325,83 @@ impl RoomLayoutApp {
                 });
             });
         self.show_help = open;
+    }
+}
+
+/// Where the session a taken run replaced is kept: beside `session_path` (the autosave),
+/// `NAME.before-run.roomlayout.json`.
+pub fn before_run_path(session_path: &std::path::Path) -> PathBuf {
+    use crate::io::session::SESSION_SUFFIX;
+    let name = session_path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let stem = name.strip_suffix(SESSION_SUFFIX).unwrap_or(&name);
+    session_path.with_file_name(format!("{stem}.before-run{SESSION_SUFFIX}"))
+}
+
+impl RoomLayoutApp {
+    /// The question a finished run that would drop edits asks: take it (the edits that
+    /// still apply are kept, the current session is saved first and can be brought back)
+    /// or keep the current run and every edit.
+    pub(super) fn pending_run_ui(&mut self, ctx: &egui::Context) {
+        let Some(pending) = &self.state.pending_run else {
+            return;
+        };
+        let (kept, dropped) = (pending.kept.len(), pending.dropped.clone());
+        let before = before_run_path(&self.state.session_path);
+        let mut choice = None;
+        egui::Modal::new(egui::Id::unique("roomlayout pending run")).show(ctx, |ui| {
+            ui.set_max_width(560.0);
+            ui.heading("The new run would drop edits");
+            ui.label(format!(
+                "{} of your {} edit(s) no longer apply to the new run:",
+                dropped.len(),
+                kept + dropped.len()
+            ));
+            egui::ScrollArea::vertical()
+                .max_height(220.0)
+                .show(ui, |ui| {
+                    for (edit, why) in &dropped {
+                        ui.label(format!("• {} — {why}", edit.describe()));
+                    }
+                });
+            ui.label(format!(
+                "The other {kept} edit(s) still apply and are kept. Taking the new run saves \
+                 the current session to {} first, and \"Back to the previous run\" (top bar) \
+                 brings the current run back with every edit.",
+                before.display()
+            ));
+            ui.horizontal(|ui| {
+                if ui
+                    .button(format!("Take the new run ({} dropped)", dropped.len()))
+                    .clicked()
+                {
+                    choice = Some(true);
+                }
+                if ui.button("Keep the current run").clicked() {
+                    choice = Some(false);
+                }
+            });
+        });
+        match choice {
+            Some(true) => self.take_pending_run(),
+            Some(false) => self.state.keep_current_run(),
+            None => {}
+        }
+    }
+
+    /// Takes the held run after saving the session it replaces beside the autosave.
+    fn take_pending_run(&mut self) {
+        if let Some(session) = self.state.session() {
+            let path = before_run_path(&self.state.session_path);
+            let queued = self.writer.submit(WriteKind::Session, move || {
+                crate::io::session::write_session(&path, &session)
+                    .map(|()| String::new())
+                    .map_err(|e| format!("keeping the replaced session: {e}"))
+            });
+            self.report(queued);
+        }
+        self.after_edit(AppState::take_pending_run);
     }
 }

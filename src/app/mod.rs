@@ -303,6 +303,7 @@ impl eframe::App for RoomLayoutApp {
         if self.show_log {
             self.message_log_ui(&ctx);
         }
+        self.pending_run_ui(&ctx);
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {

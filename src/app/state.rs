@@ -113,6 +113,31 @@ pub struct AppState {
     pub active_room: usize,
     /// The edit lists of the capture's other rooms, by room.
     parked: BTreeMap<usize, History>,
+    /// A finished run that would drop edits, held (the current run and its edits stay)
+    /// until the user takes it ([`Self::take_pending_run`]) or not
+    /// ([`Self::keep_current_run`]).
+    pub pending_run: Option<PendingRun>,
+    /// The run and edits a taken run replaced, for [`Self::restore_previous_run`].
+    previous_run: Option<PreviousRun>,
+}
+
+/// A finished run whose replay keeps only some of the edits.
+#[derive(Clone)]
+pub struct PendingRun {
+    base: Arc<RunOutput>,
+    /// The edits that still apply to it, in order.
+    pub kept: Vec<Edit>,
+    /// The edits that do not, each with why.
+    pub dropped: Vec<(Edit, String)>,
+}
+
+/// What a taken run replaced: its run and every room's edits.
+#[derive(Clone)]
+struct PreviousRun {
+    base: Option<Arc<RunOutput>>,
+    active_room: usize,
+    history: History,
+    parked: BTreeMap<usize, History>,
 }
 
 /// How many messages the log keeps.
@@ -193,6 +218,8 @@ impl AppState {
             base_output: None,
             active_room: 0,
             parked: BTreeMap::new(),
+            pending_run: None,
+            previous_run: None,
         }
     }
 
@@ -206,6 +233,8 @@ impl AppState {
         self.base_output = None;
         self.parked.clear();
         self.active_room = 0;
+        self.pending_run = None;
+        self.previous_run = None;
         self.history = match session {
             Some(s) => {
                 self.options = s.options;
@@ -233,33 +262,147 @@ impl AppState {
         self.bump_data();
     }
 
-    /// Takes a finished run and replays the history's edits on it. Edits that no longer
-    /// apply (the run changed) are dropped from the first failing one, and the error says so.
+    /// Takes a finished run and replays the history's edits on it. When some edits no
+    /// longer apply (the run changed), nothing is replaced yet: the run is held as
+    /// [`Self::pending_run`], with the edits it keeps and those it drops, for the user to
+    /// take or not.
     pub fn set_output(&mut self, output: RunOutput) {
         let base = Arc::new(output);
-        let mut note = None;
-        if self.active_room >= base.room_count() {
-            note = Some(format!(
-                "the session's room {} is not in this run ({} room(s)): showing room 1; the edits of the missing rooms are dropped",
-                self.active_room + 1,
-                base.room_count()
-            ));
-            self.active_room = 0;
-            self.history = History::default();
+        let room = if self.active_room < base.room_count() {
+            self.active_room
+        } else {
+            0
+        };
+        let installed = base.with_first_room(room).map(Arc::new);
+        let dropped_rooms = self.active_room >= base.room_count();
+        let edits = self.history.applied().to_vec();
+        let dropped = match (&installed, dropped_rooms) {
+            (_, true) => edits
+                .iter()
+                .map(|e| {
+                    let why = format!(
+                        "the session's room {} is not in this run ({} room(s))",
+                        self.active_room + 1,
+                        base.room_count()
+                    );
+                    (e.clone(), why)
+                })
+                .collect(),
+            (Ok(o), false) => replay_keeping(o, &edits).1,
+            (Err(_), false) => Vec::new(),
+        };
+        if dropped.is_empty() {
+            self.install_base(base, room);
+            return;
         }
+        let kept: Vec<Edit> = edits
+            .iter()
+            .filter(|e| !dropped.iter().any(|(d, _)| d == *e))
+            .cloned()
+            .collect();
+        self.report_status(format!(
+            "the new run would drop {} of your {} edit(s): choose whether to take it",
+            dropped.len(),
+            edits.len()
+        ));
+        self.pending_run = Some(PendingRun {
+            base,
+            kept,
+            dropped,
+        });
+    }
+
+    /// Takes the held run: the edits that still apply are replayed on it, the dropped
+    /// ones are listed in the status bar, and the replaced run with all its edits can be
+    /// brought back ([`Self::restore_previous_run`]).
+    pub fn take_pending_run(&mut self) -> Result<(), String> {
+        let pending = self.pending_run.take().ok_or("no new run is waiting")?;
+        self.previous_run = Some(PreviousRun {
+            base: self.base_output.clone(),
+            active_room: self.active_room,
+            history: self.history.clone(),
+            parked: self.parked.clone(),
+        });
+        let room = if self.active_room < pending.base.room_count() {
+            self.active_room
+        } else {
+            self.parked.clear();
+            0
+        };
+        self.history = History::new(pending.kept.clone(), Vec::new());
+        self.install_base(pending.base, room);
+        let listed: Vec<String> = pending
+            .dropped
+            .iter()
+            .map(|(e, why)| format!("{} ({why})", e.describe()))
+            .collect();
+        self.report_error(format!(
+            "took the new run: kept {} edit(s), dropped {}: {}; \"Back to the previous run\" brings them back",
+            pending.kept.len(),
+            pending.dropped.len(),
+            listed.join("; ")
+        ));
+        Ok(())
+    }
+
+    /// Leaves the held run untaken: the current run and every edit stay.
+    pub fn keep_current_run(&mut self) {
+        if let Some(p) = self.pending_run.take() {
+            self.report_status(format!(
+                "kept the current run and its {} edit(s); the new run was not taken",
+                p.kept.len() + p.dropped.len()
+            ));
+        }
+    }
+
+    /// Whether a taken run replaced one that [`Self::restore_previous_run`] can bring back.
+    pub fn has_previous_run(&self) -> bool {
+        self.previous_run.is_some()
+    }
+
+    /// Brings back the run a taken run replaced, with all its edits; the replaced one
+    /// becomes the previous run in turn.
+    pub fn restore_previous_run(&mut self) -> Result<(), String> {
+        let previous = self
+            .previous_run
+            .take()
+            .ok_or("no previous run to go back to")?;
+        let now = PreviousRun {
+            base: self.base_output.clone(),
+            active_room: self.active_room,
+            history: std::mem::replace(&mut self.history, previous.history),
+            parked: std::mem::replace(&mut self.parked, previous.parked),
+        };
+        self.active_room = previous.active_room;
+        match previous.base {
+            Some(base) => self.install_base(base, previous.active_room),
+            None => {
+                self.base_output = None;
+                self.result = None;
+                self.bump_data();
+            }
+        }
+        self.previous_run = Some(now);
+        self.report_status(format!(
+            "back to the previous run with its {} edit(s)",
+            self.history.applied().len()
+        ));
+        Ok(())
+    }
+
+    /// Installs `base` with room `room` first and replays the history on it.
+    fn install_base(&mut self, base: Arc<RunOutput>, room: usize) {
+        self.active_room = room;
         let count = base.room_count();
-        self.parked.retain(|room, _| *room < count);
-        // `active_room` is within the run's rooms here (checked above), so this cannot
-        // fail; room 1 stands in should it ever.
-        let installed = match base.with_first_room(self.active_room) {
+        self.parked.retain(|r, _| *r < count);
+        // `room` is within the run's rooms (the callers check), so this cannot fail;
+        // room 1 stands in should it ever.
+        let installed = match base.with_first_room(room) {
             Ok(o) => Arc::new(o),
             Err(_) => base.clone(),
         };
         self.base_output = Some(base);
         self.install(installed);
-        if let Some(n) = note {
-            self.report_error(n);
-        }
     }
 
     /// Why the last finished run grouped its photos into its rooms (none before a run).
@@ -293,48 +436,23 @@ impl AppState {
         }
         self.history = self.parked.remove(&k).unwrap_or_default();
         self.active_room = k;
-        self.install(Arc::new(installed));
         self.report_status(format!("room {} of {}", k + 1, base.room_count()));
+        self.install(Arc::new(installed));
         Ok(())
     }
 
     /// Takes `output` (the run with the active room first) and replays the history's
-    /// edits on it.
+    /// edits on it; an edit that does not apply is left out (the callers ask first) and
+    /// said in the status bar.
     fn install(&mut self, output: Arc<RunOutput>) {
         let edits = self.history.applied().to_vec();
-        let mut rekinded = None;
-        let mut replay = |count: usize| {
-            edited_run(&output, &edits[..count], &mut rekinded)
-                .map(|(c, l)| (c, l, rekinded.clone()))
-        };
-        // Every edit at once (the usual case), else the longest prefix that applies.
-        let (kept, result_of_replay, note) = match replay(edits.len()) {
-            Ok(result) => (edits.len(), result, None),
-            Err(_) => {
-                let mut best = (0, (output.clusters.clone(), output.layout.clone(), None));
-                let mut note = None;
-                for count in 1..=edits.len() {
-                    match replay(count) {
-                        Ok(result) => best = (count, result),
-                        Err(e) => {
-                            note = Some(format!(
-                                "edit {count} ({}) no longer applies: {e}; dropped it and the edits after it",
-                                edits[count - 1].describe()
-                            ));
-                            break;
-                        }
-                    }
-                }
-                (best.0, best.1, note)
-            }
-        };
-        let undone = if note.is_some() {
-            Vec::new()
-        } else {
+        let (kept, dropped, (clusters, layout, rekinded)) = replay_keeping(&output, &edits);
+        let undone = if dropped.is_empty() {
             self.history.undone().to_vec()
+        } else {
+            Vec::new()
         };
-        self.history = History::new(edits[..kept].to_vec(), undone);
-        let (clusters, layout, rekinded) = result_of_replay;
+        self.history = History::new(kept, undone);
         self.result = Some(Reconstruction {
             output,
             clusters,
@@ -343,8 +461,16 @@ impl AppState {
         });
         self.partial = PartialOutputs::default();
         self.selection = Selection::default();
-        if let Some(n) = note {
-            self.report_error(n);
+        if !dropped.is_empty() {
+            let listed: Vec<String> = dropped
+                .iter()
+                .map(|(e, why)| format!("{} ({why})", e.describe()))
+                .collect();
+            self.report_error(format!(
+                "{} edit(s) no longer apply and were left out: {}",
+                dropped.len(),
+                listed.join("; ")
+            ));
         }
         self.bump_data();
     }
@@ -723,6 +849,38 @@ impl AppState {
             Ok(dir)
         })
     }
+}
+
+/// The edits of `edits` that apply to `output` in order (each tried on those kept before
+/// it), the others with why, and the edited clusters, layout and kind cache.
+#[allow(clippy::type_complexity)]
+fn replay_keeping(
+    output: &RunOutput,
+    edits: &[Edit],
+) -> (
+    Vec<Edit>,
+    Vec<(Edit, String)>,
+    (Clusters, Layout, Option<Rekinded>),
+) {
+    let mut rekinded = None;
+    if let Ok((c, l)) = edited_run(output, edits, &mut rekinded) {
+        return (edits.to_vec(), Vec::new(), (c, l, rekinded));
+    }
+    let mut kept: Vec<Edit> = Vec::new();
+    let mut dropped = Vec::new();
+    let mut result = (output.clusters.clone(), output.layout.clone(), None);
+    for edit in edits {
+        kept.push(edit.clone());
+        let mut cache = result.2.clone();
+        match edited_run(output, &kept, &mut cache) {
+            Ok((c, l)) => result = (c, l, cache),
+            Err(e) => {
+                kept.pop();
+                dropped.push((edit.clone(), e.to_string()));
+            }
+        }
+    }
+    (kept, dropped, result)
 }
 
 /// The walls of a layout as edits name them ([`WallRef`]: a drawn wall by its id, a
