@@ -196,3 +196,82 @@ fn a_run_that_would_drop_edits_asks_first_and_nothing_is_lost() {
     assert_eq!(h.state().state().history.applied(), edits.as_slice());
     assert_eq!(layout(&h), edited);
 }
+
+/// The side bar lists the layout's walls as they stand: a deleted wall's cluster leaves
+/// the list, a drawn wall joins it, "move to" offers only clusters that still have a
+/// wall (never the segment's own), and Split is disabled on a segment alone in its
+/// cluster.
+#[test]
+fn the_side_list_follows_every_edit() {
+    use egui_kittest::kittest::NodeT;
+    use roomlayout::model::{Edit, WallRef};
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    settle(&mut h);
+    let (deleted, cluster) = walls(&h)
+        .into_iter()
+        .find(|(r, _)| matches!(r, WallRef::Region(_)))
+        .map(|(r, g)| (r, g.cluster))
+        .unwrap();
+    h.get_by_label_contains(&format!("wall cluster {cluster} ·"));
+    h.state_mut()
+        .state_mut()
+        .edit(Edit::DeleteWall { wall: deleted })
+        .unwrap();
+    h.run_steps(2);
+    assert!(
+        h.query_by_label_contains(&format!("wall cluster {cluster} ·"))
+            .is_none(),
+        "the deleted wall's cluster is not listed"
+    );
+    let id = h.state().state().next_drawn_id();
+    h.state_mut()
+        .state_mut()
+        .edit(Edit::AddWall {
+            id,
+            from: [0.0, 0.0],
+            to: [1.0, 0.0],
+        })
+        .unwrap();
+    h.run_steps(2);
+    h.get_by_label_contains(&format!("drawn wall {id} ·"))
+        .click();
+    h.run_steps(2);
+    assert_eq!(
+        h.state().state().selection.wall,
+        Some(WallRef::Drawn(id)),
+        "clicking a drawn wall in the list selects it"
+    );
+    // A segment alone in its cluster: Split is disabled, and "move to" does not offer
+    // its own cluster nor the deleted wall's.
+    let (region, own) = {
+        let clusters = &h.state().state().result.as_ref().unwrap().clusters;
+        clusters
+            .segments
+            .iter()
+            .find(|s| {
+                s.cluster != cluster
+                    && clusters
+                        .segments
+                        .iter()
+                        .filter(|t| t.cluster == s.cluster)
+                        .count()
+                        == 1
+            })
+            .map(|s| (s.region, s.cluster))
+            .expect("a segment alone in its cluster")
+    };
+    h.state_mut().state_mut().select_segment(region, false);
+    h.run_steps(2);
+    assert!(h.get_by_label("Split").accesskit_node().is_disabled());
+    h.get_by_value("move to…").click();
+    h.run_steps(2);
+    assert!(h.query_by_label(&format!("cluster {own}")).is_none());
+    assert!(h.query_by_label(&format!("cluster {cluster}")).is_none());
+    let other = walls(&h)
+        .into_iter()
+        .find(|(r, g)| matches!(r, WallRef::Region(_)) && g.cluster != own)
+        .map(|(_, g)| g.cluster)
+        .unwrap();
+    h.get_by_label(&format!("cluster {other}"));
+}

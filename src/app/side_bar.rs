@@ -5,7 +5,8 @@ use eframe::egui::{self, Color32, Key, RichText};
 
 use super::RoomLayoutApp;
 use super::menu::{Action, shortcut_text};
-use crate::model::{DetectorSource, MergeMethod, NoiseProfile, PairGraph, PoseSource};
+use super::state::layout_walls;
+use crate::model::{DetectorSource, MergeMethod, NoiseProfile, PairGraph, PoseSource, WallRef};
 use crate::pipeline::Stage;
 
 impl RoomLayoutApp {
@@ -335,29 +336,42 @@ impl RoomLayoutApp {
             result.layout.lines.len(),
             result.layout.junctions.len()
         ));
-        let ids = result.clusters.cluster_ids();
-        let counts: Vec<(usize, usize)> = ids
+        // The list is the layout's walls as they stand: a wall deleted by an edit leaves
+        // it (its segments stay in their cluster, for undo), a drawn wall joins it.
+        let mut sizes = std::collections::BTreeMap::<usize, usize>::new();
+        for s in &result.clusters.segments {
+            *sizes.entry(s.cluster).or_default() += 1;
+        }
+        let segments_of = |c: usize| sizes.get(&c).copied().unwrap_or(0);
+        let own_cluster = self.state.selection.segment.and_then(|r| {
+            result
+                .clusters
+                .segments
+                .iter()
+                .find(|s| s.region == r)
+                .map(|s| s.cluster)
+        });
+        let listed: Vec<(WallRef, usize, f64)> = layout_walls(&result.layout)
+            .into_iter()
+            .map(|(r, g)| (r, g.cluster, g.length()))
+            .collect();
+        let unit = result.layout.metres_per_unit;
+        let ids: Vec<usize> = listed
             .iter()
-            .map(|c| {
-                (
-                    *c,
-                    result
-                        .clusters
-                        .segments
-                        .iter()
-                        .filter(|s| s.cluster == *c)
-                        .count(),
-                )
-            })
+            .filter(|(r, _, _)| matches!(r, WallRef::Region(_)))
+            .map(|(_, c, _)| *c)
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
             .collect();
         let mut clicked = None;
+        let mut clicked_drawn = None;
         egui::ScrollArea::vertical()
             .max_height(180.0)
             .id_salt("clusters")
             .show(ui, |ui| {
-                for (c, n) in &counts {
+                for (wall, c, length) in &listed {
                     let rgb = crate::render::style::cluster_rgb(*c);
-                    let selected = self.state.selection.clusters.contains(c);
+                    let length = super::birdseye::format_length(*length, unit);
                     ui.horizontal(|ui| {
                         let (swatch, _) =
                             ui.allocate_exact_size(egui::vec2(12.0, 12.0), egui::Sense::hover());
@@ -366,22 +380,52 @@ impl RoomLayoutApp {
                             2.0,
                             Color32::from_rgb(rgb[0], rgb[1], rgb[2]),
                         );
-                        if ui
-                            .selectable_label(
-                                selected,
-                                format!("wall cluster {c} · {n} segment(s)"),
-                            )
-                            .on_hover_text("click selects, Ctrl+click adds to the selection")
-                            .clicked()
-                        {
-                            clicked =
-                                Some((*c, ui.input(|i| i.modifiers.command || i.modifiers.shift)));
+                        match wall {
+                            WallRef::Region(_) => {
+                                let selected = self.state.selection.clusters.contains(c);
+                                let n = segments_of(*c);
+                                if ui
+                                    .selectable_label(
+                                        selected,
+                                        format!("wall cluster {c} · {n} segment(s) · {length}"),
+                                    )
+                                    .on_hover_text(
+                                        "click selects, Ctrl+click adds to the selection",
+                                    )
+                                    .clicked()
+                                {
+                                    clicked = Some((
+                                        *c,
+                                        ui.input(|i| i.modifiers.command || i.modifiers.shift),
+                                    ));
+                                }
+                            }
+                            WallRef::Drawn(id) => {
+                                let selected = self.state.selection.wall == Some(*wall);
+                                if ui
+                                    .selectable_label(
+                                        selected,
+                                        format!("drawn wall {id} · {length}"),
+                                    )
+                                    .on_hover_text("a wall drawn by hand: click selects it")
+                                    .clicked()
+                                {
+                                    clicked_drawn = Some(*wall);
+                                }
+                            }
                         }
                     });
                 }
             });
         if let Some((c, toggle)) = clicked {
             self.state.select_cluster(Some(c), toggle);
+        }
+        if let Some(wall) = clicked_drawn {
+            self.state.select_wall(Some(wall));
+        }
+        // A move target that no longer has a wall is forgotten.
+        if self.move_target.is_some_and(|t| !ids.contains(&t)) {
+            self.move_target = None;
         }
         let segment = self.state.selection.segment;
         ui.label(match segment {
@@ -397,12 +441,17 @@ impl RoomLayoutApp {
                 two,
                 "merge the selected clusters",
             );
+            let alone = own_cluster.is_none_or(|c| sizes.get(&c).is_none_or(|n| *n < 2));
             self.button_ui(
                 ui,
                 "Split",
                 Action::Split,
-                segment.is_some(),
-                "split the selected segment out",
+                !alone,
+                if alone {
+                    "the selected segment is alone in its cluster: nothing to split"
+                } else {
+                    "split the selected segment out"
+                },
             );
             match self.state.selection.wall {
                 Some(wall) => self.button_ui(
@@ -428,7 +477,7 @@ impl RoomLayoutApp {
                     None => "move to…".into(),
                 })
                 .show_ui(ui, |ui| {
-                    for c in &ids {
+                    for c in ids.iter().filter(|c| Some(**c) != own_cluster) {
                         ui.selectable_value(
                             &mut self.move_target,
                             Some(*c),
