@@ -110,6 +110,7 @@ fn every_annotation_edit_through_the_window_then_undo_and_redo() {
         wall: w,
         end,
         along,
+        ..
     } = last_edit(&h)
     else {
         panic!("{:?}", last_edit(&h))

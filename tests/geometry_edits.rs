@@ -118,6 +118,73 @@ fn moving_a_wall_moves_it_and_its_corners_follow() {
     assert!((find(&back, wall).wall.unwrap().position - before.position).abs() < 1e-9);
 }
 
+/// An end at a corner, shortened along its wall (the L's inner corner, as the window
+/// drags it): the wall sharing the corner follows, the corner stays shared, and the
+/// layout keeps its lines and junctions; freed of the corner, the other wall stays.
+#[test]
+fn an_end_moved_at_a_corner_takes_the_other_wall_with_it() {
+    let out = demo_run();
+    let base = layout(&out, &[]).unwrap();
+    let shared = |a: &LayoutPlane, e: usize| {
+        let at = a.wall.unwrap().ends()[e];
+        walls(&base)
+            .into_iter()
+            .find(|b| b.id != a.id && b.wall.unwrap().ends().iter().any(|x| x.distance(at) < 1e-9))
+    };
+    let mut tried = 0;
+    for a in walls(&base) {
+        for end in 0..2 {
+            let Some(b) = shared(a, end) else { continue };
+            let g = a.wall.unwrap();
+            let along = if end == 0 {
+                g.extent.0 + 0.15 * g.length()
+            } else {
+                g.extent.1 - 0.15 * g.length()
+            };
+            let edit = |with| Edit::MoveWallEnd {
+                wall: wall_ref(a),
+                end,
+                along,
+                with,
+            };
+            // Some corners cannot move this far (the other wall would cross a third):
+            // refused with the reason, as the window shows it.
+            let Ok(moved) = layout(&out, &[edit(Some(wall_ref(b)))]) else {
+                continue;
+            };
+            tried += 1;
+            let ga = find(&moved, wall_ref(a)).wall.unwrap();
+            let gb = find(&moved, wall_ref(b)).wall.unwrap();
+            let corner =
+                g.direction * along + glam::DVec2::new(-g.direction.y, g.direction.x) * g.position;
+            assert!(
+                ga.ends().iter().any(|x| x.distance(corner) < 1e-9),
+                "the end is where it was put: {:?} vs {corner}",
+                ga.ends()
+            );
+            assert!(
+                gb.ends().iter().any(|x| x.distance(corner) < 1e-9),
+                "the other wall's end follows to {corner}: {:?}",
+                gb.ends()
+            );
+            assert_eq!(moved.lines.len(), base.lines.len());
+            assert_eq!(moved.junctions.len(), base.junctions.len());
+            assert_eq!(
+                moved.measurements().open_gaps,
+                base.measurements().open_gaps
+            );
+            // Free of its corner, the other wall keeps its place.
+            let freed = layout(&out, &[edit(None)]).unwrap();
+            let gb_freed = find(&freed, wall_ref(b)).wall.unwrap();
+            assert!(
+                (gb_freed.position - b.wall.unwrap().position).abs() < 1e-9,
+                "{gb_freed:?}"
+            );
+        }
+    }
+    assert!(tried >= 2, "corners moved: {tried}");
+}
+
 #[test]
 fn turning_shortening_drawing_and_deleting_walls() {
     let out = demo_run();
@@ -144,6 +211,7 @@ fn turning_shortening_drawing_and_deleting_walls() {
             wall,
             end: 1,
             along,
+            with: None,
         }],
     )
     .unwrap();
@@ -254,6 +322,7 @@ fn impossible_geometry_is_refused_with_the_reason() {
             wall,
             end: 1,
             along: g.extent.0,
+            with: None,
         }],
     );
     assert!(err.contains("no length"), "{err}");
@@ -330,6 +399,7 @@ fn every_edit_kind_round_trips_through_a_session_and_replays_in_the_history() {
             wall,
             end: 0,
             along: 0.5,
+            with: None,
         },
         Edit::SetKnownDistance {
             from: WallEnd { wall, end: 0 },

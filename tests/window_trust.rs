@@ -275,3 +275,57 @@ fn the_side_list_follows_every_edit() {
         .unwrap();
     h.get_by_label(&format!("cluster {other}"));
 }
+
+/// Dragging a wall's end at a corner moves the corner: the wall sharing it follows, and
+/// the outline keeps its lines and junctions (it used to open: the other wall jumped back
+/// and left a gap).
+#[test]
+fn an_end_dragged_at_a_corner_moves_the_corner() {
+    use roomlayout::app::birdseye::{Tool, corner_partner};
+    use roomlayout::model::Edit;
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    settle(&mut h);
+    h.get_by_label("Bird's-eye").click();
+    h.run_steps(2);
+    h.key_press(egui::Key::E);
+    h.run_steps(3);
+    assert_eq!(h.state().birdseye().tool, Tool::EditWalls);
+    let before = layout(&h);
+    let upp = units_per_point(&h);
+    let all = walls(&h);
+    // The longest wall with an end at a corner, shortened by 25 points at that end.
+    let (dragged, end, partner, g) = all
+        .iter()
+        .flat_map(|(r, g)| (0..2).map(move |e| (*r, e, *g)))
+        .filter_map(|(r, e, g)| corner_partner(&all, r, e).map(|p| (r, e, p, g)))
+        .max_by(|a, b| a.3.length().total_cmp(&b.3.length()))
+        .expect("a wall end at a corner");
+    let at = g.ends()[end];
+    let inwards = (g.ends()[1 - end] - at).normalize();
+    drag_plan(&mut h, at, at + inwards * 25.0 * upp, egui::Modifiers::ALT);
+    no_error(&h);
+    let Edit::MoveWallEnd { with, .. } = last_edit(&h) else {
+        panic!("{:?}", last_edit(&h))
+    };
+    assert_eq!(
+        with,
+        Some(partner),
+        "{:?} dragging {dragged:?} end {end}",
+        last_edit(&h)
+    );
+    let after = layout(&h);
+    assert_eq!(after.lines.len(), before.lines.len());
+    assert_eq!(after.junctions.len(), before.junctions.len());
+    let moved_end = wall(&h, dragged).ends()[end];
+    assert!(moved_end.distance(at) > 10.0 * upp, "the end moved");
+    assert!(
+        wall(&h, partner)
+            .ends()
+            .iter()
+            .any(|e| e.distance(moved_end) < 1e-9),
+        "the corner is still shared"
+    );
+    let status = h.state().state().status.clone().unwrap();
+    assert!(status.contains("following"), "{status}");
+}

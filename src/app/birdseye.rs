@@ -324,9 +324,53 @@ pub fn snap_point(walls: &[(WallRef, WallGeometry)], p: DVec2, snap: Option<f64>
         .map_or(p, |(_, on)| on)
 }
 
+/// The wall other than `wall` that has an end where `wall`'s end `end` is (their shared
+/// corner), if any.
+pub fn corner_partner(
+    walls: &[(WallRef, WallGeometry)],
+    wall: WallRef,
+    end: usize,
+) -> Option<WallRef> {
+    let (_, w) = walls.iter().find(|(r, _)| *r == wall)?;
+    let at = w.ends()[end];
+    let tolerance = 1e-6 * (1.0 + at.length());
+    walls
+        .iter()
+        .filter(|(r, g)| *r != wall && g.direction.perp_dot(w.direction).abs() > 0.34)
+        .find(|(_, g)| g.ends().iter().any(|e| e.distance(at) < tolerance))
+        .map(|(r, _)| *r)
+}
+
+/// Which of the two walls meeting at a corner an end drag takes: the one whose line the
+/// pointer moved along (`moved`, layout x-z) from `wall`'s end `end`, as `(wall, end)`.
+/// An end at no corner is `wall`'s own.
+pub fn corner_end_to_drag(
+    walls: &[(WallRef, WallGeometry)],
+    wall: WallRef,
+    end: usize,
+    moved: Option<DVec2>,
+) -> (WallRef, usize) {
+    let geometry = |r: WallRef| walls.iter().find(|(x, _)| *x == r).map(|(_, g)| *g);
+    let (Some(partner), Some(moved), Some(own)) =
+        (corner_partner(walls, wall, end), moved, geometry(wall))
+    else {
+        return (wall, end);
+    };
+    let Some(other) = geometry(partner) else {
+        return (wall, end);
+    };
+    if other.direction.dot(moved).abs() <= own.direction.dot(moved).abs() {
+        return (wall, end);
+    }
+    let at = own.ends()[end];
+    let [a, b] = other.ends();
+    (partner, usize::from(b.distance(at) < a.distance(at)))
+}
+
 /// The edit a drag makes with the pointer at `now` (layout x-z): snapped within `snap`
 /// layout units to the other walls' ends and lines (`None`: no snapping), and a turn
 /// with `shift` snapped to 15° steps of the layout axes (the room's axes are 0° and 90°).
+/// An end at a corner moves the corner (the other wall follows) unless `free`.
 /// `None` when the drag would change nothing.
 pub fn drag_edit(
     walls: &[(WallRef, WallGeometry)],
@@ -334,6 +378,7 @@ pub fn drag_edit(
     now: DVec2,
     snap: Option<f64>,
     shift: bool,
+    free: bool,
 ) -> Option<Edit> {
     let (wall, w) = walls.iter().find(|(r, _)| *r == drag.wall())?;
     let others = || walls.iter().filter(move |(r, _)| r != wall).map(|(_, g)| g);
@@ -358,10 +403,30 @@ pub fn drag_edit(
                 let meet = lines_meet(w, o).map(|x| x.dot(w.direction));
                 o.ends().into_iter().map(|e| e.dot(w.direction)).chain(meet)
             });
+            let with = corner_partner(walls, *wall, end).filter(|_| !free);
+            let others_now = || {
+                walls
+                    .iter()
+                    .filter(move |(r, _)| r != wall && Some(*r) != with)
+                    .map(|(_, g)| g)
+            };
+            // A corner moving along the wall snaps to the other walls, not to the wall
+            // that follows it.
+            let candidates: Vec<f64> = if with.is_some() {
+                others_now()
+                    .flat_map(|o| {
+                        let meet = lines_meet(w, o).map(|x| x.dot(w.direction));
+                        o.ends().into_iter().map(|e| e.dot(w.direction)).chain(meet)
+                    })
+                    .collect()
+            } else {
+                candidates.collect()
+            };
             Edit::MoveWallEnd {
                 wall: *wall,
                 end,
                 along: snap_to(raw, candidates, snap),
+                with,
             }
         }
         Drag::Turn { .. } => {
@@ -460,7 +525,7 @@ pub fn birdseye_ui(
         RichText::new(match panel.tool {
             Tool::Select => "click selects, Ctrl+click adds, Shift+drag boxes",
             Tool::EditWalls => {
-                "drag a wall to move it, an end to lengthen it, the round handle to turn it (Shift: 15°) · double-click: new wall · Delete removes · Alt: no snapping"
+                "drag a wall to move it, an end to lengthen it (a corner moves with its other wall; Ctrl: the end comes free), the round handle to turn it (Shift: 15°) · double-click: new wall · Delete removes · Alt: no snapping"
             }
             Tool::DrawWall => "click the wall's two ends (Esc cancels) · Alt: no snapping",
             Tool::Measure => "click two wall ends; give their distance in the side bar",
@@ -476,10 +541,11 @@ pub fn birdseye_ui(
         ui.label("no walls yet: run the pipeline (Ctrl+R)");
         return None;
     };
-    let (shift, alt, escape) = ui.input(|i| {
+    let (shift, alt, command, escape) = ui.input(|i| {
         (
             i.modifiers.shift,
             i.modifiers.alt,
+            i.modifiers.command,
             i.key_pressed(Key::Escape),
         )
     });
@@ -696,10 +762,12 @@ pub fn birdseye_ui(
                 && let Some(hit) = hit_test(&walls, state.selection.wall, &transform, p)
             {
                 let drag = match hit {
-                    Hit::End(i, end) => Drag::End {
-                        wall: walls[i].0,
-                        end,
-                    },
+                    Hit::End(i, end) => {
+                        let start = transform.value_from_position(p);
+                        let moved = pointer.map(|now| DVec2::new(now.x - start.x, now.y - start.y));
+                        let (wall, end) = corner_end_to_drag(&walls, walls[i].0, end, moved);
+                        Drag::End { wall, end }
+                    }
                     Hit::Turn(i) => Drag::Turn { wall: walls[i].0 },
                     Hit::Line(i, grab) => Drag::Line {
                         wall: walls[i].0,
@@ -714,7 +782,7 @@ pub fn birdseye_ui(
             if let Some(drag) = panel.drag {
                 if let Some(now) = pointer {
                     let now = DVec2::new(now.x, now.y);
-                    match drag_edit(&walls, &drag, now, snap, shift) {
+                    match drag_edit(&walls, &drag, now, snap, shift, command) {
                         Some(edit) => {
                             let same = panel.preview.as_ref().is_some_and(|(e, _)| *e == edit);
                             if !same {
@@ -1054,7 +1122,7 @@ mod tests {
             grab: DVec2::new(2.0, 0.0),
         };
         // No snapping: the offset is the pointer's move along the normal (0, 1).
-        let e = drag_edit(&walls, &drag, DVec2::new(2.7, 1.23), None, false).unwrap();
+        let e = drag_edit(&walls, &drag, DVec2::new(2.7, 1.23), None, false, false).unwrap();
         assert_eq!(
             e,
             Edit::MoveWall {
@@ -1063,7 +1131,15 @@ mod tests {
             }
         );
         // Within the snap distance of the parallel top wall's line (z = 3): onto it.
-        let e = drag_edit(&walls, &drag, DVec2::new(2.0, 2.95), Some(0.1), false).unwrap();
+        let e = drag_edit(
+            &walls,
+            &drag,
+            DVec2::new(2.0, 2.95),
+            Some(0.1),
+            false,
+            false,
+        )
+        .unwrap();
         assert_eq!(
             e,
             Edit::MoveWall {
@@ -1072,7 +1148,17 @@ mod tests {
             }
         );
         // Back where it was: no edit.
-        assert!(drag_edit(&walls, &drag, DVec2::new(1.0, 0.02), Some(0.1), false).is_none());
+        assert!(
+            drag_edit(
+                &walls,
+                &drag,
+                DVec2::new(1.0, 0.02),
+                Some(0.1),
+                false,
+                false
+            )
+            .is_none()
+        );
     }
 
     #[test]
@@ -1083,16 +1169,47 @@ mod tests {
             wall: WallRef::Drawn(0),
             end: 1,
         };
-        let e = drag_edit(&walls, &drag, DVec2::new(2.55, 0.3), Some(0.1), false).unwrap();
+        let e = drag_edit(
+            &walls,
+            &drag,
+            DVec2::new(2.55, 0.3),
+            Some(0.1),
+            false,
+            false,
+        )
+        .unwrap();
         assert_eq!(
             e,
             Edit::MoveWallEnd {
                 wall: WallRef::Drawn(0),
                 end: 1,
-                along: 2.5
-            }
+                along: 2.5,
+                with: Some(WallRef::Drawn(1)),
+            },
+            "the end at the corner (4, 0) moves the right wall with it"
         );
-        let e = drag_edit(&walls, &drag, DVec2::new(2.55, 0.3), None, false).unwrap();
+        // With Ctrl the end comes free of the corner.
+        let e = drag_edit(&walls, &drag, DVec2::new(2.55, 0.3), Some(0.1), false, true).unwrap();
+        assert!(matches!(e, Edit::MoveWallEnd { with: None, .. }), "{e:?}");
+        // An end at no corner has no partner.
+        let free_end = wall(DVec2::X, 1.5, (1.0, 2.0), 5);
+        let mut alone = walls.clone();
+        alone.push(free_end);
+        assert_eq!(corner_partner(&alone, WallRef::Drawn(5), 0), None);
+        assert_eq!(
+            corner_partner(&alone, WallRef::Drawn(0), 0),
+            Some(WallRef::Drawn(3))
+        );
+        // At the corner (4, 0) of the bottom and right walls, a drag along x takes the
+        // bottom wall's end 1, a drag along z the right wall's end 0.
+        let bottom = (WallRef::Drawn(0), 1);
+        let right = (WallRef::Drawn(1), 0);
+        for start in [bottom, right] {
+            let take = |m: DVec2| corner_end_to_drag(&walls, start.0, start.1, Some(m));
+            assert_eq!(take(DVec2::new(-0.3, 0.02)), bottom);
+            assert_eq!(take(DVec2::new(0.02, 0.3)), right);
+        }
+        let e = drag_edit(&walls, &drag, DVec2::new(2.55, 0.3), None, false, false).unwrap();
         let Edit::MoveWallEnd { along, .. } = e else {
             panic!("{e:?}")
         };
@@ -1113,15 +1230,18 @@ mod tests {
             other => panic!("{other:?}"),
         };
         assert!(
-            (angle(drag_edit(&walls, &drag, at(20.0), None, false).unwrap()) - 20.0).abs() < 1e-9
+            (angle(drag_edit(&walls, &drag, at(20.0), None, false, false).unwrap()) - 20.0).abs()
+                < 1e-9
         );
         assert!(
-            (angle(drag_edit(&walls, &drag, at(20.0), None, true).unwrap()) - 15.0).abs() < 1e-9
+            (angle(drag_edit(&walls, &drag, at(20.0), None, true, false).unwrap()) - 15.0).abs()
+                < 1e-9
         );
         assert!(
-            (angle(drag_edit(&walls, &drag, at(-100.0), None, false).unwrap()) - 80.0).abs() < 1e-9
+            (angle(drag_edit(&walls, &drag, at(-100.0), None, false, false).unwrap()) - 80.0).abs()
+                < 1e-9
         );
-        assert!(drag_edit(&walls, &drag, at(180.0), None, true).is_none());
+        assert!(drag_edit(&walls, &drag, at(180.0), None, true, false).is_none());
     }
 
     #[test]

@@ -47,7 +47,8 @@ struct Wall {
     corners: [Option<(DVec2, usize, f64)>; 2],
     /// The id of a wall drawn by hand.
     drawn: Option<usize>,
-    /// Ends put in place by hand ([`Edit::MoveWallEnd`]): they take no corner.
+    /// Ends put in place by hand free of any corner ([`Edit::MoveWallEnd`] without
+    /// `with`): they take no corner.
     pinned: [bool; 2],
     /// Whether a geometry edit touched it (then it may not cross another wall).
     edited: bool,
@@ -392,7 +393,12 @@ fn apply_geometry_edits(
                 wall.extent = (along - half, along + half);
                 wall.edited = true;
             }
-            Edit::MoveWallEnd { wall, end, along } => {
+            Edit::MoveWallEnd {
+                wall,
+                end,
+                along,
+                with,
+            } => {
                 let along = finite(*along, "a wall end's position")?;
                 if *end > 1 {
                     return Err(Error::Invalid(format!(
@@ -400,20 +406,33 @@ fn apply_geometry_edits(
                     )));
                 }
                 let w = find_wall(walls, clusters, *wall)?;
-                let wall = &mut walls[w];
-                if *end == 0 {
-                    wall.extent.0 = along;
-                } else {
-                    wall.extent.1 = along;
+                set_end(&mut walls[w], *end, along, &edit_wall_name(edit))?;
+                walls[w].edited = true;
+                match with {
+                    // Free of its corner: the end stays where it is put.
+                    None => walls[w].pinned[*end] = true,
+                    // The corner moves: the other wall is shifted parallel to itself
+                    // through the new end, and its nearer end put there, so the two
+                    // meet there again when corners are found.
+                    Some(other) => {
+                        let o = find_wall(walls, clusters, *other)?;
+                        let corner = walls[w].point(along);
+                        if o == w || line_intersection(&walls[o], &walls[w]).is_none() {
+                            return Err(Error::Invalid(format!(
+                                "edit: {} cannot share a corner with {}",
+                                other.describe(),
+                                edit_wall_name(edit)
+                            )));
+                        }
+                        let moved = &mut walls[o];
+                        moved.position = corner.dot(moved.normal_2d());
+                        let at = corner.dot(moved.direction);
+                        let nearer =
+                            usize::from((at - moved.extent.1).abs() < (at - moved.extent.0).abs());
+                        set_end(moved, nearer, at, &other.describe())?;
+                        moved.edited = true;
+                    }
                 }
-                if wall.extent.0 >= wall.extent.1 {
-                    return Err(Error::Invalid(format!(
-                        "edit: end {end} of {} at {along:.3} would leave it with no length (or turned round)",
-                        edit_wall_name(edit)
-                    )));
-                }
-                wall.pinned[*end] = true;
-                wall.edited = true;
             }
             Edit::AddWall { id, from, to } => {
                 if walls.iter().any(|w| w.drawn == Some(*id)) {
@@ -509,6 +528,22 @@ fn apply_geometry_edits(
         }
     }
     Ok(known)
+}
+
+/// Puts end `end` of `wall` at `along`; an error naming `name` when that leaves it with
+/// no length or turned round.
+fn set_end(wall: &mut Wall, end: usize, along: f64, name: &str) -> Result<()> {
+    if end == 0 {
+        wall.extent.0 = along;
+    } else {
+        wall.extent.1 = along;
+    }
+    if wall.extent.0 >= wall.extent.1 {
+        return Err(Error::Invalid(format!(
+            "edit: end {end} of {name} at {along:.3} would leave it with no length (or turned round)"
+        )));
+    }
+    Ok(())
 }
 
 fn edit_wall_name(edit: &Edit) -> String {

@@ -146,7 +146,9 @@ pub enum Edit {
         angle_rad: f64,
     },
     /// Put one end of a wall at `along` (position along its direction, run units):
-    /// lengthens or shortens it. That end no longer snaps to a corner.
+    /// lengthens or shortens it. With `with`, the wall sharing that end's corner moves
+    /// with it (parallel to itself, its end to the new place), so that the corner stays
+    /// shared; without, the end comes free of any corner and stays where it is put.
     MoveWallEnd {
         /// The wall.
         wall: WallRef,
@@ -154,6 +156,10 @@ pub enum Edit {
         end: usize,
         /// The end's new position along the wall's direction.
         along: f64,
+        /// The wall whose corner that end is, moved with it (sessions written before it
+        /// existed have none).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        with: Option<WallRef>,
     },
     /// A wall the detector missed, drawn from `from` to `to` (layout x-z); floor to ceiling.
     AddWall {
@@ -232,9 +238,22 @@ impl Edit {
             Edit::RotateWall { wall, angle_rad } => {
                 format!("turn {} by {:.1}°", wall.describe(), angle_rad.to_degrees())
             }
-            Edit::MoveWallEnd { wall, end, along } => {
-                format!("put end {end} of {} at {along:.3}", wall.describe())
-            }
+            Edit::MoveWallEnd {
+                wall,
+                end,
+                along,
+                with,
+            } => match with {
+                Some(other) => format!(
+                    "put end {end} of {} at {along:.3}, its corner with {} following",
+                    wall.describe(),
+                    other.describe()
+                ),
+                None => format!(
+                    "put end {end} of {} at {along:.3}, free of any corner",
+                    wall.describe()
+                ),
+            },
             Edit::AddWall { id, from, to } => format!(
                 "draw wall {id} from ({:.2}, {:.2}) to ({:.2}, {:.2})",
                 from[0], from[1], to[0], to[1]
