@@ -566,6 +566,31 @@ fn scale_from_a_camera_or_two_corners_kinds_and_measurements() {
     .unwrap();
     let k = metric.metres_per_unit.unwrap();
     assert!((k * height - 1.5).abs() < 1e-9, "{}", k * height);
+    // Moving the floor afterwards keeps the scale the camera gave: the ceiling height
+    // changes by what the floor moved, the area not at all.
+    let lowered = base.floor_y.unwrap() - 0.2;
+    let (_, moved) = edited_run(
+        &out,
+        &[
+            Edit::SetCameraHeight {
+                view: 1,
+                height_m: 1.5,
+            },
+            Edit::SetHeight {
+                surface: Surface::Floor,
+                y: lowered,
+            },
+        ],
+        &mut cache,
+    )
+    .unwrap();
+    assert!((moved.metres_per_unit.unwrap() - k).abs() < 1e-12);
+    let (before, after) = (metric.measurements(), moved.measurements());
+    assert!(
+        (after.ceiling_height.unwrap() - before.ceiling_height.unwrap() - 0.2 * k).abs() < 1e-9,
+        "{before:?} {after:?}"
+    );
+    assert!((after.floor_area.unwrap() - before.floor_area.unwrap()).abs() < 1e-9);
     // Two wall ends 4 m apart.
     let (a, b) = (wall_ref(walls(&base)[0]), wall_ref(walls(&base)[2]));
     let ends = (WallEnd { wall: a, end: 0 }, WallEnd { wall: b, end: 1 });

@@ -1043,8 +1043,9 @@ pub fn height_strip_ui(
     picked
 }
 
-/// A field for a level: shows `value` (layout y), takes a typed or dragged one, and gives
-/// the edit once the drag ends or Enter is pressed.
+/// A field for a level: shows `value` (layout y) in metres when `unit` (metres per run
+/// unit) is known, else in run units, takes a typed or dragged one, and gives the edit
+/// (in layout y) once the drag ends or Enter is pressed.
 fn height_field(
     ui: &mut egui::Ui,
     surface: Surface,
@@ -1056,21 +1057,36 @@ fn height_field(
         Surface::Ceiling => "ceiling",
     };
     let id = ui.scope_id().with(("height field", name));
-    let mut shown = ui.data(|d| d.get_temp::<f64>(id)).unwrap_or(value);
+    // Shown (and typed) in the unit every other length is shown in: metres once the
+    // scale is known, else run units.
+    let (factor, suffix) = match unit {
+        Some(m) => (m, " m"),
+        None => (1.0, " u"),
+    };
+    let mut shown = ui.data(|d| d.get_temp::<f64>(id)).unwrap_or(value * factor);
     ui.label(name);
     let response = ui
-        .add(egui::DragValue::new(&mut shown).speed(0.01).max_decimals(3))
+        .add(
+            egui::DragValue::new(&mut shown)
+                .speed(0.01)
+                .max_decimals(3)
+                .suffix(suffix),
+        )
         .on_hover_text(format!(
-            "{name} height, layout y (run units{}); drag or type, Enter sets it",
-            unit.map(|m| format!(", {m:.3} m each")).unwrap_or_default()
+            "{name} height, layout y, in {}; drag or type, Enter sets it",
+            if unit.is_some() {
+                "metres"
+            } else {
+                "run units (no scale given yet)"
+            }
         ));
     let committed = response.drag_stopped()
         || response.lost_focus()
         || (response.has_focus() && ui.input(|i| i.key_pressed(Key::Enter)));
     if committed {
         ui.data_mut(|d| d.remove::<f64>(id));
-        return ((shown - value).abs() > 1e-9)
-            .then_some(Picked::Edit(Edit::SetHeight { surface, y: shown }));
+        let y = shown / factor;
+        return ((y - value).abs() > 1e-9).then_some(Picked::Edit(Edit::SetHeight { surface, y }));
     }
     if response.dragged() || response.has_focus() {
         ui.data_mut(|d| d.insert_temp(id, shown));

@@ -98,6 +98,14 @@ pub fn assemble_edited(
     thresholds: &Thresholds,
     edits: &[Edit],
 ) -> Result<Layout> {
+    // The scale is what the last scale edit made it when it was given: the edits after
+    // it (a floor moved, a wall lengthened) keep it, and their lengths change instead.
+    let fixed_scale = match edits.iter().rposition(Edit::sets_scale) {
+        Some(k) if k + 1 < edits.len() => {
+            assemble_edited(views, clusters, scale, thresholds, &edits[..=k])?.metres_per_unit
+        }
+        _ => None,
+    };
     let world_from_layout = clusters.world_from_layout;
     let layout_from_world = world_from_layout.inverse();
     let up = world_from_layout.rotation.y_axis;
@@ -309,7 +317,7 @@ pub fn assemble_edited(
     };
     let order = wall_order(&walls);
     let mut layout = build_layout(clusters, scale, &walls, &order, floor_y, ceiling_y)?;
-    layout.metres_per_unit = metres_per_unit;
+    layout.metres_per_unit = fixed_scale.or(metres_per_unit);
     Ok(layout)
 }
 

@@ -220,6 +220,16 @@ pub enum Edit {
 }
 
 impl Edit {
+    /// Whether it gives the layout its scale (a known length, distance or camera height).
+    pub fn sets_scale(&self) -> bool {
+        matches!(
+            self,
+            Edit::SetKnownLength { .. }
+                | Edit::SetKnownDistance { .. }
+                | Edit::SetCameraHeight { .. }
+        )
+    }
+
     /// A one-line description, for menus, the history list and undo tooltips.
     pub fn describe(&self) -> String {
         let r = |r: &RegionRef| format!("view {} region {}", r.view, r.region);
