@@ -98,9 +98,109 @@ fn main() {
             "never finished"
         );
     }
+    // The frame that took the run's result in: the one after which the result changed.
     let error = h.state().state().error.clone();
     assert!(error.is_none(), "{error:?}");
     assert!(dir.path().join("export/layout.json").is_file());
+
+    // Taking a run in, alone: Ctrl+R, then frames until it is in; the frame that took it
+    // in and the next 10 (textures and the point cloud are prepared off the thread).
+    let mut take_in = Vec::new();
+    let before = h.state().state().data_generation;
+    h.key_press_modifiers(Modifiers::COMMAND, Key::R);
+    h.step();
+    while h.state().is_busy() {
+        let had = h
+            .state()
+            .state()
+            .result
+            .as_ref()
+            .map(|r| std::sync::Arc::as_ptr(&r.output));
+        let start = Instant::now();
+        h.step();
+        let took = start.elapsed();
+        let has = h
+            .state()
+            .state()
+            .result
+            .as_ref()
+            .map(|r| std::sync::Arc::as_ptr(&r.output));
+        if has != had || !take_in.is_empty() {
+            take_in.push(took);
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert!(
+        h.state().state().data_generation > before,
+        "the run was taken in"
+    );
+    for _ in 0..10 {
+        frame(&mut h, &mut take_in);
+    }
+
+    // Edits, each applied and drawn: the time from the edit to the end of the frame
+    // that shows it (a merge, a wall moved, a region's kind, undo, redo).
+    let mut edits = Vec::new();
+    let mut edit_and_draw =
+        |h: &mut Harness<'static, RoomLayoutApp>,
+         edit: &dyn Fn(&mut roomlayout::app::state::AppState) -> Result<(), String>| {
+            let start = Instant::now();
+            let done = edit(h.state_mut().state_mut());
+            h.step();
+            edits.push(start.elapsed());
+            done
+        };
+    let walls =
+        roomlayout::app::state::layout_walls(&h.state().state().result.as_ref().unwrap().layout);
+    for (wall, _) in walls.iter().take(4) {
+        let wall = *wall;
+        edit_and_draw(&mut h, &move |s| {
+            s.edit(roomlayout::model::Edit::MoveWall { wall, offset: 0.05 })
+        })
+        .unwrap();
+    }
+    let clusters = &h.state().state().result.as_ref().unwrap().clusters;
+    let region = clusters.segments[0].region;
+    let ids = clusters.cluster_ids();
+    edit_and_draw(&mut h, &move |s| {
+        s.selection.clusters = ids.iter().take(2).copied().collect();
+        s.merge_selected()
+    })
+    .unwrap();
+    edit_and_draw(&mut h, &move |s| {
+        s.edit(roomlayout::model::Edit::SetKind {
+            region,
+            kind: roomlayout::model::RegionKind::NotPlane,
+        })
+    })
+    .unwrap();
+    for _ in 0..3 {
+        edit_and_draw(&mut h, &|s| s.undo()).unwrap();
+    }
+    for _ in 0..3 {
+        edit_and_draw(&mut h, &|s| s.redo()).unwrap();
+    }
+    settle(&mut h);
+
+    // Tab switches: Ctrl+Tab through the tabs and back to Views; the switch frame and the
+    // next 5 of each (the 3D tabs' frames include lavapipe rasterising the points on the
+    // CPU, which a real GPU does apart from this thread).
+    let mut tabs = Vec::new();
+    let mut tabs_2d = Vec::new();
+    for _ in 0..4 {
+        h.key_press_modifiers(Modifiers::COMMAND, Key::Tab);
+        let tab = format!("{:?}", h.state().tab());
+        for _ in 0..6 {
+            let start = Instant::now();
+            h.step();
+            let took = start.elapsed();
+            tabs.push(took);
+            if tab.contains("Views") || tab.contains("Birdseye") {
+                tabs_2d.push(took);
+            }
+        }
+    }
+    settle(&mut h);
     let autosave =
         roomlayout::io::session::read_session(&dir.path().join("autosave.roomlayout.json"))
             .unwrap();
@@ -122,6 +222,10 @@ fn main() {
         "peak_memory_gib": peak_gib,
         "idle": summary("idle", &mut idle),
         "run_export_save_and_autosaves": summary("during a run, an export, a session save and 3 autosaves", &mut busy),
+        "take_a_run_in": summary("the frame taking a run in and the next 10", &mut take_in),
+        "edit_applied_and_drawn": summary("an edit applied and its frame drawn (11 edits)", &mut edits),
+        "tab_switch_views_birdseye": summary("tab switches to Views and Bird's-eye (6 frames each)", &mut tabs_2d),
+        "tab_switch_all": summary("tab switches through all four tabs (6 frames each)", &mut tabs),
         "busy_seconds": started.elapsed().as_secs_f64(),
     });
     let name = if std::env::var_os("UI_FRAMES_INPUT").is_some() {

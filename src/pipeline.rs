@@ -126,17 +126,35 @@ impl RunOutput {
     /// `clusters`, `layout` and `room_views`, the ones edits apply to) and the first in its
     /// place: the same rooms, with rooms 0 and `k` swapped.
     pub fn with_first_room(&self, k: usize) -> Result<RunOutput> {
-        let mut out = self.clone();
         if k == 0 {
-            return Ok(out);
+            return Ok(self.clone());
         }
-        let Some(other) = out.other_rooms.get_mut(k - 1) else {
+        self.swapped_room(k)
+    }
+
+    /// As [`Self::with_first_room`] on a shared output: room 0 first is the output itself,
+    /// shared (no copy of its pairs and pointmaps).
+    pub fn shared_with_first_room(
+        self: &std::sync::Arc<Self>,
+        k: usize,
+    ) -> Result<std::sync::Arc<RunOutput>> {
+        if k == 0 {
+            return Ok(std::sync::Arc::clone(self));
+        }
+        self.swapped_room(k).map(std::sync::Arc::new)
+    }
+
+    /// A copy with room `k` (≥ 1) and room 0 swapped.
+    fn swapped_room(&self, k: usize) -> Result<RunOutput> {
+        if k == 0 || k > self.other_rooms.len() {
             return Err(Error::Invalid(format!(
                 "there is no room {} (the run has {})",
                 k + 1,
                 self.room_count()
             )));
-        };
+        }
+        let mut out = self.clone();
+        let other = &mut out.other_rooms[k - 1];
         std::mem::swap(&mut out.room_views, &mut other.views);
         std::mem::swap(&mut out.clusters, &mut other.clusters);
         std::mem::swap(&mut out.layout, &mut other.layout);
@@ -967,13 +985,15 @@ pub fn rekind(output: &RunOutput, kinds: &BTreeMap<RegionRef, RegionKind>) -> Re
             None => views.push(planes),
         }
     }
-    let clusters = merge(
+    let mut clusters = merge(
         &views,
         output.up,
         output.clusters.method,
         &output.thresholds,
         Some(&output.scene.points_world),
     )?;
+    // The clusters that stay keep their ids (and colours in the window).
+    clusters.renumber_like(&output.clusters);
     Ok(Rekinded {
         kinds: kinds.clone(),
         views,

@@ -662,6 +662,32 @@ fn scale_from_a_camera_or_two_corners_kinds_and_measurements() {
         base.counts().0,
         "its wall stays, from its other members"
     );
+    // Every other region keeps its cluster's id, and so its colour in the window.
+    let id_before = |r: roomlayout::model::RegionRef| {
+        segments.iter().find(|s| s.region == r).map(|s| s.cluster)
+    };
+    for s in &clusters.segments {
+        assert_eq!(Some(s.cluster), id_before(s.region), "{:?}", s.region);
+    }
+    // A wall's only region made no plane: that wall goes, every other cluster keeps its id.
+    if let Some(lone) = segments
+        .iter()
+        .find(|s| segments.iter().filter(|t| t.cluster == s.cluster).count() == 1)
+    {
+        let (clusters, _) = edited_run(
+            &out,
+            &[Edit::SetKind {
+                region: lone.region,
+                kind: RegionKind::NotPlane,
+            }],
+            &mut None,
+        )
+        .unwrap();
+        assert!(!clusters.cluster_ids().contains(&lone.cluster));
+        for s in &clusters.segments {
+            assert_eq!(Some(s.cluster), id_before(s.region), "{:?}", s.region);
+        }
+    }
     assert!(
         cache.as_ref().is_some_and(|c| c.kinds.len() == 1),
         "the re-run is kept"

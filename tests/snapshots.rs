@@ -197,6 +197,32 @@ fn annotation_tools_and_the_onnx_settings() {
         h.state().state().history.applied().last(),
         Some(roomlayout::model::Edit::MoveWall { .. })
     ));
+    // The measure tool between a wall's two ends: its label beside the wall's length,
+    // never on it.
+    h.key_press(egui::Key::D);
+    h.run_steps(2);
+    let walls =
+        roomlayout::app::state::layout_walls(&h.state().state().result.as_ref().unwrap().layout);
+    for end in walls[1].1.ends() {
+        let at = screen(&h, end);
+        h.event(egui::Event::PointerMoved(at));
+        h.step();
+        for pressed in [true, false] {
+            h.event(egui::Event::PointerButton {
+                pos: at,
+                button: egui::PointerButton::Primary,
+                pressed,
+                modifiers: egui::Modifiers::NONE,
+            });
+        }
+        h.run_steps(2);
+    }
+    assert_eq!(h.state().birdseye().measure.len(), 2);
+    h.remove_cursor();
+    h.run_steps(3);
+    results.add(h.try_snapshot_options("birdseye_measure", &ui_only()));
+    h.key_press(egui::Key::Escape);
+    h.run_steps(2);
     // The Settings with the ONNX backend: a model typed in, tract chosen, checked.
     click(&mut h, "Views");
     click(&mut h, "Settings");

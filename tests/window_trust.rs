@@ -329,3 +329,357 @@ fn an_end_dragged_at_a_corner_moves_the_corner() {
     let status = h.state().state().status.clone().unwrap();
     assert!(status.contains("following"), "{status}");
 }
+
+/// "Not a plane" on a wall's only region says, as it happens, that it removes that wall
+/// and opens the outline (a warning in the status bar), and every other cluster keeps its
+/// id and so its colour; a wall drawn far outside the room is said to meet no other.
+#[test]
+fn an_edit_that_removes_a_wall_says_so_and_colours_stay() {
+    use roomlayout::model::{Edit, WallRef};
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    settle(&mut h);
+    let clusters = h.state().state().result.as_ref().unwrap().clusters.clone();
+    let lone = clusters
+        .segments
+        .iter()
+        .find(|s| {
+            clusters
+                .segments
+                .iter()
+                .filter(|t| t.cluster == s.cluster)
+                .count()
+                == 1
+        })
+        .map(|s| s.region)
+        .expect("a wall seen by one region only");
+    h.run_steps(2);
+    let pos = h.state().view_textures().region_screen_pos(lone).unwrap();
+    click_at(
+        &mut h,
+        pos,
+        egui::PointerButton::Secondary,
+        egui::Modifiers::NONE,
+    );
+    h.get_by_label("not a plane").click();
+    h.run_steps(3);
+    no_error(&h);
+    let state = h.state().state();
+    let status = state.status.clone().unwrap();
+    assert!(
+        status.contains(&format!(
+            "removes the wall of view {} region {}",
+            lone.view, lone.region
+        )),
+        "{status}"
+    );
+    assert!(status.contains("the outline now has "), "{status}");
+    assert!(state.status_warns);
+    assert!(state.message_log().last().unwrap().warning);
+    let after = &state.result.as_ref().unwrap().clusters;
+    for s in &after.segments {
+        let was = clusters
+            .segments
+            .iter()
+            .find(|t| t.region == s.region)
+            .unwrap();
+        assert_eq!(
+            s.cluster, was.cluster,
+            "{:?} kept its cluster's colour",
+            s.region
+        );
+    }
+    // The status bar shows it as a warning.
+    h.get_by_label_contains("warning: view");
+    // A wall drawn far from every other.
+    let id = h.state().state().next_drawn_id();
+    h.state_mut()
+        .state_mut()
+        .edit(Edit::AddWall {
+            id,
+            from: [40.0, 40.0],
+            to: [41.0, 40.0],
+        })
+        .unwrap();
+    h.run_steps(2);
+    let status = h.state().state().status.clone().unwrap();
+    assert!(
+        status.contains(&format!(
+            "drawn wall {id} meets no other wall: the outline closes across to it"
+        )),
+        "{status}"
+    );
+    assert!(h.state().state().status_warns);
+    // Undone, the wall comes back and the undo says what it changed back; a plain status
+    // again (nothing lost).
+    h.state_mut().state_mut().undo().unwrap();
+    h.state_mut().state_mut().undo().unwrap();
+    h.run_steps(2);
+    let status = h.state().state().status.clone().unwrap();
+    assert!(status.starts_with("undid: view"), "{status}");
+    assert!(status.contains("the outline now has "), "{status}");
+    assert!(!h.state().state().status_warns);
+    assert!(walls(&h).iter().any(|(w, _)| *w == WallRef::Region(lone)));
+}
+
+/// Every wall end of the layout lies inside the plan's frame.
+fn plan_shows_every_wall(h: &App) -> bool {
+    let frame = *h.state().birdseye().transform.unwrap().frame();
+    walls(h)
+        .iter()
+        .flat_map(|(_, g)| g.ends())
+        .all(|p| frame.contains(screen(h, p)))
+}
+
+fn wheel(h: &mut App, at: egui::Pos2, points: f32) {
+    h.event(egui::Event::PointerMoved(at));
+    for _ in 0..10 {
+        h.event(egui::Event::MouseWheel {
+            unit: egui::MouseWheelUnit::Point,
+            delta: egui::vec2(0.0, points / 10.0),
+            phase: egui::TouchPhase::Move,
+            source: egui::MouseWheelSource::Wheel,
+            modifiers: egui::Modifiers::NONE,
+        });
+        h.step();
+    }
+    h.run_steps(30);
+}
+
+/// The wheel zooms the plan about the pointer; a room opened again is fitted once its
+/// layout is there (it used to keep the previous zoom and lie off screen), and so is the
+/// plan on Home and on its Fit button, in the edit walls tool too (which otherwise holds
+/// the plan still).
+#[test]
+fn a_room_opened_is_fitted_and_home_refits_the_plan() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    settle(&mut h);
+    h.get_by_label("Bird's-eye").click();
+    h.run_steps(3);
+    h.key_press(egui::Key::E);
+    h.run_steps(3);
+    assert!(plan_shows_every_wall(&h), "fitted on the first run");
+    let before = units_per_point(&h);
+    let corner = walls(&h)[0].1.ends()[0];
+    let at = screen(&h, corner);
+    wheel(&mut h, at, 1500.0);
+    let zoomed = units_per_point(&h);
+    assert!(
+        zoomed < before / 3.0,
+        "the wheel zooms in: {before} → {zoomed}"
+    );
+    assert!(
+        (screen(&h, corner) - at).length() < 10.0,
+        "about the pointer: {:?} vs {at:?}",
+        screen(&h, corner)
+    );
+    assert!(!plan_shows_every_wall(&h));
+    // Home fits the plan again.
+    h.key_press(egui::Key::Home);
+    h.run_steps(3);
+    assert!(plan_shows_every_wall(&h), "Home refits the plan");
+    assert_eq!(
+        h.state().state().status.as_deref(),
+        Some("every panel fitted to the room")
+    );
+    // So does the Fit button.
+    wheel(&mut h, at, 1500.0);
+    assert!(!plan_shows_every_wall(&h));
+    h.get_by_label("Fit").click();
+    h.run_steps(3);
+    assert!(plan_shows_every_wall(&h), "Fit refits the plan");
+    // Zoomed in, then the demo room opened again: fitted once its run is in.
+    wheel(&mut h, at, 1500.0);
+    assert!(!plan_shows_every_wall(&h));
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::D);
+    h.run_steps(2);
+    settle(&mut h);
+    h.run_steps(3);
+    assert!(plan_shows_every_wall(&h), "a room opened is fitted");
+}
+
+/// Where no file dialog can appear (no desktop portal on a session bus, no zenity: CI, a
+/// bare X server), Open with an empty path says so with the fix and hands the keyboard to
+/// the path field, instead of doing nothing. Elsewhere a real dialog would open, so the
+/// test only runs where none can (the decision itself is unit-tested in app::jobs).
+#[test]
+fn open_with_no_dialog_available_says_so_and_takes_a_typed_path() {
+    let has_bus = std::env::var_os("DBUS_SESSION_BUS_ADDRESS").is_some()
+        || std::env::var_os("XDG_RUNTIME_DIR")
+            .is_some_and(|d| std::path::Path::new(&d).join("bus").exists());
+    let has_zenity = std::env::var_os("PATH")
+        .is_some_and(|paths| std::env::split_paths(&paths).any(|d| d.join("zenity").is_file()));
+    if has_bus || has_zenity {
+        eprintln!(
+            "a file dialog could open here (session bus {has_bus}, zenity {has_zenity}): skipped"
+        );
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    settle(&mut h);
+    h.get_by_label("Open").click();
+    for _ in 0..200 {
+        h.step();
+        if h.state().state().error.is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    h.run_steps(3);
+    let error = h
+        .state()
+        .state()
+        .error
+        .clone()
+        .expect("the window says why");
+    assert!(error.contains("no file dialog could be shown"), "{error}");
+    assert!(error.contains("type the path in the field"), "{error}");
+    let field = h.get_by_role_and_label(egui::Role::TextInput, "path");
+    assert!(field.is_focused(), "the path field takes the keyboard");
+}
+
+/// A drag that would be refused (an end dragged free across another wall) says why over
+/// the plan while the pointer is still down, inside the plan where it can be read (it
+/// used to sit under the plan, clipped away).
+#[test]
+fn a_refusal_during_a_drag_is_shown_over_the_plan() {
+    use roomlayout::model::Edit;
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    settle(&mut h);
+    h.get_by_label("Bird's-eye").click();
+    h.run_steps(2);
+    h.key_press(egui::Key::E);
+    h.run_steps(3);
+    // An end that, dragged free along its wall, would make the wall cross another.
+    let upp = units_per_point(&h);
+    let (from, to) = walls(&h)
+        .into_iter()
+        .flat_map(|(r, g)| (0..2).map(move |e| (r, e, g)))
+        .find_map(|(wall, end, g)| {
+            let sign = if end == 1 { 1.0 } else { -1.0 };
+            (4..60).find_map(|k| {
+                let by = sign * k as f64 * 5.0 * upp;
+                let along = if end == 1 { g.extent.1 } else { g.extent.0 } + by;
+                let edit = Edit::MoveWallEnd {
+                    wall,
+                    end,
+                    along,
+                    with: None,
+                };
+                let err = h.state().state().preview(&edit).err()?;
+                err.contains("would cross").then(|| {
+                    let at = g.ends()[end];
+                    (at, at + g.direction * by)
+                })
+            })
+        })
+        .expect("an end that would cross a wall when dragged free");
+    let modifiers = egui::Modifiers::COMMAND | egui::Modifiers::ALT;
+    let (a, b) = (screen(&h, from), screen(&h, to));
+    h.event(egui::Event::ModifiersChanged(modifiers));
+    h.event(egui::Event::PointerMoved(a));
+    h.step();
+    h.event(egui::Event::PointerButton {
+        pos: a,
+        button: egui::PointerButton::Primary,
+        pressed: true,
+        modifiers,
+    });
+    h.step();
+    for k in 1..=8 {
+        h.event(egui::Event::PointerMoved(a + (b - a) * (k as f32 / 8.0)));
+        h.step();
+    }
+    h.run_steps(2);
+    let plan = *h.state().birdseye().transform.unwrap().frame();
+    let label = h.get_by_label_contains("refused:");
+    assert!(
+        plan.contains_rect(label.rect()),
+        "the reason lies inside the plan: {:?} in {plan:?}",
+        label.rect()
+    );
+    h.event(egui::Event::PointerButton {
+        pos: b,
+        button: egui::PointerButton::Primary,
+        pressed: false,
+        modifiers,
+    });
+    h.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
+    h.run_steps(3);
+    let error = h
+        .state()
+        .state()
+        .error
+        .clone()
+        .expect("the refusal stays said");
+    assert!(error.contains("would cross"), "{error}");
+    assert!(h.query_by_label_contains("refused:").is_none());
+}
+
+/// The plan's labels (every wall's length, a measurement between a wall's two ends) sit
+/// beside their lines: no label box is crossed by a wall and none overlaps another (the
+/// measurement's used to sit on the wall's length: "7.47.42 u").
+#[test]
+fn the_plans_labels_sit_beside_their_lines_and_never_overlap() {
+    use roomlayout::geom::{LabelBox, segment_hits_box};
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    settle(&mut h);
+    h.get_by_label("Bird's-eye").click();
+    h.run_steps(3);
+    h.key_press(egui::Key::D);
+    h.run_steps(2);
+    let all = walls(&h);
+    // The longest wall, measured end to end: its two labels would coincide.
+    let (_, g) = all
+        .iter()
+        .max_by(|a, b| a.1.length().total_cmp(&b.1.length()))
+        .unwrap();
+    for end in g.ends() {
+        let at = screen(&h, end);
+        click_at(
+            &mut h,
+            at,
+            egui::PointerButton::Primary,
+            egui::Modifiers::NONE,
+        );
+    }
+    assert_eq!(h.state().birdseye().measure.len(), 2);
+    h.run_steps(3);
+    let labels = h.state().birdseye().labels.clone();
+    assert_eq!(
+        labels
+            .iter()
+            .filter(|(n, _)| n.starts_with("length "))
+            .count(),
+        all.len(),
+        "{labels:?}"
+    );
+    assert!(
+        labels.iter().any(|(n, _)| n == "measured length"),
+        "{labels:?}"
+    );
+    let as_box = |r: &egui::Rect| LabelBox {
+        min: DVec2::new(r.min.x as f64, r.min.y as f64),
+        max: DVec2::new(r.max.x as f64, r.max.y as f64),
+    };
+    for (i, (name, rect)) in labels.iter().enumerate() {
+        let area = as_box(rect);
+        for (w, g) in &all {
+            let [a, b] = g.ends().map(|p| {
+                let s = screen(&h, p);
+                DVec2::new(s.x as f64, s.y as f64)
+            });
+            assert!(
+                !segment_hits_box(a, b, &area.grown(4.5)),
+                "{name} at {rect:?} lies on {w:?}"
+            );
+        }
+        for (other, r) in &labels[..i] {
+            assert!(!area.overlaps(&as_box(r)), "{name} overlaps {other}");
+        }
+    }
+}

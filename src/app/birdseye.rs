@@ -140,9 +140,20 @@ pub struct BirdseyeState {
     /// The height strip as last drawn: its rectangle and the layout heights of its
     /// bottom and top.
     pub strip: Option<(egui::Rect, f64, f64)>,
+    /// The [`AppState::room_generation`] the plan was last fitted to; `None` fits it on
+    /// the next frame (Home, the Fit button).
+    pub fitted_room: Option<u64>,
+    /// The text labels as last drawn: each one's name (`length 3`, `measured length`)
+    /// and its box on screen.
+    pub labels: Vec<(String, egui::Rect)>,
 }
 
 impl BirdseyeState {
+    /// Fits the plan to the room's walls on the next frame.
+    pub fn request_fit(&mut self) {
+        self.fitted_room = None;
+    }
+
     /// Drops the drag, the wall being drawn and the picked ends (Escape, a new run).
     pub fn cancel(&mut self) {
         self.drag = None;
@@ -167,6 +178,27 @@ impl BirdseyeState {
         self.transform
             .map(|t| t.position_from_point(&PlotPoint::new(layout_xz[0], layout_xz[1])))
     }
+}
+
+/// Why the edit being dragged would be refused, drawn over the plan's top-left corner
+/// (wrapped to the plan's width) so that it is read while the pointer is still down.
+fn refusal_overlay(ui: &mut egui::Ui, plan: egui::Rect, reason: &str) {
+    let area = egui::Rect::from_min_max(
+        plan.left_top() + egui::vec2(8.0, 8.0),
+        egui::pos2(plan.right() - 8.0, plan.bottom() - 8.0),
+    );
+    // Drawn after the plot, in its place: on top of it.
+    ui.scope_builder(egui::UiBuilder::new().max_rect(area), |ui| {
+        egui::Frame::popup(ui.style()).show(ui, |ui| {
+            ui.add(
+                egui::Label::new(
+                    RichText::new(format!("refused: {reason}"))
+                        .color(Color32::from_rgb(255, 110, 90)),
+                )
+                .wrap(),
+            );
+        });
+    });
 }
 
 /// What the user did in the panel.
@@ -226,6 +258,9 @@ enum Hit {
 
 /// Pixels within which the pointer is on a handle, and the turn handle's distance.
 const HANDLE_PX: f32 = 9.0;
+/// Zoom per point of wheel scroll on the plan: the view scales by `exp(points × this)`
+/// (a notch of some 50 points zooms by a tenth).
+const WHEEL_ZOOM: f32 = 0.002;
 const TURN_HANDLE_PX: f64 = 28.0;
 /// Pixels within which an end or line snaps.
 const SNAP_PX: f64 = 10.0;
@@ -520,6 +555,13 @@ pub fn birdseye_ui(
         }
         ui.checkbox(show_lengths, "lengths")
             .on_hover_text("wall lengths on the plan (L)");
+        if ui
+            .button("Fit")
+            .on_hover_text("fit the plan to the room (Home fits every panel)")
+            .clicked()
+        {
+            panel.request_fit();
+        }
     });
     ui.label(
         RichText::new(match panel.tool {
@@ -595,24 +637,70 @@ pub fn birdseye_ui(
         _ => None,
     };
     let dragged = panel.drag.map(|d| d.wall());
+    let fit = state.result.is_some() && panel.fitted_room != Some(state.room_generation);
+    if fit {
+        panel.fitted_room = Some(state.room_generation);
+    }
+    let wheel = ui.input(|i| i.smooth_scroll_delta.y);
     let (drawing, measure) = (panel.drawing, panel.measure.clone());
     let response = Plot::new("birdseye")
         .data_aspect(1.0)
         .allow_drag(!shift && over.is_none() && panel.drag.is_none())
         .allow_boxed_zoom(false)
         .allow_double_click_reset(!editing)
+        // The wheel zooms (below), as in the 3D panels; dragging pans.
+        .allow_scroll(false)
         .x_axis_label("layout x")
         .y_axis_label("layout z (down)")
+        // Room for the ticks' numbers beside the axis label in a narrow (grid) panel.
+        .y_axis_min_width(AXIS_MIN_WIDTH_PX)
         // Seen from above in the right-handed, y-up layout frame, with x to the right,
         // z points down the screen (docs/formats.md, "Floor plan").
         .invert_y(true)
         .show(ui, |plot| {
-            // While editing, the plan holds still: no refitting to walls being moved.
-            if editing {
+            // Fitted to a room newly shown or on request; else, while editing, the plan
+            // holds still: no refitting to walls being moved.
+            if fit {
+                plot.set_auto_bounds(true);
+            } else if editing {
                 plot.set_auto_bounds(false);
+            }
+            if wheel != 0.0 && plot.response().contains_pointer() {
+                plot.zoom_bounds_around_hovered(egui::Vec2::splat((wheel * WHEEL_ZOOM).exp()));
             }
             let t = *plot.transform();
             let upp = units_per_px(&t);
+            // Labels beside their lines, never over a line or another label: every line
+            // drawn is known first (walls, the wall being drawn, the measurement).
+            let new_wall = match (drawing, plot.pointer_coordinate()) {
+                (Some(start), Some(now)) => {
+                    let snap = (!alt).then_some(SNAP_PX * upp);
+                    Some((start, snap_point(&walls, DVec2::new(now.x, now.y), snap)))
+                }
+                _ => None,
+            };
+            let picked: Vec<DVec2> = measure
+                .iter()
+                .filter_map(|e| end_position(&walls, *e))
+                .collect();
+            let measured = match picked[..] {
+                [a, b] => Some((a, b)),
+                _ => None,
+            };
+            let mut labels = PlanLabels::new(
+                plot.ctx(),
+                t,
+                show_walls
+                    .then_some(shown_walls.iter())
+                    .into_iter()
+                    .flatten()
+                    .map(|(r, w)| {
+                        let [a, b] = w.ends();
+                        (a, b, if Some(*r) == dragged { 3.0 } else { 4.5 })
+                    })
+                    .chain(new_wall.map(|(a, b)| (a, b, 1.5)))
+                    .chain(measured.map(|(a, b)| (a, b, 1.0))),
+            );
             if show_walls {
                 for (r, w) in shown_walls {
                     let c = if Some(*r) == state.selection.wall || selected.contains(&w.cluster) {
@@ -635,14 +723,13 @@ pub fn birdseye_ui(
                     }
                     plot.line(line);
                     if *show_lengths || Some(*r) == dragged {
-                        let m = mid(w) + normal_of(w) * 14.0 * upp;
-                        plot.text(Text::new(
+                        labels.add(
+                            plot,
                             format!("length {}", w.cluster),
-                            PlotPoint::new(m.x, m.y),
-                            RichText::new(format_length(w.length(), metres_per_unit))
-                                .color(Color32::WHITE)
-                                .background_color(Color32::from_black_alpha(160)),
-                        ));
+                            (mid(w), normal_of(w)),
+                            format_length(w.length(), metres_per_unit),
+                            Color32::WHITE,
+                        );
                     }
                 }
             }
@@ -699,16 +786,17 @@ pub fn birdseye_ui(
                     );
                 }
             }
-            if let (Some(start), Some(now)) = (drawing, plot.pointer_coordinate()) {
-                let snap = (!alt).then_some(SNAP_PX * upp);
-                let end = snap_point(&walls, DVec2::new(now.x, now.y), snap);
+            if let Some((start, end)) = new_wall {
                 let style = (Color32::WHITE, LineStyle::dashed_loose(), 3.0);
-                span(plot, "new wall", start, end, style, metres_per_unit);
+                span(
+                    plot,
+                    &mut labels,
+                    "new wall",
+                    (start, end),
+                    style,
+                    metres_per_unit,
+                );
             }
-            let picked: Vec<DVec2> = measure
-                .iter()
-                .filter_map(|e| end_position(&walls, *e))
-                .collect();
             if !picked.is_empty() {
                 plot.points(
                     Points::new(
@@ -720,9 +808,9 @@ pub fn birdseye_ui(
                     .color(Color32::YELLOW),
                 );
             }
-            if let [a, b] = picked[..] {
+            if let Some(ends) = measured {
                 let style = (Color32::YELLOW, LineStyle::dashed_dense(), 2.0);
-                span(plot, "measured", a, b, style, metres_per_unit);
+                span(plot, &mut labels, "measured", ends, style, metres_per_unit);
             }
             if let (Some(start), Some(now)) = (panel.box_start, plot.pointer_coordinate()) {
                 plot.polygon(
@@ -739,17 +827,15 @@ pub fn birdseye_ui(
                     .fill_color(Color32::from_white_alpha(20)),
                 );
             }
-            plot.pointer_coordinate()
+            (plot.pointer_coordinate(), labels.into_boxes())
         });
     let transform = response.transform;
     panel.transform = Some(transform);
+    let (pointer, label_boxes) = response.inner;
+    panel.labels = label_boxes;
     if let Some(reason) = &refused {
-        ui.colored_label(
-            Color32::from_rgb(255, 110, 90),
-            format!("refused: {reason}"),
-        );
+        refusal_overlay(ui, *transform.frame(), reason);
     }
-    let pointer = response.inner;
     let r = &response.response;
     let snap = (!alt).then_some(SNAP_PX * units_per_px(&transform));
     match panel.tool {
@@ -876,9 +962,9 @@ pub fn birdseye_ui(
 /// being drawn, or the measured distance. `style`: colour, dashes, width in points.
 fn span(
     plot: &mut egui_plot::PlotUi<'_>,
+    labels: &mut PlanLabels,
     name: &str,
-    a: DVec2,
-    b: DVec2,
+    (a, b): (DVec2, DVec2),
     style: (Color32, LineStyle, f32),
     metres_per_unit: Option<f64>,
 ) {
@@ -889,15 +975,107 @@ fn span(
             .style(dashes)
             .width(width),
     );
-    let m = (a + b) / 2.0;
-    plot.text(Text::new(
+    let normal = (b - a).perp();
+    labels.add(
+        plot,
         format!("{name} length"),
-        PlotPoint::new(m.x, m.y),
-        RichText::new(format_length(a.distance(b), metres_per_unit))
-            .color(colour)
-            .background_color(Color32::from_black_alpha(160)),
-    ));
+        ((a + b) / 2.0, normal),
+        format_length(a.distance(b), metres_per_unit),
+        colour,
+    );
 }
+
+/// The plan's text labels, each placed on screen beside its line, clear of every line
+/// drawn and of the labels before it ([`crate::geom::LabelPlacer`] in screen points).
+struct PlanLabels {
+    placer: crate::geom::LabelPlacer,
+    transform: PlotTransform,
+    font: egui::FontId,
+    ctx: egui::Context,
+    names: Vec<String>,
+}
+
+impl PlanLabels {
+    /// Labels for a plan drawn with `transform` whose lines are `lines` (layout x-z ends,
+    /// half the stroke width in points).
+    fn new(
+        ctx: &egui::Context,
+        transform: PlotTransform,
+        lines: impl Iterator<Item = (DVec2, DVec2, f64)>,
+    ) -> Self {
+        let screen = |p: DVec2| {
+            let s = transform.position_from_point(&PlotPoint::new(p.x, p.y));
+            DVec2::new(s.x as f64, s.y as f64)
+        };
+        Self {
+            placer: crate::geom::LabelPlacer::new(
+                lines.map(|(a, b, half)| (screen(a), screen(b), half)),
+            ),
+            transform,
+            font: egui::TextStyle::Body.resolve(&ctx.global_style()),
+            ctx: ctx.clone(),
+            names: Vec::new(),
+        }
+    }
+
+    /// Draws `text` beside the line through `at` (layout x-z) with normal `normal`.
+    fn add(
+        &mut self,
+        plot: &mut egui_plot::PlotUi<'_>,
+        name: String,
+        (at, normal): (DVec2, DVec2),
+        text: String,
+        colour: Color32,
+    ) {
+        let t = &self.transform;
+        let screen = |p: DVec2| t.position_from_point(&PlotPoint::new(p.x, p.y));
+        let (s0, s1) = (screen(at), screen(at + normal));
+        let size = self.ctx.fonts_mut(|f| {
+            f.layout_no_wrap(text.clone(), self.font.clone(), colour)
+                .size()
+        }) + egui::vec2(LABEL_PAD_PX, LABEL_PAD_PX);
+        let centre = self.placer.place(
+            DVec2::new(s0.x as f64, s0.y as f64),
+            DVec2::new((s1.x - s0.x) as f64, (s1.y - s0.y) as f64),
+            DVec2::new(size.x as f64, size.y as f64),
+            2.0,
+        );
+        let value = t.value_from_position(egui::pos2(centre.x as f32, centre.y as f32));
+        plot.text(
+            Text::new(
+                name.clone(),
+                value,
+                RichText::new(text)
+                    .color(colour)
+                    .background_color(Color32::from_black_alpha(160)),
+            )
+            .anchor(egui::Align2::CENTER_CENTER),
+        );
+        self.names.push(name);
+    }
+
+    /// The labels' names with their screen boxes, in the order drawn.
+    fn into_boxes(self) -> Vec<(String, egui::Rect)> {
+        self.names
+            .into_iter()
+            .zip(self.placer.placed())
+            .map(|(name, b)| {
+                let rect = egui::Rect::from_min_max(
+                    egui::pos2(b.min.x as f32, b.min.y as f32),
+                    egui::pos2(b.max.x as f32, b.max.y as f32),
+                );
+                (name, rect)
+            })
+            .collect()
+    }
+}
+
+/// The plan's y axis is at least this wide (points): its label and the ticks' numbers
+/// side by side.
+const AXIS_MIN_WIDTH_PX: f32 = 46.0;
+
+/// Room around a label's text for its dark background, in points (both axes together).
+const LABEL_PAD_PX: f32 = 4.0;
 
 /// The select tool: click the nearest segment, Shift+drag a box.
 #[allow(clippy::too_many_arguments)]

@@ -30,6 +30,36 @@ pub(super) enum DialogPurpose {
 pub(super) struct PendingDialog {
     purpose: DialogPurpose,
     receiver: std::sync::mpsc::Receiver<Option<PathBuf>>,
+    /// When it was asked for.
+    asked: Instant,
+}
+
+/// A dialog that answers "nothing picked" sooner than this after it was asked for was
+/// taken as never shown: no one cancels a dialog that fast.
+const DIALOG_AT_ONCE: std::time::Duration = std::time::Duration::from_millis(500);
+
+/// Why no file dialog appeared, when a dialog answered nothing `elapsed` after it was
+/// asked for and that is too soon for a person to have cancelled it (rfd asks the desktop
+/// portal's file chooser over D-Bus, then falls back to `zenity`; where neither answers it
+/// gives nothing at once). `zenity_found`: whether `zenity` is on the `PATH`.
+pub(super) fn no_dialog_reason(elapsed: std::time::Duration, zenity_found: bool) -> Option<String> {
+    (elapsed < DIALOG_AT_ONCE).then(|| {
+        let why = if zenity_found {
+            "no desktop portal answered and zenity gave nothing"
+        } else {
+            "no desktop portal's file chooser answered and zenity is not installed"
+        };
+        format!(
+            "no file dialog could be shown ({why}): type the path in the field instead; \
+             for dialogs, install xdg-desktop-portal-gtk (or zenity) in the desktop session"
+        )
+    })
+}
+
+/// Whether `program` is an executable file in a folder of the `PATH`.
+fn on_path(program: &str) -> bool {
+    std::env::var_os("PATH")
+        .is_some_and(|paths| std::env::split_paths(&paths).any(|dir| dir.join(program).is_file()))
 }
 
 /// Progress of the run in flight, per stage.
@@ -242,7 +272,13 @@ impl RoomLayoutApp {
                 let _ = sender.send(picked);
             });
         match spawned {
-            Ok(_) => self.dialog = Some(PendingDialog { purpose, receiver }),
+            Ok(_) => {
+                self.dialog = Some(PendingDialog {
+                    purpose,
+                    receiver,
+                    asked: Instant::now(),
+                });
+            }
             Err(e) => self.state.report_error(format!("the file dialog: {e}")),
         }
     }
@@ -255,8 +291,16 @@ impl RoomLayoutApp {
             Err(std::sync::mpsc::TryRecvError::Empty) => return,
             Err(std::sync::mpsc::TryRecvError::Disconnected) => None,
         };
-        let purpose = pending.purpose;
+        let (purpose, asked) = (pending.purpose, pending.asked);
         self.dialog = None;
+        if picked.is_none()
+            && let Some(reason) = no_dialog_reason(asked.elapsed(), on_path("zenity"))
+        {
+            self.state.report_error(reason);
+            // The field that takes the path instead gets the keyboard.
+            self.focus_path = Some(purpose);
+            return;
+        }
         match (purpose, picked) {
             (DialogPurpose::Open, Some(path)) => self.open(path),
             (DialogPurpose::ExportFolder, Some(dir)) => {
@@ -341,4 +385,32 @@ fn sanitize(name: &str) -> String {
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+    use super::*;
+    use std::time::Duration;
+
+    #[test]
+    fn a_dialog_that_answers_nothing_at_once_was_not_shown_and_says_the_fix() {
+        let said = no_dialog_reason(Duration::from_millis(30), false).unwrap();
+        assert!(said.contains("zenity is not installed"), "{said}");
+        assert!(said.contains("type the path in the field"), "{said}");
+        assert!(said.contains("xdg-desktop-portal-gtk"), "{said}");
+        assert!(
+            no_dialog_reason(Duration::from_millis(30), true)
+                .unwrap()
+                .contains("zenity gave nothing")
+        );
+        // A person who looked at the dialog and cancelled it gets no message.
+        assert_eq!(no_dialog_reason(Duration::from_secs(2), false), None);
+    }
+
+    #[test]
+    fn a_program_is_found_on_the_path() {
+        assert!(on_path("sh") || on_path("bash"));
+        assert!(!on_path("no-such-program-roomlayout"));
+    }
 }

@@ -6,7 +6,7 @@ use eframe::egui::{self, Key, KeyboardShortcut, Modifiers, RichText};
 
 use super::state::AppState;
 use super::writer::WriteKind;
-use super::{RoomLayoutApp, Tab};
+use super::{RoomLayoutApp, Settings, Tab};
 
 /// Every action, with its shortcut (shown in tooltips, menus and the F1 overlay).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -104,7 +104,7 @@ pub(super) const ACTIONS: [(Action, Modifiers, Key, &str); 21] = [
         Action::ResetCamera,
         Modifiers::NONE,
         Key::Home,
-        "reset the 3D cameras",
+        "fit every panel to the room: the 3D cameras and the plan; the photos back to their first zoom",
     ),
     (Action::NextTab, Modifiers::COMMAND, Key::Tab, "next panel"),
     (
@@ -207,6 +207,9 @@ impl RoomLayoutApp {
                 for c in &mut self.panels.scene.cameras {
                     c.reset();
                 }
+                self.panels.birdseye.request_fit();
+                self.settings.views_zoom = Settings::default().views_zoom;
+                self.state.report_status("every panel fitted to the room");
             }
             Action::NextTab => {
                 let i = Tab::ALL

@@ -141,6 +141,9 @@ pub struct RoomLayoutApp {
     progress: RunProgress,
     open_text: String,
     export_text: String,
+    /// The path field to give the keyboard to on the next frame (a dialog that could not
+    /// be shown: the path is typed instead).
+    focus_path: Option<jobs::DialogPurpose>,
     move_target: Option<usize>,
     show_help: bool,
     /// The message log's window is open.
@@ -193,6 +196,7 @@ impl RoomLayoutApp {
                 .map(|p| p.display().to_string())
                 .unwrap_or_default(),
             export_text: config.export_dir.display().to_string(),
+            focus_path: None,
             move_target: None,
             show_help: false,
             show_log: false,
@@ -221,6 +225,11 @@ impl RoomLayoutApp {
     /// The state, for tests and tools.
     pub fn state(&self) -> &AppState {
         &self.state
+    }
+
+    /// The panel shown (in tabs mode), for tests and tools.
+    pub fn tab(&self) -> Tab {
+        self.settings.tab
     }
 
     /// The bird's-eye panel's tool, drag and transform, for tests and tools (to click a

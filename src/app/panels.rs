@@ -135,11 +135,14 @@ pub fn panel_ui(
                                 ui.selectable_value(&mut s.color_mode, m, n);
                             }
                         });
-                    ui.add(egui::Slider::new(&mut s.min_confidence, 1.0..=30.0).text("min confidence"));
+                    // Each label its own widget, so that a narrow panel wraps it whole.
+                    ui.label("min confidence");
+                    ui.add(egui::Slider::new(&mut s.min_confidence, 1.0..=30.0));
                 } else {
                     ui.checkbox(&mut s.wireframe_over_points, "over the pointmap");
                 }
-                ui.add(egui::Slider::new(&mut s.point_size, 1.0..=8.0).text("point size"));
+                ui.label("point size");
+                ui.add(egui::Slider::new(&mut s.point_size, 1.0..=8.0));
                 ui.checkbox(&mut s.show_frusta, "cameras");
                 ui.label(format!("{} points", panels.scene.point_count()))
                     .on_hover_text("drag: orbit · Shift/right drag: pan · scroll: zoom · double-click or Home: reset · click: select a wall");

@@ -47,6 +47,10 @@ impl RoomLayoutApp {
                         .id_salt("open path"),
                 )
                 .labelled_by(label.id);
+            if self.focus_path == Some(super::jobs::DialogPurpose::Open) {
+                field.request_focus();
+                self.focus_path = None;
+            }
             let enter = field.lost_focus() && ui.input(|i| i.key_pressed(Key::Enter));
             if ui
                 .button("Open")
@@ -216,12 +220,18 @@ impl RoomLayoutApp {
         self.measure_ui(ui);
         ui.separator();
         ui.horizontal(|ui| {
-            ui.label("export to");
-            ui.add(
-                egui::TextEdit::singleline(&mut self.export_text)
-                    .desired_width(150.0)
-                    .id_salt("export dir"),
-            );
+            let label = ui.label("export to");
+            let field = ui
+                .add(
+                    egui::TextEdit::singleline(&mut self.export_text)
+                        .desired_width(150.0)
+                        .id_salt("export dir"),
+                )
+                .labelled_by(label.id);
+            if self.focus_path == Some(super::jobs::DialogPurpose::ExportFolder) {
+                field.request_focus();
+                self.focus_path = None;
+            }
             if ui.button("…").on_hover_text("pick a folder").clicked() {
                 self.pick_folder(super::jobs::DialogPurpose::ExportFolder, "Export into");
             }
@@ -648,6 +658,10 @@ impl RoomLayoutApp {
                         .id_salt("known length"),
                 )
                 .labelled_by(label.id);
+            if self.focus_path == Some(super::jobs::DialogPurpose::Open) {
+                field.request_focus();
+                self.focus_path = None;
+            }
             let enter = field.lost_focus() && ui.input(|i| i.key_pressed(Key::Enter));
             if (ui
                 .add_enabled(target.is_some(), egui::Button::new("Set length"))
@@ -687,6 +701,10 @@ impl RoomLayoutApp {
                         .id_salt("camera height"),
                 )
                 .labelled_by(label.id);
+            if self.focus_path == Some(super::jobs::DialogPurpose::Open) {
+                field.request_focus();
+                self.focus_path = None;
+            }
             let enter = field.lost_focus() && ui.input(|i| i.key_pressed(Key::Enter));
             if ui
                 .button("Set height")

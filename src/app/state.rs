@@ -98,11 +98,16 @@ pub struct AppState {
     pub data_generation: u64,
     /// Bumped whenever colours change (edits, selection).
     pub style_generation: u64,
+    /// Bumped whenever another room is shown (an input or session opened, another room of
+    /// a flat picked): the panels fit their views to it once its layout is there.
+    pub room_generation: u64,
     /// The status bar's message when it is an error (until dismissed or replaced by a
     /// later message); set it with [`Self::report_error`].
     pub error: Option<String>,
     /// The status bar's message when it is not an error; set with [`Self::report_status`].
     pub status: Option<String>,
+    /// Whether `status` is a warning (an edit that lost something: [`Self::report_warning`]).
+    pub status_warns: bool,
     /// Every message shown, oldest first, at most [`MESSAGE_LOG_LEN`].
     log: std::collections::VecDeque<LoggedMessage>,
     /// The last finished run as the pipeline gave it; `result` holds it with the room
@@ -148,6 +153,8 @@ pub const MESSAGE_LOG_LEN: usize = 100;
 pub struct LoggedMessage {
     /// An error (else a status line).
     pub error: bool,
+    /// A warning: a status line saying what an edit lost.
+    pub warning: bool,
     /// The text as shown.
     pub text: String,
     /// When it was shown, as the wall clock's `HH:MM:SS` (UTC).
@@ -159,8 +166,9 @@ impl AppState {
     /// stays in the log).
     pub fn report_error(&mut self, text: impl Into<String>) {
         let text = text.into();
-        self.log_message(true, &text);
+        self.log_message(true, false, &text);
         self.status = None;
+        self.status_warns = false;
         self.error = Some(text);
     }
 
@@ -168,9 +176,19 @@ impl AppState {
     /// too: it stays in the log).
     pub fn report_status(&mut self, text: impl Into<String>) {
         let text = text.into();
-        self.log_message(false, &text);
+        self.log_message(false, false, &text);
         self.error = None;
         self.status = Some(text);
+        self.status_warns = false;
+    }
+
+    /// As [`Self::report_status`], shown as a warning (what an edit removed or opened).
+    pub fn report_warning(&mut self, text: impl Into<String>) {
+        self.report_status(text);
+        self.status_warns = true;
+        if let Some(last) = self.log.back_mut() {
+            last.warning = true;
+        }
     }
 
     /// The messages shown so far, oldest first.
@@ -178,7 +196,7 @@ impl AppState {
         self.log.iter()
     }
 
-    fn log_message(&mut self, error: bool, text: &str) {
+    fn log_message(&mut self, error: bool, warning: bool, text: &str) {
         let seconds = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
             .map(|d| d.as_secs())
@@ -194,6 +212,7 @@ impl AppState {
         }
         self.log.push_back(LoggedMessage {
             error,
+            warning,
             text: text.to_string(),
             at,
         });
@@ -214,6 +233,8 @@ impl AppState {
             style_generation: 1,
             error: None,
             status: None,
+            status_warns: false,
+            room_generation: 0,
             log: Default::default(),
             base_output: None,
             active_room: 0,
@@ -248,6 +269,7 @@ impl AppState {
             None => History::default(),
         };
         self.error = None;
+        self.room_generation += 1;
         self.bump_data();
     }
 
@@ -273,7 +295,7 @@ impl AppState {
         } else {
             0
         };
-        let installed = base.with_first_room(room).map(Arc::new);
+        let installed = base.shared_with_first_room(room);
         let dropped_rooms = self.active_room >= base.room_count();
         let edits = self.history.applied().to_vec();
         let dropped = match (&installed, dropped_rooms) {
@@ -397,10 +419,9 @@ impl AppState {
         self.parked.retain(|r, _| *r < count);
         // `room` is within the run's rooms (the callers check), so this cannot fail;
         // room 1 stands in should it ever.
-        let installed = match base.with_first_room(room) {
-            Ok(o) => Arc::new(o),
-            Err(_) => base.clone(),
-        };
+        let installed = base
+            .shared_with_first_room(room)
+            .unwrap_or_else(|_| base.clone());
         self.base_output = Some(base);
         self.install(installed);
     }
@@ -429,7 +450,7 @@ impl AppState {
         if k == self.active_room {
             return Ok(());
         }
-        let installed = base.with_first_room(k).map_err(|e| e.to_string())?;
+        let installed = base.shared_with_first_room(k).map_err(|e| e.to_string())?;
         let history = std::mem::take(&mut self.history);
         if !history.applied().is_empty() || !history.undone().is_empty() {
             self.parked.insert(self.active_room, history);
@@ -437,7 +458,8 @@ impl AppState {
         self.history = self.parked.remove(&k).unwrap_or_default();
         self.active_room = k;
         self.report_status(format!("room {} of {}", k + 1, base.room_count()));
-        self.install(Arc::new(installed));
+        self.room_generation += 1;
+        self.install(installed);
         Ok(())
     }
 
@@ -605,13 +627,31 @@ impl AppState {
         }
         let description = edit.describe();
         let before = self.history.clone();
+        let layout_before = self.result.as_ref().map(|r| r.layout.clone());
         self.history.push(edit);
         if let Err(e) = self.rebuild() {
             self.history = before;
             return Err(e);
         }
-        self.report_status(description);
+        self.report_with_consequences(description, layout_before);
         Ok(())
+    }
+
+    /// Reports `what` followed by what it did to the layout since `before`
+    /// ([`crate::model::describe_change`]: walls removed or added, gaps, area), as a
+    /// warning when it lost something, so that no edit changes the room silently.
+    fn report_with_consequences(&mut self, what: String, before: Option<Layout>) {
+        let change = match (before, &self.result) {
+            (Some(before), Some(result)) => crate::model::describe_change(&before, &result.layout),
+            _ => Default::default(),
+        };
+        if change.said.is_empty() {
+            self.report_status(what);
+        } else if change.warns {
+            self.report_warning(format!("{what}: {}", change.said.join("; ")));
+        } else {
+            self.report_status(format!("{what}: {}", change.said.join("; ")));
+        }
     }
 
     /// Undoes the last edit.
@@ -619,8 +659,9 @@ impl AppState {
         let Some(edit) = self.history.undo().map(Edit::describe) else {
             return Err("nothing to undo".into());
         };
+        let layout_before = self.result.as_ref().map(|r| r.layout.clone());
         self.rebuild()?;
-        self.report_status(format!("undid: {edit}"));
+        self.report_with_consequences(format!("undid: {edit}"), layout_before);
         Ok(())
     }
 
@@ -629,8 +670,9 @@ impl AppState {
         let Some(edit) = self.history.redo().map(Edit::describe) else {
             return Err("nothing to redo".into());
         };
+        let layout_before = self.result.as_ref().map(|r| r.layout.clone());
         self.rebuild()?;
-        self.report_status(format!("redid: {edit}"));
+        self.report_with_consequences(format!("redid: {edit}"), layout_before);
         Ok(())
     }
 
@@ -889,14 +931,7 @@ pub fn layout_walls(layout: &Layout) -> Vec<(WallRef, WallGeometry)> {
     layout
         .planes
         .iter()
-        .filter_map(|p| {
-            let w = p.wall?;
-            let wall = match w.drawn {
-                Some(id) => WallRef::Drawn(id),
-                None => WallRef::Region(*p.members.first()?),
-            };
-            Some((wall, w))
-        })
+        .filter_map(|p| Some((crate::model::wall_ref_of(p)?, p.wall?)))
         .collect()
 }
 

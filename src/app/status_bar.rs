@@ -4,6 +4,9 @@ use eframe::egui::{self, Color32};
 
 use super::RoomLayoutApp;
 
+/// The colour of a warning: an edit that removed a wall or opened the outline.
+const WARNING: Color32 = Color32::from_rgb(240, 180, 60);
+
 impl RoomLayoutApp {
     /// The bottom bar: the message log's button, a spinner while a write or a dialog is
     /// pending, then the latest message (an error dismissable).
@@ -53,7 +56,12 @@ impl RoomLayoutApp {
                     )
                     .on_hover_text(&error);
                 } else if let Some(status) = self.state.status.clone() {
-                    ui.add(egui::Label::new(&status).truncate())
+                    let text = if self.state.status_warns {
+                        egui::RichText::new(format!("warning: {status}")).color(WARNING)
+                    } else {
+                        egui::RichText::new(&status)
+                    };
+                    ui.add(egui::Label::new(text).truncate())
                         .on_hover_text(&status);
                 }
             });
@@ -76,6 +84,8 @@ impl RoomLayoutApp {
                             let text = format!("{}  {}", m.at, m.text);
                             if m.error {
                                 ui.colored_label(Color32::from_rgb(255, 110, 110), text);
+                            } else if m.warning {
+                                ui.colored_label(WARNING, format!("warning: {text}"));
                             } else {
                                 ui.label(text);
                             }

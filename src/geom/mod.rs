@@ -3,6 +3,7 @@
 
 mod camera;
 mod fit;
+mod labels;
 mod plane;
 mod pose;
 mod procrustes;
@@ -12,6 +13,7 @@ pub use camera::{Intrinsics, plane_depth_at};
 pub use fit::{
     RobustPlaneFit, RobustPlaneOptions, fit_plane_robust, fit_plane_weighted, in_plane_spread,
 };
+pub use labels::{LabelBox, LabelPlacer, segment_hits_box};
 pub use plane::{Line3, Plane, intersect_three_planes};
 pub use pose::{Pose, Sim3};
 pub use procrustes::weighted_procrustes;

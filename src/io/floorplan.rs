@@ -78,8 +78,28 @@ fn scale_bar_length(span: f64) -> f64 {
         .unwrap_or(power)
 }
 
-/// `floorplan.svg`: the walls (drawn ones dashed), each wall's length at its middle, a
-/// scale bar and the unit, 1 unit = 100 SVG user units, with a margin.
+/// The walls' stroke width in `floorplan.svg` (SVG user units).
+const SVG_WALL_STROKE: f64 = 6.0;
+/// The lengths' font size in `floorplan.svg` (SVG user units).
+const SVG_FONT_SIZE: f64 = 18.0;
+/// A sans-serif digit's advance, in font sizes (a generous one: DejaVu Sans's is 0.64,
+/// Helvetica's 0.56).
+const SVG_ADVANCE: f64 = 0.64;
+/// The baseline lies this many font sizes below the middle of a line of digits.
+const SVG_BASELINE_BELOW_CENTRE: f64 = 0.35;
+
+/// The box a length label takes in `floorplan.svg`: its advance times its characters by
+/// a font size (digits' cap height plus the descender room).
+fn svg_text_size(text: &str) -> DVec2 {
+    DVec2::new(
+        text.chars().count() as f64 * SVG_ADVANCE * SVG_FONT_SIZE,
+        SVG_FONT_SIZE,
+    )
+}
+
+/// `floorplan.svg`: the walls (drawn ones dashed), each wall's length beside its middle
+/// (clear of every wall and of the other lengths), a scale bar and the unit, 1 unit = 100
+/// SVG user units, with a margin.
 pub fn floorplan_svg(layout: &Layout) -> String {
     use svg::node::element::{Line, Text, Title};
     let (walls, unit) = plan_walls(layout);
@@ -98,17 +118,42 @@ pub fn floorplan_svg(layout: &Layout) -> String {
     let size = (max - min) * px;
     let to_svg = |p: DVec2| ((p - min) * px) + DVec2::splat(margin);
     let bar = scale_bar_length((max - min).max_element());
-    let height = size.y + 2.0 * margin + 40.0;
+    // Every length sits beside its wall, clear of every wall and of the other lengths.
+    let mut labels = crate::geom::LabelPlacer::new(
+        walls
+            .iter()
+            .map(|w| (to_svg(w.from), to_svg(w.to), SVG_WALL_STROKE / 2.0)),
+    );
+    let lengths: Vec<(String, DVec2)> = walls
+        .iter()
+        .map(|wall| {
+            let (a, b) = (to_svg(wall.from), to_svg(wall.to));
+            let text = format!("{:.2} {unit}", wall.length());
+            let centre = labels.place((a + b) / 2.0, (b - a).perp(), svg_text_size(&text), 4.0);
+            (text, centre)
+        })
+        .collect();
+    // The drawing holds the walls with their margin, the scale bar, and every label
+    // (one beside a narrow room's outer wall may reach past the margin).
+    let (mut view_min, mut view_max) = (
+        DVec2::ZERO,
+        DVec2::new(size.x + 2.0 * margin, size.y + 2.0 * margin + 40.0),
+    );
+    for area in labels.placed() {
+        view_min = view_min.min(area.min - DVec2::splat(4.0));
+        view_max = view_max.max(area.max + DVec2::splat(4.0));
+    }
+    let view = view_max - view_min;
     let mut document = svg::Document::new()
         .set("xmlns", "http://www.w3.org/2000/svg")
-        .set("width", size.x + 2.0 * margin)
-        .set("height", height)
-        .set("viewBox", (0.0, 0.0, size.x + 2.0 * margin, height))
+        .set("width", view.x)
+        .set("height", view.y)
+        .set("viewBox", (view_min.x, view_min.y, view.x, view.y))
         .add(Title::new(format!(
             "roomlayout floor plan: {} walls, lengths in {unit}",
             walls.len()
         )));
-    for (i, wall) in walls.iter().enumerate() {
+    for (i, (wall, (text, centre))) in walls.iter().zip(lengths).enumerate() {
         let (a, b) = (to_svg(wall.from), to_svg(wall.to));
         let mut line = Line::new()
             .set("id", format!("wall-{i}"))
@@ -117,19 +162,19 @@ pub fn floorplan_svg(layout: &Layout) -> String {
             .set("x2", b.x)
             .set("y2", b.y)
             .set("stroke", if wall.drawn { "#1f6fd1" } else { "#202020" })
-            .set("stroke-width", 6)
+            .set("stroke-width", SVG_WALL_STROKE)
             .set("stroke-linecap", "round");
         if wall.drawn {
             line = line.set("stroke-dasharray", "14 8");
         }
-        let middle = (a + b) / 2.0;
         document = document.add(line).add(
-            Text::new(format!("{:.2} {unit}", wall.length()))
-                .set("x", middle.x)
-                .set("y", middle.y - 10.0)
+            Text::new(text)
+                .set("id", format!("length-{i}"))
+                .set("x", centre.x)
+                .set("y", centre.y + SVG_BASELINE_BELOW_CENTRE * SVG_FONT_SIZE)
                 .set("text-anchor", "middle")
                 .set("font-family", "sans-serif")
-                .set("font-size", 18),
+                .set("font-size", SVG_FONT_SIZE),
         );
     }
     let y = size.y + 2.0 * margin;
@@ -231,6 +276,58 @@ mod tests {
                 && (l[0].min(l[2]) - lo).abs() < 1e-6
                 && (l[0].max(l[2]) - hi).abs() < 1e-6
         })
+    }
+
+    /// Every length of the SVG sits beside its wall: its box (from the text's size) is
+    /// crossed by no wall and overlaps no other length, on the L and on a narrow room whose
+    /// short walls are shorter than their labels.
+    #[test]
+    fn the_svgs_lengths_cross_no_wall_and_no_other_length() {
+        let narrow: Vec<[DVec2; 2]> = vec![
+            [DVec2::new(0.0, 0.0), DVec2::new(0.3, 0.0)],
+            [DVec2::new(0.3, 0.0), DVec2::new(0.3, 5.0)],
+            [DVec2::new(0.3, 5.0), DVec2::new(0.0, 5.0)],
+            [DVec2::new(0.0, 5.0), DVec2::new(0.0, 0.0)],
+        ];
+        for (name, walls) in [("L", l_walls()), ("narrow", narrow)] {
+            let svg = floorplan_svg(&walls_layout(&walls, Some(1.0)));
+            let lines = svg_wall_lines(&svg);
+            let boxes: Vec<crate::geom::LabelBox> = svg
+                .split("<text")
+                .skip(1)
+                .filter(|e| e.contains("id=\"length-"))
+                .map(|element| {
+                    let attribute = |name: &str| {
+                        let key = format!(" {name}=\"");
+                        let start = element.find(&key).unwrap() + key.len();
+                        let end = start + element[start..].find('"').unwrap();
+                        element[start..end].parse::<f64>().unwrap()
+                    };
+                    // The svg crate writes the text on its own line; SVG collapses that.
+                    let text =
+                        element[element.find('>').unwrap() + 1..element.find('<').unwrap()].trim();
+                    let size = svg_text_size(text);
+                    let centre = DVec2::new(
+                        attribute("x"),
+                        attribute("y") - SVG_BASELINE_BELOW_CENTRE * SVG_FONT_SIZE,
+                    );
+                    crate::geom::LabelBox::centred(centre, size)
+                })
+                .collect();
+            assert_eq!(boxes.len(), walls.len(), "{name}");
+            for (i, area) in boxes.iter().enumerate() {
+                for l in &lines {
+                    let (a, b) = (DVec2::new(l[0], l[1]), DVec2::new(l[2], l[3]));
+                    assert!(
+                        !crate::geom::segment_hits_box(a, b, &area.grown(SVG_WALL_STROKE / 2.0)),
+                        "{name}: length {i} {area:?} on wall {l:?}"
+                    );
+                }
+                for (j, other) in boxes.iter().enumerate().take(i) {
+                    assert!(!area.overlaps(other), "{name}: lengths {i} and {j}");
+                }
+            }
+        }
     }
 
     /// The L's cut-out quadrant (large x, large z) is at the bottom right of the plan

@@ -174,6 +174,52 @@ pub struct UnseenWall {
 }
 
 impl Clusters {
+    /// Renumbers the clusters so that each takes the id of the `reference` cluster it
+    /// shares the most segment regions with (the pairs sharing most are matched first,
+    /// each id used once); a cluster matching none takes an id past every id of both.
+    /// A re-run of g2 after an edit keeps its clusters' ids, and so their colours.
+    pub fn renumber_like(&mut self, reference: &Clusters) {
+        use std::collections::{BTreeMap, BTreeSet};
+        let old_of: BTreeMap<RegionRef, usize> = reference
+            .segments
+            .iter()
+            .map(|s| (s.region, s.cluster))
+            .collect();
+        let mut shared: BTreeMap<(usize, usize), usize> = BTreeMap::new();
+        for s in &self.segments {
+            if let Some(&old) = old_of.get(&s.region) {
+                *shared.entry((s.cluster, old)).or_default() += 1;
+            }
+        }
+        let mut pairs: Vec<((usize, usize), usize)> = shared.into_iter().collect();
+        pairs.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+        let mut id_of: BTreeMap<usize, usize> = BTreeMap::new();
+        let mut taken = BTreeSet::new();
+        for ((new, old), _) in pairs {
+            if !id_of.contains_key(&new) && taken.insert(old) {
+                id_of.insert(new, old);
+            }
+        }
+        let mut next = reference
+            .segments
+            .iter()
+            .chain(&self.segments)
+            .map(|s| s.cluster + 1)
+            .max()
+            .unwrap_or(0);
+        for id in self.cluster_ids() {
+            id_of.entry(id).or_insert_with(|| {
+                next += 1;
+                next - 1
+            });
+        }
+        for s in &mut self.segments {
+            if let Some(&id) = id_of.get(&s.cluster) {
+                s.cluster = id;
+            }
+        }
+    }
+
     /// Cluster ids in use, sorted.
     pub fn cluster_ids(&self) -> Vec<usize> {
         let mut ids: Vec<usize> = self.segments.iter().map(|s| s.cluster).collect();

@@ -1,6 +1,7 @@
 //! The data that flows between the stages. Plain owned types, no behaviour beyond
 //! accessors and validation, so io can read and write them and every stage can own them.
 
+mod change;
 mod edit;
 mod graph;
 mod layout;
@@ -12,6 +13,7 @@ mod raster;
 mod reference;
 mod room;
 
+pub use change::{LayoutChange, describe_change, wall_ref_of};
 pub use edit::{Edit, RegionKind, Surface, WallEnd, WallRef};
 pub use graph::{
     AUTO_COMPLETE_MAX_VIEWS, AUTO_NEIGHBOURS, AUTO_WINDOW, GraphChoice, PairGraph, WEAK_SIMILARITY,
