@@ -683,3 +683,58 @@ fn the_plans_labels_sit_beside_their_lines_and_never_overlap() {
         }
     }
 }
+
+/// Once a camera's height gives the scale, the level fields show metres (as every other
+/// length), and a floor level typed in metres moves the floor by that many metres while
+/// the ceiling stays where it was in metres (it used to rescale the room).
+#[test]
+fn the_level_fields_show_metres_and_keep_the_scale() {
+    use roomlayout::model::{Edit, Surface};
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    settle(&mut h);
+    h.get_by_label("Bird's-eye").click();
+    h.run_steps(3);
+    h.get_by_value("0.00 u");
+    let field = h.get_by_role_and_label(egui::Role::TextInput, "at");
+    field.focus();
+    field.type_text("1.5");
+    h.run_steps(2);
+    h.get_by_label("Set height").click();
+    h.run_steps(3);
+    no_error(&h);
+    let before = layout(&h);
+    let k = before
+        .metres_per_unit
+        .expect("the camera height gives the scale");
+    let ceiling_m = (before.ceiling_y.unwrap() - before.floor_y.unwrap()) * k;
+    assert!(
+        h.query_by_value("0.00 u").is_none(),
+        "the floor's field is in metres now"
+    );
+    // The ceiling's field (to its 3 decimals) in metres.
+    let ceiling_shown = format!("{:.3} m", before.ceiling_y.unwrap() * k);
+    h.get_by_value(&ceiling_shown);
+    // The floor set to 0.2 m (as the field gives it: metres over the scale).
+    h.state_mut()
+        .state_mut()
+        .edit(Edit::SetHeight {
+            surface: Surface::Floor,
+            y: 0.2 / k,
+        })
+        .unwrap();
+    h.run_steps(3);
+    no_error(&h);
+    // The ceiling stays where it was, in metres.
+    h.get_by_value(&ceiling_shown);
+    h.get_by_value("0.20 m");
+    let after = layout(&h);
+    assert!(
+        (after.metres_per_unit.unwrap() - k).abs() < 1e-12,
+        "the scale stays"
+    );
+    assert!(
+        ((after.ceiling_y.unwrap() - after.floor_y.unwrap()) * k - (ceiling_m - 0.2)).abs() < 1e-6,
+        "the ceiling stays where it was"
+    );
+}
