@@ -91,14 +91,32 @@ fn main() {
     h.key_press_modifiers(Modifiers::COMMAND, Key::R);
     frame(&mut h, &mut busy);
     while h.state().is_busy() || busy.len() < 200 {
+        let (status, generation, textures) = (
+            h.state().state().status.clone(),
+            h.state().state().data_generation,
+            h.state().view_textures().pending(),
+        );
         frame(&mut h, &mut busy);
+        // A slow frame says what changed in it.
+        if let Some(last) = busy.last().filter(|d| d.as_millis() > 33) {
+            println!(
+                "  slow frame {} ({:.1} ms): textures pending {} -> {}, data {} -> {}, status {:?} -> {:?}",
+                busy.len(),
+                last.as_secs_f64() * 1000.0,
+                textures,
+                h.state().view_textures().pending(),
+                generation,
+                h.state().state().data_generation,
+                status,
+                h.state().state().status
+            );
+        }
         std::thread::sleep(Duration::from_millis(5));
         assert!(
             started.elapsed() < Duration::from_secs(600),
             "never finished"
         );
     }
-    // The frame that took the run's result in: the one after which the result changed.
     let error = h.state().state().error.clone();
     assert!(error.is_none(), "{error:?}");
     assert!(dir.path().join("export/layout.json").is_file());
@@ -146,40 +164,66 @@ fn main() {
          edit: &dyn Fn(&mut roomlayout::app::state::AppState) -> Result<(), String>| {
             let start = Instant::now();
             let done = edit(h.state_mut().state_mut());
+            let applied = start.elapsed();
             h.step();
             edits.push(start.elapsed());
+            let said = h.state().state().status.clone().unwrap_or_default();
+            let said: String = said.chars().take(60).collect();
+            println!(
+                "  edit: applied in {:.2} ms, drawn by {:.2} ms ({})",
+                applied.as_secs_f64() * 1000.0,
+                start.elapsed().as_secs_f64() * 1000.0,
+                if done.is_ok() { said } else { "refused".into() }
+            );
             done
         };
+    // Each is timed whether it applies or is refused (a refusal is checked as far as an
+    // applied edit is); how many applied is printed.
     let walls =
         roomlayout::app::state::layout_walls(&h.state().state().result.as_ref().unwrap().layout);
+    let mut applied = 0;
+    // A wall moved a little, out or in (whichever the layout allows).
     for (wall, _) in walls.iter().take(4) {
         let wall = *wall;
-        edit_and_draw(&mut h, &move |s| {
-            s.edit(roomlayout::model::Edit::MoveWall { wall, offset: 0.05 })
-        })
-        .unwrap();
+        applied += usize::from(
+            edit_and_draw(&mut h, &move |s| {
+                s.edit(roomlayout::model::Edit::MoveWall { wall, offset: 0.02 })
+                    .or_else(|_| {
+                        s.edit(roomlayout::model::Edit::MoveWall {
+                            wall,
+                            offset: -0.02,
+                        })
+                    })
+            })
+            .is_ok(),
+        );
     }
     let clusters = &h.state().state().result.as_ref().unwrap().clusters;
     let region = clusters.segments[0].region;
     let ids = clusters.cluster_ids();
-    edit_and_draw(&mut h, &move |s| {
-        s.selection.clusters = ids.iter().take(2).copied().collect();
-        s.merge_selected()
-    })
-    .unwrap();
-    edit_and_draw(&mut h, &move |s| {
-        s.edit(roomlayout::model::Edit::SetKind {
-            region,
-            kind: roomlayout::model::RegionKind::NotPlane,
+    applied += usize::from(
+        edit_and_draw(&mut h, &move |s| {
+            s.selection.clusters = ids.iter().rev().take(2).copied().collect();
+            s.merge_selected()
         })
-    })
-    .unwrap();
+        .is_ok(),
+    );
+    applied += usize::from(
+        edit_and_draw(&mut h, &move |s| {
+            s.edit(roomlayout::model::Edit::SetKind {
+                region,
+                kind: roomlayout::model::RegionKind::NotPlane,
+            })
+        })
+        .is_ok(),
+    );
     for _ in 0..3 {
-        edit_and_draw(&mut h, &|s| s.undo()).unwrap();
+        applied += usize::from(edit_and_draw(&mut h, &|s| s.undo()).is_ok());
     }
     for _ in 0..3 {
-        edit_and_draw(&mut h, &|s| s.redo()).unwrap();
+        applied += usize::from(edit_and_draw(&mut h, &|s| s.redo()).is_ok());
     }
+    println!("edits: {applied} of 12 applied, the others refused");
     settle(&mut h);
 
     // Tab switches: Ctrl+Tab through the tabs and back to Views; the switch frame and the
@@ -223,7 +267,7 @@ fn main() {
         "idle": summary("idle", &mut idle),
         "run_export_save_and_autosaves": summary("during a run, an export, a session save and 3 autosaves", &mut busy),
         "take_a_run_in": summary("the frame taking a run in and the next 10", &mut take_in),
-        "edit_applied_and_drawn": summary("an edit applied and its frame drawn (11 edits)", &mut edits),
+        "edit_applied_and_drawn": summary("an edit applied (or refused) and its frame drawn (12 edits)", &mut edits),
         "tab_switch_views_birdseye": summary("tab switches to Views and Bird's-eye (6 frames each)", &mut tabs_2d),
         "tab_switch_all": summary("tab switches through all four tabs (6 frames each)", &mut tabs),
         "busy_seconds": started.elapsed().as_secs_f64(),

@@ -122,7 +122,15 @@ pub struct ViewTextures {
     last_rebuilt: Vec<usize>,
     /// Where each view's region overlay was last drawn (screen points), per view index.
     overlay_rects: Vec<(usize, Rect)>,
+    /// Overlays built and not yet handed to the GPU: a few a frame
+    /// ([`OVERLAY_PIXELS_PER_FRAME`]), so that 50 views' overlays do not make one long frame.
+    uploading: std::collections::VecDeque<(usize, OverlayStyle, ColorImage)>,
 }
+
+/// How many overlay pixels are handed to the GPU in one frame (at least one overlay): at
+/// 50 views all of them in one frame made a 79–123 ms frame (`cargo bench --bench
+/// ui_frames`, lavapipe).
+const OVERLAY_PIXELS_PER_FRAME: usize = 1_000_000;
 
 impl ViewTextures {
     /// A screen point (as last drawn) inside region `region` of its view, for tests and
@@ -275,7 +283,9 @@ fn photo_images(room: &RoomInput) -> Vec<ColorImage> {
 impl ViewTextures {
     /// Whether photos or overlays are being built.
     pub fn pending(&self) -> bool {
-        self.pending_photos.is_some() || self.pending_overlays.is_some()
+        self.pending_photos.is_some()
+            || self.pending_overlays.is_some()
+            || !self.uploading.is_empty()
     }
 
     fn install_photos(&mut self, ctx: &egui::Context, images: Vec<ColorImage>) {
@@ -292,7 +302,22 @@ impl ViewTextures {
         }
         self.labels = built.labels;
         self.last_rebuilt = built.images.iter().map(|(view, _, _)| *view).collect();
-        for (view, style, image) in built.images {
+        // A view built again replaces its overlay still waiting.
+        self.uploading
+            .retain(|(view, _, _)| !self.last_rebuilt.contains(view));
+        self.uploading.extend(built.images);
+        self.upload_some(ctx);
+    }
+
+    /// Hands the GPU the next waiting overlays, up to [`OVERLAY_PIXELS_PER_FRAME`] pixels
+    /// (at least one).
+    fn upload_some(&mut self, ctx: &egui::Context) {
+        let mut pixels = 0;
+        while pixels < OVERLAY_PIXELS_PER_FRAME {
+            let Some((view, style, image)) = self.uploading.pop_front() else {
+                return;
+            };
+            pixels += image.pixels.len();
             if view >= self.overlays.len() {
                 continue;
             }
@@ -346,6 +371,10 @@ impl ViewTextures {
                 }
             }
         }
+        if !self.uploading.is_empty() {
+            self.upload_some(ctx);
+            ctx.request_repaint();
+        }
         // Overlays: one build at a time; a change seen meanwhile is taken up after it.
         if let Some(receiver) = &self.pending_overlays {
             match receiver.try_recv() {
@@ -375,6 +404,7 @@ impl ViewTextures {
         let fresh = source.id() != self.overlays_of || self.overlays.len() != views;
         if fresh {
             self.overlays_of = source.id();
+            self.uploading.clear();
             self.overlays = vec![None; views];
             self.styles = vec![None; views];
             self.labels = Arc::default();
