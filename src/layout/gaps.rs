@@ -13,7 +13,7 @@
 //! occluder tells the second from the first. A gap no photo sees says nothing, and the
 //! merge's other rules decide.
 
-use std::collections::HashSet;
+use rustc_hash::{FxHashMap, FxHashSet};
 
 use glam::{DVec2, DVec3};
 
@@ -61,7 +61,7 @@ pub struct GapProbe<'a> {
     step: f64,
     /// Floor cells (layout x–z, of side `step`) holding at least
     /// [`MIN_POINTS_PER_FLOOR_CELL`] confident points at the floor's height.
-    floor_cells: HashSet<(i64, i64)>,
+    floor_cells: FxHashSet<(i64, i64)>,
 }
 
 /// A floor cell counts as seen with at least this many confident points in it.
@@ -96,24 +96,42 @@ impl<'a> GapProbe<'a> {
             .collect();
         let step = step.max(1e-9);
         let layout_from_world = world_from_layout.inverse();
-        let mut counts: std::collections::HashMap<(i64, i64), usize> = Default::default();
-        for map in &points {
+        // Every confident point at the floor's height, counted per floor cell: one view
+        // per task (this scan of every point is most of g2's time at 50 views). A point's
+        // layout height is checked first, alone, with a margin; the cell's test is the
+        // whole transform's, as before.
+        type Counts = FxHashMap<(i64, i64), usize>;
+        let height_row = layout_from_world.rotation.row(1);
+        let height_offset = layout_from_world.translation.y;
+        let count_view = |map: &&Pointmap| -> Counts {
+            let mut counts = Counts::default();
             for (i, p) in map.points.iter().enumerate() {
                 if !map.is_valid(i) {
                     continue;
                 }
-                let q = layout_from_world.transform_point(DVec3::new(
-                    p[0] as f64,
-                    p[1] as f64,
-                    p[2] as f64,
-                ));
+                let p = DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64);
+                if (height_row.dot(p) + height_offset - floor_y).abs() > tolerance / 2.0 + 1e-9 {
+                    continue;
+                }
+                let q = layout_from_world.transform_point(p);
                 if (q.y - floor_y).abs() <= tolerance / 2.0 {
                     *counts
                         .entry(((q.x / step).floor() as i64, (q.z / step).floor() as i64))
                         .or_default() += 1;
                 }
             }
-        }
+            counts
+        };
+        use rayon::prelude::*;
+        let counts = points
+            .par_iter()
+            .map(count_view)
+            .reduce(Counts::default, |mut all, one| {
+                for (cell, n) in one {
+                    *all.entry(cell).or_default() += n;
+                }
+                all
+            });
         let floor_cells = counts
             .into_iter()
             .filter(|&(_, n)| n >= MIN_POINTS_PER_FLOOR_CELL)
@@ -218,7 +236,7 @@ impl<'a> GapProbe<'a> {
         (from, to): (f64, f64),
         depth: f64,
     ) -> Option<bool> {
-        let mut seen: HashSet<(i64, i64)> = HashSet::new();
+        let mut seen: FxHashSet<(i64, i64)> = FxHashSet::default();
         let inset = (0.25 * (to - from)).max(2.0 * self.step);
         let (along, across) = (to - from - 2.0 * inset, depth - 2.0 * self.step);
         if along < 2.0 * self.step || across < 2.0 * self.step {
