@@ -284,12 +284,7 @@ fn an_end_dragged_at_a_corner_moves_the_corner() {
     use roomlayout::app::birdseye::{Tool, corner_partner};
     use roomlayout::model::Edit;
     let dir = tempfile::tempdir().unwrap();
-    let mut h = harness(dir.path());
-    settle(&mut h);
-    h.get_by_label("Bird's-eye").click();
-    h.run_steps(2);
-    h.key_press(egui::Key::E);
-    h.run_steps(3);
+    let mut h = plan_with_tool(dir.path(), egui::Key::E);
     assert_eq!(h.state().birdseye().tool, Tool::EditWalls);
     let before = layout(&h);
     let upp = units_per_point(&h);
@@ -453,12 +448,7 @@ fn wheel(h: &mut App, at: egui::Pos2, points: f32) {
 #[test]
 fn a_room_opened_is_fitted_and_home_refits_the_plan() {
     let dir = tempfile::tempdir().unwrap();
-    let mut h = harness(dir.path());
-    settle(&mut h);
-    h.get_by_label("Bird's-eye").click();
-    h.run_steps(3);
-    h.key_press(egui::Key::E);
-    h.run_steps(3);
+    let mut h = plan_with_tool(dir.path(), egui::Key::E);
     assert!(plan_shows_every_wall(&h), "fitted on the first run");
     let before = units_per_point(&h);
     let corner = walls(&h)[0].1.ends()[0];
@@ -547,12 +537,7 @@ fn open_with_no_dialog_available_says_so_and_takes_a_typed_path() {
 fn a_refusal_during_a_drag_is_shown_over_the_plan() {
     use roomlayout::model::Edit;
     let dir = tempfile::tempdir().unwrap();
-    let mut h = harness(dir.path());
-    settle(&mut h);
-    h.get_by_label("Bird's-eye").click();
-    h.run_steps(2);
-    h.key_press(egui::Key::E);
-    h.run_steps(3);
+    let mut h = plan_with_tool(dir.path(), egui::Key::E);
     // An end that, dragged free along its wall, would make the wall cross another.
     let upp = units_per_point(&h);
     let (from, to) = walls(&h)
@@ -579,20 +564,7 @@ fn a_refusal_during_a_drag_is_shown_over_the_plan() {
         .expect("an end that would cross a wall when dragged free");
     let modifiers = egui::Modifiers::COMMAND | egui::Modifiers::ALT;
     let (a, b) = (screen(&h, from), screen(&h, to));
-    h.event(egui::Event::ModifiersChanged(modifiers));
-    h.event(egui::Event::PointerMoved(a));
-    h.step();
-    h.event(egui::Event::PointerButton {
-        pos: a,
-        button: egui::PointerButton::Primary,
-        pressed: true,
-        modifiers,
-    });
-    h.step();
-    for k in 1..=8 {
-        h.event(egui::Event::PointerMoved(a + (b - a) * (k as f32 / 8.0)));
-        h.step();
-    }
+    press_and_move(&mut h, a, b, modifiers, 8);
     h.run_steps(2);
     let plan = *h.state().birdseye().transform.unwrap().frame();
     let label = h.get_by_label_contains("refused:");
@@ -626,12 +598,7 @@ fn a_refusal_during_a_drag_is_shown_over_the_plan() {
 fn the_plans_labels_sit_beside_their_lines_and_never_overlap() {
     use roomlayout::geom::{LabelBox, segment_hits_box};
     let dir = tempfile::tempdir().unwrap();
-    let mut h = harness(dir.path());
-    settle(&mut h);
-    h.get_by_label("Bird's-eye").click();
-    h.run_steps(3);
-    h.key_press(egui::Key::D);
-    h.run_steps(2);
+    let mut h = plan_with_tool(dir.path(), egui::Key::D);
     let all = walls(&h);
     // The longest wall, measured end to end: its two labels would coincide.
     let (_, g) = all

@@ -297,8 +297,10 @@ impl RoomLayoutApp {
             && let Some(reason) = no_dialog_reason(asked.elapsed(), on_path("zenity"))
         {
             self.state.report_error(reason);
-            // The field that takes the path instead gets the keyboard.
-            self.focus_path = Some(purpose);
+            // The field that takes the path instead gets the keyboard (the model fields
+            // sit in the Settings, which may be closed: they are named in the message).
+            self.focus_path = matches!(purpose, DialogPurpose::Open | DialogPurpose::ExportFolder)
+                .then_some(purpose);
             return;
         }
         match (purpose, picked) {

@@ -47,10 +47,7 @@ impl RoomLayoutApp {
                         .id_salt("open path"),
                 )
                 .labelled_by(label.id);
-            if self.focus_path == Some(super::jobs::DialogPurpose::Open) {
-                field.request_focus();
-                self.focus_path = None;
-            }
+            self.take_focus_if_asked(&field, super::jobs::DialogPurpose::Open);
             let enter = field.lost_focus() && ui.input(|i| i.key_pressed(Key::Enter));
             if ui
                 .button("Open")
@@ -228,10 +225,7 @@ impl RoomLayoutApp {
                         .id_salt("export dir"),
                 )
                 .labelled_by(label.id);
-            if self.focus_path == Some(super::jobs::DialogPurpose::ExportFolder) {
-                field.request_focus();
-                self.focus_path = None;
-            }
+            self.take_focus_if_asked(&field, super::jobs::DialogPurpose::ExportFolder);
             if ui.button("…").on_hover_text("pick a folder").clicked() {
                 self.pick_folder(super::jobs::DialogPurpose::ExportFolder, "Export into");
             }
@@ -535,6 +529,15 @@ pub fn parse_metres(text: &str) -> Result<f64, String> {
 }
 
 impl RoomLayoutApp {
+    /// Gives `field` the keyboard when a dialog for `purpose` could not be shown (the
+    /// path is typed there instead).
+    fn take_focus_if_asked(&mut self, field: &egui::Response, purpose: super::jobs::DialogPurpose) {
+        if self.focus_path == Some(purpose) {
+            field.request_focus();
+            self.focus_path = None;
+        }
+    }
+
     /// Floor area, perimeter and ceiling height, and the scale: a known wall length, a
     /// distance between two picked wall ends, or a camera's height.
     fn measure_ui(&mut self, ui: &mut egui::Ui) {
@@ -658,10 +661,6 @@ impl RoomLayoutApp {
                         .id_salt("known length"),
                 )
                 .labelled_by(label.id);
-            if self.focus_path == Some(super::jobs::DialogPurpose::Open) {
-                field.request_focus();
-                self.focus_path = None;
-            }
             let enter = field.lost_focus() && ui.input(|i| i.key_pressed(Key::Enter));
             if (ui
                 .add_enabled(target.is_some(), egui::Button::new("Set length"))
@@ -701,10 +700,6 @@ impl RoomLayoutApp {
                         .id_salt("camera height"),
                 )
                 .labelled_by(label.id);
-            if self.focus_path == Some(super::jobs::DialogPurpose::Open) {
-                field.request_focus();
-                self.focus_path = None;
-            }
             let enter = field.lost_focus() && ui.input(|i| i.key_pressed(Key::Enter));
             if ui
                 .button("Set height")

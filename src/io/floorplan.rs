@@ -246,25 +246,20 @@ mod tests {
     use super::*;
     use crate::model::test_rooms::{l_walls, walls_layout};
 
+    /// The number in attribute `name` of an SVG element's text (from after its tag name).
+    fn svg_number(element: &str, name: &str) -> f64 {
+        let key = format!(" {name}=\"");
+        let start = element.find(&key).unwrap() + key.len();
+        let end = start + element[start..].find('"').unwrap();
+        element[start..end].parse::<f64>().unwrap()
+    }
+
     /// The `(x1, y1, x2, y2)` of every `<line id="wall-…">` of an SVG.
     fn svg_wall_lines(svg: &str) -> Vec<[f64; 4]> {
         svg.split("<line")
             .skip(1)
             .filter(|element| element.contains("id=\"wall-"))
-            .map(|element| {
-                let attribute = |name: &str| {
-                    let key = format!(" {name}=\"");
-                    let start = element.find(&key).unwrap() + key.len();
-                    let end = start + element[start..].find('"').unwrap();
-                    element[start..end].parse::<f64>().unwrap()
-                };
-                [
-                    attribute("x1"),
-                    attribute("y1"),
-                    attribute("x2"),
-                    attribute("y2"),
-                ]
-            })
+            .map(|element| ["x1", "y1", "x2", "y2"].map(|name| svg_number(element, name)))
             .collect()
     }
 
@@ -297,12 +292,7 @@ mod tests {
                 .skip(1)
                 .filter(|e| e.contains("id=\"length-"))
                 .map(|element| {
-                    let attribute = |name: &str| {
-                        let key = format!(" {name}=\"");
-                        let start = element.find(&key).unwrap() + key.len();
-                        let end = start + element[start..].find('"').unwrap();
-                        element[start..end].parse::<f64>().unwrap()
-                    };
+                    let attribute = |name: &str| svg_number(element, name);
                     // The svg crate writes the text on its own line; SVG collapses that.
                     let text =
                         element[element.find('>').unwrap() + 1..element.find('<').unwrap()].trim();

@@ -6,6 +6,7 @@ use std::path::Path;
 
 use eframe::egui::{self, Event, Modifiers, PointerButton, Pos2};
 use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
 use glam::DVec2;
 use roomlayout::app::state::layout_walls;
 use roomlayout::app::{AppConfig, RoomLayoutApp};
@@ -68,8 +69,20 @@ pub fn no_error(h: &App) {
     );
 }
 
-/// Presses at `from`, moves to `to` in steps and releases, holding `modifiers`.
-pub fn drag(h: &mut App, from: Pos2, to: Pos2, modifiers: Modifiers) {
+/// The demo room run, the bird's-eye tab shown and the tool of `key` (Q, E, W, D) taken.
+pub fn plan_with_tool(dir: &Path, key: egui::Key) -> App {
+    let mut h = harness(dir);
+    crate::common::settle(&mut h);
+    h.get_by_label("Bird's-eye").click();
+    h.run_steps(3);
+    h.key_press(key);
+    h.run_steps(3);
+    h
+}
+
+/// Presses at `from` and moves to `to` in `steps`, holding `modifiers`; the button stays
+/// down (the drag is in progress).
+pub fn press_and_move(h: &mut App, from: Pos2, to: Pos2, modifiers: Modifiers, steps: usize) {
     h.event(Event::ModifiersChanged(modifiers));
     h.event(Event::PointerMoved(from));
     h.step();
@@ -80,10 +93,17 @@ pub fn drag(h: &mut App, from: Pos2, to: Pos2, modifiers: Modifiers) {
         modifiers,
     });
     h.step();
-    for k in 1..=6 {
-        h.event(Event::PointerMoved(from + (to - from) * (k as f32 / 6.0)));
+    for k in 1..=steps {
+        h.event(Event::PointerMoved(
+            from + (to - from) * (k as f32 / steps as f32),
+        ));
         h.step();
     }
+}
+
+/// Presses at `from`, moves to `to` in steps and releases, holding `modifiers`.
+pub fn drag(h: &mut App, from: Pos2, to: Pos2, modifiers: Modifiers) {
+    press_and_move(h, from, to, modifiers, 6);
     h.event(Event::PointerButton {
         pos: to,
         button: PointerButton::Primary,
