@@ -173,7 +173,10 @@ fn main() {
                 "  edit: applied in {:.2} ms, drawn by {:.2} ms ({})",
                 applied.as_secs_f64() * 1000.0,
                 start.elapsed().as_secs_f64() * 1000.0,
-                if done.is_ok() { said } else { "refused".into() }
+                match &done {
+                    Ok(()) => said,
+                    Err(why) => format!("refused: {}", why.chars().take(120).collect::<String>()),
+                }
             );
             done
         };
@@ -199,11 +202,28 @@ fn main() {
         );
     }
     let clusters = &h.state().state().result.as_ref().unwrap().clusters;
-    let region = clusters.segments[0].region;
     let ids = clusters.cluster_ids();
+    let merged: Vec<usize> = ids.iter().rev().take(2).copied().collect();
+    // The kind edit: a region of a wall of several segments that the merge before it does
+    // not touch, so that the edits after it still apply (the kind edit re-runs g1 and g2).
+    let region = clusters
+        .segments
+        .iter()
+        .rev()
+        .find(|s| {
+            !merged.contains(&s.cluster)
+                && clusters
+                    .segments
+                    .iter()
+                    .filter(|other| other.cluster == s.cluster)
+                    .count()
+                    > 1
+        })
+        .unwrap_or(&clusters.segments[0])
+        .region;
     applied += usize::from(
         edit_and_draw(&mut h, &move |s| {
-            s.selection.clusters = ids.iter().rev().take(2).copied().collect();
+            s.selection.clusters = merged.iter().copied().collect();
             s.merge_selected()
         })
         .is_ok(),

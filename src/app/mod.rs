@@ -5,6 +5,7 @@
 //! UI code here only draws and turns clicks and shortcuts into state actions.
 
 mod backend;
+mod background;
 pub mod birdseye;
 pub mod headless;
 mod jobs;
@@ -177,6 +178,7 @@ impl RoomLayoutApp {
         };
         let ctx = cc.egui_ctx.clone();
         let wake: worker::Wake = std::sync::Arc::new(move || ctx.request_repaint());
+        background::start_background_pool();
         let worker = Worker::start(wake.clone())?;
         let writer = Writer::start(wake)?;
         let mut app = RoomLayoutApp {
@@ -391,6 +393,7 @@ pub(crate) fn spawn<T: Send + 'static>(
     std::thread::Builder::new()
         .name(name.into())
         .spawn(move || {
+            background::give_way();
             let _ = sender.send(work());
         })
         .ok()

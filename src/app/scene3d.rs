@@ -153,13 +153,16 @@ impl SceneData {
         current
     }
 
-    /// Puts a built cloud on screen.
+    /// Puts a built cloud on screen; the replaced one (hundreds of MB at 50 views) is
+    /// dropped off the UI thread.
     fn install(&mut self, (slots, points, bounds, frusta): BuiltPoints) {
-        self.slots = slots;
         self.bounds = bounds;
         let generation = self.generation();
-        self.frusta = Some(Versioned::new(generation, frusta));
-        self.points = Some(Versioned::new(generation, points));
+        super::background::drop_off_ui_thread((
+            std::mem::replace(&mut self.slots, slots),
+            self.frusta.replace(Versioned::new(generation, frusta)),
+            self.points.replace(Versioned::new(generation, points)),
+        ));
     }
 
     /// Whether a point-cloud rebuild is running.

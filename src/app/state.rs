@@ -6,6 +6,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use super::background::drop_off_ui_thread;
 use crate::edit::History;
 use crate::io::input::InputSource;
 use crate::io::session::{RoomEdits, SessionFile, SessionInput, write_session};
@@ -247,15 +248,17 @@ impl AppState {
     /// Takes a newly opened input (the previous room, run and edits are replaced);
     /// `session` carries the settings and edits of a reopened session.
     pub fn set_loaded(&mut self, loaded: Loaded, session: Option<SessionFile>) {
-        self.loaded = Some(loaded);
-        self.result = None;
-        self.partial = PartialOutputs::default();
+        drop_off_ui_thread((
+            self.loaded.replace(loaded),
+            self.result.take(),
+            std::mem::take(&mut self.partial),
+            self.base_output.take(),
+            self.pending_run.take(),
+            self.previous_run.take(),
+        ));
         self.selection = Selection::default();
-        self.base_output = None;
         self.parked.clear();
         self.active_room = 0;
-        self.pending_run = None;
-        self.previous_run = None;
         self.history = match session {
             Some(s) => {
                 self.options = s.options;
@@ -422,7 +425,7 @@ impl AppState {
         let installed = base
             .shared_with_first_room(room)
             .unwrap_or_else(|_| base.clone());
-        self.base_output = Some(base);
+        drop_off_ui_thread(self.base_output.replace(base));
         self.install(installed);
     }
 
@@ -475,13 +478,13 @@ impl AppState {
             Vec::new()
         };
         self.history = History::new(kept, undone);
-        self.result = Some(Reconstruction {
+        let replaced = self.result.replace(Reconstruction {
             output,
             clusters,
             layout,
             rekinded,
         });
-        self.partial = PartialOutputs::default();
+        drop_off_ui_thread((replaced, std::mem::take(&mut self.partial)));
         self.selection = Selection::default();
         if !dropped.is_empty() {
             let listed: Vec<String> = dropped

@@ -309,11 +309,14 @@ impl ViewTextures {
         self.upload_some(ctx);
     }
 
-    /// Hands the GPU the next waiting overlays, up to [`OVERLAY_PIXELS_PER_FRAME`] pixels
-    /// (at least one).
+    /// Hands the GPU the next waiting overlays, as many as fit in
+    /// [`OVERLAY_PIXELS_PER_FRAME`] pixels (at least one: a 1280×720 overlay goes alone).
     fn upload_some(&mut self, ctx: &egui::Context) {
         let mut pixels = 0;
-        while pixels < OVERLAY_PIXELS_PER_FRAME {
+        while let Some((_, _, next)) = self.uploading.front() {
+            if pixels > 0 && pixels + next.pixels.len() > OVERLAY_PIXELS_PER_FRAME {
+                return;
+            }
             let Some((view, style, image)) = self.uploading.pop_front() else {
                 return;
             };
@@ -661,6 +664,37 @@ mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
     use crate::render::style::RegionRole;
+
+    /// Overlays waiting for the GPU go as many a frame as fit in
+    /// [`OVERLAY_PIXELS_PER_FRAME`], and one alone when it is bigger: three 1280×720
+    /// overlays take three frames (two went in one frame before, 1.8 M pixels), eleven of
+    /// 300×300 go in one.
+    #[test]
+    fn a_frame_uploads_at_most_its_pixel_budget_of_overlays() {
+        let ctx = egui::Context::default();
+        let mut textures = ViewTextures {
+            overlays: vec![None; 20],
+            styles: vec![None; 20],
+            ..Default::default()
+        };
+        let queue = |textures: &mut ViewTextures, count: usize, [w, h]: [usize; 2]| {
+            for view in 0..count {
+                let image = ColorImage::filled([w, h], egui::Color32::RED);
+                textures
+                    .uploading
+                    .push_back((view, OverlayStyle::default(), image));
+            }
+        };
+        queue(&mut textures, 3, [1280, 720]);
+        for left in [2, 1, 0] {
+            textures.upload_some(&ctx);
+            assert_eq!(textures.uploading.len(), left);
+        }
+        queue(&mut textures, 12, [300, 300]);
+        textures.upload_some(&ctx);
+        assert_eq!(textures.uploading.len(), 1);
+        assert!(textures.overlays[..11].iter().all(Option::is_some));
+    }
 
     /// The demo room's overlays are built off the UI thread, all views at first; selecting
     /// a wall cluster then redraws exactly the views where that cluster has a region.

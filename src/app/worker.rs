@@ -214,6 +214,7 @@ impl Worker {
         std::thread::Builder::new()
             .name("roomlayout-worker".into())
             .spawn(move || {
+                super::background::give_way();
                 while let Ok((job, work, cancel)) = job_queue.recv() {
                     let event = match work {
                         Job::Task(work) => match work(&cancel) {

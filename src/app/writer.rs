@@ -54,6 +54,7 @@ impl Writer {
         std::thread::Builder::new()
             .name("roomlayout-writer".into())
             .spawn(move || {
+                super::background::give_way();
                 while let Ok((kind, work)) = queue.recv() {
                     let result = work();
                     if finished.send(WriteDone { kind, result }).is_err() {

@@ -13,6 +13,8 @@
 //! occluder tells the second from the first. A gap no photo sees says nothing, and the
 //! merge's other rules decide.
 
+use std::sync::OnceLock;
+
 use rustc_hash::{FxHashMap, FxHashSet};
 
 use glam::{DVec2, DVec3};
@@ -46,7 +48,8 @@ pub enum GapVerdict {
 
 /// Looks at gaps along wall lines in the views' fused pointmaps (world frame).
 pub struct GapProbe<'a> {
-    views: &'a [ViewPlanes],
+    /// The views that have a pointmap.
+    views: Vec<&'a ViewPlanes>,
     /// Per view of `views`, its fused world pointmap.
     points: Vec<&'a Pointmap>,
     /// Per view of `views`, its camera's inverse.
@@ -60,8 +63,9 @@ pub struct GapProbe<'a> {
     /// The gap is sampled every this along the wall (world units).
     step: f64,
     /// Floor cells (layout x–z, of side `step`) holding at least
-    /// [`MIN_POINTS_PER_FLOOR_CELL`] confident points at the floor's height.
-    floor_cells: FxHashSet<(i64, i64)>,
+    /// [`MIN_POINTS_PER_FLOOR_CELL`] confident points at the floor's height; counted
+    /// when first asked for ([`GapProbe::floor_cells`]).
+    floor_cells: OnceLock<FxHashSet<(i64, i64)>>,
 }
 
 /// A floor cell counts as seen with at least this many confident points in it.
@@ -83,59 +87,13 @@ impl<'a> GapProbe<'a> {
         tolerance: f64,
         step: f64,
     ) -> Self {
-        let views_with_points: Vec<usize> = (0..views.len())
-            .filter(|&k| points_world.get(views[k].view).is_some())
-            .collect();
-        let points: Vec<&Pointmap> = views_with_points
+        let (views, points): (Vec<&ViewPlanes>, Vec<&Pointmap>) = views
             .iter()
-            .filter_map(|&k| points_world.get(views[k].view))
-            .collect();
-        let cam_from_world = views_with_points
+            .filter_map(|view| Some((view, points_world.get(view.view)?)))
+            .unzip();
+        let cam_from_world = views
             .iter()
-            .map(|&k| views[k].world_from_cam.inverse())
-            .collect();
-        let step = step.max(1e-9);
-        let layout_from_world = world_from_layout.inverse();
-        // Every confident point at the floor's height, counted per floor cell: one view
-        // per task (this scan of every point is most of g2's time at 50 views). A point's
-        // layout height is checked first, alone, with a margin; the cell's test is the
-        // whole transform's, as before.
-        type Counts = FxHashMap<(i64, i64), usize>;
-        let height_row = layout_from_world.rotation.row(1);
-        let height_offset = layout_from_world.translation.y;
-        let count_view = |map: &&Pointmap| -> Counts {
-            let mut counts = Counts::default();
-            for (i, p) in map.points.iter().enumerate() {
-                if !map.is_valid(i) {
-                    continue;
-                }
-                let p = DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64);
-                if (height_row.dot(p) + height_offset - floor_y).abs() > tolerance / 2.0 + 1e-9 {
-                    continue;
-                }
-                let q = layout_from_world.transform_point(p);
-                if (q.y - floor_y).abs() <= tolerance / 2.0 {
-                    *counts
-                        .entry(((q.x / step).floor() as i64, (q.z / step).floor() as i64))
-                        .or_default() += 1;
-                }
-            }
-            counts
-        };
-        use rayon::prelude::*;
-        let counts = points
-            .par_iter()
-            .map(count_view)
-            .reduce(Counts::default, |mut all, one| {
-                for (cell, n) in one {
-                    *all.entry(cell).or_default() += n;
-                }
-                all
-            });
-        let floor_cells = counts
-            .into_iter()
-            .filter(|&(_, n)| n >= MIN_POINTS_PER_FLOOR_CELL)
-            .map(|(c, _)| c)
+            .map(|view| view.world_from_cam.inverse())
             .collect();
         GapProbe {
             views,
@@ -145,9 +103,24 @@ impl<'a> GapProbe<'a> {
             floor_y,
             ceiling_y,
             tolerance,
-            step,
-            floor_cells,
+            step: step.max(1e-9),
+            floor_cells: OnceLock::new(),
         }
+    }
+
+    /// The floor cells seen, counted on first use: only a gap mostly hidden by something
+    /// in front of it asks, and the count scans every point of every view (most of g2's
+    /// time at 50 views when it is done up front, on each kind edit).
+    fn floor_cells(&self) -> &FxHashSet<(i64, i64)> {
+        self.floor_cells.get_or_init(|| {
+            count_floor_cells(
+                &self.points,
+                self.world_from_layout,
+                self.floor_y,
+                self.tolerance,
+                self.step,
+            )
+        })
     }
 
     /// What the photos show between `from` and `to` (coordinates along the unit direction
@@ -237,6 +210,7 @@ impl<'a> GapProbe<'a> {
         depth: f64,
     ) -> Option<bool> {
         let mut seen: FxHashSet<(i64, i64)> = FxHashSet::default();
+        let floor_cells = self.floor_cells();
         let inset = (0.25 * (to - from)).max(2.0 * self.step);
         let (along, across) = (to - from - 2.0 * inset, depth - 2.0 * self.step);
         if along < 2.0 * self.step || across < 2.0 * self.step {
@@ -251,7 +225,7 @@ impl<'a> GapProbe<'a> {
                     (p.x / self.step).floor() as i64,
                     (p.y / self.step).floor() as i64,
                 );
-                if self.floor_cells.contains(&cell) {
+                if floor_cells.contains(&cell) {
                     seen.insert(cell);
                 }
                 t += self.step / 2.0;
@@ -273,7 +247,7 @@ impl<'a> GapProbe<'a> {
         sample: DVec3,
         normal: DVec3,
     ) -> Option<(f64, f64)> {
-        let view = self.views.get(k)?;
+        let view = *self.views.get(k)?;
         let points = self.points.get(k)?;
         let camera = view.camera_centre;
         let facing = normal.dot(camera - sample);
@@ -305,5 +279,125 @@ impl<'a> GapProbe<'a> {
             normal.dot(observed - sample) * facing.signum(),
             facing.signum(),
         ))
+    }
+}
+
+/// The floor cells (layout x–z, of side `step_world`) holding at least
+/// [`MIN_POINTS_PER_FLOOR_CELL`] confident points of `points` (world frame) within
+/// `tolerance / 2` of the layout height `floor_y`, in the layout frame `world_from_layout`.
+fn count_floor_cells(
+    points: &[&Pointmap],
+    world_from_layout: Pose,
+    floor_y: f64,
+    tolerance: f64,
+    step_world: f64,
+) -> FxHashSet<(i64, i64)> {
+    let layout_from_world = world_from_layout.inverse();
+    // One view per task. A point's layout height is checked first, alone, with a margin;
+    // the cell's test is the whole transform's.
+    type Counts = FxHashMap<(i64, i64), usize>;
+    let height_row = layout_from_world.rotation.row(1);
+    let height_offset = layout_from_world.translation.y;
+    let count_view = |map: &&Pointmap| -> Counts {
+        let mut counts = Counts::default();
+        for (i, p) in map.points.iter().enumerate() {
+            if !map.is_valid(i) {
+                continue;
+            }
+            let p = DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64);
+            if (height_row.dot(p) + height_offset - floor_y).abs() > tolerance / 2.0 + 1e-9 {
+                continue;
+            }
+            let q = layout_from_world.transform_point(p);
+            if (q.y - floor_y).abs() <= tolerance / 2.0 {
+                *counts
+                    .entry((
+                        (q.x / step_world).floor() as i64,
+                        (q.z / step_world).floor() as i64,
+                    ))
+                    .or_default() += 1;
+            }
+        }
+        counts
+    };
+    use rayon::prelude::*;
+    points
+        .par_iter()
+        .map(count_view)
+        .reduce(Counts::default, |mut all, one| {
+            for (cell, n) in one {
+                *all.entry(cell).or_default() += n;
+            }
+            all
+        })
+        .into_iter()
+        .filter(|&(_, n)| n >= MIN_POINTS_PER_FLOOR_CELL)
+        .map(|(c, _)| c)
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::Intrinsics;
+
+    /// One camera at the origin looking along +z (world = layout), whose every pixel sees
+    /// the plane z = `depth_m`.
+    fn view_of_plane_at(depth_m: f64) -> (ViewPlanes, Pointmap) {
+        let intrinsics = Intrinsics::centred(64, 48, 40.0, 40.0).expect("valid intrinsics");
+        let mut points = Vec::new();
+        for row in 0..48 {
+            for column in 0..64 {
+                let ray = DVec3::new(
+                    (column as f64 + 0.5 - intrinsics.cx) / intrinsics.fx,
+                    (row as f64 + 0.5 - intrinsics.cy) / intrinsics.fy,
+                    1.0,
+                );
+                let p = ray * depth_m;
+                points.push([p.x as f32, p.y as f32, p.z as f32]);
+            }
+        }
+        let pointmap = Pointmap::new(64, 48, points, vec![10.0; 64 * 48]).expect("a pointmap");
+        let view = ViewPlanes {
+            view: 0,
+            camera_centre: DVec3::ZERO,
+            world_from_cam: Pose::IDENTITY,
+            intrinsics,
+            floors: Vec::new(),
+            ceilings: Vec::new(),
+            walls: Vec::new(),
+            rejected: Vec::new(),
+        };
+        (view, pointmap)
+    }
+
+    /// The gap x ∈ (−0.5, 0.5) on the wall line z = 5, floor at y = −1, ceiling at y = 1.
+    fn verdict_and_whether_floor_was_counted(seen_depth_m: f64) -> (GapVerdict, bool) {
+        let (view, pointmap) = view_of_plane_at(seen_depth_m);
+        let views = [view];
+        let points = [pointmap];
+        let probe = GapProbe::new(&views, &points, Pose::IDENTITY, (-1.0, 1.0), 0.1, 0.05);
+        let verdict = probe.verdict(DVec2::X, 5.0, (-0.5, 0.5));
+        (verdict, probe.floor_cells.get().is_some())
+    }
+
+    /// The wall seen going on through the gap: one wall, and the floor (a scan of every
+    /// point) is never counted; a surface 0.4 in front with no floor seen before it (the
+    /// wall closing a notch): two walls, and the floor was counted to tell.
+    #[test]
+    fn the_floor_is_counted_only_for_a_gap_hidden_in_front() {
+        assert_eq!(
+            verdict_and_whether_floor_was_counted(5.0),
+            (GapVerdict::Continues, false)
+        );
+        assert_eq!(
+            verdict_and_whether_floor_was_counted(4.6),
+            (GapVerdict::Interrupted, true)
+        );
+        // Behind the line (down a recess): two walls, no floor needed.
+        assert_eq!(
+            verdict_and_whether_floor_was_counted(5.6),
+            (GapVerdict::Interrupted, false)
+        );
     }
 }
