@@ -72,6 +72,62 @@ fn info_on_a_bad_path_fails_with_the_reason() {
     assert!(String::from_utf8_lossy(&info.stderr).contains("not a Structured3D"));
 }
 
+/// `run` takes photo files one by one and as a quoted pattern: both reach the pipeline as
+/// one room of those photos (named after their folder, views after the files; the oracle
+/// then asks for ground truth, which plain photos lack); one photo, a pattern matching
+/// nothing and `--input-as` with several files are refused with the reason.
+#[test]
+fn run_takes_photo_files_and_a_pattern() {
+    let dir = tempfile::tempdir().unwrap();
+    let folder = dir.path().join("hall");
+    std::fs::create_dir(&folder).unwrap();
+    let photo = image::RgbImage::from_pixel(64, 48, image::Rgb([90, 120, 150]));
+    let names = ["b.png", "a.png", "c.png"];
+    for name in names {
+        photo.save(folder.join(name)).unwrap();
+    }
+    let path = |name: &str| folder.join(name).to_str().unwrap().to_owned();
+    let out = dir.path().join("out");
+    let out = out.to_str().unwrap();
+    let pattern = format!("{}/*.png", folder.to_str().unwrap());
+    let given = [path("b.png"), path("a.png"), path("c.png")];
+    for inputs in [given.to_vec(), vec![pattern.clone()]] {
+        let mut args = vec!["run"];
+        args.extend(inputs.iter().map(String::as_str));
+        args.extend(["--out", out]);
+        let run = roomlayout(&args);
+        let said = String::from_utf8_lossy(&run.stderr);
+        assert!(!run.status.success());
+        assert!(said.contains("room hall view"), "{said}");
+        assert!(said.contains("needs ground truth"), "{said}");
+    }
+    let refusals = [
+        (vec![path("a.png")], "a.png: is one photo"),
+        (
+            vec![format!("{}/*.jpg", folder.to_str().unwrap())],
+            "*.jpg: no file matches this pattern",
+        ),
+        (
+            vec![
+                path("a.png"),
+                path("b.png"),
+                "--input-as".into(),
+                "photos".into(),
+            ],
+            "--input-as reads one folder",
+        ),
+    ];
+    for (inputs, reason) in refusals {
+        let mut args = vec!["run"];
+        args.extend(inputs.iter().map(String::as_str));
+        args.extend(["--out", out]);
+        let run = roomlayout(&args);
+        let said = String::from_utf8_lossy(&run.stderr);
+        assert!(!run.status.success());
+        assert!(said.contains(reason), "{said}");
+    }
+}
+
 #[test]
 fn the_viewer_without_a_display_fails_with_the_reason() {
     let output = std::process::Command::new(env!("CARGO_BIN_EXE_roomlayout"))

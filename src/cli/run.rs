@@ -8,7 +8,7 @@ use std::time::Instant;
 use anyhow::Context;
 use roomlayout::eval::{evaluate_room, evaluate_rooms, mean};
 use roomlayout::io::export::write_layout;
-use roomlayout::io::input::{InputKind, InputSource, open_as, open_input};
+use roomlayout::io::input::{InputKind, InputSource, open_as, open_input, read_photo_files};
 use roomlayout::model::{PoseSource, RoomInput};
 use roomlayout::pipeline::{Observer, Stage, run_input};
 
@@ -18,8 +18,11 @@ use super::options::{PipelineArgs, report_runtime, stage_spinner};
 #[derive(clap::Args, Debug)]
 pub(super) struct RunArgs {
     /// A photo folder, a Structured3D room (or a scene/root holding one room), a
-    /// pairs.npz or a reference cache; the built-in demo room when left out.
-    input: Option<PathBuf>,
+    /// pairs.npz or a reference cache; or two or more photo files (`a.jpg b.jpg c.jpg`,
+    /// a shell's glob, or a quoted pattern such as 'photos/*.jpg'), one room in the order
+    /// given; the built-in demo room when left out.
+    #[arg(value_name = "INPUT")]
+    inputs: Vec<PathBuf>,
     /// Read INPUT as this kind, for a folder that holds more than one (a room folder
     /// with a pairs.npz in it).
     #[arg(long, value_enum)]
@@ -56,21 +59,68 @@ impl InputAs {
 }
 
 /// The input of `run`: a room, a `pairs.npz` or a reference cache (read as `kind` when
-/// given); the demo room when `None`.
+/// given), or several photo files (a pattern among them expanded); the demo room when
+/// `inputs` is empty.
 fn load_as(
-    input: Option<&Path>,
+    inputs: &[PathBuf],
     kind: Option<InputKind>,
 ) -> anyhow::Result<(RoomInput, InputSource)> {
-    match input {
-        Some(path) => {
+    let inputs = expand_patterns(inputs)?;
+    match inputs.as_slice() {
+        [] => Ok((roomlayout::synth::demo_room()?, InputSource::Photos)),
+        [path] if path.is_dir() || kind.is_some() => {
             let opened = match kind {
                 Some(kind) => open_as(path, kind)?,
                 None => open_input(path)?,
             };
             Ok((opened.room, opened.source))
         }
-        None => Ok((roomlayout::synth::demo_room()?, InputSource::Photos)),
+        [path] if !is_photo_file(path) => {
+            let opened = open_input(path)?;
+            Ok((opened.room, opened.source))
+        }
+        photos => {
+            if kind.is_some() {
+                anyhow::bail!(
+                    "--input-as reads one folder; {} photo files are read as photos already",
+                    photos.len()
+                );
+            }
+            let room = read_photo_files(photos, &AtomicBool::new(false))?;
+            Ok((room, InputSource::Photos))
+        }
     }
+}
+
+/// Whether `path` names a photo by its ending (`*.jpg`, `*.jpeg`, `*.png`).
+fn is_photo_file(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| ["jpg", "jpeg", "png"].contains(&e.to_ascii_lowercase().as_str()))
+}
+
+/// Each input that does not exist and holds a pattern character (`*`, `?`, `[`) replaced
+/// by the files it matches, sorted by name (as a shell expands it, for a shell that does
+/// not, or a quoted pattern); a pattern that matches nothing is an error naming it.
+fn expand_patterns(inputs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
+    let mut expanded = Vec::new();
+    for input in inputs {
+        let text = input.to_string_lossy();
+        if input.exists() || !text.contains(['*', '?', '[']) {
+            expanded.push(input.clone());
+            continue;
+        }
+        let mut matched: Vec<PathBuf> = glob::glob(&text)
+            .with_context(|| format!("{text}: not a valid file pattern"))?
+            .collect::<Result<_, _>>()
+            .with_context(|| format!("{text}: a match could not be read"))?;
+        if matched.is_empty() {
+            anyhow::bail!("{text}: no file matches this pattern");
+        }
+        matched.sort();
+        expanded.extend(matched);
+    }
+    Ok(expanded)
 }
 
 /// Reconstructs the input, exports the layout and prints a summary (and, with ground
@@ -79,7 +129,7 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
     let options = &args.pipeline.options()?;
     let out = args.out.as_path();
     let started = Instant::now();
-    let (room, source) = load_as(args.input.as_deref(), args.input_as.map(InputAs::kind))?;
+    let (room, source) = load_as(&args.inputs, args.input_as.map(InputAs::kind))?;
     report_runtime(options)?;
     let spinner = stage_spinner()?;
     let first_reports: Mutex<Vec<(Stage, Instant)>> = Mutex::new(Vec::new());

@@ -162,6 +162,57 @@ pub fn read_photo_folder_cancellable(dir: &Path, cancel: &AtomicBool) -> Result<
             ),
         ));
     }
+    let name = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| dir.display().to_string());
+    photos_as_room(name, dir, &paths, cancel)
+}
+
+/// Reads the photos at `paths` (each a `*.jpg|*.jpeg|*.png` file; at least two), in the
+/// order given, as one room without intrinsics or ground truth: what `roomlayout run
+/// a.jpg b.jpg c.jpg` (or a shell's glob) gives. The room is named after the first
+/// photo's folder. A path that is not a photo file, and a photo given twice, are errors
+/// naming it.
+pub fn read_photo_files(paths: &[PathBuf], cancel: &AtomicBool) -> Result<RoomInput> {
+    for (k, path) in paths.iter().enumerate() {
+        if !path.is_file() || !is_photo(path) {
+            return Err(Error::format(
+                path,
+                "expected a photo file (*.jpg, *.jpeg, *.png): several inputs are read as the photos of one room",
+            ));
+        }
+        if paths[..k].contains(path) {
+            return Err(Error::format(path, "given twice; each photo is one view"));
+        }
+    }
+    let Some(first) = paths.first() else {
+        return Err(Error::Invalid(
+            "no photos given: expected at least two photo files".into(),
+        ));
+    };
+    if paths.len() < 2 {
+        return Err(Error::format(
+            first,
+            "is one photo: expected at least two photos of the room",
+        ));
+    }
+    let folder = first.parent().unwrap_or(Path::new("."));
+    let name = std::fs::canonicalize(folder)
+        .ok()
+        .and_then(|f| f.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .unwrap_or_else(|| "photos".into());
+    photos_as_room(name, folder, paths, cancel)
+}
+
+/// The photos at `paths` as the views of one room named `name`, read from `source`,
+/// stopping with [`Error::Cancelled`] between photos once `cancel` is set.
+fn photos_as_room(
+    name: String,
+    source: &Path,
+    paths: &[PathBuf],
+    cancel: &AtomicBool,
+) -> Result<RoomInput> {
     let views = paths
         .iter()
         .map(|p| {
@@ -181,11 +232,8 @@ pub fn read_photo_folder_cancellable(dir: &Path, cancel: &AtomicBool) -> Result<
         })
         .collect::<Result<Vec<_>>>()?;
     Ok(RoomInput {
-        name: dir
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| dir.display().to_string()),
-        source: Some(dir.to_path_buf()),
+        name,
+        source: Some(source.to_path_buf()),
         views,
         ground_truth: None,
     })

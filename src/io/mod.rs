@@ -191,9 +191,13 @@ pub fn read_image(path: &Path) -> Result<image::DynamicImage> {
     decode_image(path, &bytes)
 }
 
-/// Decodes the PNG or JPEG `bytes` of the file at `path` (named in errors): the size in its
-/// header is checked against [`limits::MAX_IMAGE_SIDE_PX`] and the decoder's allocations
-/// against [`limits::MAX_IMAGE_DECODE_BYTES`] before any pixel is decoded.
+/// Decodes the PNG or JPEG `bytes` of the file at `path` (named in errors) the way it is
+/// meant to be seen: turned and mirrored as its EXIF orientation says (a phone's portrait
+/// photo is stored sideways with orientation 6), so the pixels, their size and everything
+/// computed from them (the networks' input, the views, the layout's projections) are
+/// upright. The size in its header is checked against [`limits::MAX_IMAGE_SIDE_PX`] and
+/// the decoder's allocations against [`limits::MAX_IMAGE_DECODE_BYTES`] before any pixel is
+/// decoded.
 pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<image::DynamicImage> {
     let failed = |cause| Error::Image {
         path: path.to_path_buf(),
@@ -212,8 +216,20 @@ pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<image::DynamicImage> {
     image_limits.max_image_width = Some(limits::MAX_IMAGE_SIDE_PX);
     image_limits.max_image_height = Some(limits::MAX_IMAGE_SIDE_PX);
     image_limits.max_alloc = Some(limits::MAX_IMAGE_DECODE_BYTES);
-    reader.limits(image_limits);
-    reader.decode().map_err(failed)
+    reader.limits(image_limits.clone());
+    let mut decoder = reader.into_decoder().map_err(failed)?;
+    // As `ImageReader::decode` does: the whole decoded size is checked against the
+    // limits before any pixel is decoded.
+    image_limits
+        .reserve(image::ImageDecoder::total_bytes(&decoder))
+        .map_err(failed)?;
+    // An EXIF block that cannot be read leaves the image as stored: the photo is still
+    // usable, only maybe sideways, which the user sees in the Views panel.
+    let orientation = image::ImageDecoder::orientation(&mut decoder)
+        .unwrap_or(image::metadata::Orientation::NoTransforms);
+    let mut image = image::DynamicImage::from_decoder(decoder).map_err(failed)?;
+    image.apply_orientation(orientation);
+    Ok(image)
 }
 
 /// Reads and parses a JSON file (at most [`limits::MAX_TEXT_FILE_BYTES`]), naming it in
@@ -251,6 +267,157 @@ pub fn read_model_config(path: &Path) -> Result<crate::model::ModelConfig> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A TIFF-format EXIF block (what a JPEG's APP1 segment holds after "Exif\0\0")
+    /// with one entry: the orientation tag 0x0112, a SHORT, `orientation`.
+    fn exif_with_orientation(orientation: u16) -> Vec<u8> {
+        let mut exif = b"II*\0".to_vec(); // little-endian TIFF
+        exif.extend(8u32.to_le_bytes()); // the first IFD right after the header
+        exif.extend(1u16.to_le_bytes()); // one entry
+        exif.extend(0x0112u16.to_le_bytes()); // Orientation
+        exif.extend(3u16.to_le_bytes()); // SHORT
+        exif.extend(1u32.to_le_bytes()); // one value
+        exif.extend(orientation.to_le_bytes());
+        exif.extend([0, 0]); // the value's field is 4 bytes
+        exif.extend(0u32.to_le_bytes()); // no next IFD
+        exif
+    }
+
+    /// A 64×32 JPEG, stored as a camera stores it: its first row's left end red, its
+    /// right end green, the rest blue; EXIF orientation `orientation`.
+    fn stored_jpeg(orientation: u16) -> Vec<u8> {
+        use image::ImageEncoder;
+        let stored = image::RgbImage::from_fn(64, 32, |x, y| match (x, y) {
+            (0..16, 0..16) => image::Rgb([255, 0, 0]),
+            (48..64, 0..16) => image::Rgb([0, 255, 0]),
+            _ => image::Rgb([0, 0, 255]),
+        });
+        let mut bytes = Vec::new();
+        let mut encoder = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut bytes, 95);
+        encoder
+            .set_exif_metadata(exif_with_orientation(orientation))
+            .expect("JPEG takes EXIF");
+        encoder
+            .write_image(stored.as_raw(), 64, 32, image::ExtendedColorType::Rgb8)
+            .expect("encoded");
+        bytes
+    }
+
+    /// Which corner of `image` (as seen: TL, TR, BL, BR) is mostly `channel` (0 red, 1
+    /// green), judged on the 8×8 pixels at that corner.
+    fn corner_of(image: &image::RgbImage, channel: usize) -> &'static str {
+        let (w, h) = image.dimensions();
+        let corners = [
+            ("TL", 0, 0),
+            ("TR", w - 8, 0),
+            ("BL", 0, h - 8),
+            ("BR", w - 8, h - 8),
+        ];
+        let strength = |x0: u32, y0: u32| -> u32 {
+            (0..8)
+                .flat_map(|dy| (0..8).map(move |dx| (dx, dy)))
+                .map(|(dx, dy)| image.get_pixel(x0 + dx, y0 + dy)[channel] as u32)
+                .sum()
+        };
+        corners
+            .iter()
+            .max_by_key(|(_, x, y)| strength(*x, *y))
+            .map(|(name, _, _)| *name)
+            .unwrap_or("none")
+    }
+
+    /// Each of EXIF's 8 orientations is applied on load: the stored first row's left and
+    /// right ends land where the EXIF specification puts them (orientation 1: row 0 at the
+    /// top, column 0 at the left; 2: top, right; 3: bottom, right; 4: bottom, left; 5:
+    /// left, top; 6: right, top; 7: right, bottom; 8: left, bottom), and 5–8 turn the
+    /// 64×32 stored photo into a 32×64 portrait.
+    #[test]
+    fn photos_load_upright_in_each_exif_orientation() {
+        let expected = [
+            (1, (64, 32), "TL", "TR"),
+            (2, (64, 32), "TR", "TL"),
+            (3, (64, 32), "BR", "BL"),
+            (4, (64, 32), "BL", "BR"),
+            (5, (32, 64), "TL", "BL"),
+            (6, (32, 64), "TR", "BR"),
+            (7, (32, 64), "BR", "TR"),
+            (8, (32, 64), "BL", "TL"),
+        ];
+        let dir = tempfile::tempdir().expect("a scratch folder");
+        for (orientation, size, red, green) in expected {
+            let path = dir.path().join(format!("photo-{orientation}.jpg"));
+            std::fs::write(&path, stored_jpeg(orientation)).expect("written");
+            let seen = read_image(&path).expect("decoded").into_rgb8();
+            assert_eq!(seen.dimensions(), size, "orientation {orientation}");
+            assert_eq!(
+                (corner_of(&seen, 0), corner_of(&seen, 1)),
+                (red, green),
+                "orientation {orientation}"
+            );
+        }
+    }
+
+    /// A phone's portrait photo (stored landscape, orientation 6) opens as a portrait
+    /// view in a photo folder, the form every front end (window, `run`, the networks)
+    /// loads photos through.
+    #[test]
+    fn a_portrait_phone_photo_is_a_portrait_view() {
+        let dir = tempfile::tempdir().expect("a scratch folder");
+        for name in ["a.jpg", "b.jpg"] {
+            std::fs::write(dir.path().join(name), stored_jpeg(6)).expect("written");
+        }
+        let room = input::read_photo_folder(dir.path()).expect("read");
+        for view in &room.views {
+            assert_eq!(view.image.dimensions(), (32, 64), "{}", view.name);
+        }
+    }
+
+    /// Photo files given one by one are one room, in the order given, named after their
+    /// folder; a file that is not a photo, a photo given twice and a lone photo are
+    /// refused, naming the file.
+    #[test]
+    fn photo_files_given_one_by_one_are_one_room() {
+        let dir = tempfile::tempdir().expect("a scratch folder");
+        let folder = dir.path().join("kitchen");
+        std::fs::create_dir(&folder).expect("made");
+        let photos: Vec<std::path::PathBuf> = ["c.jpg", "a.jpg", "b.JPG"]
+            .iter()
+            .map(|name| {
+                let path = folder.join(name);
+                std::fs::write(&path, stored_jpeg(1)).expect("written");
+                path
+            })
+            .collect();
+        let cancel = std::sync::atomic::AtomicBool::new(false);
+        let room = input::read_photo_files(&photos, &cancel).expect("read");
+        assert_eq!(room.name, "kitchen");
+        let names: Vec<&str> = room.views.iter().map(|v| v.name.as_str()).collect();
+        assert_eq!(names, ["c", "a", "b"]);
+
+        let notes = folder.join("notes.txt");
+        std::fs::write(&notes, "not a photo").expect("written");
+        let refusals = [
+            (
+                vec![photos[0].clone(), notes.clone()],
+                "notes.txt: expected a photo file",
+            ),
+            (
+                vec![photos[0].clone(), photos[0].clone()],
+                "c.jpg: given twice",
+            ),
+            (vec![photos[1].clone()], "a.jpg: is one photo"),
+            (
+                vec![photos[0].clone(), folder.join("gone.jpg")],
+                "gone.jpg: expected a photo file",
+            ),
+        ];
+        for (paths, said) in refusals {
+            let error = input::read_photo_files(&paths, &cancel)
+                .expect_err("refused")
+                .to_string();
+            assert!(error.contains(said), "{error}");
+        }
+    }
 
     /// A full disk at the write layer: the error names the temporary file and the cause,
     /// the previous file is intact and no temporary file is left.
