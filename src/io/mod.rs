@@ -419,6 +419,36 @@ mod tests {
         }
     }
 
+    /// Photos as phones, cameras and image tools write them load as the RGB the networks
+    /// take: a CMYK JPEG, 8-bit greyscale JPEG and PNG, 16-bit greyscale and RGB PNGs
+    /// (tests/photo_formats, written by Pillow and OpenCV): the colour ones red on the left
+    /// and blue on the right, the grey ones grey, brighter on the left.
+    #[test]
+    fn photos_in_every_common_pixel_format_load_as_rgb() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/photo_formats");
+        let near = |a: u8, b: u8| (a as i32 - b as i32).abs() <= 40;
+        for name in ["cmyk.jpg", "rgb16.png"] {
+            let image = read_image(&dir.join(name)).expect("decoded").into_rgb8();
+            assert_eq!(image.dimensions(), (32, 24), "{name}");
+            let (left, right) = (image.get_pixel(4, 12).0, image.get_pixel(28, 12).0);
+            assert!(
+                near(left[0], 220) && near(left[1], 30) && near(left[2], 30),
+                "{name}: {left:?}"
+            );
+            assert!(
+                near(right[0], 30) && near(right[1], 30) && near(right[2], 220),
+                "{name}: {right:?}"
+            );
+        }
+        for name in ["grey.jpg", "grey.png", "grey16.png"] {
+            let image = read_image(&dir.join(name)).expect("decoded").into_rgb8();
+            assert_eq!(image.dimensions(), (32, 24), "{name}");
+            let (left, right) = (image.get_pixel(4, 12).0, image.get_pixel(28, 12).0);
+            assert!(left[0] == left[1] && left[1] == left[2], "{name}: {left:?}");
+            assert!(left[0] > right[0] + 20, "{name}: {left:?} {right:?}");
+        }
+    }
+
     /// A full disk at the write layer: the error names the temporary file and the cause,
     /// the previous file is intact and no temporary file is left.
     #[test]
