@@ -91,13 +91,17 @@ fn run_takes_photo_files_and_a_pattern() {
     let out = out.to_str().unwrap();
     let pattern = format!("{}/*.png", folder.to_str().unwrap());
     let given = [path("b.png"), path("a.png"), path("c.png")];
-    for inputs in [given.to_vec(), vec![pattern.clone()]] {
+    // `run INPUTS… --out OUT`, which fails here: what it said.
+    let failed_run = |inputs: &[String]| -> String {
         let mut args = vec!["run"];
         args.extend(inputs.iter().map(String::as_str));
         args.extend(["--out", out]);
         let run = roomlayout(&args);
-        let said = String::from_utf8_lossy(&run.stderr);
         assert!(!run.status.success());
+        String::from_utf8_lossy(&run.stderr).into_owned()
+    };
+    for inputs in [given.to_vec(), vec![pattern.clone()]] {
+        let said = failed_run(&inputs);
         assert!(said.contains("room hall view"), "{said}");
         assert!(said.contains("needs ground truth"), "{said}");
     }
@@ -118,12 +122,7 @@ fn run_takes_photo_files_and_a_pattern() {
         ),
     ];
     for (inputs, reason) in refusals {
-        let mut args = vec!["run"];
-        args.extend(inputs.iter().map(String::as_str));
-        args.extend(["--out", out]);
-        let run = roomlayout(&args);
-        let said = String::from_utf8_lossy(&run.stderr);
-        assert!(!run.status.success());
+        let said = failed_run(&inputs);
         assert!(said.contains(reason), "{said}");
     }
 }

@@ -1,6 +1,6 @@
 //! `roomlayout run`: one room's layout, exported.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Mutex;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
@@ -8,7 +8,9 @@ use std::time::Instant;
 use anyhow::Context;
 use roomlayout::eval::{evaluate_room, evaluate_rooms, mean};
 use roomlayout::io::export::write_layout;
-use roomlayout::io::input::{InputKind, InputSource, open_as, open_input, read_photo_files};
+use roomlayout::io::input::{
+    InputKind, InputSource, is_photo, open_as, open_input, read_photo_files,
+};
 use roomlayout::model::{PoseSource, RoomInput};
 use roomlayout::pipeline::{Observer, Stage, run_input};
 
@@ -75,7 +77,7 @@ fn load_as(
             };
             Ok((opened.room, opened.source))
         }
-        [path] if !is_photo_file(path) => {
+        [path] if !is_photo(path) => {
             let opened = open_input(path)?;
             Ok((opened.room, opened.source))
         }
@@ -90,13 +92,6 @@ fn load_as(
             Ok((room, InputSource::Photos))
         }
     }
-}
-
-/// Whether `path` names a photo by its ending (`*.jpg`, `*.jpeg`, `*.png`).
-fn is_photo_file(path: &Path) -> bool {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| ["jpg", "jpeg", "png"].contains(&e.to_ascii_lowercase().as_str()))
 }
 
 /// Each input that does not exist and holds a pattern character (`*`, `?`, `[`) replaced

@@ -26,7 +26,8 @@ pub enum InputKind {
 
 const PHOTO_ENDINGS: [&str; 3] = ["jpg", "jpeg", "png"];
 
-fn is_photo(path: &Path) -> bool {
+/// Whether `path` names a photo by its ending (`*.jpg`, `*.jpeg`, `*.png`, any case).
+pub fn is_photo(path: &Path) -> bool {
     path.extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| PHOTO_ENDINGS.contains(&e.to_ascii_lowercase().as_str()))
