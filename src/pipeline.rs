@@ -311,20 +311,21 @@ pub fn run_observed(
     progress(Stage::Detect, 1.0);
     observer.emit(|| Partial::Detections(detections.clone()));
     check_cancel(cancel)?;
-    let known_poses = match options.poses {
-        PoseSource::GroundTruth => Some(
+    let cameras = match options.poses {
+        PoseSource::GroundTruth => Cameras::Given(
             oracle
                 .views
                 .iter()
                 .map(|v| (v.world_from_cam, v.intrinsics))
                 .collect(),
         ),
-        PoseSource::Align => None,
+        PoseSource::Known => Cameras::Given(known_cameras(room)?),
+        PoseSource::Align => Cameras::Align(focal_priors(room, options)?),
     };
     let mut output = finish(
         AlignInput::Stored(stored),
         detections,
-        known_poses,
+        cameras,
         room.views.len(),
         options,
         observer,
@@ -467,10 +468,14 @@ fn run_onnx(
     progress(Stage::Detect, 1.0);
     observer.emit(|| Partial::Detections(detections.clone()));
     check_cancel(cancel)?;
+    let cameras = match options.poses {
+        PoseSource::Known => Cameras::Given(known_cameras(room)?),
+        PoseSource::Align | PoseSource::GroundTruth => Cameras::Align(focal_priors(room, options)?),
+    };
     let mut output = finish(
         AlignInput::Stored(stored),
         detections,
-        None,
+        cameras,
         room.views.len(),
         options,
         observer,
@@ -491,6 +496,27 @@ fn run_onnx(
     Err(Error::Invalid(
         "this build has no ONNX backend: rebuild with the default `onnx` feature".into(),
     ))
+}
+
+/// Every view's [`View::known_camera`](crate::model::View::known_camera) with its
+/// intrinsics at the pointmaps' resolution, for a [`PoseSource::Known`] run; a view
+/// without one is the error, naming it.
+fn known_cameras(room: &RoomInput) -> Result<Vec<(crate::geom::Pose, crate::geom::Intrinsics)>> {
+    room.views
+        .iter()
+        .map(|view| {
+            let known = view.known_camera.ok_or_else(|| {
+                Error::Invalid(format!(
+                    "room {}: no known camera for photo `{}` (the cameras given with --poses \
+                     must include every photo)",
+                    room.name, view.name
+                ))
+            })?;
+            let g =
+                crate::model::NetworkGeometry::for_image(view.image.width(), view.image.height())?;
+            Ok((known.world_from_cam, g.intrinsics(&known.intrinsics)))
+        })
+        .collect()
 }
 
 /// View `view`'s pointmap in its own camera frame: from the first pair it leads.
@@ -539,7 +565,7 @@ pub fn run_on_pairs(
     finish(
         AlignInput::All(pairs),
         detections,
-        None,
+        Cameras::Align(Vec::new()),
         view_count,
         options,
         observer,
@@ -560,6 +586,13 @@ pub fn run_input(
     use crate::io::input::InputSource;
     match source {
         InputSource::Photos => run_observed(room, options, observer, cancel),
+        InputSource::Pairs(_) | InputSource::Reference(_) if options.poses == PoseSource::Known => {
+            Err(Error::Invalid(
+                "known cameras (--poses colmap:DIR) are matched to photos by file name; a pairs \
+                 file or a reference cache has no photo files: run on the photos, or use --poses align"
+                    .into(),
+            ))
+        }
         InputSource::Pairs(file) if options.poses == PoseSource::GroundTruth => {
             run_on_pairs_with_known_poses(file, options, observer, cancel)
         }
@@ -623,7 +656,7 @@ fn run_on_pairs_with_known_poses(
     finish(
         AlignInput::All(file.pairs.clone()),
         detections,
-        Some(poses.iter().copied().zip(intrinsics).collect()),
+        Cameras::Given(poses.iter().copied().zip(intrinsics).collect()),
         file.view_count,
         options,
         observer,
@@ -676,11 +709,42 @@ enum AlignInput {
     Stored(StoredPairs),
 }
 
+/// What a run knows of the cameras before its alignment.
+enum Cameras {
+    /// Nothing but each view's focal prior (pixels of the pointmap), if any: aligned.
+    Align(Vec<Option<(f64, crate::model::FocalPriorKind)>>),
+    /// Every view's pose and intrinsics (pointmap resolution): the pairs are fused with them.
+    Given(Vec<(crate::geom::Pose, crate::geom::Intrinsics)>),
+}
+
+/// Each view's [`View::focal_prior`](crate::model::View::focal_prior) in pixels of its
+/// pointmap ([`crate::model::NetworkGeometry`]); EXIF priors only with
+/// [`RunOptions::exif_focal`].
+fn focal_priors(
+    room: &RoomInput,
+    options: &RunOptions,
+) -> Result<Vec<Option<(f64, crate::model::FocalPriorKind)>>> {
+    room.views
+        .iter()
+        .map(|view| {
+            let Some(prior) = view.focal_prior else {
+                return Ok(None);
+            };
+            if prior.kind != crate::model::FocalPriorKind::Given && !options.exif_focal {
+                return Ok(None);
+            }
+            let g =
+                crate::model::NetworkGeometry::for_image(view.image.width(), view.image.height())?;
+            Ok(Some((prior.focal_px * g.scale, prior.kind)))
+        })
+        .collect()
+}
+
 /// Align (or fuse with known cameras), g1, g2 and assemble.
 fn finish(
     input: AlignInput,
     detections: Vec<ViewDetections>,
-    known_poses: Option<Vec<(crate::geom::Pose, crate::geom::Intrinsics)>>,
+    cameras: Cameras,
     view_count: usize,
     options: &RunOptions,
     observer: &Observer,
@@ -692,15 +756,21 @@ fn finish(
         AlignInput::All(pairs) => (pairs, None),
         AlignInput::Stored(stored) => (stored.full, Some((stored.sampled, stored.full_index))),
     };
-    let (scene, pair_scales) = match known_poses {
-        Some(known) => {
+    let (scene, pair_scales) = match cameras {
+        Cameras::Given(known) => {
             let (poses, intrinsics): (Vec<_>, Vec<_>) = known.into_iter().unzip();
-            fuse_with_known_poses(&pairs, &poses, &intrinsics)?
+            let (mut scene, scales) = fuse_with_known_poses(&pairs, &poses, &intrinsics)?;
+            // Another tool's cameras (COLMAP's) are in its own unit, not known to be metres.
+            if options.poses == PoseSource::Known {
+                scene.scale = crate::model::Scale::Arbitrary;
+            }
+            (scene, scales)
         }
-        None => {
+        Cameras::Align(focal_priors) => {
             let align_options = AlignOptions {
                 refine_iterations: options.refine_iterations,
                 points_on_rays: options.points_on_rays,
+                focal_priors,
                 ..AlignOptions::default()
             };
             match &sampled {

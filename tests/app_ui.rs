@@ -203,3 +203,68 @@ fn a_failed_export_and_session_save_show_their_error_in_the_status_bar() {
     }
     assert!(h.state().state().result.is_some());
 }
+
+/// A file dropped on the window, as winit hands it over: its path.
+#[derive(Debug)]
+struct DroppedPath(PathBuf);
+
+impl eframe::egui::DroppedFile for DroppedPath {
+    fn path(&self) -> &Path {
+        &self.0
+    }
+    fn bytes(&self) -> Result<Vec<u8>, String> {
+        std::fs::read(&self.0).map_err(|e| e.to_string())
+    }
+}
+
+/// Several photos dropped on the window open as one room, in name order, and stay one
+/// input (a session would reopen the same list); a drop that mixes in another file opens
+/// nothing and says which file is not a photo.
+#[test]
+fn photos_dropped_together_open_as_one_room() {
+    let dir = tempfile::tempdir().unwrap();
+    let photos = dir.path().join("photos");
+    std::fs::create_dir_all(&photos).unwrap();
+    let mut paths = Vec::new();
+    for name in ["c.png", "a.jpg", "b.png"] {
+        let path = photos.join(name);
+        image::RgbImage::from_fn(64, 48, |x, y| image::Rgb([x as u8 * 3, y as u8 * 5, 90]))
+            .save(&path)
+            .unwrap();
+        paths.push(path);
+    }
+    let mut h = harness(dir.path(), None);
+    settle(&mut h);
+    let drop = |h: &mut Harness<'static, RoomLayoutApp>, files: &[PathBuf]| {
+        for path in files {
+            h.input_mut()
+                .dropped_files
+                .push(std::sync::Arc::new(DroppedPath(path.clone())));
+        }
+        h.step();
+        settle(h);
+    };
+    drop(&mut h, &paths);
+    let loaded = h.state().state().loaded.clone().unwrap();
+    let names: Vec<&str> = loaded.room.views.iter().map(|v| v.name.as_str()).collect();
+    assert_eq!(names, ["a", "b", "c"]);
+    match &loaded.input {
+        roomlayout::io::session::SessionInput::Photos { paths } => assert_eq!(paths.len(), 3),
+        other => panic!("{other:?}"),
+    }
+    // The oracle cannot run on photos alone: the run's error says so, the room stays.
+    assert!(h.state().state().error.is_some());
+    // A text file among the photos: nothing opens, the error names it.
+    let notes = dir.path().join("notes.txt");
+    std::fs::write(&notes, "not a photo").unwrap();
+    drop(&mut h, &[paths[0].clone(), notes]);
+    let error = h.state().state().error.clone().unwrap();
+    assert!(
+        error.contains("notes.txt") && error.contains("not a photo"),
+        "{error}"
+    );
+    assert_eq!(
+        h.state().state().loaded.as_ref().unwrap().room.views.len(),
+        3
+    );
+}

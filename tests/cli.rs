@@ -137,7 +137,13 @@ fn the_viewer_without_a_display_fails_with_the_reason() {
         .unwrap();
     assert!(!output.status.success());
     let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(stderr.contains("the window failed"), "{stderr}");
+    assert!(
+        stderr.contains("no display")
+            && stderr.contains("roomlayout run")
+            && stderr.contains("roomlayout render"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("winit"), "{stderr}");
 }
 
 #[test]
@@ -526,4 +532,116 @@ fn pairs_writes_the_graphs_pairs_and_align_reads_them() {
         "{}",
         String::from_utf8_lossy(&complete.stderr)
     );
+}
+
+/// Shell completions and the manual pages come from the same definition as `--help`: they
+/// name every command and the options of `run`.
+#[test]
+fn completions_and_manual_pages_name_every_command() {
+    let commands = [
+        "view", "run", "eval", "pairs", "score", "align", "render", "synth", "models", "info",
+    ];
+    for shell in ["bash", "zsh", "fish"] {
+        let out = roomlayout(&["completions", shell]);
+        assert!(out.status.success(), "{shell}");
+        let script = String::from_utf8_lossy(&out.stdout);
+        for command in commands {
+            assert!(
+                script.contains(command),
+                "{shell} completions lack {command}"
+            );
+        }
+        assert!(script.contains("poses"), "{shell}");
+    }
+    let bash = roomlayout(&["completions", "bash"]);
+    assert!(String::from_utf8_lossy(&bash.stdout).contains("complete -F _roomlayout"));
+    let bad = roomlayout(&["completions", "tcsh"]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("possible values"));
+
+    let page = roomlayout(&["man"]);
+    assert!(page.status.success());
+    let page = String::from_utf8_lossy(&page.stdout);
+    assert!(
+        page.starts_with(".ie") || page.contains(".TH roomlayout"),
+        "{page}"
+    );
+    assert!(
+        page.contains(".SH NAME") && page.contains(".SH SUBCOMMANDS"),
+        "{page}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let out = roomlayout(&["man", "--out", dir.path().to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for command in commands {
+        let page =
+            std::fs::read_to_string(dir.path().join(format!("roomlayout-{command}.1"))).unwrap();
+        assert!(page.contains(".TH roomlayout-"), "{command}");
+    }
+    let run_page = std::fs::read_to_string(dir.path().join("roomlayout-run.1")).unwrap();
+    assert!(run_page.contains("colmap:DIR"), "{run_page}");
+}
+
+/// `--focal` gives every photo its focal length (one number, or a file of `NAME PX`
+/// lines), taken as given: `run` says so per photo and `layout.json` records it; without
+/// it the focal lengths are estimated and `run` says that. A file that misses a photo is
+/// refused naming it.
+#[test]
+fn run_takes_focal_lengths_from_the_command_line_and_says_where_each_came_from() {
+    let dir = tempfile::tempdir().unwrap();
+    let room = common::fixture_room();
+    let room = room.to_str().unwrap();
+    let out = dir.path().join("out");
+    let out = out.to_str().unwrap();
+    let plain = roomlayout(&["run", room, "--noise", "0", "--out", out]);
+    assert!(
+        plain.status.success(),
+        "{}",
+        String::from_utf8_lossy(&plain.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&plain.stdout);
+    assert!(
+        stdout.contains("focal lengths: estimated from the pointmaps"),
+        "{stdout}"
+    );
+    let layout =
+        roomlayout::io::export::read_layout_file(&dir.path().join("out/layout.json")).unwrap();
+    assert_eq!(
+        layout.cameras[0].focal_source,
+        Some(roomlayout::model::FocalSource::Estimated)
+    );
+
+    let given = roomlayout(&["run", room, "--noise", "0", "--focal", "700", "--out", out]);
+    assert!(
+        given.status.success(),
+        "{}",
+        String::from_utf8_lossy(&given.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&given.stdout);
+    assert!(stdout.contains("focal of 0: 700.0 px, --focal"), "{stdout}");
+    let layout =
+        roomlayout::io::export::read_layout_file(&dir.path().join("out/layout.json")).unwrap();
+    for camera in &layout.cameras {
+        assert!((camera.intrinsics.fx - 700.0).abs() < 1e-9, "{camera:?}");
+        assert!(matches!(
+            camera.focal_source,
+            Some(roomlayout::model::FocalSource::Prior {
+                kind: roomlayout::model::FocalPriorKind::Given,
+                ..
+            })
+        ));
+    }
+    let list = dir.path().join("focal.txt");
+    std::fs::write(&list, "# photo  px\n0.png 690\n1 700\n").unwrap();
+    let missing = roomlayout(&["run", room, "--focal", list.to_str().unwrap(), "--out", out]);
+    assert!(!missing.status.success());
+    let stderr = String::from_utf8_lossy(&missing.stderr);
+    assert!(stderr.contains("no focal length for photo `2`"), "{stderr}");
+    std::fs::write(&list, "0 690\n1 seven hundred\n").unwrap();
+    let bad = roomlayout(&["run", room, "--focal", list.to_str().unwrap(), "--out", out]);
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("line 2: expected `NAME PX`"));
 }

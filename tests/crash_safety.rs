@@ -104,6 +104,24 @@ fn check_parses(path: &Path) -> Result<(), String> {
         } else {
             Err(format!("a DXF without its EOF ({} bytes)", bytes.len()))
         }
+    } else if name == "transforms.json" {
+        roomlayout::io::nerfstudio::read_transforms(path)
+            .map(drop)
+            .map_err(|e| e.to_string())
+    } else if name.ends_with(".bin") {
+        // The COLMAP model, read whole once all three files are there (a first export
+        // killed between its renames has only some).
+        let folder = path.parent().unwrap();
+        let all_there = ["cameras.bin", "images.bin", "points3D.bin"]
+            .iter()
+            .all(|n| folder.join(n).is_file());
+        if all_there {
+            roomlayout::io::colmap::read_model(folder)
+                .map(drop)
+                .map_err(|e| e.to_string())
+        } else {
+            Ok(())
+        }
     } else {
         Err("an unexpected file".into())
     }
@@ -208,7 +226,12 @@ fn sigkill_at_random_moments_leaves_whole_files_and_every_acknowledged_edit() {
     child.wait().unwrap();
     let own = format!(".tmp{}-", child.id());
     let mut stale = Vec::new();
-    for folder in [dir.path().to_path_buf(), dir.path().join("export")] {
+    let folders = [
+        dir.path().to_path_buf(),
+        dir.path().join("export"),
+        dir.path().join("export/colmap"),
+    ];
+    for folder in folders.iter().filter(|f| f.is_dir()) {
         for entry in std::fs::read_dir(folder).unwrap() {
             let name = entry.unwrap().file_name().to_string_lossy().into_owned();
             if is_temporary(&name) && !name.contains(&own) {
@@ -273,13 +296,13 @@ fn a_full_disk_and_a_read_only_folder_give_an_error_and_keep_the_previous_export
         exe='{exe}'; room='{room}'; disk='{disk}'; log='{log}'
         mount -t tmpfs -o size=32m tmpfs "$disk"
         "$exe" run "$room" --out "$disk/out" > "$log/first.out" 2>&1
-        (cd "$disk/out" && sha256sum * > "$log/sums")
+        (cd "$disk/out" && find . -type f | sort | xargs sha256sum > "$log/sums")
         # Fill the disk to its last block.
         dd if=/dev/zero of="$disk/filler" bs=4096 2>/dev/null || true
         # A different run (regions from the pointmap): replaced files would differ.
         if "$exe" run "$room" --detector pointmap --out "$disk/out" > "$log/full.out" 2>&1; then echo 0 > "$log/full.rc"; else echo $? > "$log/full.rc"; fi
         (cd "$disk/out" && sha256sum -c "$log/sums" > "$log/full.check" 2>&1) && echo intact > "$log/full.state" || echo changed > "$log/full.state"
-        ls -A "$disk/out" > "$log/full.ls"
+        (cd "$disk/out" && find . | sed 's|.*/||') > "$log/full.ls"
         rm "$disk/filler"
         mount -o remount,ro "$disk"
         if "$exe" run "$room" --detector pointmap --out "$disk/out" > "$log/ro.out" 2>&1; then echo 0 > "$log/ro.rc"; else echo $? > "$log/ro.rc"; fi
@@ -301,6 +324,7 @@ fn a_full_disk_and_a_read_only_folder_give_an_error_and_keep_the_previous_export
     );
     let first_sums = read("sums");
     assert!(first_sums.contains("layout.json"), "{first_sums}");
+    assert!(first_sums.contains("colmap/points3D.bin"), "{first_sums}");
     for (case, cause) in [
         ("full", "No space left on device"),
         ("ro", "Read-only file system"),

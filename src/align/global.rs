@@ -31,14 +31,14 @@ use super::pose_graph;
 use super::sampled::{self, SampledPairs};
 use super::{check_pair_shapes, fuse_view, refine};
 use crate::geom::{Intrinsics, Pose, Sim3, weighted_procrustes};
-use crate::model::{AlignedScene, PairPrediction, Pointmap, Scale};
+use crate::model::{AlignedScene, FocalPriorKind, FocalSource, PairPrediction, Pointmap, Scale};
 use crate::{Error, Result};
 
 /// The alternation stops when the loss changes by less than this fraction in a round.
 const CONVERGED_RELATIVE_CHANGE: f64 = 1e-4;
 
 /// Settings of [`align`].
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct AlignOptions {
     /// Maximum alternation rounds (each is one pass over all pairs).
     pub iterations: usize,
@@ -64,6 +64,10 @@ pub struct AlignOptions {
     /// networks put them at u − W/2, and on such pointmaps the rays bend the planes by
     /// tenths of a degree (README, "Global alignment").
     pub points_on_rays: bool,
+    /// Each view's focal length known before the alignment (EXIF, `--focal`), pixels of
+    /// the pointmap, and where it came from; empty or `None` for none. A prior is taken
+    /// where the pointmaps' own estimate agrees with it ([`FocalSource::choose`]).
+    pub focal_priors: Vec<Option<(f64, FocalPriorKind)>>,
 }
 
 impl Default for AlignOptions {
@@ -75,6 +79,7 @@ impl Default for AlignOptions {
             pinhole: true,
             refine_iterations: 0,
             points_on_rays: false,
+            focal_priors: Vec::new(),
         }
     }
 }
@@ -350,9 +355,17 @@ pub fn align_sampled(
             estimate_focal_sampled(sizes[v], &offsets[v], &led)
         }
     };
-    let initial_focal: Vec<f64> = (0..view_count)
-        .map(|v| view_focal(v).unwrap_or(focal_range[v].0 * 2.0))
-        .collect();
+    let prior = |v: usize| options.focal_priors.get(v).copied().flatten();
+    // A view's focal: its prior where its estimate agrees (FocalSource::choose). Without
+    // a confident point the pinhole step starts from twice the range's lower end.
+    let estimated_focal: Vec<Option<f64>> = (0..view_count).map(view_focal).collect();
+    let (initial_focal, initial_sources): (Vec<f64>, Vec<FocalSource>) = estimated_focal
+        .iter()
+        .enumerate()
+        .map(|(v, estimated)| {
+            FocalSource::choose(estimated.unwrap_or(focal_range[v].0 * 2.0), prior(v))
+        })
+        .unzip();
     let mut cameras: Vec<Option<Pose>> = vec![None; view_count];
     let mut loss = f64::INFINITY;
     let mut rounds = 0;
@@ -522,18 +535,26 @@ pub fn align_sampled(
         world_from_cam.push(Pose::new(rotation, centre));
     }
     // Focal lengths.
-    let mut focal_px: Vec<f64> = (0..view_count)
-        .map(|v| {
-            if options.pinhole {
-                return Ok(initial_focal[v]);
-            }
-            view_focal(v).ok_or_else(|| {
-                Error::Degenerate(format!(
-                    "view {v}: no confident point to estimate the focal length from"
-                ))
+    let (mut focal_px, focal_sources) = if options.pinhole {
+        (initial_focal, initial_sources)
+    } else {
+        let estimated = estimated_focal
+            .iter()
+            .enumerate()
+            .map(|(v, f)| {
+                f.ok_or_else(|| {
+                    Error::Degenerate(format!(
+                        "view {v}: no confident point to estimate the focal length from"
+                    ))
+                })
             })
-        })
-        .collect::<Result<_>>()?;
+            .collect::<Result<Vec<f64>>>()?;
+        estimated
+            .iter()
+            .enumerate()
+            .map(|(v, &f)| FocalSource::choose(f, prior(v)))
+            .unzip()
+    };
     // DUSt3R's parametrisation: cameras, focal lengths and pair similarities refined
     // together on the sampled predictions ([`refine`]).
     if options.refine_iterations > 0 {
@@ -569,7 +590,7 @@ pub fn align_sampled(
             &sides,
             refine::Cameras {
                 world_from_cam,
-                focal_px,
+                focal_px: focal_px.clone(),
                 world_from_pair: sims,
             },
             refine::RefineSettings {
@@ -578,7 +599,12 @@ pub fn align_sampled(
             },
         );
         world_from_cam = refined.world_from_cam;
-        focal_px = refined.focal_px;
+        // A prior that was taken stays: the refinement started from it.
+        for (v, refined_focal) in refined.focal_px.into_iter().enumerate() {
+            if !matches!(focal_sources[v], FocalSource::Prior { .. }) {
+                focal_px[v] = refined_focal;
+            }
+        }
         sims = refined.world_from_pair;
         loss = refined_loss;
     }
@@ -635,6 +661,7 @@ pub fn align_sampled(
             world_from_cam,
             intrinsics,
             points_world,
+            focal_sources,
         },
         focal_px,
         pair_scales: aligned.iter().map(|s| s.scale).collect(),

@@ -268,6 +268,7 @@ pub fn fuse_with_known_poses(
             scale: Scale::Metric,
             world_from_cam: world_from_cam.to_vec(),
             intrinsics: intrinsics.to_vec(),
+            focal_sources: vec![crate::model::FocalSource::Given; intrinsics.len()],
             points_world,
         },
         scales.iter().copied().collect(),

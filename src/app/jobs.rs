@@ -14,8 +14,10 @@ use crate::pipeline::Stage;
 /// What a folder dialog was opened for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) enum DialogPurpose {
-    /// The input to open.
+    /// The input to open (a folder).
     Open,
+    /// Input files to open: several photos as one room, or one file.
+    OpenFiles,
     /// The pointmap network's `.onnx` (or split graphs' encoder).
     PointmapModel,
     /// Split graphs' decoder `.onnx`.
@@ -26,10 +28,21 @@ pub(super) enum DialogPurpose {
     ExportFolder,
 }
 
+/// What a dialog picks.
+#[derive(Clone, Copy)]
+enum Picks {
+    /// One folder.
+    Folder,
+    /// One `.onnx` file.
+    OnnxFile,
+    /// One or more input files.
+    InputFiles,
+}
+
 /// A folder dialog waiting for its answer.
 pub(super) struct PendingDialog {
     purpose: DialogPurpose,
-    receiver: std::sync::mpsc::Receiver<Option<PathBuf>>,
+    receiver: std::sync::mpsc::Receiver<Option<Vec<PathBuf>>>,
     /// When it was asked for.
     asked: Instant,
 }
@@ -95,6 +108,30 @@ impl RoomLayoutApp {
         self.open_text = path.display().to_string();
         self.run_job = None;
         self.open_job = self.submit(Job::Open(path));
+        self.run_after_open = true;
+    }
+
+    /// Opens files dropped on the window or picked together: one path as [`Self::open`]
+    /// does; several, when all are photos, as one room in name order; else says which is
+    /// not a photo and opens nothing.
+    pub fn open_dropped(&mut self, mut paths: Vec<PathBuf>) {
+        if paths.len() == 1 {
+            if let Some(path) = paths.pop() {
+                self.open(path);
+            }
+            return;
+        }
+        if let Some(other) = paths.iter().find(|p| !crate::io::input::is_photo(p)) {
+            self.state.report_error(format!(
+                "{}: not a photo; several files open as the photos of one room (other inputs one at a time)",
+                other.display()
+            ));
+            return;
+        }
+        paths.sort();
+        self.open_text.clear();
+        self.run_job = None;
+        self.open_job = self.submit(Job::OpenPhotos(paths));
         self.run_after_open = true;
     }
 
@@ -244,31 +281,57 @@ impl RoomLayoutApp {
     /// Shows a folder dialog without blocking the window (rfd's async dialog, waited on by
     /// its own thread); its answer is taken by [`Self::handle_dialog`].
     pub(super) fn pick_folder(&mut self, purpose: DialogPurpose, title: &str) {
-        self.pick(purpose, title, false);
+        self.pick(purpose, title, Picks::Folder);
     }
 
     /// Opens a file dialog for an `.onnx` model, on a thread; answered in `handle_dialog`.
     pub(super) fn pick_model(&mut self, purpose: DialogPurpose, title: &str) {
-        self.pick(purpose, title, true);
+        self.pick(purpose, title, Picks::OnnxFile);
     }
 
-    fn pick(&mut self, purpose: DialogPurpose, title: &str, onnx_file: bool) {
+    /// Opens a file dialog for input files (photos, several at once; a pairs.npz, a
+    /// cache's npz, a session), on a thread; answered in `handle_dialog`.
+    pub(super) fn pick_input_files(&mut self) {
+        self.pick(
+            DialogPurpose::OpenFiles,
+            "Open photos (several are one room), a pairs.npz, a cache's npz or a session",
+            Picks::InputFiles,
+        );
+    }
+
+    fn pick(&mut self, purpose: DialogPurpose, title: &str, picks: Picks) {
         if self.dialog.is_some() {
             return;
         }
         let (sender, receiver) = std::sync::mpsc::channel();
         let builder = rfd::AsyncFileDialog::new().set_title(title);
-        let dialog: std::pin::Pin<
-            Box<dyn std::future::Future<Output = Option<rfd::FileHandle>> + Send>,
-        > = if onnx_file {
-            Box::pin(builder.add_filter("ONNX model", &["onnx"]).pick_file())
-        } else {
-            Box::pin(builder.pick_folder())
-        };
+        type Answer = Option<Vec<rfd::FileHandle>>;
+        let dialog: std::pin::Pin<Box<dyn std::future::Future<Output = Answer> + Send>> =
+            match picks {
+                Picks::OnnxFile => {
+                    let one = builder.add_filter("ONNX model", &["onnx"]).pick_file();
+                    Box::pin(async move { one.await.map(|h| vec![h]) })
+                }
+                Picks::Folder => {
+                    let one = builder.pick_folder();
+                    Box::pin(async move { one.await.map(|h| vec![h]) })
+                }
+                Picks::InputFiles => Box::pin(
+                    builder
+                        .add_filter(
+                            "photos, pairs, caches, sessions",
+                            &["jpg", "jpeg", "png", "JPG", "JPEG", "PNG", "npz", "json"],
+                        )
+                        .add_filter("photos", &["jpg", "jpeg", "png", "JPG", "JPEG", "PNG"])
+                        .add_filter("all files", &["*"])
+                        .pick_files(),
+                ),
+            };
         let spawned = std::thread::Builder::new()
             .name("roomlayout-dialog".into())
             .spawn(move || {
-                let picked = pollster::block_on(dialog).map(|h| h.path().to_path_buf());
+                let picked = pollster::block_on(dialog)
+                    .map(|handles| handles.iter().map(|h| h.path().to_path_buf()).collect());
                 let _ = sender.send(picked);
             });
         match spawned {
@@ -293,18 +356,29 @@ impl RoomLayoutApp {
         };
         let (purpose, asked) = (pending.purpose, pending.asked);
         self.dialog = None;
+        // Several files are photos of one room; the other purposes take one path.
+        if let (DialogPurpose::OpenFiles, Some(paths)) = (purpose, &picked)
+            && !paths.is_empty()
+        {
+            self.open_dropped(paths.clone());
+            return;
+        }
+        let picked = picked.and_then(|paths| paths.into_iter().next());
         if picked.is_none()
             && let Some(reason) = no_dialog_reason(asked.elapsed(), on_path("zenity"))
         {
             self.state.report_error(reason);
             // The field that takes the path instead gets the keyboard (the model fields
             // sit in the Settings, which may be closed: they are named in the message).
-            self.focus_path = matches!(purpose, DialogPurpose::Open | DialogPurpose::ExportFolder)
-                .then_some(purpose);
+            self.focus_path = match purpose {
+                DialogPurpose::Open | DialogPurpose::OpenFiles => Some(DialogPurpose::Open),
+                DialogPurpose::ExportFolder => Some(purpose),
+                _ => None,
+            };
             return;
         }
         match (purpose, picked) {
-            (DialogPurpose::Open, Some(path)) => self.open(path),
+            (DialogPurpose::Open | DialogPurpose::OpenFiles, Some(path)) => self.open(path),
             (DialogPurpose::ExportFolder, Some(dir)) => {
                 self.export_text = dir.display().to_string();
             }

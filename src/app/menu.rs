@@ -26,6 +26,7 @@ pub(super) enum Action {
     NextTab,
     Move,
     OpenDemo,
+    OpenFiles,
     ToggleGrid,
     ToolSelect,
     ToolEditWalls,
@@ -36,7 +37,13 @@ pub(super) enum Action {
 
 /// Every action with its shortcut. This is also the order shortcuts are consumed in:
 /// egui matches Ctrl+Z on Ctrl+Shift+Z too, so redo comes before undo.
-pub(super) const ACTIONS: [(Action, Modifiers, Key, &str); 21] = [
+pub(super) const ACTIONS: [(Action, Modifiers, Key, &str); 22] = [
+    (
+        Action::OpenFiles,
+        Modifiers::COMMAND.plus(Modifiers::SHIFT),
+        Key::O,
+        "pick files to open: photos (several are one room), a pairs.npz, a cache's npz or a session",
+    ),
     (
         Action::Open,
         Modifiers::COMMAND,
@@ -157,6 +164,7 @@ impl RoomLayoutApp {
     pub(super) fn act(&mut self, ctx: &egui::Context, action: Action) {
         match action {
             Action::Open => self.open_typed_or_picked(),
+            Action::OpenFiles => self.pick_input_files(),
             Action::Run => self.start_run(),
             Action::Cancel => {
                 if self.show_help {
@@ -249,8 +257,8 @@ impl RoomLayoutApp {
                 .filter(|p| !p.as_os_str().is_empty())
                 .collect()
         });
-        if let Some(path) = dropped.into_iter().next() {
-            self.open(path);
+        if !dropped.is_empty() {
+            self.open_dropped(dropped);
         }
     }
 

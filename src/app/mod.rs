@@ -361,11 +361,40 @@ pub fn native_options() -> anyhow::Result<eframe::NativeOptions> {
     })
 }
 
+/// Why the window cannot open here, if it cannot: on Linux and the BSDs, neither an X
+/// display (`DISPLAY`) nor a Wayland one (`WAYLAND_DISPLAY`) is set. The message names the
+/// commands that need none.
+pub fn no_display(
+    x_display: Option<&std::ffi::OsStr>,
+    wayland_display: Option<&std::ffi::OsStr>,
+) -> Option<String> {
+    let unix_desktop = cfg!(any(
+        target_os = "linux",
+        target_os = "freebsd",
+        target_os = "openbsd",
+        target_os = "netbsd"
+    ));
+    let set = |v: Option<&std::ffi::OsStr>| v.is_some_and(|v| !v.is_empty());
+    (unix_desktop && !set(x_display) && !set(wayland_display)).then(|| {
+        "no display: neither DISPLAY nor WAYLAND_DISPLAY is set, so the window cannot open. \
+         Without a display, `roomlayout run INPUT` reconstructs and exports and \
+         `roomlayout render INPUT --view all` draws the panels to PNG; for the window, run \
+         it in a desktop session, over `ssh -X`, or under `xvfb-run roomlayout`"
+            .to_string()
+    })
+}
+
 /// Opens the window (`roomlayout view [PATH]`) running with `run_options`.
 pub fn run_viewer(
     input: Option<PathBuf>,
     run_options: crate::model::RunOptions,
 ) -> anyhow::Result<()> {
+    if let Some(reason) = no_display(
+        std::env::var_os("DISPLAY").as_deref(),
+        std::env::var_os("WAYLAND_DISPLAY").as_deref(),
+    ) {
+        anyhow::bail!("{reason}");
+    }
     let options = native_options()?;
     let config = AppConfig {
         options: run_options,

@@ -60,6 +60,16 @@ impl RoomLayoutApp {
             {
                 self.act(ui.ctx(), Action::Open);
             }
+            if ui
+                .button("Files…")
+                .on_hover_text(format!(
+                    "pick files: photos (several are one room, in name order), a pairs.npz, a cache's npz or a session ({})",
+                    shortcut_text(ui.ctx(), Action::OpenFiles)
+                ))
+                .clicked()
+            {
+                self.act(ui.ctx(), Action::OpenFiles);
+            }
         });
         ui.horizontal(|ui| {
             self.button_ui(
@@ -107,6 +117,7 @@ impl RoomLayoutApp {
                 .selected_text(match o.poses {
                     PoseSource::Align => "global alignment",
                     PoseSource::GroundTruth => "ground truth",
+                    PoseSource::Known => "known cameras (COLMAP)",
                 })
                 .show_ui(ui, |ui| {
                     ui.selectable_value(&mut o.poses, PoseSource::Align, "global alignment");

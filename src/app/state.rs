@@ -858,7 +858,8 @@ impl AppState {
     }
 
     /// Exports the corrected layout into `export_dir`: `layout.json`, `layout.obj`,
-    /// `layout.glb`, `cloud.ply`, `floorplan.svg`, `floorplan.dxf`, all or none.
+    /// `layout.glb`, `cloud.ply`, `floorplan.svg`, `floorplan.dxf`, `colmap/` and
+    /// `transforms.json`, all or none.
     pub fn export(&self) -> Result<PathBuf, String> {
         self.export_work()?()
     }

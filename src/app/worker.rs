@@ -17,6 +17,8 @@ use crate::pipeline::{Observer, Partial, RunOutput, Stage, run_input};
 pub enum Job {
     /// Open a path (any input kind, or a session).
     Open(PathBuf),
+    /// Open photo files as one room, in this order.
+    OpenPhotos(Vec<PathBuf>),
     /// Generate the built-in demo room.
     Demo,
     /// Run the pipeline on an opened input.
@@ -111,6 +113,8 @@ pub fn open(path: &Path, cancel: &AtomicBool) -> Result<(Loaded, Option<SessionF
             let session = read_session(&path).map_err(|e| e.to_string())?;
             let loaded = match &session.input {
                 SessionInput::Demo => demo(cancel)?,
+                SessionInput::Photos { paths } => open_photos(paths, cancel)
+                    .map_err(|e| format!("{e} (input of session {})", path.display()))?,
                 SessionInput::Path { path: input } => {
                     if crate::io::session::is_session_path(input) {
                         return Err(format!(
@@ -137,6 +141,23 @@ pub fn open(path: &Path, cancel: &AtomicBool) -> Result<(Loaded, Option<SessionF
             ))
         }
     }
+}
+
+/// Opens photo files as one room in the order given ([`read_photo_files`]), stopping
+/// between photos once `cancel` is set.
+///
+/// [`read_photo_files`]: crate::io::input::read_photo_files
+pub fn open_photos(paths: &[PathBuf], cancel: &AtomicBool) -> Result<Loaded, String> {
+    let paths = paths
+        .iter()
+        .map(|p| std::fs::canonicalize(p).map_err(|e| format!("{}: {e}", p.display())))
+        .collect::<Result<Vec<_>, String>>()?;
+    let room = crate::io::input::read_photo_files(&paths, cancel).map_err(|e| e.to_string())?;
+    Ok(Loaded {
+        input: SessionInput::Photos { paths },
+        room: Arc::new(room),
+        source: Arc::new(InputSource::Photos),
+    })
 }
 
 /// The built-in demo room, stopping between views once `cancel` is set.
@@ -226,6 +247,14 @@ impl Worker {
                                 job,
                                 loaded,
                                 session: session.map(Box::new),
+                            },
+                            Err(message) => Event::Failed { job, message },
+                        },
+                        Job::OpenPhotos(paths) => match open_photos(&paths, &cancel) {
+                            Ok(loaded) => Event::Opened {
+                                job,
+                                loaded,
+                                session: None,
                             },
                             Err(message) => Event::Failed { job, message },
                         },

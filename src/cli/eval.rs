@@ -43,7 +43,7 @@ pub(super) fn eval(args: EvalArgs) -> anyhow::Result<()> {
     if !args.merge_shards.is_empty() {
         return merge(&args.merge_shards, args.json.as_deref());
     }
-    let options = args.pipeline.options()?;
+    let options = args.pipeline.options_for("eval")?;
     let Some(dataset) = args.dataset.as_deref() else {
         anyhow::bail!("eval: give a dataset, or --merge-shards PART…");
     };

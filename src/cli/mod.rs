@@ -10,6 +10,7 @@ mod pairs;
 mod render;
 mod run;
 mod score;
+mod shell;
 mod synth;
 mod view;
 
@@ -28,7 +29,7 @@ pub struct Cli {
 enum Command {
     /// Open the desktop viewer/editor on PATH, or on the built-in demo room.
     View(view::ViewArgs),
-    /// Reconstruct a room's layout and export layout.json, layout.obj, layout.glb, cloud.ply and the floor plan (floorplan.svg, floorplan.dxf).
+    /// Reconstruct a room's layout and export layout.json, layout.obj, layout.glb, cloud.ply, the floor plan (floorplan.svg, floorplan.dxf), the cameras as a COLMAP model (colmap/) and as nerfstudio's transforms.json.
     Run(run::RunArgs),
     /// Evaluate on every room of a Structured3D-format dataset.
     Eval(eval::EvalArgs),
@@ -49,6 +50,10 @@ enum Command {
     Models(models::ModelsArgs),
     /// Print what a path holds: scenes, rooms, views, image sizes, planes by kind.
     Info(info::InfoArgs),
+    /// Print the shell completion script for SHELL (bash, zsh, fish, elvish, powershell).
+    Completions(shell::CompletionsArgs),
+    /// Print the manual page (roff; `roomlayout man | man -l -`), or write every command's.
+    Man(shell::ManArgs),
 }
 
 /// Runs the parsed command line; no subcommand opens the viewer on the demo room.
@@ -70,5 +75,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Synth(args) => synth::synth(args),
         Command::Models(args) => models::models(args),
         Command::Info(args) => info::info(args),
+        Command::Completions(args) => shell::completions(args),
+        Command::Man(args) => shell::man(args),
     }
 }

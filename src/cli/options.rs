@@ -25,8 +25,12 @@ pub(super) struct PipelineArgs {
     /// `--oracle-error bend_frac=0.05 --oracle-error wild_fraction=0`.
     #[arg(long = "oracle-error", value_name = "NAME=VALUE", value_parser = parse_oracle_error)]
     oracle_errors: Vec<(String, f64)>,
-    /// Where the cameras come from.
-    #[arg(long, value_enum, default_value_t = Poses::Align)]
+    /// Where the cameras come from: `align` (global alignment of the pair pointmaps), `gt`
+    /// (the dataset's cameras, the paper's "GT pose" ablation), `colmap:DIR` (a COLMAP
+    /// model's cameras, text or binary, matched to the photos by file name) or
+    /// `realestate10k:FILE` (a RealEstate10K clip's cameras, matched to frames named by
+    /// their timestamp); the last two for `run` only.
+    #[arg(long, default_value = "align", value_parser = parse_poses)]
     poses: Poses,
     /// Which view pairs the pointmap network runs on: `auto` (complete up to 8 photos, else
     /// similar-12; swin-3 for a pairs file, which has no photos to compare), `complete`,
@@ -203,12 +207,35 @@ enum Detector {
     Pointmap,
 }
 
-#[derive(clap::ValueEnum, Clone, Copy, Debug)]
-enum Poses {
+/// `--poses`.
+#[derive(Clone, Debug)]
+pub(super) enum Poses {
     /// The dataset's cameras (the paper's "GT pose" ablation).
     Gt,
     /// Global alignment of the pair pointmaps.
     Align,
+    /// The cameras of the COLMAP model in this folder.
+    Colmap(PathBuf),
+    /// The cameras of a RealEstate10K camera file.
+    RealEstate10k(PathBuf),
+}
+
+/// `--poses`: `align`, `gt` or `colmap:DIR`.
+fn parse_poses(text: &str) -> Result<Poses, String> {
+    match text {
+        "align" => Ok(Poses::Align),
+        "gt" => Ok(Poses::Gt),
+        _ => match text.split_once(':') {
+            Some(("colmap", dir)) if !dir.is_empty() => Ok(Poses::Colmap(PathBuf::from(dir))),
+            Some(("realestate10k", file)) if !file.is_empty() => {
+                Ok(Poses::RealEstate10k(PathBuf::from(file)))
+            }
+            _ => Err(format!(
+                "`{text}`: expected align, gt, colmap:DIR (a folder with cameras, images and \
+                 points3D as .bin or .txt) or realestate10k:FILE (a clip's camera file)"
+            )),
+        },
+    }
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -266,6 +293,25 @@ pub(super) fn parse_oracle_error(text: &str) -> Result<(String, f64), String> {
 }
 
 impl PipelineArgs {
+    /// The cameras `--poses colmap:DIR` or `realestate10k:FILE` names.
+    pub(super) fn known_poses(&self) -> Option<&Poses> {
+        match &self.poses {
+            Poses::Colmap(_) | Poses::RealEstate10k(_) => Some(&self.poses),
+            Poses::Gt | Poses::Align => None,
+        }
+    }
+
+    /// The run's options for `command`, which takes no COLMAP model: `--poses colmap:DIR`
+    /// is refused there, naming `run`, which does.
+    pub(super) fn options_for(&self, command: &str) -> anyhow::Result<RunOptions> {
+        if self.known_poses().is_some() {
+            anyhow::bail!(
+                "--poses colmap:DIR and realestate10k:FILE are read by `roomlayout run`; `roomlayout {command}` takes align or gt"
+            );
+        }
+        self.options()
+    }
+
     pub(super) fn options(&self) -> anyhow::Result<RunOptions> {
         Ok(RunOptions {
             backend: match self.backend {
@@ -286,6 +332,7 @@ impl PipelineArgs {
             poses: match self.poses {
                 Poses::Gt => PoseSource::GroundTruth,
                 Poses::Align => PoseSource::Align,
+                Poses::Colmap(_) | Poses::RealEstate10k(_) => PoseSource::Known,
             },
             pairs: self.graph,
             merge: match self.merge {
@@ -294,6 +341,7 @@ impl PipelineArgs {
             },
             refine_iterations: self.refine_iterations,
             points_on_rays: self.points_on_rays,
+            exif_focal: false,
         })
     }
 }

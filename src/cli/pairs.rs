@@ -32,7 +32,7 @@ pub(super) struct PairsArgs {
 /// The oracle's predictions of every pair of the graph as a pairs.npz (and its regions
 /// as NonCuboid's boxes, when asked).
 pub(super) fn pairs(args: PairsArgs) -> anyhow::Result<()> {
-    let options = &args.pipeline.options()?;
+    let options = &args.pipeline.options_for("pairs")?;
     // The pairs are `--graph`'s, as `run` would use them (one option for both: a second
     // `graph` here clashed with it and made clap refuse every `pairs` command line).
     let (room_path, out, graph) = (args.room.as_path(), args.out.as_path(), options.pairs);

@@ -139,7 +139,7 @@ pub(super) fn render(args: RenderArgs) -> anyhow::Result<()> {
     use roomlayout::pipeline::Stage;
 
     let pictures = pictures(&args.view);
-    let run_options = args.pipeline.options()?;
+    let run_options = args.pipeline.options_for("render")?;
     let out_template = args.out.to_string_lossy().into_owned();
     if pictures.len() > 1 && !out_template.contains("{view}") {
         bail!(

@@ -7,14 +7,14 @@ use std::time::Instant;
 
 use anyhow::Context;
 use roomlayout::eval::{evaluate_room, evaluate_rooms, mean};
-use roomlayout::io::export::write_layout;
+use roomlayout::io::export::write_layout_with;
 use roomlayout::io::input::{
     InputKind, InputSource, is_photo, open_as, open_input, read_photo_files,
 };
 use roomlayout::model::{PoseSource, RoomInput};
 use roomlayout::pipeline::{Observer, Stage, run_input};
 
-use super::options::{PipelineArgs, report_runtime, stage_spinner};
+use super::options::{PipelineArgs, Poses, report_runtime, stage_spinner};
 
 /// The arguments of `run`.
 #[derive(clap::Args, Debug)]
@@ -29,6 +29,20 @@ pub(super) struct RunArgs {
     /// with a pairs.npz in it).
     #[arg(long, value_enum)]
     input_as: Option<InputAs>,
+    /// Of a folder of photos (the frames of a clip, say), read only N, evenly spaced in
+    /// name order (the first and the last among them).
+    #[arg(long, value_name = "N")]
+    frames: Option<usize>,
+    /// Each photo's focal length in pixels of the photo, taken as given: one number for
+    /// all (`--focal 1520`), or a file of `NAME PX` lines, one a photo (NAME its file name
+    /// or stem; `#` starts a comment); or `exif`: the focal lengths in the photos' EXIF,
+    /// each taken where the pointmaps' estimate agrees within 1.25× (without `--focal` they
+    /// are only reported).
+    #[arg(long, value_name = "PX|FILE|exif")]
+    focal: Option<String>,
+    /// Put the fused points (at most 200 000, with their colours) into layout.glb too.
+    #[arg(long)]
+    glb_points: bool,
     #[command(flatten)]
     pipeline: PipelineArgs,
     /// Output folder.
@@ -94,6 +108,52 @@ fn load_as(
     }
 }
 
+/// `count` photos of the one photo folder in `inputs`, evenly spaced in name order.
+fn pick_frames(inputs: &[PathBuf], count: usize) -> anyhow::Result<RoomInput> {
+    let [folder] = inputs else {
+        anyhow::bail!("--frames N picks photos from one folder; give one folder of photos");
+    };
+    anyhow::ensure!(
+        count >= 2,
+        "--frames {count}: a room needs at least 2 photos"
+    );
+    anyhow::ensure!(
+        folder.is_dir(),
+        "{}: --frames N picks photos from a folder of photos",
+        folder.display()
+    );
+    let all = roomlayout::io::input::photo_paths(folder)?;
+    anyhow::ensure!(
+        all.len() >= 2,
+        "{}: expected at least two photos (*.jpg, *.jpeg, *.png), found {}",
+        folder.display(),
+        all.len()
+    );
+    let picked = evenly_spaced(all.len(), count);
+    let paths: Vec<PathBuf> = picked.iter().map(|&i| all[i].clone()).collect();
+    println!(
+        "frames: {} of the {} photos of {} (one in {:.1}, evenly spaced)",
+        paths.len(),
+        all.len(),
+        folder.display(),
+        all.len() as f64 / paths.len() as f64
+    );
+    Ok(read_photo_files(&paths, &AtomicBool::new(false))?)
+}
+
+/// `count` indices into `0..len`, evenly spaced with the first and the last (all of
+/// them when `count ≥ len`).
+fn evenly_spaced(len: usize, count: usize) -> Vec<usize> {
+    if count >= len {
+        return (0..len).collect();
+    }
+    let mut picked: Vec<usize> = (0..count)
+        .map(|i| ((i * (len - 1)) as f64 / (count - 1) as f64).round() as usize)
+        .collect();
+    picked.dedup();
+    picked
+}
+
 /// Each input that does not exist and holds a pattern character (`*`, `?`, `[`) replaced
 /// by the files it matches, sorted by name (as a shell expands it, for a shell that does
 /// not, or a quoted pattern); a pattern that matches nothing is an error naming it.
@@ -118,13 +178,158 @@ fn expand_patterns(inputs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
     Ok(expanded)
 }
 
+/// Sets every photo's focal prior from `--focal`: a number of pixels for all, or a file of
+/// `NAME PX` lines (NAME a photo's file name or stem), which must name every photo.
+fn set_focal_priors(room: &mut RoomInput, focal: &str) -> anyhow::Result<()> {
+    use roomlayout::model::{FocalPrior, FocalPriorKind};
+    let valid = |px: f64| px.is_finite() && px > 0.0;
+    if let Ok(px) = focal.parse::<f64>() {
+        anyhow::ensure!(
+            valid(px),
+            "--focal {focal}: expected a focal length in pixels above 0"
+        );
+        for view in &mut room.views {
+            view.focal_prior = Some(FocalPrior {
+                focal_px: px,
+                kind: FocalPriorKind::Given,
+            });
+        }
+        return Ok(());
+    }
+    let path = std::path::Path::new(focal);
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("--focal {focal}: neither a number nor a readable file"))?;
+    let mut given: Vec<(String, f64)> = Vec::new();
+    for (number, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let parsed = line
+            .rsplit_once(char::is_whitespace)
+            .and_then(|(name, px)| Some((name.trim().to_owned(), px.parse::<f64>().ok()?)))
+            .filter(|(name, px)| !name.is_empty() && valid(*px));
+        let Some(entry) = parsed else {
+            anyhow::bail!(
+                "{}: line {}: expected `NAME PX` (a photo and its focal length in pixels), found `{line}`",
+                path.display(),
+                number + 1
+            );
+        };
+        given.push(entry);
+    }
+    for view in &mut room.views {
+        let stem_of = |name: &str| {
+            std::path::Path::new(name)
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+        };
+        let found = given
+            .iter()
+            .find(|(name, _)| *name == view.name || stem_of(name).as_deref() == Some(&view.name));
+        let Some(&(_, px)) = found else {
+            anyhow::bail!(
+                "{}: no focal length for photo `{}`",
+                path.display(),
+                view.name
+            );
+        };
+        view.focal_prior = Some(FocalPrior {
+            focal_px: px,
+            kind: FocalPriorKind::Given,
+        });
+    }
+    Ok(())
+}
+
+/// Prints where each camera's focal length came from: one line when none had a prior.
+fn print_focal_sources(
+    room: &RoomInput,
+    scene: &roomlayout::model::AlignedScene,
+) -> anyhow::Result<()> {
+    use roomlayout::model::{FocalPriorKind, FocalSource};
+    let exif = |v: usize| {
+        room.views[v]
+            .focal_prior
+            .filter(|p| p.kind != FocalPriorKind::Given)
+    };
+    let no_exif = (0..room.views.len()).all(|v| exif(v).is_none());
+    if no_exif
+        && scene
+            .focal_sources
+            .iter()
+            .all(|s| *s == FocalSource::Estimated)
+    {
+        println!(
+            "focal lengths: estimated from the pointmaps (no photo had one in its EXIF; --focal gives one)"
+        );
+        return Ok(());
+    }
+    if scene.focal_sources.iter().all(|s| *s == FocalSource::Given) {
+        return Ok(());
+    }
+    for (v, (view, k)) in room.views.iter().zip(&scene.intrinsics).enumerate() {
+        let (width, height) = view.image.dimensions();
+        let photo = roomlayout::io::export::photo_intrinsics(width, height, k)?;
+        let source = scene
+            .focal_sources
+            .get(v)
+            .copied()
+            .unwrap_or(FocalSource::Estimated);
+        let unused = match (source, exif(v)) {
+            (FocalSource::Estimated, Some(p)) => format!(
+                " (its EXIF says {:.1} px, not used: --focal exif uses it)",
+                p.focal_px
+            ),
+            _ => String::new(),
+        };
+        println!(
+            "focal of {}: {:.1} px, {}{unused}",
+            view.name,
+            photo.fx,
+            source.describe()
+        );
+    }
+    Ok(())
+}
+
 /// Reconstructs the input, exports the layout and prints a summary (and, with ground
 /// truth, the room's scores).
 pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
-    let options = &args.pipeline.options()?;
+    let mut options = args.pipeline.options()?;
+    options.exif_focal = args.focal.as_deref() == Some("exif");
+    let options = &options;
     let out = args.out.as_path();
     let started = Instant::now();
-    let (room, source) = load_as(&args.inputs, args.input_as.map(InputAs::kind))?;
+    let (mut room, source) = match args.frames {
+        Some(count) => (pick_frames(&args.inputs, count)?, InputSource::Photos),
+        None => load_as(&args.inputs, args.input_as.map(InputAs::kind))?,
+    };
+    match args.pipeline.known_poses() {
+        Some(Poses::Colmap(dir)) => {
+            let model = roomlayout::io::colmap::read_model(dir)?;
+            let used = roomlayout::io::colmap::attach_known_cameras(&mut room, &model, dir)?;
+            println!(
+                "cameras: {used} of the {} images of the COLMAP model {} (the photos' own)",
+                model.images.len(),
+                dir.display()
+            );
+        }
+        Some(Poses::RealEstate10k(file)) => {
+            let clip = roomlayout::io::realestate10k::read_cameras(file)?;
+            let used = roomlayout::io::realestate10k::attach_known_cameras(&mut room, &clip, file)?;
+            println!(
+                "cameras: {used} of the {} frames of {} (clip {})",
+                clip.frames.len(),
+                file.display(),
+                clip.video
+            );
+        }
+        _ => {}
+    }
+    if let Some(focal) = args.focal.as_deref().filter(|f| *f != "exif") {
+        set_focal_priors(&mut room, focal)?;
+    }
     report_runtime(options)?;
     let spinner = stage_spinner()?;
     let first_reports: Mutex<Vec<(Stage, Instant)>> = Mutex::new(Vec::new());
@@ -162,10 +367,22 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
         output.rooms().into_iter().map(|(v, _, l)| (v, l)).collect()
     };
     let listed = (!rooms.is_empty()).then_some((rooms.as_slice(), 0));
-    write_layout(out, &output.layout, &room, &output.scene, &[], listed)
-        .context("exporting the layout (nothing of a previous export was changed)")?;
+    let export = roomlayout::io::export::ExportOptions {
+        glb_points: args.glb_points,
+    };
+    write_layout_with(
+        out,
+        &output.layout,
+        &room,
+        &output.scene,
+        &[],
+        listed,
+        &export,
+    )
+    .context("exporting the layout (nothing of a previous export was changed)")?;
     let (walls, floors, ceilings) = output.layout.counts();
     println!("{}: {} views", room.name, room.views.len());
+    print_focal_sources(&room, &output.scene)?;
     println!(
         "layout: {walls} wall(s), {floors} floor, {ceilings} ceiling; {} lines, {} junctions; {} wall segments in {} clusters ({:?} merge)",
         output.layout.lines.len(),
@@ -299,7 +516,7 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
         stage_times(run_started, &seen, run_finished)
     );
     println!(
-        "wrote {}/layout.json, layout.obj, layout.glb, cloud.ply, floorplan.svg, floorplan.dxf in {:.2} s",
+        "wrote {}/layout.json, layout.obj, layout.glb, cloud.ply, floorplan.svg, floorplan.dxf, colmap/, transforms.json in {:.2} s",
         out.display(),
         started.elapsed().as_secs_f64()
     );

@@ -16,7 +16,7 @@ pub(super) struct ViewArgs {
 /// Opens the viewer on the path, or on the built-in demo room.
 #[cfg(feature = "gui")]
 pub(super) fn view(args: ViewArgs) -> anyhow::Result<()> {
-    let options = args.pipeline.options()?;
+    let options = args.pipeline.options_for("view")?;
     super::options::report_runtime(&options)?;
     roomlayout::app::run_viewer(args.path, options)
 }

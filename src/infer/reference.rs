@@ -69,6 +69,7 @@ pub fn scene_from_cache(cache: &ReferenceCache) -> Result<AlignedScene> {
     Ok(AlignedScene {
         scale: Scale::Arbitrary,
         world_from_cam: cache.world_from_cam.clone(),
+        focal_sources: vec![crate::model::FocalSource::Estimated; intrinsics.len()],
         intrinsics,
         points_world: cache.points_world.clone(),
     })

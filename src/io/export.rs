@@ -1,7 +1,8 @@
 //! Layout export: `layout.json` (documented field by field in the README), `layout.obj`
 //! (faces and lines, a group per plane), `layout.glb`, `cloud.ply` (binary points with
-//! colour, view and confidence) and the floor plan, `floorplan.svg` and `floorplan.dxf`
-//! ([`super::floorplan`]). Everything geometric is in the world frame; matrices are row-major
+//! colour, view and confidence), the floor plan, `floorplan.svg` and `floorplan.dxf`
+//! ([`super::floorplan`]), and the cameras and points as a COLMAP model ([`super::colmap`])
+//! and as nerfstudio's `transforms.json` ([`super::nerfstudio`]). Everything geometric is in the world frame; matrices are row-major
 //! nested arrays. Files are written atomically.
 
 use std::fmt::Write as _;
@@ -32,6 +33,16 @@ pub struct CameraRecord {
     pub intrinsics: Intrinsics,
     /// Camera (OpenCV axes) to world, row-major 4×4.
     pub world_from_cam: Pose,
+    /// Where the focal length came from: `"estimated"`, `"given"`, or `{"prior": {"kind":
+    /// "exif35mm" | "exif_focal_plane" | "given", "estimate_over_prior": r}}` where the
+    /// photo's prior was taken, `{"estimated_against_prior": {…}}` where it was not
+    /// (absent in files written before priors).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub focal_source: Option<crate::model::FocalSource>,
+    /// The focal length the photo's EXIF gives (photo pixels), whether used or not
+    /// (absent without one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub exif_focal_px: Option<f64>,
 }
 
 /// A plane as exported.
@@ -230,20 +241,18 @@ pub fn layout_file(
         .views
         .iter()
         .zip(scene.world_from_cam.iter().zip(&scene.intrinsics))
-        .map(|(view, (pose, k))| {
+        .enumerate()
+        .map(|(v, (view, (pose, k)))| {
             let (width, height) = view.image.dimensions();
-            let g = NetworkGeometry::for_image(width, height)?;
             Ok(CameraRecord {
                 name: view.name.clone(),
-                intrinsics: Intrinsics {
-                    width,
-                    height,
-                    fx: k.fx / g.scale,
-                    fy: k.fy / g.scale,
-                    cx: (k.cx + g.crop_x) / g.scale,
-                    cy: (k.cy + g.crop_y) / g.scale,
-                },
+                intrinsics: photo_intrinsics(width, height, k)?,
                 world_from_cam: *pose,
+                focal_source: scene.focal_sources.get(v).copied(),
+                exif_focal_px: view
+                    .focal_prior
+                    .filter(|p| p.kind != crate::model::FocalPriorKind::Given)
+                    .map(|p| p.focal_px),
             })
         })
         .collect::<Result<Vec<_>>>()?;
@@ -300,6 +309,12 @@ pub fn layout_file(
     })
 }
 
+/// The intrinsics at a `width × height` photo's resolution of a camera whose intrinsics at
+/// the network's resolution (the pointmaps', [`NetworkGeometry`]) are `k_network`.
+pub fn photo_intrinsics(width: u32, height: u32, k_network: &Intrinsics) -> Result<Intrinsics> {
+    Ok(NetworkGeometry::for_image(width, height)?.photo_intrinsics(width, height, k_network))
+}
+
 /// Reads a `layout.json`, checking its format name and version.
 pub fn read_layout_file(path: &Path) -> Result<LayoutFile> {
     parse_layout_file(path, &super::read_file(path)?)
@@ -325,8 +340,8 @@ pub fn parse_layout_file(path: &Path, bytes: &[u8]) -> Result<LayoutFile> {
     Ok(file)
 }
 
-/// The Wavefront OBJ text: a group per plane with its polygon as a face, then the 3D
-/// lines as `l` elements (metres or the run's unit).
+/// The Wavefront OBJ text: a group per plane with its polygon's vertices and its
+/// triangles as faces, then the 3D lines as `l` elements (metres or the run's unit).
 pub fn layout_obj(layout: &Layout) -> String {
     let mut out = String::from("# roomlayout layout (world frame)\n");
     let mut next = 1;
@@ -334,14 +349,20 @@ pub fn layout_obj(layout: &Layout) -> String {
         if p.polygon.len() < 3 {
             continue;
         }
+        let triangles = super::gltf::triangulate_planar(&p.polygon, p.plane.normal);
+        if triangles.is_empty() {
+            continue;
+        }
         let _ = writeln!(out, "g plane_{}_{}", p.id, p.kind.name());
         for v in &p.polygon {
             let _ = writeln!(out, "v {} {} {}", v.x, v.y, v.z);
         }
-        let indices: Vec<String> = (next..next + p.polygon.len())
-            .map(|i| i.to_string())
-            .collect();
-        let _ = writeln!(out, "f {}", indices.join(" "));
+        // Triangles (an L-shaped floor is not convex: one face of its outline would be
+        // filled wrongly by readers that fan it), wound as the polygon is.
+        for t in triangles {
+            let [a, b, c] = t.map(|i| next + i as usize);
+            let _ = writeln!(out, "f {a} {b} {c}");
+        }
         next += p.polygon.len();
     }
     if !layout.lines.is_empty() {
@@ -396,8 +417,10 @@ pub fn cloud_ply(room: &RoomInput, scene: &AlignedScene) -> Result<Vec<u8>> {
     Ok(out)
 }
 
-/// Writes `layout.json`, `layout.obj`, `layout.glb`, `cloud.ply`, `floorplan.svg` and
-/// `floorplan.dxf` into `dir`, all or none ([`write_atomic_all`](super::write_atomic_all)): on an error (a full disk) the
+/// Writes `layout.json`, `layout.obj`, `layout.glb`, `cloud.ply`, `floorplan.svg`,
+/// `floorplan.dxf`, the cameras and points as a binary COLMAP model (`colmap/`,
+/// [`super::colmap::model_from_run`]) and nerfstudio's `transforms.json`
+/// ([`super::nerfstudio`]) into `dir`, all or none ([`write_atomic_all`](super::write_atomic_all)): on an error (a full disk) the
 /// previous export is left as it was. `edits` are the hand edits the layout carries
 /// (recorded in the JSON). The other files hold `layout`; `layout.json` also lists
 /// every room of `rooms` (a capture of several; empty for one room).
@@ -409,6 +432,35 @@ pub fn write_layout(
     edits: &[Edit],
     rooms: RoomLayouts,
 ) -> Result<()> {
+    write_layout_with(
+        dir,
+        layout,
+        room,
+        scene,
+        edits,
+        rooms,
+        &ExportOptions::default(),
+    )
+}
+
+/// What an export holds beyond the layout.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ExportOptions {
+    /// `layout.glb` also holds the fused points (the COLMAP model's, at most
+    /// [`super::colmap::EXPORT_MAX_POINTS`]) as a `POINTS` primitive.
+    pub glb_points: bool,
+}
+
+/// [`write_layout`] with `options`.
+pub fn write_layout_with(
+    dir: &Path,
+    layout: &Layout,
+    room: &RoomInput,
+    scene: &AlignedScene,
+    edits: &[Edit],
+    rooms: RoomLayouts,
+    options: &ExportOptions,
+) -> Result<()> {
     let file = layout_file(layout, room, scene, edits, rooms)?;
     let json_path = dir.join("layout.json");
     let json = serde_json::to_vec_pretty(&file).map_err(|cause| Error::Json {
@@ -416,10 +468,31 @@ pub fn write_layout(
         cause,
     })?;
     let obj = layout_obj(layout);
-    let glb = super::gltf::layout_glb(layout)?;
+    let colmap =
+        super::colmap::model_from_run(room, scene, &super::colmap::photo_file_names(room))?;
+    let cameras: Vec<super::gltf::GlbCamera> = file
+        .cameras
+        .iter()
+        .map(|c| (c.name.as_str(), c.intrinsics, c.world_from_cam))
+        .collect();
+    let points: Vec<(DVec3, [u8; 3])> = if options.glb_points {
+        colmap.points.iter().map(|p| (p.position, p.rgb)).collect()
+    } else {
+        Vec::new()
+    };
+    let glb = super::gltf::layout_glb_with(layout, &cameras, &points)?;
     let ply = cloud_ply(room, scene)?;
     let svg = super::floorplan::floorplan_svg(layout);
     let dxf = super::floorplan::floorplan_dxf(layout)?;
+    let colmap_paths =
+        super::colmap::model_paths(&dir.join("colmap"), super::colmap::ColmapEncoding::Binary);
+    let colmap_bytes = super::colmap::encode_model(&colmap, super::colmap::ColmapEncoding::Binary)?;
+    let transforms_path = dir.join("transforms.json");
+    let transforms = serde_json::to_vec_pretty(&super::nerfstudio::transforms(room, scene)?)
+        .map_err(|cause| Error::Json {
+            path: transforms_path.clone(),
+            cause,
+        })?;
     let (obj_path, glb_path, ply_path) = (
         dir.join("layout.obj"),
         dir.join("layout.glb"),
@@ -433,5 +506,9 @@ pub fn write_layout(
         (&ply_path, &ply),
         (&svg_path, svg.as_bytes()),
         (&dxf_path, &dxf),
+        (&colmap_paths[0], &colmap_bytes[0]),
+        (&colmap_paths[1], &colmap_bytes[1]),
+        (&colmap_paths[2], &colmap_bytes[2]),
+        (&transforms_path, &transforms),
     ])
 }

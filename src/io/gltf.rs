@@ -1,13 +1,18 @@
 //! Binary glTF 2.0 (`layout.glb`) of a layout, for viewers that take glTF (Blender,
 //! three.js, model-viewer): one node per plane holding its triangulated polygon (a
 //! material per kind, double-sided), and one node with the 3D lines as a `LINES`
-//! primitive. Vertices are in the world frame (metres or the run's unit); the root node's
-//! matrix is `layout_from_world`, so the scene shows with y up as glTF expects.
+//! primitive; one node per photo's camera (a glTF perspective camera, named after the
+//! photo); and, when asked, the fused points as a `POINTS` primitive with their colours.
+//! Vertices are in the world frame (metres or the run's unit); the root node's matrix is
+//! `layout_from_world`, so the scene shows with y up as glTF expects. glTF cameras look
+//! along their −z with +y up (OpenGL axes): a camera node's matrix is `world_from_cam ·
+//! diag(1, −1, −1, 1)`. A layout with nothing to draw is a valid file with an empty scene.
 
 use geo::{Coord, LineString, Polygon, TriangulateEarcut};
 use glam::DVec3;
 use serde_json::{Value, json};
 
+use crate::geom::{Intrinsics, Pose};
 use crate::model::{Layout, PlaneKind};
 use crate::{Error, Result};
 
@@ -20,7 +25,7 @@ const ARRAY_BUFFER: u32 = 34962;
 const ELEMENT_ARRAY_BUFFER: u32 = 34963;
 
 /// Triangles of a planar polygon (indices into `polygon`), by ear cutting in the plane's
-/// own 2D basis.
+/// own 2D basis, each wound counter-clockwise seen from where `normal` points.
 pub fn triangulate_planar(polygon: &[DVec3], normal: DVec3) -> Vec<[u32; 3]> {
     if polygon.len() < 3 {
         return Vec::new();
@@ -47,6 +52,15 @@ pub fn triangulate_planar(polygon: &[DVec3], normal: DVec3) -> Vec<[u32; 3]> {
         .filter(|t| t.iter().all(|&i| i <= n))
         .map(|t| [t[0] % n, t[1] % n, t[2] % n].map(|i| i as u32))
         .filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
+        .map(|[a, b, c]| {
+            // Wound counter-clockwise seen from the side `normal` points to.
+            let [pa, pb, pc] = [a, b, c].map(|i| polygon[i as usize]);
+            if (pb - pa).cross(pc - pa).dot(normal) < 0.0 {
+                [a, c, b]
+            } else {
+                [a, b, c]
+            }
+        })
         .collect()
 }
 
@@ -110,8 +124,22 @@ fn material_index(kind: PlaneKind) -> usize {
     }
 }
 
-/// The `.glb` bytes of `layout`.
+/// A photo's camera as `layout.glb` holds it: its name, its photo-resolution
+/// intrinsics and `world_from_cam` (OpenCV axes).
+pub type GlbCamera<'a> = (&'a str, Intrinsics, Pose);
+
+/// The `.glb` bytes of `layout` alone.
 pub fn layout_glb(layout: &Layout) -> Result<Vec<u8>> {
+    layout_glb_with(layout, &[], &[])
+}
+
+/// The `.glb` bytes of `layout`, with `cameras` as glTF cameras and `points` (world
+/// positions and colours) as one `POINTS` primitive (none when empty).
+pub fn layout_glb_with(
+    layout: &Layout,
+    cameras: &[GlbCamera],
+    points: &[(DVec3, [u8; 3])],
+) -> Result<Vec<u8>> {
     let mut b = Builder {
         bin: Vec::new(),
         views: Vec::new(),
@@ -146,42 +174,79 @@ pub fn layout_glb(layout: &Layout) -> Result<Vec<u8>> {
             "primitives": [{"attributes": {"POSITION": position}, "material": 3, "mode": 1}]}));
         nodes.push(json!({"name": "lines", "mesh": meshes.len() - 1}));
     }
+    if !points.is_empty() {
+        let positions: Vec<DVec3> = points.iter().map(|(p, _)| *p).collect();
+        let position = b.positions(&positions);
+        let colours: Vec<DVec3> = points
+            .iter()
+            .map(|(_, c)| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64) / 255.0)
+            .collect();
+        let colour = b.positions(&colours);
+        meshes.push(json!({"name": "fused points",
+            "primitives": [{"attributes": {"POSITION": position, "COLOR_0": colour},
+                "material": 4, "mode": 0}]}));
+        nodes.push(json!({"name": "fused points", "mesh": meshes.len() - 1}));
+    }
+    let mut glb_cameras = Vec::new();
+    for (name, k, world_from_cam) in cameras {
+        let r = world_from_cam.rotation;
+        let gl = Pose::new(
+            glam::DMat3::from_cols(r.x_axis, -r.y_axis, -r.z_axis),
+            world_from_cam.translation,
+        );
+        glb_cameras.push(json!({"name": name, "type": "perspective", "perspective": {
+            "yfov": 2.0 * (k.height as f64 / 2.0 / k.fy).atan(),
+            "aspectRatio": k.width as f64 / k.height as f64, "znear": 0.01}}));
+        nodes.push(
+            json!({"name": format!("camera {name}"), "camera": glb_cameras.len() - 1,
+            "matrix": column_major(&gl)}),
+        );
+    }
     b.align();
-    // glTF matrices are column-major.
-    let layout_from_world = layout.world_from_layout.inverse().to_rows();
-    let column_major: Vec<f64> = (0..16).map(|i| layout_from_world[i % 4][i / 4]).collect();
     let children: Vec<usize> = (1..=nodes.len()).collect();
-    let mut all_nodes = vec![
-        json!({"name": "layout (world frame, root maps world to the y-up layout frame)",
-        "matrix": column_major, "children": children}),
-    ];
+    let mut root = json!({"name": "layout (world frame, root maps world to the y-up layout frame)",
+        "matrix": column_major(&layout.world_from_layout.inverse())});
+    if !children.is_empty() {
+        root["children"] = json!(children);
+    }
+    let mut all_nodes = vec![root];
     all_nodes.extend(nodes);
     let material = |name: &str, rgba: [f64; 4]| {
         json!({"name": name, "doubleSided": true,
             "pbrMetallicRoughness": {"baseColorFactor": rgba, "metallicFactor": 0.0, "roughnessFactor": 0.9}})
     };
-    let document = json!({
+    let mut document = json!({
         "asset": {"version": "2.0", "generator": concat!("roomlayout ", env!("CARGO_PKG_VERSION"))},
         "scene": 0,
         "scenes": [{"nodes": [0]}],
         "nodes": all_nodes,
-        "meshes": meshes,
-        "materials": [
+    });
+    // glTF forbids empty arrays and empty buffers: each is written only when it has items.
+    if !meshes.is_empty() {
+        document["meshes"] = json!(meshes);
+        document["materials"] = json!([
             material("floor", [0.55, 0.45, 0.35, 1.0]),
             material("ceiling", [0.9, 0.9, 0.85, 1.0]),
             material("wall", [0.75, 0.8, 0.9, 1.0]),
             material("line", [0.1, 0.1, 0.1, 1.0]),
-        ],
-        "buffers": [{"byteLength": b.bin.len()}],
-        "bufferViews": b.views,
-        "accessors": b.accessors,
-    });
+            material("point", [1.0, 1.0, 1.0, 1.0]),
+        ]);
+    }
+    if !glb_cameras.is_empty() {
+        document["cameras"] = json!(glb_cameras);
+    }
+    if !b.bin.is_empty() {
+        document["buffers"] = json!([{"byteLength": b.bin.len()}]);
+        document["bufferViews"] = json!(b.views);
+        document["accessors"] = json!(b.accessors);
+    }
     let mut json_bytes =
         serde_json::to_vec(&document).map_err(|e| Error::Invalid(format!("glTF export: {e}")))?;
     while !json_bytes.len().is_multiple_of(4) {
         json_bytes.push(b' ');
     }
-    let total = 12 + 8 + json_bytes.len() + 8 + b.bin.len();
+    let bin_chunk = if b.bin.is_empty() { 0 } else { 8 + b.bin.len() };
+    let total = 12 + 8 + json_bytes.len() + bin_chunk;
     let total = u32::try_from(total)
         .map_err(|_| Error::Invalid("glTF export: the layout exceeds 4 GiB".into()))?;
     let mut out = Vec::with_capacity(total as usize);
@@ -189,11 +254,19 @@ pub fn layout_glb(layout: &Layout) -> Result<Vec<u8>> {
         out.extend_from_slice(&word.to_le_bytes());
     }
     out.extend_from_slice(&json_bytes);
-    for word in [b.bin.len() as u32, CHUNK_BIN] {
-        out.extend_from_slice(&word.to_le_bytes());
+    if !b.bin.is_empty() {
+        for word in [b.bin.len() as u32, CHUNK_BIN] {
+            out.extend_from_slice(&word.to_le_bytes());
+        }
+        out.extend_from_slice(&b.bin);
     }
-    out.extend_from_slice(&b.bin);
     Ok(out)
+}
+
+/// A transform as glTF's column-major 16 numbers.
+fn column_major(pose: &Pose) -> Vec<f64> {
+    let rows = pose.to_rows();
+    (0..16).map(|i| rows[i % 4][i / 4]).collect()
 }
 
 #[cfg(test)]

@@ -146,14 +146,7 @@ pub fn read_photo_folder(dir: &Path) -> Result<RoomInput> {
 /// [`read_photo_folder`], stopping with [`Error::Cancelled`] between photos once `cancel`
 /// is set.
 pub fn read_photo_folder_cancellable(dir: &Path, cancel: &AtomicBool) -> Result<RoomInput> {
-    let mut paths: Vec<_> = std::fs::read_dir(dir)
-        .map_err(|e| Error::io(dir, e))?
-        .map(|e| e.map(|e| e.path()).map_err(|e| Error::io(dir, e)))
-        .collect::<Result<Vec<_>>>()?
-        .into_iter()
-        .filter(|p| p.is_file() && is_photo(p))
-        .collect();
-    paths.sort();
+    let paths = photo_paths(dir)?;
     if paths.len() < 2 {
         return Err(Error::format(
             dir,
@@ -170,6 +163,41 @@ pub fn read_photo_folder_cancellable(dir: &Path, cancel: &AtomicBool) -> Result<
     photos_as_room(name, dir, &paths, cancel)
 }
 
+/// The photo files (`*.jpg|*.jpeg|*.png`) of a folder, sorted by name. A folder that also
+/// holds HEIC photos (`*.heic|*.heif`, which this program does not decode) is refused with
+/// the command that converts them, rather than read without them.
+pub fn photo_paths(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut paths: Vec<_> = std::fs::read_dir(dir)
+        .map_err(|e| Error::io(dir, e))?
+        .map(|e| e.map(|e| e.path()).map_err(|e| Error::io(dir, e)))
+        .collect::<Result<Vec<_>>>()?
+        .into_iter()
+        .filter(|p| p.is_file())
+        .collect();
+    let heic = paths.iter().filter(|p| is_heic(p)).count();
+    if heic > 0 {
+        return Err(Error::format(
+            dir,
+            format!("holds {heic} HEIC photo(s), {HEIC_ADVICE}"),
+        ));
+    }
+    paths.retain(|p| is_photo(p));
+    paths.sort();
+    Ok(paths)
+}
+
+/// What to do with a HEIC photo.
+const HEIC_ADVICE: &str = "which roomlayout does not read: convert them to JPEG first \
+     (`heif-convert IMG.heic IMG.jpg` from Debian's libheif-examples, or \
+     `for f in *.heic; do heif-convert \"$f\" \"${f%.heic}.jpg\"; done`)";
+
+/// Whether `path` names a HEIC/HEIF photo (by its ending).
+fn is_heic(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "heic" | "heif"))
+}
+
 /// Reads the photos at `paths` (each a `*.jpg|*.jpeg|*.png` file; at least two), in the
 /// order given, as one room without intrinsics or ground truth: what `roomlayout run
 /// a.jpg b.jpg c.jpg` (or a shell's glob) gives. The room is named after the first
@@ -177,6 +205,12 @@ pub fn read_photo_folder_cancellable(dir: &Path, cancel: &AtomicBool) -> Result<
 /// naming it.
 pub fn read_photo_files(paths: &[PathBuf], cancel: &AtomicBool) -> Result<RoomInput> {
     for (k, path) in paths.iter().enumerate() {
+        if is_heic(path) {
+            return Err(Error::format(
+                path,
+                format!("is a HEIC photo, {HEIC_ADVICE}"),
+            ));
+        }
         if !path.is_file() || !is_photo(path) {
             return Err(Error::format(
                 path,
@@ -220,15 +254,18 @@ fn photos_as_room(
             if cancel.load(Ordering::Relaxed) {
                 return Err(Error::Cancelled);
             }
-            let image = super::read_image(p)?.into_rgb8();
+            let (image, focal_prior) = super::read_photo(p)?;
             Ok(View {
                 name: p
                     .file_stem()
                     .map(|s| s.to_string_lossy().into_owned())
                     .unwrap_or_default(),
                 image,
+                file: Some(p.clone()),
                 intrinsics: None,
                 ground_truth: None,
+                focal_prior,
+                known_camera: None,
             })
         })
         .collect::<Result<Vec<_>>>()?;
@@ -274,8 +311,11 @@ fn placeholder_room(path: &Path, count: usize, width: u32, height: u32) -> RoomI
             .map(|v| View {
                 name: format!("view {v}"),
                 image: image::RgbImage::from_pixel(width, height, image::Rgb([150, 150, 150])),
+                file: None,
                 intrinsics: None,
                 ground_truth: None,
+                focal_prior: None,
+                known_camera: None,
             })
             .collect(),
         ground_truth: None,
@@ -350,8 +390,11 @@ fn reference_cache_photos(
                     .map(|n| n.to_string_lossy().into_owned())
                     .unwrap_or_else(|| v.to_string()),
                 image,
+                file: Some(p.to_path_buf()),
                 intrinsics: None,
                 ground_truth: None,
+                focal_prior: None,
+                known_camera: None,
             })
         })
         .collect::<Result<Vec<_>>>()

@@ -1,12 +1,16 @@
 //! Readers and writers of the file formats (DESIGN.md, "File formats").
 
+pub mod colmap;
+pub mod exif;
 pub mod export;
 pub mod floorplan;
 pub mod gltf;
 pub mod input;
 pub mod limits;
+pub mod nerfstudio;
 pub mod npz;
 pub mod pairs_npz;
+pub mod realestate10k;
 pub mod reference_cache;
 pub mod session;
 pub mod structured3d;
@@ -199,6 +203,21 @@ pub fn read_image(path: &Path) -> Result<image::DynamicImage> {
 /// the decoder's allocations against [`limits::MAX_IMAGE_DECODE_BYTES`] before any pixel is
 /// decoded.
 pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<image::DynamicImage> {
+    decode_photo(path, bytes).map(|(image, _)| image)
+}
+
+/// Reads a photo file as [`read_image`] does, with the focal length its EXIF gives
+/// ([`exif::focal_from_exif`]; `None` without one, or when the block does not parse).
+pub fn read_photo(path: &Path) -> Result<(image::RgbImage, Option<crate::model::FocalPrior>)> {
+    let bytes = read_file_at_most(path, limits::MAX_IMAGE_FILE_BYTES)?;
+    decode_photo(path, &bytes).map(|(image, focal)| (image.into_rgb8(), focal))
+}
+
+/// [`decode_image`], with the focal length the photo's EXIF gives.
+pub fn decode_photo(
+    path: &Path,
+    bytes: &[u8],
+) -> Result<(image::DynamicImage, Option<crate::model::FocalPrior>)> {
     let failed = |cause| Error::Image {
         path: path.to_path_buf(),
         cause,
@@ -227,9 +246,18 @@ pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<image::DynamicImage> {
     // usable, only maybe sideways, which the user sees in the Views panel.
     let orientation = image::ImageDecoder::orientation(&mut decoder)
         .unwrap_or(image::metadata::Orientation::NoTransforms);
+    let (stored_width, stored_height) = image::ImageDecoder::dimensions(&decoder);
+    let focal = image::ImageDecoder::exif_metadata(&mut decoder)
+        .ok()
+        .flatten()
+        .and_then(|raw| {
+            exif::focal_from_exif(&raw, stored_width, stored_height)
+                .ok()
+                .flatten()
+        });
     let mut image = image::DynamicImage::from_decoder(decoder).map_err(failed)?;
     image.apply_orientation(orientation);
-    Ok(image)
+    Ok((image, focal))
 }
 
 /// Reads and parses a JSON file (at most [`limits::MAX_TEXT_FILE_BYTES`]), naming it in
@@ -423,6 +451,37 @@ mod tests {
     /// take: a CMYK JPEG, 8-bit greyscale JPEG and PNG, 16-bit greyscale and RGB PNGs
     /// (tests/photo_formats, written by Pillow and OpenCV): the colour ones red on the left
     /// and blue on the right, the grey ones grey, brighter on the left.
+    #[test]
+    fn photos_give_their_exif_focal_length_in_pixels() {
+        use crate::model::FocalPriorKind;
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/photo_formats");
+        // 28 mm full-frame equivalent on a 64×48 photo stored sideways (orientation 6):
+        // 28 · 80 px / 43.27 mm, and the photo upright.
+        let (image, focal) = read_photo(&dir.join("focal_35mm.jpg")).unwrap();
+        assert_eq!(image.dimensions(), (48, 64));
+        let focal = focal.unwrap();
+        assert_eq!(focal.kind, FocalPriorKind::Exif35mm);
+        assert!(
+            (focal.focal_px - 28.0 * 80.0 / 43.266_615).abs() < 1e-3,
+            "{focal:?}"
+        );
+        // A 4.25 mm lens on a sensor of 40 000 px per 5.6 cm, captured 4000 px wide and
+        // resized to 80: 4.25 · 714.29 / 10 · 80 / 4000 px.
+        let (_, focal) = read_photo(&dir.join("focal_plane.jpg")).unwrap();
+        let focal = focal.unwrap();
+        assert_eq!(focal.kind, FocalPriorKind::ExifFocalPlane);
+        let expected = 4.25 * (40_000.0 / 56.0) / 10.0 * 80.0 / 4000.0;
+        assert!(
+            (focal.focal_px - expected).abs() < 1e-9,
+            "{focal:?} vs {expected}"
+        );
+        // No EXIF, no prior.
+        assert!(read_photo(&dir.join("grey.jpg")).unwrap().1.is_none());
+        // A block that does not parse is the error of focal_from_exif (read_photo then
+        // gives no prior).
+        assert!(exif::focal_from_exif(b"Exif\0\0not tiff", 10, 10).is_err());
+    }
+
     #[test]
     fn photos_in_every_common_pixel_format_load_as_rgb() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/photo_formats");

@@ -29,6 +29,11 @@ pub enum SessionInput {
         /// Where it is.
         path: PathBuf,
     },
+    /// Photo files picked or dropped together, one room in this order (absolute paths).
+    Photos {
+        /// The photos.
+        paths: Vec<PathBuf>,
+    },
 }
 
 /// The whole session file.
@@ -129,6 +134,15 @@ pub fn parse_session(path: &Path, bytes: &[u8]) -> Result<SessionFile> {
         && input.as_os_str().is_empty()
     {
         return Err(Error::format(path, "the input path is empty"));
+    }
+    if let SessionInput::Photos { paths } = &file.input {
+        super::limits::check_count(path, "photos", paths.len(), super::limits::MAX_VIEWS)?;
+        if paths.len() < 2 || paths.iter().any(|p| p.as_os_str().is_empty()) {
+            return Err(Error::format(
+                path,
+                "the input lists fewer than two photos, or an empty path",
+            ));
+        }
     }
     Ok(file)
 }

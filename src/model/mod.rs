@@ -32,13 +32,14 @@ pub use onnx_models::{
 };
 pub use options::{Backend, DetectorSource, NoiseProfile, OracleOptions, PoseSource, RunOptions};
 pub use pointmap::{
-    AlignedScene, MIN_CONFIDENCE, PairPrediction, PlaneRegion, Pointmap, ViewDetections,
+    AlignedScene, FOCAL_PRIOR_TOLERANCE, FocalSource, MIN_CONFIDENCE, PairPrediction, PlaneRegion,
+    Pointmap, ViewDetections,
 };
 pub use raster::{DepthMap, NO_PLANE, PlaneLabels};
 pub use reference::{
     DETECTIONS_FILE, DetectionBox, ImageDetections, POINTMAPS_FILE, ReferenceCache,
 };
 pub use room::{
-    PlaneKind, RoomGroundTruth, RoomInput, RoomPlane, Scale, TruthRoom, View, ViewGroundTruth,
-    ViewPlane, WallEnds,
+    FocalPrior, FocalPriorKind, KnownCamera, PlaneKind, RoomGroundTruth, RoomInput, RoomPlane,
+    Scale, TruthRoom, View, ViewGroundTruth, ViewPlane, WallEnds,
 };

@@ -65,6 +65,24 @@ impl NetworkGeometry {
         }
     }
 
+    /// Intrinsics of the photo (`photo_width × photo_height`) from the network image's
+    /// `network`: the inverse of [`Self::intrinsics`].
+    pub fn photo_intrinsics(
+        &self,
+        photo_width: u32,
+        photo_height: u32,
+        network: &Intrinsics,
+    ) -> Intrinsics {
+        Intrinsics {
+            width: photo_width,
+            height: photo_height,
+            fx: network.fx / self.scale,
+            fy: network.fy / self.scale,
+            cx: (network.cx + self.crop_x) / self.scale,
+            cy: (network.cy + self.crop_y) / self.scale,
+        }
+    }
+
     /// Continuous photo coordinates of a continuous network-image coordinate.
     pub fn to_photo(&self, u: f64, v: f64) -> (f64, f64) {
         (

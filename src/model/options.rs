@@ -13,6 +13,9 @@ pub enum PoseSource {
     GroundTruth,
     /// Global alignment of the pair pointmaps.
     Align,
+    /// The cameras another tool gave with the photos ([`View::known_camera`](super::View::known_camera):
+    /// `run --poses colmap:DIR`), every view's; the pair pointmaps are fused with them.
+    Known,
 }
 
 /// Where the plane regions (f1) come from.
@@ -64,6 +67,11 @@ pub struct RunOptions {
     pub refine_iterations: usize,
     /// Pointmaps on the cameras' rays ([`AlignOptions::points_on_rays`](crate::align::global::AlignOptions::points_on_rays)).
     pub points_on_rays: bool,
+    /// The focal lengths in the photos' EXIF as the alignment's priors (`run --focal
+    /// exif`). Off by default: on the realistic oracle of both generators even the true
+    /// focal length as a prior lost planes (docs/pipeline.md, "Focal priors"); the EXIF
+    /// value is still reported beside the estimate.
+    pub exif_focal: bool,
 }
 
 impl Default for RunOptions {
@@ -77,6 +85,7 @@ impl Default for RunOptions {
             merge: MergeMethod::Greedy,
             refine_iterations: 0,
             points_on_rays: false,
+            exif_focal: false,
         }
     }
 }

@@ -132,4 +132,131 @@ pub struct AlignedScene {
     pub intrinsics: Vec<crate::geom::Intrinsics>,
     /// Fused world points per view (pixel grid of that view), with confidences.
     pub points_world: Vec<Pointmap>,
+    /// Where each view's focal length came from.
+    pub focal_sources: Vec<FocalSource>,
+}
+
+/// Where a camera's focal length came from.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FocalSource {
+    /// Estimated from the pointmaps by the alignment; the photo had no prior.
+    Estimated,
+    /// The photo's prior: given by the user, or from its EXIF and agreed with by the
+    /// pointmaps' estimate (their ratio `estimate_over_prior` within
+    /// [`FOCAL_PRIOR_TOLERANCE`]).
+    Prior {
+        /// Where the prior came from.
+        kind: super::FocalPriorKind,
+        /// The estimate divided by the prior.
+        estimate_over_prior: f64,
+    },
+    /// Estimated from the pointmaps: the photo's prior disagreed by more than
+    /// [`FOCAL_PRIOR_TOLERANCE`] (a cropped photo, a digital zoom, a wrong `--focal`).
+    EstimatedAgainstPrior {
+        /// Where the prior came from.
+        kind: super::FocalPriorKind,
+        /// The estimate divided by the prior.
+        estimate_over_prior: f64,
+    },
+    /// Given with the cameras (ground truth, a COLMAP model, a pairs file's focal_px).
+    Given,
+}
+
+/// The most a focal prior and the pointmaps' estimate may differ by, as a factor, for the
+/// prior to be taken: 1.25 (a quarter either way; the realistic oracle's estimates err by
+/// a few per cent, a photo cropped to half its width by 2×).
+pub const FOCAL_PRIOR_TOLERANCE: f64 = 1.25;
+
+impl FocalSource {
+    /// The focal length a view takes, and where from: `prior` (pixels of the pointmap)
+    /// where it agrees with `estimated` within [`FOCAL_PRIOR_TOLERANCE`] or the user gave
+    /// it (`--focal`, always taken), else `estimated`.
+    pub fn choose(
+        estimated: f64,
+        prior: Option<(f64, super::FocalPriorKind)>,
+    ) -> (f64, FocalSource) {
+        let Some((prior_px, kind)) = prior else {
+            return (estimated, FocalSource::Estimated);
+        };
+        let estimate_over_prior = estimated / prior_px;
+        let agrees =
+            (1.0 / FOCAL_PRIOR_TOLERANCE..=FOCAL_PRIOR_TOLERANCE).contains(&estimate_over_prior);
+        if agrees || kind == super::FocalPriorKind::Given {
+            (
+                prior_px,
+                FocalSource::Prior {
+                    kind,
+                    estimate_over_prior,
+                },
+            )
+        } else {
+            (
+                estimated,
+                FocalSource::EstimatedAgainstPrior {
+                    kind,
+                    estimate_over_prior,
+                },
+            )
+        }
+    }
+
+    /// How the run's output says it.
+    pub fn describe(&self) -> String {
+        match self {
+            FocalSource::Estimated => "estimated from the pointmaps".into(),
+            FocalSource::Prior {
+                kind,
+                estimate_over_prior,
+            } => format!(
+                "{} (the pointmaps' estimate is {:.2}× it)",
+                kind.describe(),
+                estimate_over_prior
+            ),
+            FocalSource::EstimatedAgainstPrior {
+                kind,
+                estimate_over_prior,
+            } => format!(
+                "estimated from the pointmaps: the {} is {:.2}× it, beyond the {:.0} % tolerance",
+                kind.describe(),
+                1.0 / estimate_over_prior,
+                100.0 * (FOCAL_PRIOR_TOLERANCE - 1.0)
+            ),
+            FocalSource::Given => "given with the cameras".into(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::FocalPriorKind;
+
+    #[test]
+    fn a_focal_prior_is_taken_where_the_estimate_agrees_or_the_user_gave_it() {
+        let exif = Some((500.0, FocalPriorKind::Exif35mm));
+        // Within 1.25× either way: the prior.
+        let (f, source) = FocalSource::choose(560.0, exif);
+        assert_eq!(f, 500.0);
+        assert!(
+            matches!(source, FocalSource::Prior { estimate_over_prior, .. } if (estimate_over_prior - 1.12).abs() < 1e-12)
+        );
+        assert_eq!(FocalSource::choose(401.0, exif).0, 500.0);
+        // Beyond: the estimate, and the prior's ratio recorded.
+        let (f, source) = FocalSource::choose(1000.0, exif);
+        assert_eq!(f, 1000.0);
+        assert!(
+            matches!(source, FocalSource::EstimatedAgainstPrior { estimate_over_prior, .. } if estimate_over_prior == 2.0)
+        );
+        assert!(source.describe().contains("0.50×"), "{}", source.describe());
+        // --focal is taken whatever the estimate says; no prior, the estimate.
+        assert_eq!(
+            FocalSource::choose(1000.0, Some((500.0, FocalPriorKind::Given))).0,
+            500.0
+        );
+        assert_eq!(
+            FocalSource::choose(1000.0, None),
+            (1000.0, FocalSource::Estimated)
+        );
+    }
 }

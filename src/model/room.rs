@@ -71,10 +71,61 @@ pub struct View {
     pub name: String,
     /// The photo, 8-bit RGB.
     pub image: RgbImage,
+    /// The photo file it was read from, if any (exports name the photo by it).
+    pub file: Option<PathBuf>,
     /// Known intrinsics at the photo's resolution, if any.
     pub intrinsics: Option<Intrinsics>,
     /// Ground truth for this view, when the dataset has it.
     pub ground_truth: Option<ViewGroundTruth>,
+    /// What the photo's file says of its focal length (EXIF) or what the user gave
+    /// (`--focal`), a prior for the alignment.
+    pub focal_prior: Option<FocalPrior>,
+    /// A camera another tool gave for this photo (a COLMAP model), used by
+    /// [`PoseSource::Known`](super::PoseSource::Known) runs.
+    pub known_camera: Option<KnownCamera>,
+}
+
+/// A focal length known before the alignment, in pixels of the photo (upright, at its
+/// resolution).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FocalPrior {
+    /// Focal length, photo pixels.
+    pub focal_px: f64,
+    /// Where it came from.
+    pub kind: FocalPriorKind,
+}
+
+/// Where a [`FocalPrior`] came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FocalPriorKind {
+    /// EXIF `FocalLengthIn35mmFilm`, over the photo's diagonal.
+    Exif35mm,
+    /// EXIF `FocalLength` with the sensor's `FocalPlaneXResolution`.
+    ExifFocalPlane,
+    /// Given by the user (`--focal`).
+    Given,
+}
+
+impl FocalPriorKind {
+    /// How the run's output names it.
+    pub fn describe(self) -> &'static str {
+        match self {
+            FocalPriorKind::Exif35mm => "EXIF 35 mm equivalent",
+            FocalPriorKind::ExifFocalPlane => "EXIF focal length and sensor resolution",
+            FocalPriorKind::Given => "--focal",
+        }
+    }
+}
+
+/// A photo's camera as another tool estimated it: its pose in that tool's world frame
+/// (whatever its unit) and its pinhole intrinsics at the photo's resolution.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KnownCamera {
+    /// Camera (OpenCV axes) to the tool's world.
+    pub world_from_cam: Pose,
+    /// Pinhole intrinsics at the photo's resolution.
+    pub intrinsics: Intrinsics,
 }
 
 /// A view's annotated truth, in metres and OpenCV camera axes.

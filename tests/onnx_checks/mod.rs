@@ -69,8 +69,11 @@ pub fn photo_room(width: u32, height: u32, views: usize) -> RoomInput {
                 image: image::RgbImage::from_fn(width, height, |x, y| {
                     image::Rgb([((x * 7 + y * 3 + v as u32 * 40) % 256) as u8, 120, 60])
                 }),
+                file: None,
                 intrinsics: None,
                 ground_truth: None,
+                focal_prior: None,
+                known_camera: None,
             })
             .collect(),
         ground_truth: None,
@@ -467,8 +470,11 @@ pub fn real_architecture_matches_pytorch(runtime: RuntimeChoice, tolerance: f64)
                 image: image::open(dir.join(format!("photo{v}.png")))
                     .unwrap()
                     .to_rgb8(),
+                file: None,
                 intrinsics: None,
                 ground_truth: None,
+                focal_prior: None,
+                known_camera: None,
             })
             .collect(),
         ground_truth: None,

@@ -327,6 +327,7 @@ fn build_view(files: ViewFiles, room_id: &str) -> Result<View> {
     Ok(View {
         name: files.name,
         image: files.rgb,
+        file: Some(rgb_path),
         intrinsics: Some(intrinsics),
         ground_truth: Some(ViewGroundTruth {
             world_from_cam,
@@ -336,6 +337,8 @@ fn build_view(files: ViewFiles, room_id: &str) -> Result<View> {
             depth: Some(depth),
             room_id: room_id.to_string(),
         }),
+        focal_prior: None,
+        known_camera: None,
     })
 }
 
