@@ -293,19 +293,19 @@ pub fn run_observed(
             .collect::<Result<Vec<_>>>()?,
         // NonCuboid's boxes, turned into regions on each view's own pointmap as the real
         // detector's are.
-        DetectorSource::Boxes => (0..room.views.len())
-            .map(|v| {
-                let boxes = oracle.detect_boxes(room, v)?;
-                let photo = &room.views[v].image;
-                let geometry =
-                    crate::model::NetworkGeometry::for_image(photo.width(), photo.height())?;
-                crate::infer::reference::regions_from_boxes(
-                    own_pointmap(&stored.full, v)?,
-                    &boxes,
-                    &geometry,
-                )
-            })
-            .collect::<Result<Vec<_>>>()?,
+        DetectorSource::Boxes => {
+            let geometries = room.network_geometries()?;
+            (0..room.views.len())
+                .map(|v| {
+                    let boxes = oracle.detect_boxes(room, v)?;
+                    crate::infer::reference::regions_from_boxes(
+                        own_pointmap(&stored.full, v)?,
+                        &boxes,
+                        &geometries[v],
+                    )
+                })
+                .collect::<Result<Vec<_>>>()?
+        }
         DetectorSource::PlanesFromPointmap => detect_in_pointmaps(&stored.full, room.views.len())?,
     };
     progress(Stage::Detect, 1.0);
@@ -428,10 +428,8 @@ fn run_onnx(
     observer.tell(|| graph.to_string());
     // As with the oracle, each pair is sampled as the network gives it and only as many as
     // the budget allows stay at full resolution (the network's size is the photos').
-    let size = room.views.first().map_or(Ok((0, 0)), |v| {
-        crate::model::NetworkGeometry::for_image(v.image.width(), v.image.height())
-            .map(|g| (g.width, g.height))
-    })?;
+    let geometries = room.network_geometries()?;
+    let size = geometries.first().map_or((0, 0), |g| (g.width, g.height));
     let mut store = PairStore::new(
         room.views.len(),
         graph.pairs.len(),
@@ -457,9 +455,8 @@ fn run_onnx(
                 let photo = &room.views[v].image;
                 let boxes = detector.detect_boxes(photo)?;
                 let own = own_pointmap(pairs, v)?;
-                let geometry =
-                    crate::model::NetworkGeometry::for_image(photo.width(), photo.height())?;
-                let regions = crate::infer::reference::regions_from_boxes(own, &boxes, &geometry)?;
+                let regions =
+                    crate::infer::reference::regions_from_boxes(own, &boxes, &geometries[v])?;
                 progress(Stage::Detect, (v + 1) as f64 / room.views.len() as f64);
                 Ok(regions)
             })
@@ -502,9 +499,11 @@ fn run_onnx(
 /// intrinsics at the pointmaps' resolution, for a [`PoseSource::Known`] run; a view
 /// without one is the error, naming it.
 fn known_cameras(room: &RoomInput) -> Result<Vec<(crate::geom::Pose, crate::geom::Intrinsics)>> {
+    let geometries = room.network_geometries()?;
     room.views
         .iter()
-        .map(|view| {
+        .zip(&geometries)
+        .map(|(view, g)| {
             let known = view.known_camera.ok_or_else(|| {
                 Error::Invalid(format!(
                     "room {}: no known camera for photo `{}` (the cameras given with --poses \
@@ -512,8 +511,6 @@ fn known_cameras(room: &RoomInput) -> Result<Vec<(crate::geom::Pose, crate::geom
                     room.name, view.name
                 ))
             })?;
-            let g =
-                crate::model::NetworkGeometry::for_image(view.image.width(), view.image.height())?;
             Ok((known.world_from_cam, g.intrinsics(&known.intrinsics)))
         })
         .collect()
@@ -724,17 +721,17 @@ fn focal_priors(
     room: &RoomInput,
     options: &RunOptions,
 ) -> Result<Vec<Option<(f64, crate::model::FocalPriorKind)>>> {
+    let geometries = room.network_geometries()?;
     room.views
         .iter()
-        .map(|view| {
+        .zip(&geometries)
+        .map(|(view, g)| {
             let Some(prior) = view.focal_prior else {
                 return Ok(None);
             };
             if prior.kind != crate::model::FocalPriorKind::Given && !options.exif_focal {
                 return Ok(None);
             }
-            let g =
-                crate::model::NetworkGeometry::for_image(view.image.width(), view.image.height())?;
             Ok(Some((prior.focal_px * g.scale, prior.kind)))
         })
         .collect()

@@ -645,3 +645,132 @@ fn run_takes_focal_lengths_from_the_command_line_and_says_where_each_came_from()
     let bad = roomlayout(&["run", room, "--focal", list.to_str().unwrap(), "--out", out]);
     assert!(String::from_utf8_lossy(&bad.stderr).contains("line 2: expected `NAME PX`"));
 }
+
+#[test]
+fn json_on_stdout_quiet_and_verbose_runs_say_what_they_should() {
+    let dir = tempfile::tempdir().unwrap();
+    let room = common::fixture_room();
+    let room = room.to_str().unwrap();
+    let out = dir.path().join("out");
+    let out = out.to_str().unwrap();
+    let parse = |output: &std::process::Output| -> serde_json::Value {
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        serde_json::from_slice(&output.stdout).unwrap_or_else(|e| {
+            panic!(
+                "stdout is not JSON alone ({e}): {}",
+                String::from_utf8_lossy(&output.stdout)
+            )
+        })
+    };
+
+    // `run --json -`: the summary alone on stdout, the text on stderr.
+    let run = roomlayout(&["run", room, "--noise", "0", "--out", out, "--json", "-"]);
+    let summary = parse(&run);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(stderr.contains("layout: "), "{stderr}");
+    let layout =
+        roomlayout::io::export::read_layout_file(&dir.path().join("out/layout.json")).unwrap();
+    let walls = layout
+        .planes
+        .iter()
+        .filter(|p| p.kind == roomlayout::model::PlaneKind::Wall)
+        .count();
+    assert_eq!(summary["layout"]["walls"], walls);
+    assert_eq!(
+        summary["views"].as_array().unwrap().len(),
+        layout.cameras.len()
+    );
+    assert_eq!(summary["views"][0]["focal_source"], "estimated");
+    assert_eq!(summary["ground_truth"]["plane_recall"], 1.0);
+    assert_eq!(summary["files"][0], "layout.json");
+    assert!(summary["stage_seconds"].as_array().unwrap().len() >= 3);
+
+    // `-q`: nothing but the JSON file's contents; `--json FILE` writes the same keys.
+    let file = dir.path().join("run.json");
+    let quiet = roomlayout(&[
+        "-q",
+        "run",
+        room,
+        "--noise",
+        "0",
+        "--out",
+        out,
+        "--json",
+        file.to_str().unwrap(),
+    ]);
+    assert!(quiet.status.success());
+    assert!(
+        quiet.stdout.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&quiet.stdout)
+    );
+    assert!(
+        quiet.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&quiet.stderr)
+    );
+    let written: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&file).unwrap()).unwrap();
+    assert_eq!(written["layout"], summary["layout"]);
+
+    // `-v`: the wall clusters' members and each view's focal length.
+    let verbose = roomlayout(&["run", room, "--noise", "0", "--out", out, "-v"]);
+    assert!(verbose.status.success());
+    let stdout = String::from_utf8_lossy(&verbose.stdout);
+    assert!(stdout.contains("  wall cluster 0: "), "{stdout}");
+    assert!(stdout.contains("  focal of 0: "), "{stdout}");
+    assert!(roomlayout(&["-q", "-v", "info", room]).status.code() == Some(2));
+
+    // `info --json -` and `models --json -`.
+    let info = parse(&roomlayout(&["info", room, "--json", "-"]));
+    assert_eq!(info["rooms"].as_array().unwrap().len(), 1);
+    assert_eq!(info["rooms"][0]["error"], serde_json::Value::Null);
+    assert_eq!(
+        info["rooms"][0]["views"].as_array().unwrap().len(),
+        layout.cameras.len()
+    );
+    let models = Command::new(env!("CARGO_BIN_EXE_roomlayout"))
+        .args(["models", "--json", "-"])
+        .env_remove("ROOMLAYOUT_POINTMAP_MODEL")
+        .env_remove("ROOMLAYOUT_DETECTOR_MODEL")
+        .env("XDG_CONFIG_HOME", dir.path())
+        .output()
+        .unwrap();
+    if cfg!(feature = "onnx") {
+        let models = parse(&models);
+        assert!(
+            models["runtime"].as_str().unwrap().contains("ONNX"),
+            "{models}"
+        );
+        assert_eq!(models["pointmap_model"], serde_json::Value::Null);
+    }
+}
+
+#[test]
+fn colour_only_where_a_terminal_would_show_it_and_never_with_no_color() {
+    // A usage error is clap's, coloured when forced; NO_COLOR wins over the force, and a
+    // pipe (this test's stdout and stderr) gets none by default.
+    let error = |env: &[(&str, &str)]| {
+        let mut command = Command::new(env!("CARGO_BIN_EXE_roomlayout"));
+        command.args(["run", "--no-such-option"]);
+        command.env_remove("NO_COLOR").env_remove("CLICOLOR_FORCE");
+        for (key, value) in env {
+            command.env(key, value);
+        }
+        let output = command.output().unwrap();
+        assert_eq!(output.status.code(), Some(2));
+        String::from_utf8_lossy(&output.stderr).into_owned()
+    };
+    assert!(error(&[("CLICOLOR_FORCE", "1")]).contains('\x1b'));
+    let plain = error(&[]);
+    assert!(
+        plain.contains("--no-such-option") && !plain.contains('\x1b'),
+        "{plain:?}"
+    );
+    let no_color = error(&[("CLICOLOR_FORCE", "1"), ("NO_COLOR", "1")]);
+    assert!(!no_color.contains('\x1b'), "{no_color:?}");
+}

@@ -479,11 +479,15 @@ fn realestate10k_cameras_are_known_poses_and_frames_are_picked_evenly() {
     // The oracle cannot run on photos alone; the frames were read (the error is the run's).
     let stderr = String::from_utf8_lossy(&picked.stderr);
     assert!(!stderr.contains("--frames"), "{stderr}");
+    // A HEIC frame that is not one (the last in name order, so picked): refused by name,
+    // as unreadable where libheif decodes it, else with how to convert it.
     std::fs::write(clip.join("IMG_0001.HEIC"), b"not decoded").unwrap();
     let heic = roomlayout(&["run", clip.to_str().unwrap(), "--frames", "3"]);
     let stderr = String::from_utf8_lossy(&heic.stderr);
+    assert!(!heic.status.success());
     assert!(
-        stderr.contains("1 HEIC photo") && stderr.contains("heif-convert"),
+        stderr.contains("IMG_0001.HEIC")
+            && (stderr.contains("not a readable HEIC photo") || stderr.contains("heif-convert")),
         "{stderr}"
     );
 }
@@ -562,4 +566,86 @@ pickle.dump(output, open(sys.argv[2], "wb"))
         .unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("missing view2"));
+}
+
+/// The output of mini-dust3r's `inference()` for DUSt3R's architecture with small random
+/// weights, saved with `torch.save` (`tests/dust3r/`, written by
+/// `tools/make_dust3r_fixture.py`): the tool reads it without torch to exactly the arrays
+/// torch reads (`expected_pairs.npz`), `align` takes the result, and a torch file whose
+/// pickle would build anything but tensors and plain data is refused without running it.
+#[test]
+fn a_real_dust3r_torch_file_converts_without_torch() {
+    let dir = tempfile::tempdir().unwrap();
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/dust3r");
+    let tool = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/dust3r_to_pairs.py");
+    let converted = dir.path().join("pairs.npz");
+    let convert = |input: &Path| {
+        Command::new("python3")
+            .arg(&tool)
+            .args([input.to_str().unwrap(), converted.to_str().unwrap()])
+            .output()
+            .unwrap()
+    };
+    let out = convert(&fixtures.join("inference_output.pth"));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("6 pairs of 3 photos, 64x48 pointmaps"),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let same = python(
+        r#"
+import sys
+import numpy as np
+ours, torchs = np.load(sys.argv[1]), np.load(sys.argv[2])
+assert sorted(ours.files) == sorted(torchs.files), (ours.files, torchs.files)
+for key in torchs.files:
+    assert ours[key].dtype == torchs[key].dtype and np.array_equal(ours[key], torchs[key]), key
+print("same", len(torchs.files))
+"#,
+        &[
+            converted.to_str().unwrap(),
+            fixtures.join("expected_pairs.npz").to_str().unwrap(),
+        ],
+    );
+    assert_eq!(same.trim(), "same 6");
+    let aligned = roomlayout(&["align", converted.to_str().unwrap()]);
+    assert!(
+        aligned.status.success(),
+        "{}",
+        String::from_utf8_lossy(&aligned.stderr)
+    );
+    assert!(
+        String::from_utf8_lossy(&aligned.stdout).contains("3 views, 6 pairs"),
+        "{}",
+        String::from_utf8_lossy(&aligned.stdout)
+    );
+
+    // A torch zip whose pickle calls os.system: refused, and the command never runs.
+    let evil = dir.path().join("evil.pth");
+    let marker = dir.path().join("ran");
+    python(
+        r#"
+import os, pickle, sys, zipfile
+class Run:
+    def __reduce__(self):
+        return (os.system, ("touch " + sys.argv[2],))
+with zipfile.ZipFile(sys.argv[1], "w") as z:
+    z.writestr("out/data.pkl", pickle.dumps({"view1": Run()}, protocol=2))
+    z.writestr("out/byteorder", "little")
+"#,
+        &[evil.to_str().unwrap(), marker.to_str().unwrap()],
+    );
+    let out = convert(&evil);
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("system: not a tensor or plain data"),
+        "{stderr}"
+    );
+    assert!(!marker.exists(), "the file's command ran");
 }

@@ -5,8 +5,11 @@ Usage:
   python3 tools/dust3r_to_pairs.py OUTPUT.pth pairs.npz [--focal PX]
 
 OUTPUT is what `dust3r.inference.inference(pairs, model, device)` returns (MASt3R's is the
-same for these keys), saved with `torch.save(output, "OUTPUT.pth")` (read with torch), or
-the same dict pickled with its tensors as numpy arrays (`OUTPUT.pkl`, read without torch):
+same for these keys), saved with `torch.save(output, "OUTPUT.pth")`, or the same dict
+pickled with its tensors as numpy arrays (`OUTPUT.pkl`). A torch file (the zip format
+torch.save writes since torch 1.6) is read without torch: its pickle may hold only
+tensors, dicts, lists, tuples, strings and numbers (no other class is built, so no code
+in the file runs); an older torch file is read with torch where it is installed.
 
   view1["idx"], view2["idx"]      (P,) the photos' indices of each ordered pair
   pred1["pts3d"]                  (P, H, W, 3) view1's points in view1's camera frame
@@ -19,10 +22,82 @@ camera frame is OpenCV's (x right, y down, z forward), as roomlayout's; nothing 
 Every photo must be the first view of some pair (DUSt3R's symmetrised pair list does that).
 """
 import argparse
+import collections
 import pickle
 import sys
+import zipfile
 
 import numpy as np
+
+# torch's storage classes, as torch.save names them, and their numpy types.
+STORAGE_DTYPES = {
+    "DoubleStorage": np.float64, "FloatStorage": np.float32, "HalfStorage": np.float16,
+    "LongStorage": np.int64, "IntStorage": np.int32, "ShortStorage": np.int16,
+    "CharStorage": np.int8, "ByteStorage": np.uint8, "BoolStorage": np.bool_,
+}
+
+
+class StorageType:
+    """A torch storage class named in a pickle, standing for its numpy dtype."""
+
+    def __init__(self, name):
+        self.name = name
+        self.dtype = STORAGE_DTYPES[name]
+
+
+def rebuild_tensor(storage, offset, size, stride, *_rest):
+    """torch._utils._rebuild_tensor_v2: a strided view of a storage, copied to an array."""
+    itemsize = storage.dtype.itemsize
+    view = np.lib.stride_tricks.as_strided(
+        storage[offset:], shape=tuple(size), strides=tuple(s * itemsize for s in stride))
+    return np.array(view)
+
+
+class TorchZipUnpickler(pickle.Unpickler):
+    """Reads a torch.save zip's data.pkl with its tensors as numpy arrays."""
+
+    def __init__(self, file, archive, prefix, byteorder):
+        super().__init__(file)
+        self.archive, self.prefix, self.byteorder = archive, prefix, byteorder
+
+    def find_class(self, module, name):
+        if (module, name) == ("torch._utils", "_rebuild_tensor_v2"):
+            return rebuild_tensor
+        if module == "torch" and name in STORAGE_DTYPES:
+            return StorageType(name)
+        if (module, name) == ("collections", "OrderedDict"):
+            return collections.OrderedDict
+        if (module, name) == ("torch", "Size"):
+            return tuple
+        raise pickle.UnpicklingError(
+            f"{module}.{name}: not a tensor or plain data (inference()'s output holds only those)")
+
+    def persistent_load(self, pid):
+        if not (isinstance(pid, tuple) and len(pid) == 5 and pid[0] == "storage"):
+            raise pickle.UnpicklingError(f"unexpected persistent id {pid!r}")
+        _, storage_type, key, _location, count = pid
+        data = self.archive.read(f"{self.prefix}/data/{key}")
+        dtype = np.dtype(storage_type.dtype).newbyteorder("<" if self.byteorder == "little" else ">")
+        storage = np.frombuffer(data, dtype=dtype, count=count)
+        return storage.astype(storage.dtype.newbyteorder("="))
+
+
+def load_torch_zip(path):
+    """A torch.save zip file's object, its tensors as numpy arrays, without torch."""
+    with zipfile.ZipFile(path) as archive:
+        pickles = [n for n in archive.namelist() if n.endswith("/data.pkl")]
+        if len(pickles) != 1:
+            sys.exit(f"{path}: a torch zip file holds one */data.pkl, found {len(pickles)}")
+        prefix = pickles[0][: -len("/data.pkl")]
+        names = set(archive.namelist())
+        byteorder = "little"
+        if f"{prefix}/byteorder" in names:
+            byteorder = archive.read(f"{prefix}/byteorder").decode().strip()
+        with archive.open(pickles[0]) as data:
+            try:
+                return TorchZipUnpickler(data, archive, prefix, byteorder).load()
+            except (pickle.UnpicklingError, KeyError) as error:
+                sys.exit(f"{path}: {error}")
 
 
 def as_array(value, name):
@@ -41,10 +116,12 @@ def load(path):
     if path.endswith((".pkl", ".pickle")):
         with open(path, "rb") as f:
             return pickle.load(f)
+    if zipfile.is_zipfile(path):
+        return load_torch_zip(path)
     try:
         import torch
     except ImportError:
-        sys.exit(f"{path}: reading a torch file needs torch (pip install torch), or pickle the dict with numpy arrays as OUTPUT.pkl")
+        sys.exit(f"{path}: not a torch zip file; reading an older torch file needs torch (pip install torch), or pickle the dict with numpy arrays as OUTPUT.pkl")
     return torch.load(path, map_location="cpu", weights_only=False)
 
 

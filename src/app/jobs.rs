@@ -316,16 +316,22 @@ impl RoomLayoutApp {
                     let one = builder.pick_folder();
                     Box::pin(async move { one.await.map(|h| vec![h]) })
                 }
-                Picks::InputFiles => Box::pin(
-                    builder
-                        .add_filter(
-                            "photos, pairs, caches, sessions",
-                            &["jpg", "jpeg", "png", "JPG", "JPEG", "PNG", "npz", "json"],
-                        )
-                        .add_filter("photos", &["jpg", "jpeg", "png", "JPG", "JPEG", "PNG"])
-                        .add_filter("all files", &["*"])
-                        .pick_files(),
-                ),
+                Picks::InputFiles => {
+                    // HEIC too where this build decodes it.
+                    let mut photos = vec!["jpg", "jpeg", "png", "JPG", "JPEG", "PNG"];
+                    if crate::io::heic::DECODES_HEIC {
+                        photos.extend(["heic", "heif", "HEIC", "HEIF"]);
+                    }
+                    let mut inputs = photos.clone();
+                    inputs.extend(["npz", "json"]);
+                    Box::pin(
+                        builder
+                            .add_filter("photos, pairs, caches, sessions", &inputs)
+                            .add_filter("photos", &photos)
+                            .add_filter("all files", &["*"])
+                            .pick_files(),
+                    )
+                }
             };
         let spawned = std::thread::Builder::new()
             .name("roomlayout-dialog".into())

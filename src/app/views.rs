@@ -14,7 +14,7 @@ use eframe::egui::{
 };
 
 use super::state::AppState;
-use crate::model::{NetworkGeometry, PlaneKind, RegionKind, RegionRef, RoomInput, ViewDetections};
+use crate::model::{PlaneKind, RegionKind, RegionRef, RoomInput, ViewDetections};
 use crate::pipeline::RunOutput;
 use crate::render::style::{RegionRole, region_roles, role_rgb};
 
@@ -560,7 +560,7 @@ fn photo_ui(
     let painter = ui.painter_at(rect);
     let uv = Rect::from_min_max(pos2(0.0, 0.0), pos2(1.0, 1.0));
     painter.image(photo.id(), rect, uv, Color32::WHITE);
-    let Ok(g) = NetworkGeometry::for_image(image.width(), image.height()) else {
+    let Ok(g) = loaded.room.network_geometry(view) else {
         return None;
     };
     let scale = rect.width() / image.width() as f32;

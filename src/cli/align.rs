@@ -10,6 +10,8 @@ use roomlayout::model::PairGraph;
 use roomlayout::model::Scale;
 use serde_json::json;
 
+use super::console::{Console, JsonTarget};
+
 /// The arguments of `align`.
 #[derive(clap::Args, Debug)]
 pub(super) struct AlignArgs {
@@ -33,14 +35,15 @@ pub(super) struct AlignArgs {
     /// alternation (0 skips it).
     #[arg(long, default_value_t = 0)]
     refine_iterations: usize,
-    /// Write the result as JSON here.
-    #[arg(long)]
-    json: Option<PathBuf>,
+    /// Write the result as JSON to FILE, or to stdout with `-` (the text then goes to stderr).
+    #[arg(long, value_name = "FILE|-", value_parser = JsonTarget::parse)]
+    json: Option<JsonTarget>,
 }
 
 /// Aligns the file's pairs of the chosen graph and prints the cameras (and, when the
 /// file has them, the errors against its true cameras).
-pub(super) fn align(args: AlignArgs) -> anyhow::Result<()> {
+pub(super) fn align(args: AlignArgs, console: Console) -> anyhow::Result<()> {
+    let console = console.for_json(args.json.as_ref());
     let options = AlignOptions {
         iterations: args.iters,
         pinhole: !args.free_points,
@@ -52,7 +55,7 @@ pub(super) fn align(args: AlignArgs) -> anyhow::Result<()> {
         },
         ..AlignOptions::default()
     };
-    let (path, graph, json_path) = (args.pairs.as_path(), args.graph, args.json.as_deref());
+    let (path, graph, json_path) = (args.pairs.as_path(), args.graph, args.json.as_ref());
     let file = roomlayout::io::pairs_npz::read_pairs_npz(path)?;
     let pairs = match graph {
         None => file.pairs,
@@ -79,7 +82,7 @@ pub(super) fn align(args: AlignArgs) -> anyhow::Result<()> {
     let alignment = align_pairs(&pairs, file.view_count, &options)
         .with_context(|| format!("aligning {}", path.display()))?;
     let seconds = started.elapsed().as_secs_f64();
-    println!(
+    console.say(format!(
         "{}: {} views, {} pairs; {} rounds, final loss {:.6}, {:.3} s",
         path.display(),
         file.view_count,
@@ -87,7 +90,7 @@ pub(super) fn align(args: AlignArgs) -> anyhow::Result<()> {
         alignment.iterations,
         alignment.final_loss,
         seconds
-    );
+    ));
     for (v, (pose, f)) in alignment
         .scene
         .world_from_cam
@@ -99,10 +102,10 @@ pub(super) fn align(args: AlignArgs) -> anyhow::Result<()> {
             .focal_px
             .as_ref()
             .map_or(String::new(), |k| format!(" (file: {:.1})", k[v]));
-        println!(
+        console.say(format!(
             "  view {v}: centre {:.4?}, focal {f:.1} px{known}",
             pose.translation.to_array()
-        );
+        ));
     }
     let mut report = json!({
         "world_from_cam": alignment.scene.world_from_cam,
@@ -117,19 +120,17 @@ pub(super) fn align(args: AlignArgs) -> anyhow::Result<()> {
         let (rra, rta, maa) = pose_accuracy(&errors);
         let rot = mean(errors.iter().map(|e| e.rotation_deg));
         let trans = mean(errors.iter().map(|e| e.translation_deg));
-        println!(
+        console.say(format!(
             "against gt_world_from_cam: RRA@15 {rra:.3}, RTA@15 {rta:.3}, mAA@30 {maa:.3}; mean rotation error {rot:.3}°, mean translation direction error {trans:.3}°"
-        );
+        ));
         report["rra15"] = json!(rra);
         report["rta15"] = json!(rta);
         report["maa30"] = json!(maa);
         report["mean_rot_err_deg"] = json!(rot);
         report["mean_trans_err_deg"] = json!(trans);
     }
-    if let Some(out) = json_path {
-        let bytes = serde_json::to_vec_pretty(&report).context("serialising the result")?;
-        roomlayout::io::write_atomic(out, &bytes)?;
-        println!("result: {}", out.display());
+    if let Some(target) = json_path {
+        target.write(&report, "result", &console)?;
     }
     Ok(())
 }

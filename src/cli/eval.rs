@@ -13,6 +13,7 @@ use roomlayout::eval::dataset::{
 };
 use roomlayout::eval::report::RoomOutcome;
 
+use super::console::{Console, JsonTarget};
 use super::options::PipelineArgs;
 
 /// The arguments of `eval`.
@@ -23,10 +24,10 @@ pub(super) struct EvalArgs {
     dataset: Option<PathBuf>,
     #[command(flatten)]
     pipeline: PipelineArgs,
-    /// Also write the report as JSON here (with --shard: the shard's partial report,
-    /// which --merge pools).
-    #[arg(long)]
-    json: Option<PathBuf>,
+    /// Also write the report as JSON to FILE, or to stdout with `-` (the text then goes
+    /// to stderr); with --shard: the shard's partial report, which --merge-shards pools.
+    #[arg(long, value_name = "FILE|-", value_parser = JsonTarget::parse)]
+    json: Option<JsonTarget>,
     /// Evaluate only every N-th room from room K (K/N, 0 ≤ K < N), in the order an
     /// unsharded run takes them; needs --json for the partial report.
     #[arg(long, value_name = "K/N", requires = "json")]
@@ -39,17 +40,18 @@ pub(super) struct EvalArgs {
 
 /// Evaluates the dataset (or one shard of it, or merges shards) with a progress bar and
 /// prints the pooled figures and every failed room (and writes the JSON report, when asked).
-pub(super) fn eval(args: EvalArgs) -> anyhow::Result<()> {
+pub(super) fn eval(args: EvalArgs, console: Console) -> anyhow::Result<()> {
+    let console = console.for_json(args.json.as_ref());
     if !args.merge_shards.is_empty() {
-        return merge(&args.merge_shards, args.json.as_deref());
+        return merge(&args.merge_shards, args.json.as_ref(), &console);
     }
     let options = args.pipeline.options_for("eval")?;
     let Some(dataset) = args.dataset.as_deref() else {
         anyhow::bail!("eval: give a dataset, or --merge-shards PART…");
     };
-    let json_path = args.json.as_deref();
+    let json_path = args.json.as_ref();
     let started = Instant::now();
-    let bar = ProgressBar::new(0);
+    let bar = console.progress(ProgressBar::new(0));
     bar.set_style(
         ProgressStyle::with_template(
             "{spinner} eval [{bar:40}] {pos}/{len} rooms, {elapsed} elapsed, ETA {eta}",
@@ -76,7 +78,7 @@ pub(super) fn eval(args: EvalArgs) -> anyhow::Result<()> {
             .iter()
             .filter(|(_, o)| matches!(o, RoomOutcome::Failed(_)))
             .count();
-        println!(
+        console.say(format!(
             "{}: shard {}/{}: {} of {} room(s), {failed} failed or skipped, {:.1} s",
             dataset.display(),
             shard.index,
@@ -84,13 +86,13 @@ pub(super) fn eval(args: EvalArgs) -> anyhow::Result<()> {
             part.outcomes.len(),
             part.rooms_total,
             part.seconds
-        );
-        let bytes = serde_json::to_vec_pretty(&part).context("serialising the partial report")?;
-        roomlayout::io::write_atomic(path, &bytes)?;
-        println!(
-            "partial report: {} (pool the shards with eval --merge-shards)",
-            path.display()
-        );
+        ));
+        let value = serde_json::to_value(&part).context("serialising the partial report")?;
+        path.write(
+            &value,
+            "partial report (pool the shards with eval --merge-shards)",
+            &console,
+        )?;
         return Ok(());
     }
     let evaluation = evaluate_dataset(dataset, &options, &progress, &AtomicBool::new(false))?;
@@ -103,11 +105,16 @@ pub(super) fn eval(args: EvalArgs) -> anyhow::Result<()> {
         seconds,
         &report,
         json_path,
+        &console,
     )
 }
 
 /// Pools partial reports (`--merge-shards`) and prints and writes the result as one run would.
-fn merge(paths: &[PathBuf], json_path: Option<&std::path::Path>) -> anyhow::Result<()> {
+fn merge(
+    paths: &[PathBuf],
+    json_path: Option<&JsonTarget>,
+    console: &Console,
+) -> anyhow::Result<()> {
     let parts = paths
         .iter()
         .map(|p| {
@@ -120,7 +127,14 @@ fn merge(paths: &[PathBuf], json_path: Option<&std::path::Path>) -> anyhow::Resu
     let first = &parts[0].1;
     let seconds: f64 = parts.iter().map(|(_, p)| p.seconds).sum();
     let report = evaluation.to_json_with(&first.dataset, first.options.clone(), seconds)?;
-    print_report(&first.dataset, &evaluation, seconds, &report, json_path)
+    print_report(
+        &first.dataset,
+        &evaluation,
+        seconds,
+        &report,
+        json_path,
+        console,
+    )
 }
 
 /// Prints the pooled figures and every failed room, and writes the JSON report.
@@ -129,34 +143,35 @@ fn print_report(
     evaluation: &roomlayout::eval::dataset::DatasetEvaluation,
     seconds: f64,
     report: &serde_json::Value,
-    json_path: Option<&std::path::Path>,
+    json_path: Option<&JsonTarget>,
+    console: &Console,
 ) -> anyhow::Result<()> {
     let pooled = &evaluation.report;
     let failed = &pooled.rooms_failed;
     let view_mean = |i: usize| [pooled.re_iou, pooled.re_pe, pooled.re_ee, pooled.re_rmse][i];
     let (rra, rta, maa) = (pooled.rra15, pooled.rta15, pooled.maa30);
-    println!(
+    console.say(format!(
         "{}: {} room(s) evaluated, {} failed or skipped, {:.1} s",
         dataset,
         pooled.rooms,
         failed.len(),
         seconds
-    );
-    println!(
+    ));
+    console.say(format!(
         "{:<14} {:>9} {:>9}   (evaluated rooms only: {:>9} {:>9})",
         "3D planes", "precision", "recall", "precision", "recall"
-    );
+    ));
     for (_, _, key) in PLANE_THRESHOLDS {
         let get =
             |m: &std::collections::BTreeMap<String, f64>| m.get(key).copied().unwrap_or(f64::NAN);
-        println!(
+        console.say(format!(
             "{:<14} {:>9.4} {:>9.4}   {:>31.4} {:>9.4}",
             key,
             get(&pooled.plane_precision),
             get(&pooled.plane_recall),
             get(&pooled.plane_precision_evaluated_only),
             get(&pooled.plane_recall_evaluated_only),
-        );
+        ));
     }
     let nan_note = if pooled.nan_views.values().any(|&n| n > 0) {
         format!(
@@ -169,40 +184,70 @@ fn print_report(
     } else {
         String::new()
     };
-    println!(
+    console.say(format!(
         "re-IoU {:.4}  re-PE {:.4}  re-EE {:.2} px  re-RMSE {:.4} m over {} views{nan_note}",
         view_mean(0),
         view_mean(1),
         view_mean(2),
         view_mean(3),
         pooled.views_evaluated,
-    );
+    ));
     let show = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.3}"));
-    println!(
+    console.say(format!(
         "wall ends: mean {} m, median {} m over {} ends; footprint IoU: mean {} over {} rooms",
         show(pooled.wall_end_error_m.mean),
         show(pooled.wall_end_error_m.median),
         pooled.wall_end_error_m.count,
         show(pooled.footprint_iou.mean),
         pooled.footprint_iou.count,
-    );
+    ));
     match (rra, rta, maa) {
-        (Some(a), Some(b), Some(c)) => println!("RRA@15 {a:.4}  RTA@15 {b:.4}  mAA@30 {c:.4}"),
-        _ => println!("poses given: RRA/RTA/mAA not applicable"),
+        (Some(a), Some(b), Some(c)) => {
+            console.say(format!("RRA@15 {a:.4}  RTA@15 {b:.4}  mAA@30 {c:.4}"))
+        }
+        _ => console.say("poses given: RRA/RTA/mAA not applicable"),
     }
     for f in failed {
-        println!("  failed: {}: {}", f.room, f.reason);
+        console.say(format!("  failed: {}: {}", f.room, f.reason));
     }
     if pooled.rooms_failed_unknown_gt > 0 {
-        println!(
+        console.say(format!(
             "  {} failed room(s) excluded from the pooled precision and recall: their ground truth could not be read",
             pooled.rooms_failed_unknown_gt
-        );
+        ));
     }
-    if let Some(path) = json_path {
-        let bytes = serde_json::to_vec_pretty(report).context("serialising the report")?;
-        roomlayout::io::write_atomic(path, &bytes)?;
-        println!("report: {}", path.display());
+    if console.verbose() {
+        for outcome in &evaluation.outcomes {
+            if let RoomOutcome::Evaluated(room) = outcome {
+                console.detail(room_line(room));
+            }
+        }
+    }
+    if let Some(target) = json_path {
+        target.write(report, "report", console)?;
     }
     Ok(())
+}
+
+/// One evaluated room's line for `-v`: its plane precision and recall at 10°/0.15 m and
+/// what it missed.
+fn room_line(room: &roomlayout::eval::RoomMetrics) -> String {
+    let tp = room.true_positives[1] as f64;
+    let missed = if room.missed_planes.is_empty() {
+        String::new()
+    } else {
+        let ids: Vec<String> = room
+            .missed_planes
+            .iter()
+            .map(|(id, kind)| format!("{} {id}", kind.name()))
+            .collect();
+        format!("; missed {}", ids.join(", "))
+    };
+    format!(
+        "  {}: plane precision {:.3}, recall {:.3} (10°, 0.15 m), {} views{missed}",
+        room.room,
+        tp / room.predicted_planes.max(1) as f64,
+        tp / room.gt_planes.max(1) as f64,
+        room.views.len(),
+    )
 }

@@ -2,6 +2,7 @@
 //! body; [`options`] holds the argument groups several subcommands share.
 
 mod align;
+mod console;
 mod eval;
 mod info;
 mod models;
@@ -23,6 +24,13 @@ use clap::{Parser, Subcommand};
 pub struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
+    /// Say nothing but warnings and errors: no progress, no summary (`--json -` still
+    /// writes its JSON).
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    quiet: bool,
+    /// Say more: the details behind the summary (each view, wall and room).
+    #[arg(short, long, global = true)]
+    verbose: bool,
 }
 
 #[derive(Subcommand, Debug)]
@@ -64,17 +72,22 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             .command
             .ok_or_else(|| anyhow::anyhow!("no default command"))?,
     };
+    let console = console::Console::new(match (cli.quiet, cli.verbose) {
+        (true, _) => console::Verbosity::Quiet,
+        (false, true) => console::Verbosity::Verbose,
+        (false, false) => console::Verbosity::Normal,
+    });
     match command {
-        Command::View(args) => view::view(args),
-        Command::Run(args) => run::run(args),
-        Command::Eval(args) => eval::eval(args),
-        Command::Pairs(args) => pairs::pairs(args),
-        Command::Score(args) => score::score(args),
-        Command::Align(args) => align::align(args),
-        Command::Render(args) => render::render(args),
-        Command::Synth(args) => synth::synth(args),
-        Command::Models(args) => models::models(args),
-        Command::Info(args) => info::info(args),
+        Command::View(args) => view::view(args, console),
+        Command::Run(args) => run::run(args, console),
+        Command::Eval(args) => eval::eval(args, console),
+        Command::Pairs(args) => pairs::pairs(args, console),
+        Command::Score(args) => score::score(args, console),
+        Command::Align(args) => align::align(args, console),
+        Command::Render(args) => render::render(args, console),
+        Command::Synth(args) => synth::synth(args, console),
+        Command::Models(args) => models::models(args, console),
+        Command::Info(args) => info::info(args, console),
         Command::Completions(args) => shell::completions(args),
         Command::Man(args) => shell::man(args),
     }

@@ -5,6 +5,8 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
+
+use super::console::Console;
 use roomlayout::model::{DetectorSource, MergeMethod, OracleOptions, PoseSource, RunOptions};
 
 /// Pipeline options shared by `run` and `eval`.
@@ -358,8 +360,8 @@ pub(super) fn parse_size(text: &str) -> Result<(u32, u32), String> {
 }
 
 /// A spinner for one run's stages (`{stage}: {percent}`, with the time elapsed).
-pub(super) fn stage_spinner() -> anyhow::Result<ProgressBar> {
-    let spinner = ProgressBar::new_spinner();
+pub(super) fn stage_spinner(console: &Console) -> anyhow::Result<ProgressBar> {
+    let spinner = console.progress(ProgressBar::new_spinner());
     spinner.set_style(
         ProgressStyle::with_template("{spinner} {msg} [{elapsed}]").context("progress template")?,
     );
@@ -368,16 +370,16 @@ pub(super) fn stage_spinner() -> anyhow::Result<ProgressBar> {
 }
 
 /// Chooses the ONNX runtime before a run that needs it and says which (and any warning).
-pub(super) fn report_runtime(options: &RunOptions) -> anyhow::Result<()> {
+pub(super) fn report_runtime(options: &RunOptions, console: &Console) -> anyhow::Result<()> {
     #[cfg(feature = "onnx")]
     if let roomlayout::model::Backend::Onnx(models) = &options.backend {
         let runtime = roomlayout::infer::onnx::runtime(models.options.runtime)?;
-        eprintln!("models run on {}", runtime.active.describe());
+        console.note(format!("models run on {}", runtime.active.describe()));
         if let Some(warning) = &runtime.warning {
-            eprintln!("warning: {warning}");
+            console.warn(warning);
         }
     }
     #[cfg(not(feature = "onnx"))]
-    let _ = options;
+    let _ = (options, console);
     Ok(())
 }

@@ -8,6 +8,7 @@ use roomlayout::infer::oracle::Oracle;
 use roomlayout::infer::{PlaneDetector, PointmapNetwork};
 use roomlayout::io::pairs_npz::{PairsFile, write_pairs_npz};
 
+use super::console::Console;
 use super::options::PipelineArgs;
 
 /// The arguments of `pairs`.
@@ -31,7 +32,7 @@ pub(super) struct PairsArgs {
 
 /// The oracle's predictions of every pair of the graph as a pairs.npz (and its regions
 /// as NonCuboid's boxes, when asked).
-pub(super) fn pairs(args: PairsArgs) -> anyhow::Result<()> {
+pub(super) fn pairs(args: PairsArgs, console: Console) -> anyhow::Result<()> {
     let options = &args.pipeline.options_for("pairs")?;
     // The pairs are `--graph`'s, as `run` would use them (one option for both: a second
     // `graph` here clashed with it and made clap refuse every `pairs` command line).
@@ -40,7 +41,7 @@ pub(super) fn pairs(args: PairsArgs) -> anyhow::Result<()> {
     let room = roomlayout::io::structured3d::read_single_room(room_path)?;
     let oracle = Oracle::new(&room, options.oracle.clone())?;
     let choice = roomlayout::pipeline::choose_pair_graph(&room, graph)?;
-    eprintln!("{choice}");
+    console.note(&choice);
     let pairs = choice
         .pairs
         .par_iter()
@@ -64,15 +65,15 @@ pub(super) fn pairs(args: PairsArgs) -> anyhow::Result<()> {
             roomlayout::io::reference_cache::detections_json(&regions, photo_per_network_px);
         let bytes = serde_json::to_vec(&value).context("serialising the detections")?;
         roomlayout::io::write_atomic(path, &bytes)?;
-        println!("detections written to {}", path.display());
+        console.say(format!("detections written to {}", path.display()));
     }
-    println!(
+    console.say(format!(
         "{}: {} views, {} pairs ({}) written to {}",
         room.name,
         file.view_count,
         file.pairs.len(),
         options.oracle.describe(),
         out.display()
-    );
+    ));
     Ok(())
 }

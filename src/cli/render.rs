@@ -5,6 +5,7 @@ use std::path::PathBuf;
 #[cfg(feature = "gui")]
 use anyhow::{Context, bail};
 
+use super::console::Console;
 use super::options::{PipelineArgs, parse_size};
 #[cfg(feature = "gui")]
 use super::options::{report_runtime, stage_spinner};
@@ -134,7 +135,7 @@ impl BirdseyeStep {
 
 /// Opens and runs the input, then draws the chosen panels offscreen.
 #[cfg(feature = "gui")]
-pub(super) fn render(args: RenderArgs) -> anyhow::Result<()> {
+pub(super) fn render(args: RenderArgs, console: Console) -> anyhow::Result<()> {
     use roomlayout::app::headless::{CameraView, PictureOptions, open_and_run, render_pictures};
     use roomlayout::pipeline::Stage;
 
@@ -166,15 +167,15 @@ pub(super) fn render(args: RenderArgs) -> anyhow::Result<()> {
     let mut settings = roomlayout::app::Settings::default();
     settings.scene.color_mode = args.color.mode();
     settings.step = args.step.step();
-    report_runtime(&run_options)?;
-    let spinner = stage_spinner()?;
+    report_runtime(&run_options, &console)?;
+    let spinner = stage_spinner(&console)?;
     let progress = |stage: Stage, fraction: f64| {
         spinner.set_message(format!("{}: {:.0} %", stage.name(), 100.0 * fraction));
     };
     let mut state =
         open_and_run(args.input.as_deref(), &run_options, &progress).map_err(anyhow::Error::msg)?;
     if let Some(note) = state.error.take() {
-        spinner.suspend(|| eprintln!("warning: {note}"));
+        spinner.suspend(|| console.warn(note));
     }
     spinner.set_message("rendering");
     let options = PictureOptions {
@@ -192,19 +193,19 @@ pub(super) fn render(args: RenderArgs) -> anyhow::Result<()> {
             .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
             .with_context(|| format!("encoding {}", path.display()))?;
         roomlayout::io::write_atomic(&path, &png)?;
-        println!(
+        console.say(format!(
             "{}: {} ({}x{} px)",
             picture.name(),
             path.display(),
             image.width(),
             image.height()
-        );
+        ));
     }
     Ok(())
 }
 
 /// This build cannot render.
 #[cfg(not(feature = "gui"))]
-pub(super) fn render(_args: RenderArgs) -> anyhow::Result<()> {
+pub(super) fn render(_args: RenderArgs, _console: Console) -> anyhow::Result<()> {
     anyhow::bail!("this build cannot render: rebuild with the default `gui` feature")
 }

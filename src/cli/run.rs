@@ -14,6 +14,9 @@ use roomlayout::io::input::{
 use roomlayout::model::{PoseSource, RoomInput};
 use roomlayout::pipeline::{Observer, Stage, run_input};
 
+use serde_json::json;
+
+use super::console::{Console, JsonTarget};
 use super::options::{PipelineArgs, Poses, report_runtime, stage_spinner};
 
 /// The arguments of `run`.
@@ -48,6 +51,11 @@ pub(super) struct RunArgs {
     /// Output folder.
     #[arg(long, default_value = "roomlayout-out")]
     out: PathBuf,
+    /// Also write the run's summary (views and focal lengths, the layout's counts, walls
+    /// left out, rooms, scores, time by stage, files written) as JSON to FILE, or to
+    /// stdout with `-` (the text then goes to stderr).
+    #[arg(long, value_name = "FILE|-", value_parser = JsonTarget::parse)]
+    json: Option<JsonTarget>,
 }
 
 /// `run --input-as`: what a folder is read as.
@@ -109,7 +117,7 @@ fn load_as(
 }
 
 /// `count` photos of the one photo folder in `inputs`, evenly spaced in name order.
-fn pick_frames(inputs: &[PathBuf], count: usize) -> anyhow::Result<RoomInput> {
+fn pick_frames(inputs: &[PathBuf], count: usize, console: &Console) -> anyhow::Result<RoomInput> {
     let [folder] = inputs else {
         anyhow::bail!("--frames N picks photos from one folder; give one folder of photos");
     };
@@ -131,13 +139,13 @@ fn pick_frames(inputs: &[PathBuf], count: usize) -> anyhow::Result<RoomInput> {
     );
     let picked = evenly_spaced(all.len(), count);
     let paths: Vec<PathBuf> = picked.iter().map(|&i| all[i].clone()).collect();
-    println!(
+    console.say(format!(
         "frames: {} of the {} photos of {} (one in {:.1}, evenly spaced)",
         paths.len(),
         all.len(),
         folder.display(),
         all.len() as f64 / paths.len() as f64
-    );
+    ));
     Ok(read_photo_files(&paths, &AtomicBool::new(false))?)
 }
 
@@ -242,35 +250,25 @@ fn set_focal_priors(room: &mut RoomInput, focal: &str) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Prints where each camera's focal length came from: one line when none had a prior.
-fn print_focal_sources(
+/// Prints where each camera's focal length came from (one line when none had a prior),
+/// and returns each view as JSON: its name, photo size, focal length in photo pixels,
+/// where that came from, and the focal length its EXIF gave (`null` when none).
+fn focal_sources(
     room: &RoomInput,
     scene: &roomlayout::model::AlignedScene,
-) -> anyhow::Result<()> {
+    console: &Console,
+) -> anyhow::Result<Vec<serde_json::Value>> {
     use roomlayout::model::{FocalPriorKind, FocalSource};
     let exif = |v: usize| {
         room.views[v]
             .focal_prior
             .filter(|p| p.kind != FocalPriorKind::Given)
     };
-    let no_exif = (0..room.views.len()).all(|v| exif(v).is_none());
-    if no_exif
-        && scene
-            .focal_sources
-            .iter()
-            .all(|s| *s == FocalSource::Estimated)
-    {
-        println!(
-            "focal lengths: estimated from the pointmaps (no photo had one in its EXIF; --focal gives one)"
-        );
-        return Ok(());
-    }
-    if scene.focal_sources.iter().all(|s| *s == FocalSource::Given) {
-        return Ok(());
-    }
-    for (v, (view, k)) in room.views.iter().zip(&scene.intrinsics).enumerate() {
+    let mut views = Vec::new();
+    let mut lines = Vec::new();
+    let intrinsics = roomlayout::io::export::photo_intrinsics(room, scene)?;
+    for (v, (view, photo)) in room.views.iter().zip(&intrinsics).enumerate() {
         let (width, height) = view.image.dimensions();
-        let photo = roomlayout::io::export::photo_intrinsics(width, height, k)?;
         let source = scene
             .focal_sources
             .get(v)
@@ -283,55 +281,201 @@ fn print_focal_sources(
             ),
             _ => String::new(),
         };
-        println!(
+        lines.push(format!(
             "focal of {}: {:.1} px, {}{unused}",
             view.name,
             photo.fx,
             source.describe()
-        );
+        ));
+        views.push(json!({
+            "name": view.name,
+            "file": view.file,
+            "width_px": width,
+            "height_px": height,
+            "focal_px": photo.fx,
+            "focal_source": source,
+            "exif_focal_px": exif(v).map(|p| p.focal_px),
+        }));
     }
-    Ok(())
+    let all = |wanted: FocalSource| scene.focal_sources.iter().all(|s| *s == wanted);
+    let no_exif = (0..room.views.len()).all(|v| exif(v).is_none());
+    if no_exif && all(FocalSource::Estimated) {
+        console.say(
+            "focal lengths: estimated from the pointmaps (no photo had one in its EXIF; --focal gives one)",
+        );
+        for line in &lines {
+            console.detail(format!("  {line}"));
+        }
+    } else if !all(FocalSource::Given) || console.verbose() {
+        for line in &lines {
+            console.say(line);
+        }
+    }
+    Ok(views)
+}
+
+/// Prints the room's scores against its ground truth (one room, or each of several) and
+/// returns them as JSON.
+fn ground_truth_scores(
+    room: &RoomInput,
+    output: &roomlayout::pipeline::RunOutput,
+    options: &roomlayout::model::RunOptions,
+    console: &Console,
+) -> anyhow::Result<serde_json::Value> {
+    let poses_given = options.poses == PoseSource::GroundTruth;
+    let truth_rooms = room.ground_truth.as_ref().map_or(0, |t| t.rooms.len());
+    let rate = |tp: usize, of: usize| tp as f64 / of.max(1) as f64;
+    if truth_rooms > 1 {
+        let mut rooms = Vec::new();
+        for score in evaluate_rooms(room, output, poses_given)? {
+            let tp = score.score.true_positives[1];
+            let (precision, recall) = (
+                rate(tp, score.score.predicted_planes),
+                rate(tp, score.score.gt_planes),
+            );
+            console.say(format!(
+                "ground-truth room {}: {} — plane precision {precision:.3}, recall {recall:.3} (10°, 0.15 m)",
+                score.truth_room,
+                match score.run_room {
+                    Some(k) => format!("room {} ({} views)", k + 1, score.views.len()),
+                    None => "no room found".to_string(),
+                },
+            ));
+            rooms.push(json!({
+                "truth_room": score.truth_room,
+                "run_room": score.run_room.map(|k| k + 1),
+                "plane_precision": precision,
+                "plane_recall": recall,
+            }));
+        }
+        return Ok(json!({"thresholds": "10°, 0.15 m", "rooms": rooms}));
+    }
+    if room.ground_truth.is_none() {
+        return Ok(serde_json::Value::Null);
+    }
+    let metrics = evaluate_room(room, output, poses_given)?;
+    let tp = metrics.true_positives[1];
+    let (precision, recall) = (
+        rate(tp, metrics.predicted_planes),
+        rate(tp, metrics.gt_planes),
+    );
+    let view_mean = |i: usize| mean(metrics.views.iter().map(|v| v[i]));
+    console.say(format!(
+        "against ground truth: plane precision {precision:.3}, recall {recall:.3} (10°, 0.15 m); re-IoU {:.4}, re-PE {:.4}, re-EE {:.2} px, re-RMSE {:.3} m",
+        view_mean(0),
+        view_mean(1),
+        view_mean(2),
+        view_mean(3),
+    ));
+    let missed: Vec<String> = metrics
+        .missed_planes
+        .iter()
+        .map(|(id, kind)| format!("{} {id}", kind.name()))
+        .collect();
+    let unmatched: Vec<String> = metrics
+        .unmatched_planes
+        .iter()
+        .map(|&k| match output.layout.planes.get(k) {
+            Some(p) => format!("{} {k}", p.kind.name()),
+            None => format!("plane {k}"),
+        })
+        .collect();
+    if !missed.is_empty() || !unmatched.is_empty() {
+        let list = |items: &[String]| {
+            if items.is_empty() {
+                "none".to_string()
+            } else {
+                items.join(", ")
+            }
+        };
+        console.say(format!(
+            "  missed (ground-truth plane ids): {}; matching nothing (layout plane indices): {}",
+            list(&missed),
+            list(&unmatched),
+        ));
+    }
+    let mut rotation_deg = json!(null);
+    if let Some(errors) = metrics.pose_errors.as_ref().filter(|e| !e.is_empty()) {
+        let mut rotation: Vec<f64> = errors.iter().map(|e| e.rotation_deg).collect();
+        rotation.sort_by(f64::total_cmp);
+        let at = |q: f64| rotation[((rotation.len() - 1) as f64 * q).round() as usize];
+        let mean_deg = mean(rotation.iter().copied());
+        console.say(format!(
+            "cameras against ground truth, over all {} photo pairs: relative rotation error mean {mean_deg:.3}°, median {:.3}°, 95th percentile {:.3}°, max {:.3}°",
+            rotation.len(),
+            at(0.5),
+            at(0.95),
+            at(1.0)
+        ));
+        rotation_deg = json!({
+            "pairs": rotation.len(),
+            "mean": mean_deg,
+            "median": at(0.5),
+            "p95": at(0.95),
+            "max": at(1.0),
+        });
+    }
+    let finite = |x: f64| x.is_finite().then_some(x);
+    Ok(json!({
+        "thresholds": "10°, 0.15 m",
+        "plane_precision": precision,
+        "plane_recall": recall,
+        "re_iou": finite(view_mean(0)),
+        "re_pe": finite(view_mean(1)),
+        "re_ee_px": finite(view_mean(2)),
+        "re_rmse_m": finite(view_mean(3)),
+        "missed_planes": missed,
+        "unmatched_planes": unmatched,
+        "relative_rotation_error_deg": rotation_deg,
+    }))
 }
 
 /// Reconstructs the input, exports the layout and prints a summary (and, with ground
-/// truth, the room's scores).
-pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
+/// truth, the room's scores); with `--json`, the same summary as JSON.
+pub(super) fn run(args: RunArgs, console: Console) -> anyhow::Result<()> {
+    let console = console.for_json(args.json.as_ref());
     let mut options = args.pipeline.options()?;
     options.exif_focal = args.focal.as_deref() == Some("exif");
     let options = &options;
     let out = args.out.as_path();
     let started = Instant::now();
     let (mut room, source) = match args.frames {
-        Some(count) => (pick_frames(&args.inputs, count)?, InputSource::Photos),
+        Some(count) => (
+            pick_frames(&args.inputs, count, &console)?,
+            InputSource::Photos,
+        ),
         None => load_as(&args.inputs, args.input_as.map(InputAs::kind))?,
     };
+    let mut cameras_from = serde_json::Value::Null;
     match args.pipeline.known_poses() {
         Some(Poses::Colmap(dir)) => {
             let model = roomlayout::io::colmap::read_model(dir)?;
             let used = roomlayout::io::colmap::attach_known_cameras(&mut room, &model, dir)?;
-            println!(
+            console.say(format!(
                 "cameras: {used} of the {} images of the COLMAP model {} (the photos' own)",
                 model.images.len(),
                 dir.display()
-            );
+            ));
+            cameras_from = json!({"colmap": dir, "used": used});
         }
         Some(Poses::RealEstate10k(file)) => {
             let clip = roomlayout::io::realestate10k::read_cameras(file)?;
             let used = roomlayout::io::realestate10k::attach_known_cameras(&mut room, &clip, file)?;
-            println!(
+            console.say(format!(
                 "cameras: {used} of the {} frames of {} (clip {})",
                 clip.frames.len(),
                 file.display(),
                 clip.video
-            );
+            ));
+            cameras_from = json!({"realestate10k": file, "used": used});
         }
         _ => {}
     }
     if let Some(focal) = args.focal.as_deref().filter(|f| *f != "exif") {
         set_focal_priors(&mut room, focal)?;
     }
-    report_runtime(options)?;
-    let spinner = stage_spinner()?;
+    report_runtime(options, &console)?;
+    let spinner = stage_spinner(&console)?;
     let first_reports: Mutex<Vec<(Stage, Instant)>> = Mutex::new(Vec::new());
     let progress = |stage: Stage, fraction: f64| {
         spinner.set_message(format!("{}: {:.0} %", stage.name(), 100.0 * fraction));
@@ -341,16 +485,8 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
             seen.push((stage, Instant::now()));
         }
     };
-    // The pair graph is printed before the network runs on it.
-    // A hidden spinner (no terminal: a log, a pipe) drops its `println`s, so the line then
-    // goes to stderr directly.
-    let notice = |line: String| {
-        if spinner.is_hidden() {
-            eprintln!("{line}");
-        } else {
-            spinner.println(line);
-        }
-    };
+    // The pair graph is printed before the network runs on it, above the spinner.
+    let notice = |line: String| spinner.suspend(|| console.note(&line));
     let observer = Observer {
         progress: &progress,
         partial: None,
@@ -380,23 +516,37 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
         &export,
     )
     .context("exporting the layout (nothing of a previous export was changed)")?;
+    let name = |v: usize| {
+        room.views
+            .get(v)
+            .map_or_else(|| v.to_string(), |view| view.name.clone())
+    };
     let (walls, floors, ceilings) = output.layout.counts();
-    println!("{}: {} views", room.name, room.views.len());
-    print_focal_sources(&room, &output.scene)?;
-    println!(
-        "layout: {walls} wall(s), {floors} floor, {ceilings} ceiling; {} lines, {} junctions; {} wall segments in {} clusters ({:?} merge)",
+    console.say(format!("{}: {} views", room.name, room.views.len()));
+    let views = focal_sources(&room, &output.scene, &console)?;
+    let cluster_count = output.clusters.cluster_ids().len();
+    console.say(format!(
+        "layout: {walls} wall(s), {floors} floor, {ceilings} ceiling; {} lines, {} junctions; {} wall segments in {cluster_count} clusters ({:?} merge)",
         output.layout.lines.len(),
         output.layout.junctions.len(),
         output.clusters.segments.len(),
-        output.clusters.cluster_ids().len(),
         output.clusters.method
-    );
-    for unseen in &output.clusters.unseen {
-        let regions: Vec<String> = unseen
-            .regions
+    ));
+    let region_name =
+        |r: &roomlayout::model::RegionRef| format!("{} region {}", name(r.view), r.region);
+    for cluster in output.clusters.cluster_ids() {
+        let members: Vec<String> = output
+            .clusters
+            .segments
             .iter()
-            .map(|r| format!("{} region {}", room.views[r.view].name, r.region))
+            .filter(|s| s.cluster == cluster)
+            .map(|s| region_name(&s.region))
             .collect();
+        console.detail(format!("  wall cluster {cluster}: {}", members.join(", ")));
+    }
+    let mut left_out = Vec::new();
+    for unseen in &output.clusters.unseen {
+        let regions: Vec<String> = unseen.regions.iter().map(region_name).collect();
         let why = if unseen.behind_walls {
             "the photos that saw it see its place through a wall".to_string()
         } else {
@@ -405,126 +555,113 @@ pub(super) fn run(args: RunArgs) -> anyhow::Result<()> {
                 unseen.seen_by, unseen.looked_at_by
             )
         };
-        println!("left out a wall ({why}): {}", regions.join(", "));
+        console.say(format!("left out a wall ({why}): {}", regions.join(", ")));
+        left_out.push(json!({"why": why, "regions": regions}));
     }
+    let mut rooms_json = Vec::new();
     if !output.other_rooms.is_empty() {
-        println!(
+        console.say(format!(
             "the photos show {} rooms; layout.json lists them all (rooms), the other files hold room 1",
             output.other_rooms.len() + 1
-        );
+        ));
         for (k, (views, _, layout)) in output.rooms().into_iter().enumerate() {
             let (walls, floors, ceilings) = layout.counts();
-            let names: Vec<&str> = views.iter().map(|&v| room.views[v].name.as_str()).collect();
-            println!(
+            let names: Vec<String> = views.iter().map(|&v| name(v)).collect();
+            console.say(format!(
                 "  room {}: {walls} wall(s), {floors} floor, {ceilings} ceiling, from views {}",
                 k + 1,
                 names.join(", ")
-            );
+            ));
+            rooms_json.push(json!({
+                "views": names, "walls": walls, "floors": floors, "ceilings": ceilings,
+            }));
         }
     }
-    if room.views.len() > 1 {
-        let name = |v: usize| {
-            room.views
-                .get(v)
-                .map_or_else(|| v.to_string(), |view| view.name.clone())
-        };
-        for line in output.room_grouping.explain(&name) {
-            println!("  {line}");
-        }
+    let grouping = if room.views.len() > 1 {
+        output.room_grouping.explain(&name)
+    } else {
+        Vec::new()
+    };
+    for line in &grouping {
+        console.say(format!("  {line}"));
     }
+    let mut rejected_json = Vec::new();
     for view in &output.views {
         for rejected in &view.rejected {
-            println!(
+            console.say(format!(
                 "  view {} region {} not used: {}",
                 rejected.region.view, rejected.region.region, rejected.reason
-            );
+            ));
+            rejected_json.push(json!({
+                "view": name(rejected.region.view),
+                "region": rejected.region.region,
+                "reason": rejected.reason,
+            }));
         }
     }
-    let truth_rooms = room.ground_truth.as_ref().map_or(0, |t| t.rooms.len());
-    if truth_rooms > 1 {
-        let poses_given = options.poses == PoseSource::GroundTruth;
-        for score in evaluate_rooms(&room, &output, poses_given)? {
-            let tp = score.score.true_positives[1] as f64;
-            println!(
-                "ground-truth room {}: {} — plane precision {:.3}, recall {:.3} (10°, 0.15 m)",
-                score.truth_room,
-                match score.run_room {
-                    Some(k) => format!("room {} ({} views)", k + 1, score.views.len()),
-                    None => "no room found".to_string(),
-                },
-                tp / score.score.predicted_planes.max(1) as f64,
-                tp / score.score.gt_planes.max(1) as f64,
-            );
-        }
-    } else if room.ground_truth.is_some() {
-        let metrics = evaluate_room(&room, &output, options.poses == PoseSource::GroundTruth)?;
-        let tp = metrics.true_positives[1] as f64;
-        println!(
-            "against ground truth: plane precision {:.3}, recall {:.3} (10°, 0.15 m); re-IoU {:.4}, re-PE {:.4}, re-EE {:.2} px, re-RMSE {:.3} m",
-            tp / metrics.predicted_planes.max(1) as f64,
-            tp / metrics.gt_planes.max(1) as f64,
-            mean(metrics.views.iter().map(|v| v[0])),
-            mean(metrics.views.iter().map(|v| v[1])),
-            mean(metrics.views.iter().map(|v| v[2])),
-            mean(metrics.views.iter().map(|v| v[3])),
-        );
-        if !metrics.missed_planes.is_empty() || !metrics.unmatched_planes.is_empty() {
-            let missed: Vec<String> = metrics
-                .missed_planes
-                .iter()
-                .map(|(id, kind)| format!("{} {id}", kind.name()))
-                .collect();
-            let unmatched: Vec<String> = metrics
-                .unmatched_planes
-                .iter()
-                .map(|&k| match output.layout.planes.get(k) {
-                    Some(p) => format!("{} {k}", p.kind.name()),
-                    None => format!("plane {k}"),
-                })
-                .collect();
-            println!(
-                "  missed (ground-truth plane ids): {}; matching nothing (layout plane indices): {}",
-                if missed.is_empty() {
-                    "none".to_string()
-                } else {
-                    missed.join(", ")
-                },
-                if unmatched.is_empty() {
-                    "none".to_string()
-                } else {
-                    unmatched.join(", ")
-                },
-            );
-        }
-        if let Some(errors) = metrics.pose_errors.as_ref().filter(|e| !e.is_empty()) {
-            let mut rotation: Vec<f64> = errors.iter().map(|e| e.rotation_deg).collect();
-            rotation.sort_by(f64::total_cmp);
-            let at = |q: f64| rotation[((rotation.len() - 1) as f64 * q).round() as usize];
-            println!(
-                "cameras against ground truth, over all {} photo pairs: relative rotation error mean {:.3}°, median {:.3}°, 95th percentile {:.3}°, max {:.3}°",
-                rotation.len(),
-                mean(rotation.iter().copied()),
-                at(0.5),
-                at(0.95),
-                at(1.0)
-            );
-        }
-    }
+    let scores = ground_truth_scores(&room, &output, options, &console)?;
     let seen = first_reports.into_inner().unwrap_or_default();
-    println!(
-        "time by stage: {}",
-        stage_times(run_started, &seen, run_finished)
-    );
-    println!(
-        "wrote {}/layout.json, layout.obj, layout.glb, cloud.ply, floorplan.svg, floorplan.dxf, colmap/, transforms.json in {:.2} s",
+    let stages = stage_times(run_started, &seen, run_finished);
+    let by_stage: Vec<String> = stages
+        .iter()
+        .map(|(stage, seconds)| format!("{stage} {seconds:.2} s"))
+        .collect();
+    console.say(format!("time by stage: {}", by_stage.join(", ")));
+    let seconds = started.elapsed().as_secs_f64();
+    console.say(format!(
+        "wrote {}/{} in {seconds:.2} s",
         out.display(),
-        started.elapsed().as_secs_f64()
-    );
-    if let Some(peak_gib) = peak_memory_gib() {
-        println!("peak memory: {peak_gib:.2} GiB");
+        EXPORTED_FILES.join(", ")
+    ));
+    let peak_gib = peak_memory_gib();
+    if let Some(peak_gib) = peak_gib {
+        console.say(format!("peak memory: {peak_gib:.2} GiB"));
+    }
+    if let Some(target) = &args.json {
+        let summary = json!({
+            "input": room.name,
+            "cameras_from": cameras_from,
+            "views": views,
+            "layout": {
+                "walls": walls,
+                "floors": floors,
+                "ceilings": ceilings,
+                "lines": output.layout.lines.len(),
+                "junctions": output.layout.junctions.len(),
+                "wall_segments": output.clusters.segments.len(),
+                "wall_clusters": cluster_count,
+                "merge": format!("{:?}", output.clusters.method).to_lowercase(),
+            },
+            "left_out_walls": left_out,
+            "rooms": rooms_json,
+            "grouping": grouping,
+            "rejected_regions": rejected_json,
+            "ground_truth": scores,
+            "stage_seconds": stages
+                .iter()
+                .map(|(stage, seconds)| json!({"stage": stage, "seconds": seconds}))
+                .collect::<Vec<_>>(),
+            "out": out,
+            "files": EXPORTED_FILES,
+            "seconds": seconds,
+            "peak_memory_gib": peak_gib,
+        });
+        target.write(&summary, "summary", &console)?;
     }
     Ok(())
 }
+
+/// What `run` writes into its output folder (`colmap/` a folder of three files).
+const EXPORTED_FILES: [&str; 8] = [
+    "layout.json",
+    "layout.obj",
+    "layout.glb",
+    "cloud.ply",
+    "floorplan.svg",
+    "floorplan.dxf",
+    "colmap/",
+    "transforms.json",
+];
 
 /// This process's peak resident memory so far (Linux's `VmHWM`), GiB; `None` where
 /// `/proc/self/status` does not say.
@@ -535,21 +672,20 @@ fn peak_memory_gib() -> Option<f64> {
     Some(kib / (1024.0 * 1024.0))
 }
 
-/// `detect planes 0.12 s, pair pointmaps 40.3 s, …`: each stage from its first progress
-/// report to the next stage's (the first from the run's start; the last to its end).
-fn stage_times(started: Instant, first_reports: &[(Stage, Instant)], finished: Instant) -> String {
+/// Each stage's name and seconds, from its first progress report to the next stage's
+/// (the first from the run's start; the last to its end).
+fn stage_times(
+    started: Instant,
+    first_reports: &[(Stage, Instant)],
+    finished: Instant,
+) -> Vec<(&'static str, f64)> {
     first_reports
         .iter()
         .enumerate()
         .map(|(k, (stage, at))| {
             let from = if k == 0 { started } else { *at };
             let to = first_reports.get(k + 1).map_or(finished, |(_, next)| *next);
-            format!(
-                "{} {:.2} s",
-                stage.name(),
-                to.duration_since(from).as_secs_f64()
-            )
+            (stage.name(), to.duration_since(from).as_secs_f64())
         })
-        .collect::<Vec<_>>()
-        .join(", ")
+        .collect()
 }

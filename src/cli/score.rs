@@ -7,6 +7,8 @@ use roomlayout::eval::PLANE_THRESHOLDS;
 use roomlayout::geom::{Plane, Pose};
 use serde_json::json;
 
+use super::console::{Console, JsonTarget};
+
 /// The arguments of `score`.
 #[derive(clap::Args, Debug)]
 pub(super) struct ScoreArgs {
@@ -17,15 +19,17 @@ pub(super) struct ScoreArgs {
     /// The layout's cameras are the room's own (no similarity is solved).
     #[arg(long)]
     poses_given: bool,
-    /// Write the counts and figures as JSON here.
-    #[arg(long)]
-    json: Option<PathBuf>,
+    /// Write the counts and figures as JSON to FILE, or to stdout with `-` (the text
+    /// then goes to stderr).
+    #[arg(long, value_name = "FILE|-", value_parser = JsonTarget::parse)]
+    json: Option<JsonTarget>,
 }
 
 /// Another tool's planes scored as `eval` scores ours.
-pub(super) fn score(args: ScoreArgs) -> anyhow::Result<()> {
+pub(super) fn score(args: ScoreArgs, console: Console) -> anyhow::Result<()> {
+    let console = console.for_json(args.json.as_ref());
     let (room_path, layout_path) = (args.room.as_path(), args.layout.as_path());
-    let (poses_given, json_path) = (args.poses_given, args.json.as_deref());
+    let (poses_given, json_path) = (args.poses_given, args.json.as_ref());
     let room = roomlayout::io::structured3d::read_single_room(room_path)?;
     let text = std::fs::read_to_string(layout_path)
         .with_context(|| format!("reading {}", layout_path.display()))?;
@@ -81,28 +85,27 @@ pub(super) fn score(args: ScoreArgs) -> anyhow::Result<()> {
     let s = roomlayout::eval::score_planes(&room, &planes, &poses, poses_given)?;
     let mut precision = serde_json::Map::new();
     let mut recall = serde_json::Map::new();
-    println!(
+    console.say(format!(
         "{}: {} predicted planes, {} ground-truth planes",
         layout_path.display(),
         s.predicted_planes,
         s.gt_planes
-    );
+    ));
     for (k, (_, _, key)) in PLANE_THRESHOLDS.iter().enumerate() {
         let tp = s.true_positives[k] as f64;
         let (p, r) = (
             tp / s.predicted_planes.max(1) as f64,
             tp / s.gt_planes.max(1) as f64,
         );
-        println!("{key:<14} precision {p:.4} recall {r:.4}");
+        console.say(format!("{key:<14} precision {p:.4} recall {r:.4}"));
         precision.insert(key.to_string(), json!(p));
         recall.insert(key.to_string(), json!(r));
     }
-    if let Some(path) = json_path {
+    if let Some(target) = json_path {
         let mut report = serde_json::to_value(&s).context("serialising the score")?;
         report["plane_precision"] = precision.into();
         report["plane_recall"] = recall.into();
-        let bytes = serde_json::to_vec_pretty(&report).context("serialising the score")?;
-        roomlayout::io::write_atomic(path, &bytes)?;
+        target.write(&report, "score", &console)?;
     }
     Ok(())
 }

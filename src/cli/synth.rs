@@ -6,6 +6,7 @@ use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use roomlayout::synth::{self, Shape, SynthOptions};
 
+use super::console::Console;
 use super::options::parse_size;
 
 /// The arguments of `synth`.
@@ -42,7 +43,7 @@ pub(super) struct SynthArgs {
 }
 
 /// Writes the scenes, one room each, with a progress bar.
-pub(super) fn synth(args: SynthArgs) -> anyhow::Result<()> {
+pub(super) fn synth(args: SynthArgs, console: Console) -> anyhow::Result<()> {
     let SynthArgs {
         out,
         scenes,
@@ -62,7 +63,7 @@ pub(super) fn synth(args: SynthArgs) -> anyhow::Result<()> {
         furniture: !no_furniture,
         shapes: shapes.unwrap_or_else(|| Shape::ALL.to_vec()),
     };
-    let bar = ProgressBar::new(scenes as u64);
+    let bar = console.progress(ProgressBar::new(scenes as u64));
     bar.set_style(
         ProgressStyle::with_template(
             "{spinner} synth [{bar:40}] {pos}/{len} scenes, {elapsed} elapsed, ETA {eta} {msg}",
@@ -71,6 +72,11 @@ pub(super) fn synth(args: SynthArgs) -> anyhow::Result<()> {
         .progress_chars("=> "),
     );
     let started = std::time::Instant::now();
+    // Each scene written: on the bar, and a line of its own with -v.
+    let written = |scene: String| {
+        bar.suspend(|| console.detail(format!("wrote {scene}")));
+        bar.set_message(format!("last: {scene}"));
+    };
     let mut views = 0;
     for index in 0..scenes {
         if rooms > 1 {
@@ -80,8 +86,8 @@ pub(super) fn synth(args: SynthArgs) -> anyhow::Result<()> {
                 .with_context(|| format!("writing {}", out.join(&flat.scene_name).display()))?;
             let flat_views: usize = flat.rooms.iter().map(|r| r.views.len()).sum();
             views += flat_views;
-            bar.set_message(format!(
-                "last: {} ({rooms} rooms, {flat_views} views)",
+            written(format!(
+                "{} ({rooms} rooms, {flat_views} views)",
                 flat.scene_name
             ));
         } else {
@@ -91,8 +97,8 @@ pub(super) fn synth(args: SynthArgs) -> anyhow::Result<()> {
                 .write(&out)
                 .with_context(|| format!("writing {}", out.join(&scene.scene_name).display()))?;
             views += scene.views.len();
-            bar.set_message(format!(
-                "last: {} ({}, {} views)",
+            written(format!(
+                "{} ({}, {} views)",
                 scene.scene_name,
                 scene.shape.name(),
                 scene.views.len()
@@ -106,11 +112,11 @@ pub(super) fn synth(args: SynthArgs) -> anyhow::Result<()> {
     } else {
         String::new()
     };
-    println!(
+    console.say(format!(
         "wrote {scenes} scene(s){of_rooms}, {views} view(s) to {} in {:.1} s",
         out.display(),
         started.elapsed().as_secs_f64()
-    );
+    ));
     Ok(())
 }
 

@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use super::console::Console;
 use super::options::PipelineArgs;
 
 /// The arguments of `view`.
@@ -15,14 +16,14 @@ pub(super) struct ViewArgs {
 
 /// Opens the viewer on the path, or on the built-in demo room.
 #[cfg(feature = "gui")]
-pub(super) fn view(args: ViewArgs) -> anyhow::Result<()> {
+pub(super) fn view(args: ViewArgs, console: Console) -> anyhow::Result<()> {
     let options = args.pipeline.options_for("view")?;
-    super::options::report_runtime(&options)?;
+    super::options::report_runtime(&options, &console)?;
     roomlayout::app::run_viewer(args.path, options)
 }
 
 /// This build has no viewer.
 #[cfg(not(feature = "gui"))]
-pub(super) fn view(_args: ViewArgs) -> anyhow::Result<()> {
+pub(super) fn view(_args: ViewArgs, _console: Console) -> anyhow::Result<()> {
     anyhow::bail!("this build has no viewer: rebuild with the default `gui` feature")
 }

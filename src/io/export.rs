@@ -12,7 +12,6 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use crate::geom::{Intrinsics, Pose};
-use crate::model::NetworkGeometry;
 use crate::model::{
     AlignedScene, Edit, Layout, PlaneKind, RegionRef, RoomInput, Scale, WallGeometry,
 };
@@ -240,22 +239,24 @@ pub fn layout_file(
     let cameras = room
         .views
         .iter()
-        .zip(scene.world_from_cam.iter().zip(&scene.intrinsics))
+        .zip(
+            scene
+                .world_from_cam
+                .iter()
+                .zip(photo_intrinsics(room, scene)?),
+        )
         .enumerate()
-        .map(|(v, (view, (pose, k)))| {
-            let (width, height) = view.image.dimensions();
-            Ok(CameraRecord {
-                name: view.name.clone(),
-                intrinsics: photo_intrinsics(width, height, k)?,
-                world_from_cam: *pose,
-                focal_source: scene.focal_sources.get(v).copied(),
-                exif_focal_px: view
-                    .focal_prior
-                    .filter(|p| p.kind != crate::model::FocalPriorKind::Given)
-                    .map(|p| p.focal_px),
-            })
+        .map(|(v, (view, (pose, intrinsics)))| CameraRecord {
+            name: view.name.clone(),
+            intrinsics,
+            world_from_cam: *pose,
+            focal_source: scene.focal_sources.get(v).copied(),
+            exif_focal_px: view
+                .focal_prior
+                .filter(|p| p.kind != crate::model::FocalPriorKind::Given)
+                .map(|p| p.focal_px),
         })
-        .collect::<Result<Vec<_>>>()?;
+        .collect::<Vec<_>>();
     let (listed, shown) = rooms.unwrap_or((&[], 0));
     let rooms = listed
         .iter()
@@ -309,10 +310,20 @@ pub fn layout_file(
     })
 }
 
-/// The intrinsics at a `width × height` photo's resolution of a camera whose intrinsics at
-/// the network's resolution (the pointmaps', [`NetworkGeometry`]) are `k_network`.
-pub fn photo_intrinsics(width: u32, height: u32, k_network: &Intrinsics) -> Result<Intrinsics> {
-    Ok(NetworkGeometry::for_image(width, height)?.photo_intrinsics(width, height, k_network))
+/// Each view's camera intrinsics at its photo's resolution, from `scene`'s at the
+/// network's (the pointmaps', [`RoomInput::network_geometries`]), in view order.
+pub fn photo_intrinsics(room: &RoomInput, scene: &AlignedScene) -> Result<Vec<Intrinsics>> {
+    let geometries = room.network_geometries()?;
+    Ok(room
+        .views
+        .iter()
+        .zip(&scene.intrinsics)
+        .zip(&geometries)
+        .map(|((view, k), g)| {
+            let (width, height) = view.image.dimensions();
+            g.photo_intrinsics(width, height, k)
+        })
+        .collect())
 }
 
 /// Reads a `layout.json`, checking its format name and version.
@@ -394,13 +405,14 @@ pub fn cloud_ply(room: &RoomInput, scene: &AlignedScene) -> Result<Vec<u8>> {
     const VERTEX_BYTES: usize = 3 * 4 + 3 + 2 + 4;
     let mut out = Vec::with_capacity(header.len() + count * VERTEX_BYTES);
     out.extend_from_slice(header.as_bytes());
+    let geometries = room.network_geometries()?;
     for (view, (points, k)) in scene.points_world.iter().zip(&scene.intrinsics).enumerate() {
         let image = &room
             .views
             .get(view)
             .ok_or_else(|| Error::Invalid(format!("export: view {view} has no photo")))?
             .image;
-        let g = NetworkGeometry::for_image(image.width(), image.height())?;
+        let g = geometries[view];
         for i in 0..points.len() {
             if !points.is_valid(i) {
                 continue;

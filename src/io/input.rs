@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use super::heic::{self, HEIC_ADVICE, is_heic};
 use super::session::is_session_path;
 use crate::model::{RoomInput, View};
 use crate::{Error, Result};
@@ -26,11 +27,14 @@ pub enum InputKind {
 
 const PHOTO_ENDINGS: [&str; 3] = ["jpg", "jpeg", "png"];
 
-/// Whether `path` names a photo by its ending (`*.jpg`, `*.jpeg`, `*.png`, any case).
+/// Whether `path` names a photo by its ending (`*.jpg`, `*.jpeg`, `*.png`, any case; and
+/// `*.heic`, `*.heif` where this build decodes them, [`heic::DECODES_HEIC`]).
 pub fn is_photo(path: &Path) -> bool {
-    path.extension()
+    let known = path
+        .extension()
         .and_then(|e| e.to_str())
-        .is_some_and(|e| PHOTO_ENDINGS.contains(&e.to_ascii_lowercase().as_str()))
+        .is_some_and(|e| PHOTO_ENDINGS.contains(&e.to_ascii_lowercase().as_str()));
+    known || (heic::DECODES_HEIC && is_heic(path))
 }
 
 fn has_child(dir: &Path, name: &str) -> bool {
@@ -163,9 +167,10 @@ pub fn read_photo_folder_cancellable(dir: &Path, cancel: &AtomicBool) -> Result<
     photos_as_room(name, dir, &paths, cancel)
 }
 
-/// The photo files (`*.jpg|*.jpeg|*.png`) of a folder, sorted by name. A folder that also
-/// holds HEIC photos (`*.heic|*.heif`, which this program does not decode) is refused with
-/// the command that converts them, rather than read without them.
+/// The photo files ([`is_photo`]: `*.jpg|*.jpeg|*.png`, and `*.heic|*.heif` where this build
+/// decodes them) of a folder, sorted by name. Where it does not, a folder that also holds
+/// HEIC photos is refused with the command that converts them, rather than read without
+/// them.
 pub fn photo_paths(dir: &Path) -> Result<Vec<PathBuf>> {
     let mut paths: Vec<_> = std::fs::read_dir(dir)
         .map_err(|e| Error::io(dir, e))?
@@ -175,27 +180,15 @@ pub fn photo_paths(dir: &Path) -> Result<Vec<PathBuf>> {
         .filter(|p| p.is_file())
         .collect();
     let heic = paths.iter().filter(|p| is_heic(p)).count();
-    if heic > 0 {
+    if heic > 0 && !heic::DECODES_HEIC {
         return Err(Error::format(
             dir,
-            format!("holds {heic} HEIC photo(s), {HEIC_ADVICE}"),
+            format!("holds {heic} HEIC photo(s), which this build does not decode: {HEIC_ADVICE}"),
         ));
     }
     paths.retain(|p| is_photo(p));
     paths.sort();
     Ok(paths)
-}
-
-/// What to do with a HEIC photo.
-const HEIC_ADVICE: &str = "which roomlayout does not read: convert them to JPEG first \
-     (`heif-convert IMG.heic IMG.jpg` from Debian's libheif-examples, or \
-     `for f in *.heic; do heif-convert \"$f\" \"${f%.heic}.jpg\"; done`)";
-
-/// Whether `path` names a HEIC/HEIF photo (by its ending).
-fn is_heic(path: &Path) -> bool {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "heic" | "heif"))
 }
 
 /// Reads the photos at `paths` (each a `*.jpg|*.jpeg|*.png` file; at least two), in the
@@ -205,10 +198,10 @@ fn is_heic(path: &Path) -> bool {
 /// naming it.
 pub fn read_photo_files(paths: &[PathBuf], cancel: &AtomicBool) -> Result<RoomInput> {
     for (k, path) in paths.iter().enumerate() {
-        if is_heic(path) {
+        if is_heic(path) && !heic::DECODES_HEIC {
             return Err(Error::format(
                 path,
-                format!("is a HEIC photo, {HEIC_ADVICE}"),
+                format!("is a HEIC photo, which this build does not decode: {HEIC_ADVICE}"),
             ));
         }
         if !path.is_file() || !is_photo(path) {

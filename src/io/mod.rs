@@ -5,7 +5,10 @@ pub mod exif;
 pub mod export;
 pub mod floorplan;
 pub mod gltf;
+pub mod heic;
 pub mod input;
+#[cfg(feature = "heic")]
+mod libheif;
 pub mod limits;
 pub mod nerfstudio;
 pub mod npz;
@@ -227,6 +230,10 @@ pub fn decode_photo(
             path,
             "the file is empty (0 bytes); expected a PNG or JPEG image",
         ));
+    }
+    if heic::is_heic(path) || heic::looks_like_heif(bytes) {
+        let (image, focal) = heic::decode_heic(path, bytes)?;
+        return Ok((image::DynamicImage::ImageRgb8(image), focal));
     }
     let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()

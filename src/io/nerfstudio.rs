@@ -81,14 +81,15 @@ pub fn transforms(room: &RoomInput, scene: &AlignedScene) -> Result<NerfstudioTr
             scene.intrinsics.len()
         )));
     }
+    let geometries = room.network_geometries()?;
     let frames = room
         .views
         .iter()
         .zip(scene.world_from_cam.iter().zip(&scene.intrinsics))
-        .map(|(view, (pose, k_network))| {
+        .zip(&geometries)
+        .map(|((view, (pose, k_network)), g)| {
             let (width, height) = view.image.dimensions();
-            let k = crate::model::NetworkGeometry::for_image(width, height)?
-                .photo_intrinsics(width, height, k_network);
+            let k = g.photo_intrinsics(width, height, k_network);
             let file_path = match &view.file {
                 Some(file) => std::fs::canonicalize(file)
                     .unwrap_or_else(|_| file.clone())

@@ -260,6 +260,29 @@ pub struct RoomPlane {
 }
 
 impl RoomInput {
+    /// How each view's photo becomes the networks' input (resize and crop), in view order:
+    /// one network size for all ([`super::NetworkGeometry::for_photo_set`]).
+    pub fn network_geometries(&self) -> crate::Result<Vec<super::NetworkGeometry>> {
+        let sizes: Vec<(u32, u32)> = self.views.iter().map(|v| v.image.dimensions()).collect();
+        super::NetworkGeometry::for_photo_set(&sizes)
+            .map_err(|e| crate::Error::Invalid(format!("room {}: {e}", self.name)))
+    }
+
+    /// View `view`'s entry of [`Self::network_geometries`]; an error naming the room when
+    /// it has no such view.
+    pub fn network_geometry(&self, view: usize) -> crate::Result<super::NetworkGeometry> {
+        self.network_geometries()?
+            .get(view)
+            .copied()
+            .ok_or_else(|| {
+                crate::Error::Invalid(format!(
+                    "room {}: no view {view} (it has {})",
+                    self.name,
+                    self.views.len()
+                ))
+            })
+    }
+
     /// Ground-truth planes seen (with at least one labelled pixel) in at least one view,
     /// as room plane ids, sorted. Empty without ground truth.
     pub fn visible_plane_ids(&self) -> Vec<u32> {

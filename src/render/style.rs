@@ -6,7 +6,6 @@ use std::collections::BTreeMap;
 use glam::{DVec3, Vec3};
 
 use super::gpu::{LineVertex, Palette, PointVertex};
-use crate::model::NetworkGeometry;
 use crate::model::{
     AlignedScene, Clusters, Layout, PlaneKind, RegionRef, RoomInput, ViewDetections,
 };
@@ -156,6 +155,7 @@ pub fn scene_points(
     slots: &Slots,
 ) -> Vec<PointVertex> {
     let mut out = Vec::new();
+    let geometries = room.network_geometries().ok();
     for (view, points) in scene.points_world.iter().enumerate() {
         let mut slot_of = vec![0u16; points.len()];
         if let Some(d) = detections.get(view)
@@ -172,7 +172,7 @@ pub fn scene_points(
             }
         }
         let photo = room.views.get(view).map(|v| &v.image);
-        let geometry = photo.and_then(|p| NetworkGeometry::for_image(p.width(), p.height()).ok());
+        let geometry = geometries.as_ref().and_then(|g| g.get(view).copied());
         for (i, p) in points.points.iter().enumerate() {
             if !p.iter().all(|c| c.is_finite()) {
                 continue;

@@ -131,6 +131,25 @@ pub fn preprocessing_reaches_the_model(runtime: RuntimeChoice) {
                 .all(|c| (c - expected).abs() < 2e-3)
         );
     }
+    // A portrait photo among landscapes: 360×640 beside 640×360 is resized to 512 wide
+    // (512×910) and its middle 288 rows kept (rows 311..599, photo rows 218.7..421.2), so
+    // a photo red only in rows 200..440 reaches the network all red, at the landscape's
+    // 512×288, and the crop is in the room's geometry.
+    let mut mixed = photo_room(640, 360, 2);
+    mixed.views[1].image = image::RgbImage::from_fn(360, 640, |_, y| {
+        image::Rgb([if (200..440).contains(&y) { 255 } else { 0 }, 0, 0])
+    });
+    let p = network.predict(&mixed, 0, 1).unwrap();
+    assert_eq!((p.points_second.width, p.points_second.height), (512, 288));
+    assert!(
+        p.points_second
+            .confidence
+            .iter()
+            .all(|c| (c - 6.0).abs() < 2e-3),
+        "the cropped rows are not all red"
+    );
+    let portrait = mixed.network_geometry(1).unwrap();
+    assert_eq!((portrait.crop_x, portrait.crop_y), (0.0, 311.0));
 }
 
 /// The split form (encoder once per photo, then the decoder per pair) gives what the single
@@ -262,22 +281,14 @@ fn split_form_checks(
         "{cancelled:?}"
     );
     assert_eq!(runs.load(std::sync::atomic::Ordering::SeqCst), 1);
-    // Photos of two aspect ratios are refused before anything runs, both named with sizes.
+    // Photos of two aspect ratios run together, each at the one network size.
     let mut mixed = photo_room(640, 360, 2);
     mixed.views[1].image = image::RgbImage::new(480, 640);
-    let error = split
-        .predict_pairs(
-            &mixed,
-            &[(0, 1)],
-            &|_| panic!("nothing may run"),
-            &AtomicBool::new(false),
-        )
-        .unwrap_err()
-        .to_string();
-    assert!(
-        error.contains("view 1 (1) becomes 384×512") && error.contains("view 0 (0) 512×288"),
-        "{error}"
-    );
+    let predicted = split
+        .predict_pairs(&mixed, &[(0, 1)], &|_| {}, &AtomicBool::new(false))
+        .unwrap();
+    let second = &predicted[0].points_second;
+    assert_eq!((second.width, second.height), (512, 288));
     // A pair naming a view the room lacks is refused with the view named.
     let bad = split.predict_pairs(room, &[(0, 7)], &|_| {}, &AtomicBool::new(false));
     let message = bad.unwrap_err().to_string();
@@ -354,6 +365,29 @@ pub fn whole_path(runtime: RuntimeChoice) {
     assert_eq!(graph.graph, PairGraph::Similar(1));
     assert_eq!(split.pairs.len(), graph.pairs.len());
     assert_eq!(split.layout.counts(), (3, 1, 1));
+
+    // A portrait photo among two landscapes: the same box room, and its camera exported
+    // at the whole portrait photo (its principal point at the photo's centre, within the
+    // resize's rounding; the same focal length as the landscapes' at the network's size).
+    let mut mixed = photo_room(640, 360, 3);
+    mixed.views[2].image = image::RgbImage::from_fn(360, 640, |x, y| {
+        image::Rgb([((x * 5 + y * 3) % 256) as u8, 90, 30])
+    });
+    let output = run_onnx(&mixed, None, runtime);
+    assert_eq!(output.layout.counts(), (3, 1, 1));
+    let photo_k = roomlayout::io::export::photo_intrinsics(&mixed, &output.scene).unwrap();
+    let (landscape, portrait) = (photo_k[0], photo_k[2]);
+    assert_eq!((portrait.width, portrait.height), (360, 640));
+    assert!(
+        (portrait.cx - 180.0).abs() < 1.0 && (portrait.cy - 320.0).abs() < 1.0,
+        "{portrait:?}"
+    );
+    let network_fx = |k: &roomlayout::geom::Intrinsics, scale: f64| k.fx * scale;
+    let (a, b) = (
+        network_fx(&landscape, 0.8),
+        network_fx(&portrait, 512.0 / 360.0),
+    );
+    assert!((a - b).abs() < 0.02 * a, "{landscape:?} {portrait:?}");
 }
 
 /// Models with other names, ranks or dtypes, or without an output, are refused with what

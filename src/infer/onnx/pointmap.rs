@@ -41,9 +41,12 @@ pub struct NetworkImage {
     pub chw: Vec<f32>,
 }
 
-/// DUSt3R's preprocessing of one photo.
-pub fn preprocess(photo: &image::RgbImage) -> Result<NetworkImage> {
-    let geometry = NetworkGeometry::for_image(photo.width(), photo.height())?;
+/// DUSt3R's preprocessing of one photo: resized and cropped by `geometry` (its room's,
+/// [`RoomInput::network_geometries`]), values as the network was trained on.
+pub fn preprocess(photo: &image::RgbImage, geometry: NetworkGeometry) -> Result<NetworkImage> {
+    if photo.width() == 0 || photo.height() == 0 {
+        return Err(Error::Invalid("an empty photo".into()));
+    }
     let resized_w = (photo.width() as f64 * geometry.scale).round() as u32;
     let resized_h = (photo.height() as f64 * geometry.scale).round() as u32;
     let resized = image::imageops::resize(
@@ -588,6 +591,8 @@ impl OnnxPointmapNetwork {
         pairs: &[(usize, usize)],
     ) -> Result<(BTreeMap<usize, NetworkImage>, (u32, u32))> {
         let mut images = BTreeMap::new();
+        // One network size for all: a photo of another aspect ratio is cropped to it.
+        let geometries = room.network_geometries()?;
         for v in pairs.iter().flat_map(|&(i, j)| [i, j]) {
             if images.contains_key(&v) {
                 continue;
@@ -599,34 +604,16 @@ impl OnnxPointmapNetwork {
                     room.views.len()
                 ))
             })?;
-            let image = preprocess(&view.image).map_err(|e| {
+            let image = preprocess(&view.image, geometries[v]).map_err(|e| {
                 Error::Invalid(format!("{}: view {v} ({}): {e}", room.name, view.name))
             })?;
             self.check_size(v, &image)?;
             images.insert(v, image);
         }
-        // One size for all, checked before anything runs: a pair needs one size.
-        let sizes: Vec<(usize, (u32, u32))> = images
-            .iter()
-            .map(|(&v, image)| (v, (image.geometry.width, image.geometry.height)))
-            .collect();
-        let Some(&(first, first_size)) = sizes.first() else {
-            return Ok((images, (0, 0)));
-        };
-        if let Some(&(odd, odd_size)) = sizes.iter().find(|(_, size)| *size != first_size) {
-            let name = |v: usize| room.views.get(v).map_or("?", |view| view.name.as_str());
-            return Err(Error::Invalid(format!(
-                "{}: view {odd} ({}) becomes {}×{} for the network but view {first} ({}) {}×{}; the photos of one run need one aspect ratio (crop or rotate the odd ones, or run them apart)",
-                room.name,
-                name(odd),
-                odd_size.0,
-                odd_size.1,
-                name(first),
-                first_size.0,
-                first_size.1
-            )));
-        }
-        Ok((images, first_size))
+        let size = images.values().next().map_or((0, 0), |image| {
+            (image.geometry.width, image.geometry.height)
+        });
+        Ok((images, size))
     }
 
     /// [`Self::predict_pairs`] for the split form: an encoder thread and the decoder here.

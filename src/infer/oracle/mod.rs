@@ -34,7 +34,6 @@ pub use errors::ErrorModel;
 
 use super::{PlaneDetector, PointmapNetwork};
 use crate::geom::{Intrinsics, Pose, plane_depth_at};
-use crate::model::NetworkGeometry;
 use crate::model::{
     NO_PLANE, OracleOptions, PairPrediction, PlaneKind, Pointmap, RoomInput, ViewDetections,
 };
@@ -107,6 +106,8 @@ impl Oracle {
         cancel: &std::sync::atomic::AtomicBool,
     ) -> Result<Oracle> {
         let errors = ErrorModel::for_options(&options)?;
+        // The photos' network geometry (their intrinsics are at the photos' size).
+        let geometries = room.network_geometries()?;
         let views = room
             .views
             .par_iter()
@@ -120,7 +121,7 @@ impl Oracle {
                         room.name, view.name
                     )));
                 };
-                let geometry = NetworkGeometry::for_image(photo_k.width, photo_k.height)?;
+                let geometry = geometries[index];
                 let k = geometry.intrinsics(photo_k);
                 let (w, h) = (k.width as usize, k.height as usize);
                 let mut labels = vec![NO_PLANE; w * h];
@@ -269,13 +270,7 @@ impl Oracle {
         view_index: usize,
     ) -> Result<Vec<crate::model::DetectionBox>> {
         let view = self.view(view_index)?;
-        let photo = room.views.get(view_index).ok_or_else(|| {
-            Error::Invalid(format!(
-                "oracle: room {} has no view {view_index}",
-                room.name
-            ))
-        })?;
-        let geometry = NetworkGeometry::for_image(photo.image.width(), photo.image.height())?;
+        let geometry = room.network_geometry(view_index)?;
         let mut rng =
             ChaCha8Rng::seed_from_u64(mix(self.options.seed, view_index as u64 + 1, 0xB0C5E5));
         Ok(detector::detect_boxes(view, &self.errors, &mut rng)

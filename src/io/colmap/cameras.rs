@@ -9,7 +9,7 @@ use glam::DVec2;
 use super::{
     ColmapCamera, ColmapImage, ColmapModel, ColmapObservation, ColmapPoint, EXPORT_MAX_POINTS,
 };
-use crate::model::{AlignedScene, KnownCamera, NetworkGeometry, RoomInput};
+use crate::model::{AlignedScene, KnownCamera, RoomInput};
 use crate::{Error, Result};
 
 /// Whether COLMAP image `name` (a path relative to its image folder) names the photo of
@@ -152,9 +152,9 @@ pub fn model_from_run(
     let stride = confident.div_ceil(EXPORT_MAX_POINTS).max(1);
     let mut model = ColmapModel::default();
     let mut taken = 0usize;
+    let geometries = room.network_geometries()?;
     for (v, name) in names.iter().enumerate() {
-        let (photo, k_network) = (&room.views[v].image, &scene.intrinsics[v]);
-        let g = NetworkGeometry::for_image(photo.width(), photo.height())?;
+        let (photo, k_network, g) = (&room.views[v].image, &scene.intrinsics[v], geometries[v]);
         let k_photo = g.photo_intrinsics(photo.width(), photo.height(), k_network);
         let id = v as u32 + 1;
         model.cameras.push(ColmapCamera::pinhole(id, &k_photo));

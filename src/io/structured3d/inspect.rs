@@ -171,6 +171,58 @@ pub fn inspect(path: &Path) -> Result<DatasetSummary> {
 }
 
 impl DatasetSummary {
+    /// The summary as JSON (`info --json`): the path, the totals, and per room its scene,
+    /// id, folder, planes by kind, views (name, size in pixels, `fx` in pixels, visible
+    /// planes by kind) and error (`null` when it was read).
+    pub fn to_json(&self) -> serde_json::Value {
+        let counts = |k: &KindCounts| serde_json::json!({"walls": k.walls, "floors": k.floors, "ceilings": k.ceilings});
+        let rooms: Vec<serde_json::Value> = self
+            .rooms
+            .iter()
+            .map(|room| {
+                let views: Vec<serde_json::Value> = room
+                    .views
+                    .iter()
+                    .map(|v| {
+                        serde_json::json!({
+                            "name": v.name,
+                            "width": v.width,
+                            "height": v.height,
+                            "fx_px": v.fx,
+                            "visible_planes": counts(&v.visible_planes),
+                        })
+                    })
+                    .collect();
+                serde_json::json!({
+                    "scene": room.location.scene_name,
+                    "room": room.location.room_id,
+                    "folder": room.location.room_dir,
+                    "planes": counts(&room.planes),
+                    "views": views,
+                    "error": room.error,
+                })
+            })
+            .collect();
+        serde_json::json!({
+            "path": self.path,
+            "format": "structured3d",
+            "scenes": self.scene_count(),
+            "rooms_unreadable": self.failed().count(),
+            "rooms": rooms,
+        })
+    }
+
+    /// How many scenes the rooms come from (the rooms are sorted, a scene's together).
+    fn scene_count(&self) -> usize {
+        let mut scenes: Vec<&str> = self
+            .rooms
+            .iter()
+            .map(|r| r.location.scene_name.as_str())
+            .collect();
+        scenes.dedup();
+        scenes.len()
+    }
+
     /// Rooms that could not be read.
     pub fn failed(&self) -> impl Iterator<Item = &RoomSummary> {
         self.rooms.iter().filter(|r| r.error.is_some())
@@ -178,19 +230,13 @@ impl DatasetSummary {
 
     /// A human-readable report: totals, then one block per room.
     pub fn report(&self) -> String {
-        let mut scenes: Vec<&str> = self
-            .rooms
-            .iter()
-            .map(|r| r.location.scene_name.as_str())
-            .collect();
-        scenes.dedup();
         let views: usize = self.rooms.iter().map(|r| r.views.len()).sum();
         let mut out = String::new();
         let _ = writeln!(
             out,
             "{}: Structured3D, {} scene(s), {} room(s), {} view(s), {} room(s) unreadable",
             self.path.display(),
-            scenes.len(),
+            self.scene_count(),
             self.rooms.len(),
             views,
             self.failed().count()
