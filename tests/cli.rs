@@ -774,3 +774,59 @@ fn colour_only_where_a_terminal_would_show_it_and_never_with_no_color() {
     let no_color = error(&[("CLICOLOR_FORCE", "1"), ("NO_COLOR", "1")]);
     assert!(!no_color.contains('\x1b'), "{no_color:?}");
 }
+
+#[test]
+fn frames_by_similarity_skip_a_pause_in_the_clip() {
+    // 12 frames: 6 of a camera standing still, then 6 panning across a pattern.
+    let dir = tempfile::tempdir().unwrap();
+    let clip = dir.path().join("clip");
+    std::fs::create_dir_all(&clip).unwrap();
+    for frame in 0..12u32 {
+        let shift = frame.saturating_sub(5) * 9;
+        image::RgbImage::from_fn(96, 64, |x, y| {
+            let u = x + shift;
+            image::Rgb([
+                ((u * 7) % 256) as u8,
+                ((y * 5 + u / 3) % 256) as u8,
+                if (u / 12 + y / 16) % 2 == 0 { 220 } else { 20 },
+            ])
+        })
+        .save(clip.join(format!("frame_{frame:03}.png")))
+        .unwrap();
+    }
+    let out = dir.path().join("out");
+    let picked = roomlayout(&[
+        "-v",
+        "run",
+        clip.to_str().unwrap(),
+        "--frames",
+        "4",
+        "--frames-by",
+        "similarity",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&picked.stdout);
+    assert!(
+        stdout.contains("frames: 4 of the 12 photos") && stdout.contains("unlike the last"),
+        "{stdout}"
+    );
+    let line = stdout
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("picked: "))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    let frames: Vec<u32> = line
+        .split(", ")
+        .map(|name| {
+            name["frame_".len()..name.len() - ".png".len()]
+                .parse()
+                .unwrap()
+        })
+        .collect();
+    assert_eq!(frames.len(), 4, "{line}");
+    assert_eq!(frames[0], 0);
+    assert!(frames[1..].iter().all(|&f| f >= 6), "{line}");
+    // Only with --frames.
+    let alone = roomlayout(&["run", clip.to_str().unwrap(), "--frames-by", "similarity"]);
+    assert_eq!(alone.status.code(), Some(2));
+}

@@ -32,10 +32,15 @@ pub(super) struct RunArgs {
     /// with a pairs.npz in it).
     #[arg(long, value_enum)]
     input_as: Option<InputAs>,
-    /// Of a folder of photos (the frames of a clip, say), read only N, evenly spaced in
-    /// name order (the first and the last among them).
+    /// Of a folder of photos (the frames of a clip, say), read only N, in name order: evenly
+    /// spaced (the first and the last among them), or by photo similarity (--frames-by).
     #[arg(long, value_name = "N")]
     frames: Option<usize>,
+    /// How --frames picks: `stride`, evenly spaced; `similarity`, the first frame and then
+    /// each frame unlike the last one picked (the pair graph's photo descriptor), so that a
+    /// pause gives no frames and fast motion more.
+    #[arg(long, value_enum, default_value = "stride", requires = "frames")]
+    frames_by: FramesBy,
     /// Each photo's focal length in pixels of the photo, taken as given: one number for
     /// all (`--focal 1520`), or a file of `NAME PX` lines, one a photo (NAME its file name
     /// or stem; `#` starts a comment); or `exif`: the focal lengths in the photos' EXIF,
@@ -56,6 +61,15 @@ pub(super) struct RunArgs {
     /// stdout with `-` (the text then goes to stderr).
     #[arg(long, value_name = "FILE|-", value_parser = JsonTarget::parse)]
     json: Option<JsonTarget>,
+}
+
+/// `run --frames-by`: how frames are picked from a clip.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum FramesBy {
+    /// Evenly spaced in name order.
+    Stride,
+    /// Each unlike the last one picked (photo descriptors).
+    Similarity,
 }
 
 /// `run --input-as`: what a folder is read as.
@@ -116,8 +130,14 @@ fn load_as(
     }
 }
 
-/// `count` photos of the one photo folder in `inputs`, evenly spaced in name order.
-fn pick_frames(inputs: &[PathBuf], count: usize, console: &Console) -> anyhow::Result<RoomInput> {
+/// `count` photos of the one photo folder in `inputs`, in name order: evenly spaced, or
+/// by photo similarity ([`roomlayout::model::keyframes`]).
+fn pick_frames(
+    inputs: &[PathBuf],
+    count: usize,
+    by: FramesBy,
+    console: &Console,
+) -> anyhow::Result<RoomInput> {
     let [folder] = inputs else {
         anyhow::bail!("--frames N picks photos from one folder; give one folder of photos");
     };
@@ -137,16 +157,50 @@ fn pick_frames(inputs: &[PathBuf], count: usize, console: &Console) -> anyhow::R
         folder.display(),
         all.len()
     );
-    let picked = evenly_spaced(all.len(), count);
+    let picked = match by {
+        FramesBy::Stride => evenly_spaced(all.len(), count),
+        FramesBy::Similarity => by_similarity(&all, count)?,
+    };
     let paths: Vec<PathBuf> = picked.iter().map(|&i| all[i].clone()).collect();
+    let how = match by {
+        FramesBy::Stride => "evenly spaced".to_string(),
+        FramesBy::Similarity => "each unlike the last one picked".to_string(),
+    };
     console.say(format!(
-        "frames: {} of the {} photos of {} (one in {:.1}, evenly spaced)",
+        "frames: {} of the {} photos of {} (one in {:.1}, {how})",
         paths.len(),
         all.len(),
         folder.display(),
         all.len() as f64 / paths.len() as f64
     ));
+    let names: Vec<String> = paths
+        .iter()
+        .map(|p| {
+            p.file_name()
+                .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+        })
+        .collect();
+    console.detail(format!("  picked: {}", names.join(", ")));
     Ok(read_photo_files(&paths, &AtomicBool::new(false))?)
+}
+
+/// `count` of the photos at `paths` (a clip's frames, in order) picked by their
+/// similarity: each photo is read and described once (in parallel), then dropped.
+fn by_similarity(paths: &[PathBuf], count: usize) -> anyhow::Result<Vec<usize>> {
+    use rayon::prelude::*;
+    let descriptors = paths
+        .par_iter()
+        .map(|path| {
+            let (photo, _) = roomlayout::io::read_photo(path)?;
+            Ok(roomlayout::infer::descriptor::describe_photo(&photo))
+        })
+        .collect::<roomlayout::Result<Vec<_>>>()?;
+    let similarity = roomlayout::infer::descriptor::similarities(&descriptors)?;
+    Ok(roomlayout::model::keyframes(
+        &similarity,
+        paths.len(),
+        count,
+    )?)
 }
 
 /// `count` indices into `0..len`, evenly spaced with the first and the last (all of
@@ -441,7 +495,7 @@ pub(super) fn run(args: RunArgs, console: Console) -> anyhow::Result<()> {
     let started = Instant::now();
     let (mut room, source) = match args.frames {
         Some(count) => (
-            pick_frames(&args.inputs, count, &console)?,
+            pick_frames(&args.inputs, count, args.frames_by, &console)?,
             InputSource::Photos,
         ),
         None => load_as(&args.inputs, args.input_as.map(InputAs::kind))?,

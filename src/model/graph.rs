@@ -344,6 +344,63 @@ impl TryFrom<String> for PairGraph {
     }
 }
 
+/// `count` frames of a clip of `n` (in time order), picked by photo similarity
+/// (`similarity`: `n × n`, row-major, as [`crate::infer::descriptor::similarities`] gives):
+/// the first frame, then each frame whose similarity to the last one picked falls below a
+/// threshold, the threshold chosen so that `count` are picked. Where the camera pauses
+/// nothing new is picked; where it moves fast frames come closer together. All frames
+/// when `count ≥ n`; ascending.
+pub fn keyframes(similarity: &[f32], n: usize, count: usize) -> Result<Vec<usize>> {
+    if similarity.len() != n * n {
+        return Err(Error::Invalid(format!(
+            "{} similarities for {n} frames; expected {}",
+            similarity.len(),
+            n * n
+        )));
+    }
+    if count >= n {
+        return Ok((0..n).collect());
+    }
+    if count <= 1 {
+        return Ok(vec![0]);
+    }
+    let picked_below = |threshold: f32| {
+        let mut picked = vec![0];
+        for frame in 1..n {
+            if let Some(&last) = picked.last()
+                && similarity[last * n + frame] < threshold
+            {
+                picked.push(frame);
+            }
+        }
+        picked
+    };
+    // Similarities lie in [-1, 1]: below -1.01 only the first frame is picked, below 1.01
+    // every frame. Bisect for the lowest threshold that picks at least `count`.
+    let (mut low, mut high) = (-1.01f32, 1.01f32);
+    for _ in 0..48 {
+        let middle = 0.5 * (low + high);
+        if picked_below(middle).len() < count {
+            low = middle;
+        } else {
+            high = middle;
+        }
+    }
+    let mut picked = picked_below(high);
+    // Equal similarities can make the count jump past `count`: the frames most like the
+    // frame picked before them go first (never the first frame).
+    while picked.len() > count {
+        let most_alike = (1..picked.len())
+            .max_by(|&a, &b| {
+                let alike = |k: usize| similarity[picked[k - 1] * n + picked[k]];
+                alike(a).total_cmp(&alike(b))
+            })
+            .unwrap_or(1);
+        picked.remove(most_alike);
+    }
+    Ok(picked)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -491,5 +548,34 @@ mod tests {
         older.as_object_mut().unwrap().remove("pairs");
         let back: crate::model::RunOptions = serde_json::from_value(older).unwrap();
         assert_eq!(back.pairs, PairGraph::Auto);
+    }
+
+    #[test]
+    fn keyframes_skip_a_pause_and_follow_the_motion() {
+        // 10 frames standing still at 0, then 10 moving one step each (1..=10); frames are
+        // as alike as they are close.
+        let positions: Vec<f32> = (0..20)
+            .map(|i| if i < 10 { 0.0 } else { (i - 9) as f32 })
+            .collect();
+        let n = positions.len();
+        let similarity: Vec<f32> = (0..n * n)
+            .map(|k| 1.0 - (positions[k / n] - positions[k % n]).abs() / 10.0)
+            .collect();
+        let picked = keyframes(&similarity, n, 4).unwrap();
+        assert_eq!(picked.len(), 4);
+        assert_eq!(picked[0], 0);
+        // Nothing from the pause but its first frame; the rest spread over the motion.
+        assert!(picked[1..].iter().all(|&f| f >= 10), "{picked:?}");
+        let steps: Vec<usize> = picked.windows(2).skip(1).map(|w| w[1] - w[0]).collect();
+        assert!(steps.iter().all(|&s| (2..=4).contains(&s)), "{picked:?}");
+        assert_eq!(
+            keyframes(&similarity, n, 30).unwrap(),
+            (0..n).collect::<Vec<_>>()
+        );
+        assert_eq!(keyframes(&similarity, n, 1).unwrap(), vec![0]);
+        assert!(keyframes(&similarity[1..], n, 4).is_err());
+        // All frames alike: the count is still met.
+        let same = vec![1.0f32; 36];
+        assert_eq!(keyframes(&same, 6, 3).unwrap().len(), 3);
     }
 }

@@ -17,7 +17,7 @@ pub use change::{LayoutChange, describe_change, wall_ref_of};
 pub use edit::{Edit, RegionKind, Surface, WallEnd, WallRef};
 pub use graph::{
     AUTO_COMPLETE_MAX_VIEWS, AUTO_NEIGHBOURS, AUTO_WINDOW, GraphChoice, PairGraph, WEAK_SIMILARITY,
-    WeakView, check_connected,
+    WeakView, check_connected, keyframes,
 };
 #[cfg(test)]
 pub(crate) use layout::test_rooms;
