@@ -67,6 +67,7 @@ impl Console {
     }
 
     /// Prints a warning on stderr, whatever the verbosity.
+    #[cfg_attr(not(any(feature = "onnx", feature = "gui")), allow(dead_code))]
     pub(super) fn warn(&self, line: impl std::fmt::Display) {
         eprintln!("warning: {line}");
     }
