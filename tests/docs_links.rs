@@ -194,3 +194,120 @@ fn the_checker_finds_missing_files_and_anchors() {
     assert!(problems[0].starts_with("README.md:3: (docs/gone.md): no such file"));
     assert!(problems[1].starts_with("README.md:3: (docs/usage.md#nowhere): no heading"));
 }
+
+/// Every `.rs` file under `dir`, sorted.
+fn rust_files(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if path.extension().is_some_and(|e| e == "rs") {
+                out.push(path);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// What the code's comments and texts (the `--help` texts among them: clap takes them
+/// from the doc comments) refer to that is not there, as `file:line: reference: why`: a
+/// repository path under `docs/`, `tools/`, `tests/` or `fuzz/` that does not exist, an
+/// anchor of a docs page that no heading has, and the map or the README named for text
+/// that lives in `docs/` (`DESIGN.md`, outside the repository; `the README`, a front page).
+fn broken_source_references(root: &Path) -> Vec<String> {
+    const PREFIXES: [&str; 4] = ["docs/", "tools/", "tests/", "fuzz/"];
+    let path_char = |c: char| c.is_ascii_alphanumeric() || "_-./#".contains(c);
+    let mut problems = Vec::new();
+    for file in rust_files(&root.join("src")) {
+        let text = std::fs::read_to_string(&file).unwrap();
+        let shown = file
+            .strip_prefix(root)
+            .unwrap_or(&file)
+            .display()
+            .to_string();
+        for (number, line) in text.lines().enumerate() {
+            let problem =
+                |reference: &str, why: &str| format!("{shown}:{}: {reference}: {why}", number + 1);
+            if line.contains("DESIGN.md") {
+                problems.push(problem(
+                    "DESIGN.md",
+                    "outside the repository: docs/architecture.md is the map",
+                ));
+            }
+            for said in ["the README", "README's", "README,"] {
+                if line.contains(said) {
+                    problems.push(problem(
+                        said,
+                        "the README is a front page: name the docs/ page",
+                    ));
+                }
+            }
+            for (at, _) in line.match_indices(PREFIXES) {
+                // Only a whole path: not the tail of another word (`src/docs/…`).
+                if line[..at].chars().next_back().is_some_and(path_char) {
+                    continue;
+                }
+                let reference: String = line[at..].chars().take_while(|&c| path_char(c)).collect();
+                let reference = reference.trim_end_matches(['.', ',']);
+                let (path, anchor) = match reference.split_once('#') {
+                    Some((p, a)) => (p, Some(a)),
+                    None => (reference, None),
+                };
+                // A folder (`docs/`) and a pattern (`tests/snapshots/*.png`) are not checked.
+                if path.ends_with('/') || path.contains('*') {
+                    continue;
+                }
+                let target = root.join(path);
+                if !target.exists() {
+                    problems.push(problem(reference, "no such file"));
+                } else if let Some(anchor) = anchor
+                    && target.extension().is_some_and(|e| e == "md")
+                    && !anchors(&std::fs::read_to_string(&target).unwrap()).contains(anchor)
+                {
+                    problems.push(problem(reference, "no heading has this anchor"));
+                }
+            }
+        }
+    }
+    problems
+}
+
+#[test]
+fn every_reference_of_the_code_and_its_help_texts_resolves() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let problems = broken_source_references(root);
+    assert!(
+        problems.is_empty(),
+        "{} broken reference(s) in src/:\n{}",
+        problems.len(),
+        problems.join("\n")
+    );
+}
+
+#[test]
+fn the_source_checker_finds_missing_paths_anchors_and_stale_names() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir_all(dir.path().join("src")).unwrap();
+    std::fs::create_dir_all(dir.path().join("docs")).unwrap();
+    std::fs::create_dir_all(dir.path().join("tools")).unwrap();
+    std::fs::write(dir.path().join("docs/usage.md"), "# Usage\n\n## The run\n").unwrap();
+    std::fs::write(dir.path().join("tools/make.py"), "").unwrap();
+    std::fs::write(
+        dir.path().join("src/lib.rs"),
+        "//! See docs/usage.md#the-run, tools/make.py and tests/snapshots/*.png.\n\
+         //! Gone: docs/gone.md, tools/old.py; docs/usage.md#nowhere.\n\
+         /// As the README says; the layers (DESIGN.md).\n",
+    )
+    .unwrap();
+    let problems = broken_source_references(dir.path());
+    assert_eq!(problems.len(), 5, "{problems:#?}");
+    assert!(problems[0].contains("src/lib.rs:2: docs/gone.md: no such file"));
+    assert!(problems[1].contains("tools/old.py: no such file"));
+    assert!(problems[2].contains("docs/usage.md#nowhere: no heading"));
+    assert!(problems[3].contains(":3: DESIGN.md"));
+    assert!(problems[4].contains(":3: the README"));
+}

@@ -1,5 +1,5 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-//! The crate's layers (DESIGN.md): core → formats → stages → pipeline → render → app → cli.
+//! The crate's layers (docs/architecture.md): core → formats → stages → pipeline → render → app → cli.
 //! Reads every `use` item and every `crate::`/`super::` path of `src/` (test modules
 //! excluded) and fails naming the file and line of each reference that breaks a rule:
 //!

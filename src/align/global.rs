@@ -56,13 +56,13 @@ pub struct AlignOptions {
     /// alternation (cameras, focal lengths and pair similarities on the sampled pixels,
     /// depths in closed form; see `align::refine`); 0 (the default) skips it. On the
     /// realistic oracle's pairs it moved the cameras by less than their error and did not
-    /// improve the layouts (README, alignment).
+    /// improve the layouts (docs/pipeline.md#global-alignment).
     pub refine_iterations: usize,
     /// The full-resolution pointmaps on the cameras' rays, as DUSt3R's depth maps (each
     /// pixel's depth fitted to all its predictions), instead of the predictions' mean. Off
     /// by default: the pinhole step assumes pixel centres at u + 0.5 − W/2, DUSt3R's
     /// networks put them at u − W/2, and on such pointmaps the rays bend the planes by
-    /// tenths of a degree (README, "Global alignment").
+    /// tenths of a degree (docs/pipeline.md#global-alignment).
     pub points_on_rays: bool,
     /// Each view's focal length known before the alignment (EXIF, `--focal`), pixels of
     /// the pointmap, and where it came from; empty or `None` for none. A prior is taken

@@ -15,7 +15,7 @@ use super::console::{Console, JsonTarget};
 /// The arguments of `align`.
 #[derive(clap::Args, Debug)]
 pub(super) struct AlignArgs {
-    /// DUSt3R-style pair predictions (see the README's formats).
+    /// DUSt3R-style pair predictions (a pairs.npz: docs/formats.md).
     pairs: PathBuf,
     /// Pairs to use: complete, swin-K or oneref[-ID] (symmetrised); without it, every pair
     /// the file holds.

@@ -20,7 +20,7 @@ pub(super) struct PipelineArgs {
     detector: Detector,
     /// Oracle errors: `realistic` (the default: errs like the real networks), `easy` (the
     /// earlier mild model), `exact`, a level of the realistic model (`0.5`, `2`), or
-    /// PROFILE:LEVEL (`easy:2`); see docs of the oracle in the README.
+    /// PROFILE:LEVEL (`easy:2`); see docs/oracle.md.
     #[arg(long, default_value = "realistic", value_parser = parse_noise)]
     noise: (roomlayout::model::NoiseProfile, f64),
     /// Sets one oracle error component to an absolute value, NAME=VALUE (repeatable), e.g.
@@ -49,7 +49,7 @@ pub(super) struct PipelineArgs {
     #[arg(long, default_value_t = roomlayout::align::global::AlignOptions::default().refine_iterations)]
     refine_iterations: usize,
     /// The aligned pointmaps on the cameras' rays (DUSt3R's depth maps) instead of the
-    /// predictions' mean; see "Global alignment" in the README for when it helps.
+    /// predictions' mean; see docs/pipeline.md#global-alignment for when it helps.
     #[arg(long)]
     points_on_rays: bool,
     /// Seed of the oracle's noise.

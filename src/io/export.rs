@@ -1,4 +1,4 @@
-//! Layout export: `layout.json` (documented field by field in the README), `layout.obj`
+//! Layout export: `layout.json` (documented field by field in docs/formats.md), `layout.obj`
 //! (faces and lines, a group per plane), `layout.glb`, `cloud.ply` (binary points with
 //! colour, view and confidence), the floor plan, `floorplan.svg` and `floorplan.dxf`
 //! ([`super::floorplan`]), and the cameras and points as a COLMAP model ([`super::colmap`])

@@ -1,4 +1,4 @@
-//! Readers and writers of the file formats (DESIGN.md, "File formats").
+//! Readers and writers of the file formats (docs/formats.md).
 
 pub mod colmap;
 pub mod exif;

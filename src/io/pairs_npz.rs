@@ -1,4 +1,4 @@
-//! `pairs.npz`: DUSt3R's pairwise output as `numpy.savez` writes it (DESIGN.md):
+//! `pairs.npz`: DUSt3R's pairwise output as `numpy.savez` writes it (docs/formats.md):
 //! `view1_idx`, `view2_idx` (P,) integers; `pred1_pts3d`, `pred2_pts3d` (P, H, W, 3) float,
 //! both in the frame of camera `view1_idx` (OpenCV axes); `pred1_conf`, `pred2_conf`
 //! (P, H, W) float (DUSt3R's 1 + exp confidence). Optional: `focal_px` (scalar or (N,)),

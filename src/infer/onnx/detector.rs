@@ -41,7 +41,7 @@ pub const NMS_IOU: (f64, f64) = (0.5, 0.9);
 
 const MEAN: [f32; 3] = [0.485, 0.456, 0.406];
 const STD: [f32; 3] = [0.229, 0.224, 0.225];
-const HINT: &str = "Export the NonCuboid detector with its input `image` (1, 3, 384, 640) and heads plane_center, plane_offset, plane_wh (see the README, \"ONNX models\")";
+const HINT: &str = "Export the NonCuboid detector with its input `image` (1, 3, 384, 640) and heads plane_center, plane_offset, plane_wh (see docs/onnx.md)";
 
 /// The detector, loaded.
 pub struct OnnxDetector {

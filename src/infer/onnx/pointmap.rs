@@ -30,7 +30,8 @@ use crate::model::NetworkGeometry;
 use crate::model::{PairPrediction, Pointmap, RoomInput};
 use crate::{Error, Result};
 
-const HINT: &str = "Export DUSt3R or Plane-DUSt3R with tools/export_pointmap_onnx.py (see the README, \"ONNX models\")";
+const HINT: &str =
+    "Export DUSt3R or Plane-DUSt3R with tools/export_pointmap_onnx.py (see docs/onnx.md)";
 
 /// One photo as the network sees it.
 #[derive(Clone, Debug)]

@@ -68,7 +68,7 @@ pub struct ErrorModel {
     pub box_corner_frac: f64,
 }
 
-/// The components by name, in the order the README lists them.
+/// The components by name, in the order docs/oracle.md lists them.
 pub const COMPONENTS: [&str; 20] = [
     "depth_noise_frac",
     "bend_frac",
