@@ -246,7 +246,12 @@ fn broken_source_references(root: &Path) -> Vec<String> {
                     ));
                 }
             }
-            for (at, _) in line.match_indices(PREFIXES) {
+            let mut starts: Vec<usize> = PREFIXES
+                .iter()
+                .flat_map(|prefix| line.match_indices(prefix).map(|(at, _)| at))
+                .collect();
+            starts.sort_unstable();
+            for at in starts {
                 // Only a whole path: not the tail of another word (`src/docs/…`).
                 if line[..at].chars().next_back().is_some_and(path_char) {
                     continue;
