@@ -4,7 +4,7 @@
 
 use crate::geom::{Intrinsics, Pose};
 use crate::infer::oracle::OracleView;
-use crate::layout::render::render_layout;
+use crate::layout::ray_cast::ray_cast_layout;
 use crate::model::{Layout, NO_PLANE};
 
 /// Exact squared Euclidean distance transform (Felzenszwalb–Huttenlocher) of a binary
@@ -91,7 +91,7 @@ pub(super) fn view_metrics(
     photo_scale: f64,
 ) -> [f64; 4] {
     let (width, height) = (intrinsics.width as usize, intrinsics.height as usize);
-    let (predicted, depth) = render_layout(layout, world_from_cam, intrinsics);
+    let (predicted, depth) = ray_cast_layout(layout, world_from_cam, intrinsics);
     let gt_labels = &truth.labels;
     let n_gt = truth.kinds.len();
     let n_pred = layout.planes.len();

@@ -1,11 +1,11 @@
 //! f3: per-view planes (g1, [`single_view`]), the multi-view wall merge (g2, [`merge`]) and
-//! the final layout ([`assemble`]); [`render`] draws a layout into a camera.
+//! the final layout ([`assemble`]); [`ray_cast`] casts a layout into a camera (for the metrics).
 
 pub mod assemble;
 pub mod gaps;
 pub mod merge;
 mod min_cut;
-pub mod render;
+pub mod ray_cast;
 pub mod rooms;
 pub mod single_view;
 

@@ -1,4 +1,4 @@
-//! Draws a layout into a camera: the nearest layout plane and its z-depth per pixel.
+//! A CPU ray cast of a layout into a camera, for the metrics (not the wgpu `render`): the nearest layout plane and its z-depth per pixel.
 //! Walls are their rectangles; floor and ceiling are unbounded planes (a closed room
 //! bounds them by its walls).
 
@@ -9,7 +9,7 @@ use crate::model::{Layout, NO_PLANE};
 
 /// Per pixel: index into `layout.planes` (or [`NO_PLANE`]) and z-depth (0 where none),
 /// in the layout's length unit.
-pub fn render_layout(
+pub fn ray_cast_layout(
     layout: &Layout,
     world_from_cam: &Pose,
     intrinsics: &Intrinsics,
