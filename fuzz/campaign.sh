@@ -24,7 +24,7 @@ esac
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
     targets=(camera_pose models_json session layout_file plane_detection annotation
-             view_layout pairs_npz dust3r_output image room)
+             view_layout pairs_npz dust3r_output image room colmap_binary colmap_text realestate10k)
     if [ "${FUZZ_NO_ONNX:-0}" != 1 ]; then targets+=(onnx_model); fi
 fi
 

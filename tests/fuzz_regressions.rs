@@ -96,3 +96,18 @@ fn a_model_that_makes_tract_panic_is_an_error() {
         "{error}"
     );
 }
+
+/// The COLMAP models' and the RealEstate10K clip's seeds are whole, valid files (what the
+/// fuzzer mutates is then a real model or clip, not an error path from the first byte).
+#[test]
+fn the_model_and_clip_seeds_parse() {
+    for name in ["colmap_binary", "colmap_text", "realestate10k"] {
+        let target = targets::target(name).unwrap();
+        let seeds = inputs("corpus", name);
+        assert!(!seeds.is_empty(), "{name} has no seeds");
+        for seed in seeds {
+            let bytes = std::fs::read(&seed).unwrap();
+            assert_eq!(target(&bytes), Ok(()), "{}", seed.display());
+        }
+    }
+}

@@ -263,6 +263,44 @@ fn main() -> Fallible<()> {
         bytes.extend(std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?);
         put(&out, "onnx_model", file, &bytes)?;
     }
+    // COLMAP models, binary and text: one camera, one image, one point seen by it.
+    let k = roomlayout::geom::Intrinsics::centred(64, 36, 38.0, 38.0).map_err(shown)?;
+    let model = io::colmap::ColmapModel {
+        cameras: vec![io::colmap::ColmapCamera::pinhole(1, &k)],
+        images: vec![io::colmap::ColmapImage {
+            id: 1,
+            cam_from_world: roomlayout::geom::Pose::IDENTITY,
+            camera_id: 1,
+            name: "0.png".into(),
+            observations: vec![io::colmap::ColmapObservation {
+                pixel: glam::DVec2::new(10.0, 5.0),
+                point_id: Some(1),
+            }],
+        }],
+        points: vec![io::colmap::ColmapPoint {
+            id: 1,
+            position: glam::DVec3::new(0.1, 0.2, 2.0),
+            rgb: [200, 100, 50],
+            error: 0.5,
+            track: vec![(1, 0)],
+        }],
+    };
+    for (encoding, target) in [
+        (io::colmap::ColmapEncoding::Binary, "colmap_binary"),
+        (io::colmap::ColmapEncoding::Text, "colmap_text"),
+    ] {
+        let files = io::colmap::encode_model(&model, encoding).map_err(shown)?;
+        put(&out, target, "small_model", &targets::colmap_input(&files))?;
+    }
+    // A RealEstate10K camera file of two frames.
+    put(
+        &out,
+        "realestate10k",
+        "two_frames.txt",
+        b"https://www.youtube.com/watch?v=abc\n\
+          1000 0.6 1.07 0.5 0.5 0 0 1 0 0 0 0 1 0 0 0 0 1 0\n\
+          2000 0.6 1.07 0.5 0.5 0 0 1 0 0 0.1 0 1 0 0 0 0 1 0\n",
+    )?;
     println!("seed corpora written to {}", out.display());
     Ok(())
 }

@@ -30,6 +30,9 @@ pub const TARGETS: &[(&str, Target, &str)] = &[
     ("layout_file", layout_file, "layout.json"),
     ("models_json", models_json, "models.json"),
     ("image", image, "photo.png"),
+    ("colmap_binary", colmap_binary, "sparse/"),
+    ("colmap_text", colmap_text, "sparse/"),
+    ("realestate10k", realestate10k, "clip.txt"),
     #[cfg(feature = "onnx")]
     ("onnx_model", onnx_model, "model.onnx"),
 ];
@@ -44,6 +47,65 @@ pub fn target(name: &str) -> Option<Target> {
 
 fn text(error: roomlayout::Error) -> String {
     error.to_string()
+}
+
+/// A COLMAP model's three files framed in one input: the lengths of `cameras` and
+/// `images` as two little-endian u32, then the three files' bytes (what
+/// `make_corpus` writes; [`colmap_input`] frames them).
+fn colmap_model(bytes: &[u8], encoding: io::colmap::ColmapEncoding) -> Result<(), String> {
+    let paths = io::colmap::model_paths(Path::new("sparse"), encoding);
+    let length = |at: usize| -> Option<usize> {
+        Some(u32::from_le_bytes(bytes.get(at..at + 4)?.try_into().ok()?) as usize)
+    };
+    let (Some(cameras), Some(images)) = (length(0), length(4)) else {
+        return Err(format!(
+            "{}: the input is shorter than its framing",
+            paths[0].display()
+        ));
+    };
+    let rest = &bytes[8..];
+    let (Some(first), Some(second)) = (
+        rest.get(..cameras),
+        rest.get(cameras..cameras.saturating_add(images)),
+    ) else {
+        return Err(format!(
+            "{}: the framing's lengths run past the input",
+            paths[0].display()
+        ));
+    };
+    let third = &rest[cameras + images..];
+    io::colmap::parse_model(encoding, &paths, [first, second, third]).map_err(text)?;
+    Ok(())
+}
+
+/// Frames a model's three files as one input of [`colmap_binary`] or [`colmap_text`].
+pub fn colmap_input(files: &[Vec<u8>; 3]) -> Vec<u8> {
+    let mut out = Vec::new();
+    out.extend_from_slice(&(files[0].len() as u32).to_le_bytes());
+    out.extend_from_slice(&(files[1].len() as u32).to_le_bytes());
+    for file in files {
+        out.extend_from_slice(file);
+    }
+    out
+}
+
+/// A binary COLMAP model (`cameras.bin`, `images.bin`, `points3D.bin`), framed.
+pub fn colmap_binary(bytes: &[u8]) -> Result<(), String> {
+    colmap_model(bytes, io::colmap::ColmapEncoding::Binary)
+}
+
+/// A text COLMAP model (`cameras.txt`, `images.txt`, `points3D.txt`), framed.
+pub fn colmap_text(bytes: &[u8]) -> Result<(), String> {
+    colmap_model(bytes, io::colmap::ColmapEncoding::Text)
+}
+
+/// A RealEstate10K camera file.
+pub fn realestate10k(bytes: &[u8]) -> Result<(), String> {
+    let path = Path::new("clip.txt");
+    let content = std::str::from_utf8(bytes)
+        .map_err(|e| format!("{}: not UTF-8 text ({e})", path.display()))?;
+    io::realestate10k::parse_cameras(path, content).map_err(text)?;
+    Ok(())
 }
 
 /// `camera_pose.txt`, then the intrinsics and pose it gives.

@@ -238,16 +238,27 @@ pub fn read_model(dir: &Path) -> Result<ColmapModel> {
         .iter()
         .map(|p| super::read_file_at_most(p, 4 << 30))
         .collect::<Result<Vec<_>>>()?;
+    parse_model(encoding, &paths, [&files[0], &files[1], &files[2]])
+}
+
+/// Parses a model from the bytes of its three files (`cameras`, `images`, `points3D`, in
+/// that order and `encoding`; `paths` name them in errors): [`read_model`] once the files
+/// are read.
+pub fn parse_model(
+    encoding: ColmapEncoding,
+    paths: &[PathBuf; 3],
+    files: [&[u8]; 3],
+) -> Result<ColmapModel> {
     match encoding {
         ColmapEncoding::Binary => Ok(ColmapModel {
-            cameras: binary::parse_cameras_binary(&paths[0], &files[0])?,
-            images: binary::parse_images_binary(&paths[1], &files[1])?,
-            points: binary::parse_points_binary(&paths[2], &files[2])?,
+            cameras: binary::parse_cameras_binary(&paths[0], files[0])?,
+            images: binary::parse_images_binary(&paths[1], files[1])?,
+            points: binary::parse_points_binary(&paths[2], files[2])?,
         }),
         ColmapEncoding::Text => Ok(ColmapModel {
-            cameras: text::parse_cameras_text(&paths[0], text_of(&paths[0], &files[0])?)?,
-            images: text::parse_images_text(&paths[1], text_of(&paths[1], &files[1])?)?,
-            points: text::parse_points_text(&paths[2], text_of(&paths[2], &files[2])?)?,
+            cameras: text::parse_cameras_text(&paths[0], text_of(&paths[0], files[0])?)?,
+            images: text::parse_images_text(&paths[1], text_of(&paths[1], files[1])?)?,
+            points: text::parse_points_text(&paths[2], text_of(&paths[2], files[2])?)?,
         }),
     }
 }
