@@ -654,17 +654,9 @@ fn json_on_stdout_quiet_and_verbose_runs_say_what_they_should() {
     let out = dir.path().join("out");
     let out = out.to_str().unwrap();
     let parse = |output: &std::process::Output| -> serde_json::Value {
-        assert!(
-            output.status.success(),
-            "{}",
-            String::from_utf8_lossy(&output.stderr)
-        );
-        serde_json::from_slice(&output.stdout).unwrap_or_else(|e| {
-            panic!(
-                "stdout is not JSON alone ({e}): {}",
-                String::from_utf8_lossy(&output.stdout)
-            )
-        })
+        let stdout = common::stdout_of_success(output);
+        serde_json::from_str(&stdout)
+            .unwrap_or_else(|e| panic!("stdout is not JSON alone ({e}): {stdout}"))
     };
 
     // `run --json -`: the summary alone on stdout, the text on stderr.

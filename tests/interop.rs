@@ -586,16 +586,10 @@ fn a_real_dust3r_torch_file_converts_without_torch() {
             .output()
             .unwrap()
     };
-    let out = convert(&fixtures.join("inference_output.pth"));
+    let said = common::stdout_of_success(&convert(&fixtures.join("inference_output.pth")));
     assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(
-        String::from_utf8_lossy(&out.stdout).contains("6 pairs of 3 photos, 64x48 pointmaps"),
-        "{}",
-        String::from_utf8_lossy(&out.stdout)
+        said.contains("6 pairs of 3 photos, 64x48 pointmaps"),
+        "{said}"
     );
     let same = python(
         r#"
@@ -613,17 +607,8 @@ print("same", len(torchs.files))
         ],
     );
     assert_eq!(same.trim(), "same 6");
-    let aligned = roomlayout(&["align", converted.to_str().unwrap()]);
-    assert!(
-        aligned.status.success(),
-        "{}",
-        String::from_utf8_lossy(&aligned.stderr)
-    );
-    assert!(
-        String::from_utf8_lossy(&aligned.stdout).contains("3 views, 6 pairs"),
-        "{}",
-        String::from_utf8_lossy(&aligned.stdout)
-    );
+    let aligned = common::stdout_of_success(&roomlayout(&["align", converted.to_str().unwrap()]));
+    assert!(aligned.contains("3 views, 6 pairs"), "{aligned}");
 
     // A torch zip whose pickle calls os.system: refused, and the command never runs.
     let evil = dir.path().join("evil.pth");

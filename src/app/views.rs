@@ -513,13 +513,18 @@ pub fn views_ui(
             let per_row =
                 (((ui.available_width() + spacing) / (widest + spacing)).floor() as usize).max(1);
             let photos: Vec<_> = textures.photos.iter().cloned().enumerate().collect();
+            // How each photo became the network's input, once a frame for all of them.
+            let geometries = loaded.room.network_geometries().ok();
             for row in photos.chunks(per_row) {
                 ui.horizontal(|ui| {
                     for (view, texture) in row.iter().cloned() {
                         if let Some(click) = ui
                             .vertical(|ui| {
+                                let geometry =
+                                    geometries.as_ref().and_then(|g| g.get(view)).copied();
                                 photo_ui(
-                                    ui, view, &texture, textures, state, &roles, zoom, &mut rects,
+                                    ui, view, &texture, geometry, textures, state, &roles, zoom,
+                                    &mut rects,
                                 )
                             })
                             .inner
@@ -541,6 +546,7 @@ fn photo_ui(
     ui: &mut egui::Ui,
     view: usize,
     photo: &TextureHandle,
+    geometry: Option<crate::model::NetworkGeometry>,
     textures: &ViewTextures,
     state: &AppState,
     roles: &std::collections::BTreeMap<RegionRef, RegionRole>,
@@ -560,9 +566,7 @@ fn photo_ui(
     let painter = ui.painter_at(rect);
     let uv = Rect::from_min_max(pos2(0.0, 0.0), pos2(1.0, 1.0));
     painter.image(photo.id(), rect, uv, Color32::WHITE);
-    let Ok(g) = loaded.room.network_geometry(view) else {
-        return None;
-    };
+    let g = geometry?;
     let scale = rect.width() / image.width() as f32;
     let Some(Some(overlay)) = textures.overlays.get(view) else {
         return None;

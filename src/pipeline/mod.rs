@@ -13,7 +13,7 @@ pub use graph::{choose_pair_graph, choose_pair_graph_with};
 use onnx::run_onnx;
 pub use oracle::run_observed;
 pub use shared::median_depth;
-use shared::{AlignInput, Cameras, finish, focal_priors, from_scene};
+use shared::{AlignInput, Cameras, cameras_for, finish, from_scene};
 use sources::{detect_in_pointmaps, known_cameras, own_pointmap, run_on_pairs_with_known_poses};
 pub use sources::{run_on_pairs, run_on_reference};
 

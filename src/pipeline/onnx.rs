@@ -90,10 +90,8 @@ pub(super) fn run_onnx(
     progress(Stage::Detect, 1.0);
     observer.emit(|| Partial::Detections(detections.clone()));
     check_cancel(cancel)?;
-    let cameras = match options.poses {
-        PoseSource::Known => Cameras::Given(known_cameras(room)?),
-        PoseSource::Align | PoseSource::GroundTruth => Cameras::Align(focal_priors(room, options)?),
-    };
+    // Photos have no true cameras: `--poses gt` aligns here.
+    let cameras = cameras_for(room, options, None)?;
     let mut output = finish(
         AlignInput::Stored(stored),
         detections,

@@ -82,17 +82,12 @@ pub fn run_observed(
     progress(Stage::Detect, 1.0);
     observer.emit(|| Partial::Detections(detections.clone()));
     check_cancel(cancel)?;
-    let cameras = match options.poses {
-        PoseSource::GroundTruth => Cameras::Given(
-            oracle
-                .views
-                .iter()
-                .map(|v| (v.world_from_cam, v.intrinsics))
-                .collect(),
-        ),
-        PoseSource::Known => Cameras::Given(known_cameras(room)?),
-        PoseSource::Align => Cameras::Align(focal_priors(room, options)?),
-    };
+    let truth = oracle
+        .views
+        .iter()
+        .map(|v| (v.world_from_cam, v.intrinsics))
+        .collect();
+    let cameras = cameras_for(room, options, Some(truth))?;
     let mut output = finish(
         AlignInput::Stored(stored),
         detections,

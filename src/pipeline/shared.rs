@@ -18,10 +18,25 @@ pub(super) enum Cameras {
     Given(Vec<(crate::geom::Pose, crate::geom::Intrinsics)>),
 }
 
+/// The cameras a front's run uses: the known ones (`--poses colmap:`/`realestate10k:`),
+/// the true ones for `--poses gt` where the front has them (`truth`, network pixels), else
+/// the alignment's, with the views' focal priors.
+pub(super) fn cameras_for(
+    room: &RoomInput,
+    options: &RunOptions,
+    truth: Option<Vec<(crate::geom::Pose, crate::geom::Intrinsics)>>,
+) -> Result<Cameras> {
+    Ok(match (options.poses, truth) {
+        (PoseSource::Known, _) => Cameras::Given(known_cameras(room)?),
+        (PoseSource::GroundTruth, Some(truth)) => Cameras::Given(truth),
+        _ => Cameras::Align(focal_priors(room, options)?),
+    })
+}
+
 /// Each view's [`View::focal_prior`](crate::model::View::focal_prior) in pixels of its
 /// pointmap ([`crate::model::NetworkGeometry`]); EXIF priors only with
 /// [`RunOptions::exif_focal`].
-pub(super) fn focal_priors(
+fn focal_priors(
     room: &RoomInput,
     options: &RunOptions,
 ) -> Result<Vec<Option<(f64, crate::model::FocalPriorKind)>>> {

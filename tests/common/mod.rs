@@ -63,3 +63,13 @@ pub fn settle(h: &mut egui_kittest::Harness<'static, roomlayout::app::RoomLayout
     }
     panic!("the worker did not finish");
 }
+
+/// The stdout of a command that must have succeeded; fails with its stderr otherwise.
+pub fn stdout_of_success(output: &std::process::Output) -> String {
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}

@@ -6,7 +6,7 @@ use std::path::Path;
 use glam::{DVec2, DVec3};
 
 use super::{
-    CAMERA_MODELS, ColmapCamera, ColmapImage, ColmapModel, ColmapObservation, ColmapPoint,
+    CameraModel, ColmapCamera, ColmapImage, ColmapModel, ColmapObservation, ColmapPoint,
     MAX_COLMAP_ITEMS, pose_of, quaternion_of,
 };
 use crate::{Error, Result};
@@ -115,16 +115,12 @@ pub(super) fn parse_cameras_binary(path: &Path, bytes: &[u8]) -> Result<Vec<Colm
     for _ in 0..count {
         let id = r.u32("a CAMERA_ID")?;
         let model_id = r.i32("a model id")?;
-        let model = CAMERA_MODELS
-            .iter()
-            .find(|m| m.id == model_id)
-            .copied()
-            .ok_or_else(|| {
-                Error::format(
-                    path,
-                    format!("camera {id}: unknown camera model id {model_id}"),
-                )
-            })?;
+        let model = CameraModel::by_id(model_id).ok_or_else(|| {
+            Error::format(
+                path,
+                format!("camera {id}: unknown camera model id {model_id}"),
+            )
+        })?;
         let width = r.u64("a width")?;
         let height = r.u64("a height")?;
         let params = (0..model.parameter_count)

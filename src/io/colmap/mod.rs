@@ -43,6 +43,18 @@ pub struct CameraModel {
     pub parameter_count: usize,
 }
 
+impl CameraModel {
+    /// The model of binary `model_id` `id`, if COLMAP defines one.
+    pub fn by_id(id: i32) -> Option<CameraModel> {
+        CAMERA_MODELS.iter().find(|m| m.id == id).copied()
+    }
+
+    /// The model of text name `name` (`PINHOLE`), if COLMAP defines one.
+    pub fn by_name(name: &str) -> Option<CameraModel> {
+        CAMERA_MODELS.iter().find(|m| m.name == name).copied()
+    }
+}
+
 /// Every camera model COLMAP defines, by id.
 pub const CAMERA_MODELS: [CameraModel; 12] = [
     model(0, "SIMPLE_PINHOLE", 3),

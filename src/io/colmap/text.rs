@@ -7,7 +7,7 @@ use std::path::Path;
 use glam::{DVec2, DVec3};
 
 use super::{
-    CAMERA_MODELS, ColmapCamera, ColmapImage, ColmapModel, ColmapObservation, ColmapPoint,
+    CameraModel, ColmapCamera, ColmapImage, ColmapModel, ColmapObservation, ColmapPoint,
     check_items, pose_of, quaternion_of,
 };
 use crate::{Error, Result};
@@ -47,13 +47,9 @@ pub(super) fn parse_cameras_text(path: &Path, text: &str) -> Result<Vec<ColmapCa
         let mut t = content.split_whitespace();
         let id = field(path, line, t.next(), "CAMERA_ID")?;
         let name: String = field(path, line, t.next(), "MODEL")?;
-        let model = CAMERA_MODELS
-            .iter()
-            .find(|m| m.name == name)
-            .copied()
-            .ok_or_else(|| {
-                Error::format(path, format!("line {line}: unknown camera model `{name}`"))
-            })?;
+        let model = CameraModel::by_name(&name).ok_or_else(|| {
+            Error::format(path, format!("line {line}: unknown camera model `{name}`"))
+        })?;
         let width = field(path, line, t.next(), "WIDTH")?;
         let height = field(path, line, t.next(), "HEIGHT")?;
         let params = t
