@@ -240,38 +240,9 @@ fn pairs_path(root: &Path, write_pairs: bool) {
                 .arg(out.path().join("layout.json")),
             "score",
         );
-        let (p, r) = score_scores(&scored);
-        let scene = scene_of(&room)
-            .file_name()
-            .unwrap()
-            .to_string_lossy()
-            .to_string();
-        match PAIRS_SHORTFALLS.iter().find(|(name, _, _)| *name == scene) {
-            // A known shortfall: one room, and no worse than today.
-            Some(&(_, min_p, min_r)) if !write_pairs => {
-                assert_one_room("pairs.npz", &room, &text);
-                assert!(
-                    p >= min_p && r >= min_r,
-                    "pairs.npz, {}: plane precision {p}, recall {r}, below its known {min_p} / {min_r}:\n{text}",
-                    room.display()
-                );
-                eprintln!("pairs.npz, {scene}: known shortfall, P {p} R {r}");
-            }
-            _ => assert_exact("pairs.npz", &room, &text, (p, r)),
-        }
+        assert_exact("pairs.npz", &room, &text, score_scores(&scored));
     }
 }
-
-/// Peer rooms whose own `pairs.npz` (exact) does not yet come back exact through the
-/// pairs-only path, with the precision and recall they reach (docs/evaluation.md, "The
-/// peer gate"): with planes from the pointmaps alone each of these U and L rooms loses a
-/// wall (in `scene_30002` an arm's end wall, merged with its coplanar twin). Every other
-/// room and path must be exact; these must not get worse.
-const PAIRS_SHORTFALLS: [(&str, f64, f64); 3] = [
-    ("scene_30002", 1.0, 0.875),
-    ("scene_30201", 1.0, 0.83),
-    ("scene_30202", 1.0, 0.77),
-];
 
 /// The stand-in network (and, with `cache`, the authors' cache) of a room; `None` when the
 /// stand-in cannot tell two of its photos apart (identical pictures: no network could).

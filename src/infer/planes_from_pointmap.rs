@@ -16,7 +16,9 @@
 //! photos are upright): a normal within 20° of up is a floor if the plane is below the
 //! camera, within 20° of down a ceiling if above, within 20° of horizontal a wall; anything
 //! else (a slanted surface) is left out. Noisy pointmaps take windowed plane fits for their
-//! normals and tolerances scaled by the measured noise ([`planes_from_pointmap`]).
+//! normals and tolerances scaled by the measured noise ([`planes_from_pointmap`]); on an
+//! exact map, so do the pixels whose small window is rough (quantised depth on a wall seen
+//! at a grazing angle).
 
 use glam::DVec3;
 
@@ -43,8 +45,15 @@ pub const NOISY_WINDOW: usize = 5;
 /// Smallest region on a noisy map, as a fraction of the map's pixels.
 pub const NOISY_MIN_REGION_FRACTION: f64 = 0.015;
 /// Relative noise (RMS distance to the local plane over the distance from the camera,
-/// median over the map) above which the map counts as noisy.
-pub const NOISY_ABOVE: f64 = 0.0005;
+/// median over the map) above which the map counts as noisy. Exact depth quantised to
+/// millimetres and resized (a depth image upsampled to the network's size) measures up to
+/// 0.001 on rooms of 3–6 m; the realistic oracle measures 0.005 and the peer pair model
+/// (`../shared/tools/peer_pairs.py`, level 1) 0.0018–0.0032 (30 views of 8 peer rooms).
+pub const NOISY_ABOVE: f64 = 0.0015;
+/// Relative residual of a pixel's small-window plane fit above which, on a map that is not
+/// noisy, the pixel's normal comes from the wide window ([`NOISY_WINDOW`]): the stairs of
+/// quantised depth on a wall seen at a grazing angle.
+pub const ROUGH_PIXEL_ABOVE: f64 = 0.0005;
 
 /// Per pixel, the normal of the least-squares plane of the valid points in the
 /// (2 `radius` + 1)² window around it (towards the camera; zero where fewer than half the
@@ -169,7 +178,8 @@ pub fn planes_from_pointmap(map: &Pointmap) -> Result<ViewDetections> {
             }
         }
     }
-    let noise = relative_noise(map);
+    let (_, small_residuals) = window_planes(map, STENCIL);
+    let noise = median_finite(&small_residuals);
     let noisy = noise > NOISY_ABOVE;
     // On a noisy map the blended normals along plane boundaries form bands of their own;
     // bands are thin, planes are not.
@@ -178,6 +188,8 @@ pub fn planes_from_pointmap(map: &Pointmap) -> Result<ViewDetections> {
     } else {
         super::oracle::MIN_REGION_PIXELS
     };
+    // Pixels whose normal comes from the wide window on an exact map (below).
+    let mut wide_normal = vec![false; n];
     let (grow_tolerance, merge_tolerance) = if noisy {
         let (window_normals, _) = window_planes(map, NOISY_WINDOW);
         normals = window_normals;
@@ -186,6 +198,20 @@ pub fn planes_from_pointmap(map: &Pointmap) -> Result<ViewDetections> {
             0.02f64.max(4.0 * noise),
         )
     } else {
+        // An exact map can still be rough in places: depth quantised and resized (a
+        // depth image's millimetre steps, nearest-neighbour upsampled) puts the points of
+        // a wall seen at a grazing angle on stairs whose central differences swing by tens
+        // of degrees, so the wall shatters into strips and is lost. Where the small
+        // window's plane fit leaves a residual above the noisy threshold, the pixel's
+        // normal comes from the wide window's fit instead; elsewhere (most of an exact
+        // map, every plane's interior) the stencil's sharper normal stays.
+        let (window_normals, _) = window_planes(map, NOISY_WINDOW);
+        for (i, residual) in small_residuals.iter().enumerate() {
+            if *residual > ROUGH_PIXEL_ABOVE && window_normals[i] != DVec3::ZERO {
+                normals[i] = window_normals[i];
+                wide_normal[i] = true;
+            }
+        }
         (DISTANCE_TOLERANCE, 0.02)
     };
     let cos_grow = GROW_ANGLE_DEG.to_radians().cos();
@@ -323,10 +349,28 @@ pub fn planes_from_pointmap(map: &Pointmap) -> Result<ViewDetections> {
         pixels.sort_unstable();
         // A strip along a crease, where the stencil straddles two planes, or along the
         // image's edge, has (almost) no pixel whose whole stencil window is its own: it is
-        // no plane of its own, and its points cannot orient one.
-        if interior_pixels(&pixels, map.width as usize, map.height as usize, STENCIL)
-            < super::oracle::MIN_REGION_PIXELS
-        {
+        // no plane of its own, and its points cannot orient one. A pixel whose normal
+        // came from the wide window needs that whole window to be its region's (a crease
+        // blends the wide window's normals over a wider band).
+        let (width, height) = (map.width as usize, map.height as usize);
+        let stencil_inside = interior_mask(&pixels, width, height, STENCIL);
+        let wide_inside = if pixels.iter().any(|&p| wide_normal[p as usize]) {
+            interior_mask(&pixels, width, height, NOISY_WINDOW)
+        } else {
+            Vec::new()
+        };
+        let interior = pixels
+            .iter()
+            .filter(|&&p| {
+                let p = p as usize;
+                if wide_normal[p] {
+                    wide_inside[p]
+                } else {
+                    stencil_inside[p]
+                }
+            })
+            .count();
+        if interior < super::oracle::MIN_REGION_PIXELS {
             continue;
         }
         let (normal, centroid) = plane_of(&pixels);
@@ -359,16 +403,19 @@ pub fn planes_from_pointmap(map: &Pointmap) -> Result<ViewDetections> {
 /// the depth (0 for exact planes; 0.005 for the realistic oracle's per-pixel noise).
 pub fn relative_noise(map: &Pointmap) -> f64 {
     let (_, small_residuals) = window_planes(map, STENCIL);
-    let mut finite: Vec<f64> = small_residuals
-        .into_iter()
-        .filter(|r| r.is_finite())
-        .collect();
+    median_finite(&small_residuals)
+}
+
+/// The median of the finite values (0 when there are none).
+fn median_finite(values: &[f64]) -> f64 {
+    let mut finite: Vec<f64> = values.iter().copied().filter(|r| r.is_finite()).collect();
     finite.sort_by(f64::total_cmp);
     finite.get(finite.len() / 2).copied().unwrap_or(0.0)
 }
 
 /// The pixels of `pixels` (sorted indices into a `width × height` image) whose square
 /// window of half-width `radius` lies inside the image and inside the region.
+#[cfg(test)]
 fn interior_pixels(pixels: &[u32], width: usize, height: usize, radius: usize) -> usize {
     interior_mask(pixels, width, height, radius)
         .iter()
@@ -482,6 +529,75 @@ mod tests {
         for strip in &regions[2..] {
             assert!(strip.pixels.len() < 300, "{}", strip.pixels.len());
         }
+    }
+
+    /// A corner as a depth image gives it: a wall 3 m ahead and a side wall 0.4 m to the
+    /// right seen at a grazing angle, z-depth rendered at 320×180, rounded to millimetres
+    /// (a 16-bit depth PNG) and resized nearest-neighbour to 512×288, the points its rays
+    /// times that depth; with the side wall's pixels.
+    fn quantised_corner() -> (Pointmap, Vec<usize>) {
+        let (w, h, sw, sh) = (512usize, 288usize, 320usize, 180usize);
+        let ray = |x: f64, y: f64, width: usize, height: usize| {
+            let f = width as f64 / 2.0;
+            DVec3::new(
+                (x + 0.5 - width as f64 / 2.0) / f,
+                (y + 0.5 - height as f64 / 2.0) / f,
+                1.0,
+            )
+        };
+        // z-depth of the nearer wall along a ray: the front wall z = 3, the side wall x = 0.4.
+        let depth = |r: DVec3| {
+            let side = if r.x > 0.0 { 0.4 / r.x } else { f64::INFINITY };
+            3.0f64.min(side)
+        };
+        let small: Vec<f64> = (0..sw * sh)
+            .map(|i| (depth(ray((i % sw) as f64, (i / sw) as f64, sw, sh)) * 1000.0).round() / 1000.0)
+            .collect();
+        let mut points = Vec::with_capacity(w * h);
+        let mut side = Vec::new();
+        for y in 0..h {
+            for x in 0..w {
+                let (sx, sy) = (x * sw / w, y * sh / h);
+                let z = small[sy * sw + sx];
+                let r = ray(x as f64, y as f64, w, h);
+                let p = r * z;
+                points.push([p.x as f32, p.y as f32, p.z as f32]);
+                if r.x * 3.0 > 0.4 + 0.05 {
+                    side.push(y * w + x);
+                }
+            }
+        }
+        let n = points.len();
+        (Pointmap::new(w as u32, h as u32, points, vec![10.0; n]).unwrap(), side)
+    }
+
+    #[test]
+    fn a_wall_at_a_grazing_angle_in_quantised_depth_is_one_region() {
+        let (map, side) = quantised_corner();
+        // Quantisation roughens the map but is not noise.
+        assert!(relative_noise(&map) < NOISY_ABOVE, "{}", relative_noise(&map));
+        let regions = planes_from_pointmap(&map).unwrap().regions;
+        let best = regions
+            .iter()
+            .map(|r| {
+                let inside = r
+                    .pixels
+                    .iter()
+                    .filter(|&&p| side.binary_search(&(p as usize)).is_ok())
+                    .count();
+                (inside, r.kind)
+            })
+            .max()
+            .unwrap();
+        // One region holds most of the side wall (the stencil's normals on the stairs
+        // swing by tens of degrees, and the wall fell apart into strips, all dropped).
+        assert_eq!(best.1, PlaneKind::Wall);
+        assert!(
+            best.0 as f64 > 0.8 * side.len() as f64,
+            "{} of the side wall's {} pixels in one region",
+            best.0,
+            side.len()
+        );
     }
 
     #[test]
