@@ -551,7 +551,9 @@ mod tests {
             3.0f64.min(side)
         };
         let small: Vec<f64> = (0..sw * sh)
-            .map(|i| (depth(ray((i % sw) as f64, (i / sw) as f64, sw, sh)) * 1000.0).round() / 1000.0)
+            .map(|i| {
+                (depth(ray((i % sw) as f64, (i / sw) as f64, sw, sh)) * 1000.0).round() / 1000.0
+            })
             .collect();
         let mut points = Vec::with_capacity(w * h);
         let mut side = Vec::new();
@@ -568,14 +570,21 @@ mod tests {
             }
         }
         let n = points.len();
-        (Pointmap::new(w as u32, h as u32, points, vec![10.0; n]).unwrap(), side)
+        (
+            Pointmap::new(w as u32, h as u32, points, vec![10.0; n]).unwrap(),
+            side,
+        )
     }
 
     #[test]
     fn a_wall_at_a_grazing_angle_in_quantised_depth_is_one_region() {
         let (map, side) = quantised_corner();
         // Quantisation roughens the map but is not noise.
-        assert!(relative_noise(&map) < NOISY_ABOVE, "{}", relative_noise(&map));
+        assert!(
+            relative_noise(&map) < NOISY_ABOVE,
+            "{}",
+            relative_noise(&map)
+        );
         let regions = planes_from_pointmap(&map).unwrap().regions;
         let best = regions
             .iter()
