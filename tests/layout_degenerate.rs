@@ -50,12 +50,14 @@ fn a_region_with_fewer_than_three_confident_points_is_rejected_with_a_reason() {
                 kind: PlaneKind::Wall,
                 score: 1.0,
                 pixels: vec![0, 1],
+                outside_boxes: false,
             },
             PlaneRegion {
                 id: 1,
                 kind: PlaneKind::Wall,
                 score: 1.0,
                 pixels: vec![10_000_000],
+                outside_boxes: false,
             },
         ],
     };

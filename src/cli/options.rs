@@ -52,6 +52,10 @@ pub(super) struct PipelineArgs {
     /// predictions' mean; see docs/pipeline.md#global-alignment for when it helps.
     #[arg(long)]
     points_on_rays: bool,
+    /// With a box detector, also the planes the pointmap shows where no box is (walls the
+    /// detector missed); see docs/evaluation.md#both-generators for what it gains and costs.
+    #[arg(long)]
+    unboxed_planes: bool,
     /// Seed of the oracle's noise.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -344,6 +348,7 @@ impl PipelineArgs {
             refine_iterations: self.refine_iterations,
             points_on_rays: self.points_on_rays,
             exif_focal: false,
+            unboxed_planes: self.unboxed_planes,
         })
     }
 }

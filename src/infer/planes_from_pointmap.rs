@@ -390,6 +390,7 @@ pub fn planes_from_pointmap(map: &Pointmap) -> Result<ViewDetections> {
             kind,
             score: 1.0,
             pixels,
+            outside_boxes: false,
         });
     }
     Ok(ViewDetections {

@@ -75,8 +75,12 @@ pub fn scene_from_cache(cache: &ReferenceCache) -> Result<AlignedScene> {
     })
 }
 
-/// The plane regions of every view from the cache's boxes (see the module comment).
-pub fn detections_from_boxes(cache: &ReferenceCache) -> Result<Vec<ViewDetections>> {
+/// The plane regions of every view from the cache's boxes (see the module comment), with
+/// the planes no box took when `unboxed_planes` ([`regions_from_boxes`]).
+pub fn detections_from_boxes(
+    cache: &ReferenceCache,
+    unboxed_planes: bool,
+) -> Result<Vec<ViewDetections>> {
     let geometry = NetworkGeometry::for_image(REFERENCE_PHOTO_SIZE.0, REFERENCE_PHOTO_SIZE.1)?;
     (0..cache.points_world.len())
         .map(|view| {
@@ -90,7 +94,7 @@ pub fn detections_from_boxes(cache: &ReferenceCache) -> Result<Vec<ViewDetection
                     ),
                 ));
             }
-            regions_from_boxes(&map, &cache.detections[view].boxes, &geometry)
+            regions_from_boxes(&map, &cache.detections[view].boxes, &geometry, unboxed_planes)
                 .map_err(|e| Error::Invalid(format!("{}: view {view}: {e}", cache.dir.display())))
         })
         .collect()
@@ -145,11 +149,14 @@ fn without_strips(pixels: &[u32], width: usize, height: usize) -> Vec<u32> {
 }
 
 /// The regions of one view from its boxes (photo pixels of the photo `geometry` describes)
-/// on its pointmap in its own camera frame: see the module comment.
+/// on its pointmap in its own camera frame: see the module comment. With
+/// `unboxed_planes`, after them the planes the pointmap shows where no box is
+/// ([`planes_no_box_took`]).
 pub(crate) fn regions_from_boxes(
     map: &Pointmap,
     boxes: &[DetectionBox],
     geometry: &NetworkGeometry,
+    unboxed_planes: bool,
 ) -> Result<ViewDetections> {
     let (w, h) = (map.width as usize, map.height as usize);
     // A box's plane takes the pixels within the tolerance of it, widened to three times a
@@ -200,7 +207,7 @@ pub(crate) fn regions_from_boxes(
         .into_iter()
         .map(|p| without_strips(&p, w, h))
         .collect();
-    let regions = boxes
+    let mut regions: Vec<PlaneRegion> = boxes
         .iter()
         .zip(pixels)
         .filter(|(_, p)| p.len() >= MIN_REGION_PIXELS)
@@ -210,8 +217,12 @@ pub(crate) fn regions_from_boxes(
             kind: detection.kind,
             score: detection.score as f32,
             pixels,
+            outside_boxes: false,
         })
         .collect();
+    if unboxed_planes {
+        regions.extend(planes_no_box_took(map, &regions, tolerance)?);
+    }
     Ok(ViewDetections {
         width: map.width,
         height: map.height,
@@ -219,9 +230,195 @@ pub(crate) fn regions_from_boxes(
     })
 }
 
+/// Smallest part of a view, as a fraction of its valid pixels, that a plane of the
+/// pointmap no box took must cover to become a region of its own.
+pub const UNBOXED_MIN_FRACTION: f64 = 0.03;
+/// Smallest fraction of such a plane's pixels that no box region holds.
+pub const UNBOXED_MIN_FREE: f64 = 0.8;
+/// Largest angle between such a plane and a box region's plane of the same view for the
+/// two to be one plane (then the box already has it), degrees.
+pub const UNBOXED_SAME_PLANE_DEG: f64 = 5.0;
+
+/// The least-squares plane of some pixels' points, oriented towards the camera.
+fn plane_of_pixels(map: &Pointmap, pixels: &[u32]) -> Result<crate::geom::Plane> {
+    let points: Vec<DVec3> = pixels
+        .iter()
+        .map(|&p| vec3(map.points[p as usize]))
+        .collect();
+    let (plane, _) = crate::geom::fit_plane_weighted(&points, &vec![1.0; points.len()])?;
+    Ok(plane.oriented_towards(DVec3::ZERO))
+}
+
+/// The planes the pointmap shows that no box took, as regions numbered after `taken`'s:
+/// [`planes_from_pointmap`] regions with at least [`UNBOXED_MIN_FREE`] of their pixels
+/// outside every box region, those pixels covering [`UNBOXED_MIN_FRACTION`] of the view,
+/// and on no box region's plane (within [`UNBOXED_SAME_PLANE_DEG`] and `tolerance` of the
+/// depth: the part of a wall its box left out is not a second wall). Their kind is the
+/// pointmap's (by gravity), their score 0. A detector misses boxes (NonCuboid's recall
+/// is not 1), and a wall that one photo alone sees is lost with its box.
+///
+/// [`planes_from_pointmap`]: super::planes_from_pointmap::planes_from_pointmap
+fn planes_no_box_took(
+    map: &Pointmap,
+    taken: &[PlaneRegion],
+    tolerance: f64,
+) -> Result<Vec<PlaneRegion>> {
+    let (w, h) = (map.width as usize, map.height as usize);
+    let mut free = vec![true; w * h];
+    for region in taken {
+        for &p in &region.pixels {
+            if let Some(f) = free.get_mut(p as usize) {
+                *f = false;
+            }
+        }
+    }
+    let valid = (0..w * h).filter(|&i| map.is_valid(i)).count();
+    let min_pixels = (UNBOXED_MIN_FRACTION * valid as f64).ceil() as usize;
+    let candidates: Vec<PlaneRegion> = super::planes_from_pointmap::planes_from_pointmap(map)?
+        .regions
+        .into_iter()
+        .filter_map(|region| {
+            let untaken: Vec<u32> = region
+                .pixels
+                .iter()
+                .copied()
+                .filter(|&p| free[p as usize])
+                .collect();
+            let enough = untaken.len() >= min_pixels
+                && untaken.len() as f64 >= UNBOXED_MIN_FREE * region.pixels.len() as f64;
+            let pixels = if enough {
+                without_strips(&untaken, w, h)
+            } else {
+                Vec::new()
+            };
+            (pixels.len() >= min_pixels).then_some(PlaneRegion { pixels, ..region })
+        })
+        .collect();
+    if candidates.is_empty() {
+        return Ok(Vec::new());
+    }
+    let box_planes: Vec<(crate::geom::Plane, f64)> = taken
+        .iter()
+        .map(|r| {
+            let depth = r
+                .pixels
+                .iter()
+                .map(|&p| vec3(map.points[p as usize]).length())
+                .sum::<f64>()
+                / r.pixels.len().max(1) as f64;
+            plane_of_pixels(map, &r.pixels).map(|plane| (plane, depth))
+        })
+        .collect::<Result<_>>()?;
+    let cos_same = UNBOXED_SAME_PLANE_DEG.to_radians().cos();
+    let mut out = Vec::new();
+    for candidate in candidates {
+        let plane = plane_of_pixels(map, &candidate.pixels)?;
+        let centroid = candidate
+            .pixels
+            .iter()
+            .map(|&p| vec3(map.points[p as usize]))
+            .sum::<DVec3>()
+            / candidate.pixels.len() as f64;
+        let on_a_box_plane = box_planes.iter().any(|(other, depth)| {
+            plane.normal.dot(other.normal) >= cos_same
+                && other.signed_distance(centroid).abs()
+                    <= 2.0 * tolerance * depth.max(centroid.length())
+        });
+        if !on_a_box_plane {
+            out.push(PlaneRegion {
+                id: taken.len() + out.len(),
+                score: 0.0,
+                outside_boxes: true,
+                ..candidate
+            });
+        }
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::PlaneKind;
+
+    /// A 512×288 view of a corner (OpenCV camera frame): a wall 3 m ahead, and a side wall
+    /// 1.2 m to the right where it is nearer; with the column where the two meet.
+    fn corner() -> (Pointmap, usize) {
+        let (w, h) = (512usize, 288usize);
+        let f = w as f64 / 2.0;
+        let mut points = Vec::with_capacity(w * h);
+        for y in 0..h {
+            for x in 0..w {
+                let ray = DVec3::new(
+                    (x as f64 + 0.5 - w as f64 / 2.0) / f,
+                    (y as f64 + 0.5 - h as f64 / 2.0) / f,
+                    1.0,
+                );
+                let side = if ray.x > 0.0 {
+                    1.2 / ray.x
+                } else {
+                    f64::INFINITY
+                };
+                let p = ray * 3.0f64.min(side);
+                points.push([p.x as f32, p.y as f32, p.z as f32]);
+            }
+        }
+        let n = points.len();
+        // The side wall starts where ray.x = 1.2 / 3.
+        let crease = (w as f64 / 2.0 + 0.4 * f) as usize;
+        (
+            Pointmap::new(w as u32, h as u32, points, vec![10.0; n]).unwrap(),
+            crease,
+        )
+    }
+
+    #[test]
+    fn a_plane_no_box_took_is_a_region_only_when_asked_for() {
+        let (map, crease) = corner();
+        let geometry = NetworkGeometry::for_image(512, 288).unwrap();
+        // The detector saw the wall ahead and missed the side wall.
+        let boxes = [DetectionBox {
+            rect_px: [0.0, 0.0, crease as f64, 288.0],
+            score: 0.9,
+            kind: PlaneKind::Wall,
+        }];
+        let plain = regions_from_boxes(&map, &boxes, &geometry, false).unwrap();
+        assert_eq!(plain.regions.len(), 1);
+        assert!(!plain.regions[0].outside_boxes);
+        let filled = regions_from_boxes(&map, &boxes, &geometry, true).unwrap();
+        assert_eq!(
+            filled.regions.len(),
+            2,
+            "{:?}",
+            filled
+                .regions
+                .iter()
+                .map(|r| r.pixels.len())
+                .collect::<Vec<_>>()
+        );
+        let side = &filled.regions[1];
+        assert!(side.outside_boxes);
+        assert_eq!(side.kind, PlaneKind::Wall);
+        assert_eq!(side.id, 1);
+        let side_pixels = (512 - crease) * 288;
+        assert!(
+            side.pixels.len() as f64 > 0.8 * side_pixels as f64,
+            "{} of the side wall's {side_pixels} pixels",
+            side.pixels.len()
+        );
+        assert!(side.pixels.iter().all(|&p| p as usize % 512 >= crease - 2));
+        // The wall the box took is not found again.
+        let boxed_both = [
+            boxes[0],
+            DetectionBox {
+                rect_px: [crease as f64, 0.0, 512.0, 288.0],
+                ..boxes[0]
+            },
+        ];
+        let both = regions_from_boxes(&map, &boxed_both, &geometry, true).unwrap();
+        assert_eq!(both.regions.len(), 2);
+        assert!(both.regions.iter().all(|r| !r.outside_boxes));
+    }
 
     /// A 20×12 image: a solid 8×8 block of a box's plane, and a 2-pixel-wide strip of
     /// another surface lying near that plane (a crease), not touching the block.

@@ -163,7 +163,7 @@ pub fn assemble_edited(
             total += w;
             let segment = wall_of(s.region.view, s.wall)?;
             let n = layout_from_world.transform_vector(segment.fit.plane.normal);
-            sign += DVec2::new(n.x, n.z).dot(normal) * segment.fit.inliers as f64;
+            sign += DVec2::new(n.x, n.z).dot(normal) * segment.fit.weight;
             low = low.min(segment.height_range.0 - origin_height);
             high = high.max(segment.height_range.1 - origin_height);
         }

@@ -32,18 +32,18 @@ use crate::model::{
 };
 use crate::{Error, Result};
 
-/// Fuses plane fits of one kind: inlier-weighted mean normal (signs aligned with
+/// Fuses plane fits of one kind: weighted mean normal ([`FittedPlane::weight`]) (signs aligned with
 /// `reference`), then the weighted mean offset of the members' centroids.
 fn fuse(fits: &[&FittedPlane], reference: DVec3) -> Option<Plane> {
     let normal: DVec3 = fits
         .iter()
-        .map(|f| f.plane.normal * f.plane.normal.dot(reference).signum() * f.inliers as f64)
+        .map(|f| f.plane.normal * f.plane.normal.dot(reference).signum() * f.weight)
         .sum();
     let normal = normal.try_normalize()?;
-    let total: f64 = fits.iter().map(|f| f.inliers as f64).sum();
+    let total: f64 = fits.iter().map(|f| f.weight).sum();
     let offset = fits
         .iter()
-        .map(|f| -normal.dot(f.centroid) * f.inliers as f64)
+        .map(|f| -normal.dot(f.centroid) * f.weight)
         .sum::<f64>()
         / total;
     Some(Plane { normal, offset })
@@ -229,7 +229,7 @@ pub fn merge(
         .flat_map(|v| {
             v.walls.iter().enumerate().map(move |(i, w)| {
                 let projected = [to_2d(w.ends[0], x0, z0), to_2d(w.ends[1], x0, z0)];
-                (w.fit.region, i, projected, w.fit.inliers as f64)
+                (w.fit.region, i, projected, w.fit.weight)
             })
         })
         .collect();

@@ -146,6 +146,12 @@ pub fn fit_regions(
                             kind: region.kind,
                             plane,
                             inliers: fit.inlier_count,
+                            weight: fit.inlier_count as f64
+                                * if region.outside_boxes {
+                                    OUTSIDE_BOXES_WEIGHT
+                                } else {
+                                    1.0
+                                },
                             centroid,
                             rms: fit.inlier_rms,
                         },
@@ -169,6 +175,13 @@ pub const MAX_FIT_POINTS: usize = 12_000;
 /// camera (sin 1.7°): a plane closer to the camera is seen edge-on.
 pub const MIN_FACING: f64 = 0.03;
 
+/// The weight, per inlier, of a region the pointmap alone gave where the detector gave no
+/// box ([`PlaneRegion::outside_boxes`](crate::model::PlaneRegion)), against 1 for a
+/// detector's region: such a region recovers a plane the detector missed, but where boxes
+/// of the same wall exist in other photos it should not pull their fused plane (on the 20
+/// synth rooms, at weight 1 one room's wall moved off its place; docs/evaluation.md).
+pub const OUTSIDE_BOXES_WEIGHT: f64 = 0.25;
+
 /// Largest orientation uncertainty (degrees) of a usable region fit.
 pub const MAX_ORIENTATION_UNCERTAINTY_DEG: f64 = 4.0;
 
@@ -186,10 +199,10 @@ pub fn estimate_up(
         .flatten()
         .filter_map(|fit| match fit {
             RegionFit::Fitted(f, _) if f.kind == PlaneKind::Floor => {
-                Some((f.plane.normal, f.inliers as f64))
+                Some((f.plane.normal, f.weight))
             }
             RegionFit::Fitted(f, _) if f.kind == PlaneKind::Ceiling => {
-                Some((-f.plane.normal, f.inliers as f64))
+                Some((-f.plane.normal, f.weight))
             }
             _ => None,
         })

@@ -24,6 +24,10 @@ pub struct FittedPlane {
     pub plane: Plane,
     /// Inlier count.
     pub inliers: usize,
+    /// Its weight where planes are fused and walls merged: the inlier count, times
+    /// [`OUTSIDE_BOXES_WEIGHT`](crate::layout::single_view::OUTSIDE_BOXES_WEIGHT) for a
+    /// region found outside the detector's boxes.
+    pub weight: f64,
     /// Mean of the inliers (world frame).
     pub centroid: DVec3,
     /// RMS distance of the inliers, world units.

@@ -72,6 +72,11 @@ pub struct RunOptions {
     /// focal length as a prior lost planes (docs/pipeline.md, "Focal priors"); the EXIF
     /// value is still reported beside the estimate.
     pub exif_focal: bool,
+    /// Regions from the detector's boxes, and also the planes the pointmap shows where no
+    /// box is ([`regions_from_boxes`](crate::infer::reference)): walls a detector missed.
+    /// Off by default: it recovered walls on both generators but moved the 20 synth rooms'
+    /// wall ends (docs/evaluation.md, "Both generators").
+    pub unboxed_planes: bool,
 }
 
 impl Default for RunOptions {
@@ -86,6 +91,7 @@ impl Default for RunOptions {
             refine_iterations: 0,
             points_on_rays: false,
             exif_focal: false,
+            unboxed_planes: false,
         }
     }
 }

@@ -108,6 +108,12 @@ pub struct PlaneRegion {
     pub score: f32,
     /// Row-major pixel indices of the mask, sorted.
     pub pixels: Vec<u32>,
+    /// Found in the pointmap where the detector gave no box
+    /// ([`regions_from_boxes`](crate::infer::reference)); such a region weighs
+    /// [`OUTSIDE_BOXES_WEIGHT`](crate::layout::single_view::OUTSIDE_BOXES_WEIGHT) of its
+    /// inliers in the merge.
+    #[serde(default)]
+    pub outside_boxes: bool,
 }
 
 /// A view's plane regions (f1's output).

@@ -80,8 +80,12 @@ pub(super) fn run_onnx(
                 let photo = &room.views[v].image;
                 let boxes = detector.detect_boxes(photo)?;
                 let own = own_pointmap(pairs, v)?;
-                let regions =
-                    crate::infer::reference::regions_from_boxes(own, &boxes, &geometries[v])?;
+                let regions = crate::infer::reference::regions_from_boxes(
+                    own,
+                    &boxes,
+                    &geometries[v],
+                    options.unboxed_planes,
+                )?;
                 progress(Stage::Detect, (v + 1) as f64 / room.views.len() as f64);
                 Ok(regions)
             })

@@ -73,6 +73,7 @@ pub fn run_observed(
                         own_pointmap(&stored.full, v)?,
                         &boxes,
                         &geometries[v],
+                        options.unboxed_planes,
                     )
                 })
                 .collect::<Result<Vec<_>>>()?

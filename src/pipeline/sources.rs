@@ -155,7 +155,7 @@ pub fn run_on_reference(
     }
     (observer.progress)(Stage::Pointmaps, 1.0);
     (observer.progress)(Stage::Detect, 0.0);
-    let detections = crate::infer::reference::detections_from_boxes(cache)?;
+    let detections = crate::infer::reference::detections_from_boxes(cache, options.unboxed_planes)?;
     (observer.progress)(Stage::Detect, 1.0);
     observer.emit(|| Partial::Detections(detections.clone()));
     check_cancel(cancel)?;

@@ -179,6 +179,7 @@ pub(super) fn detect(
                         kind,
                         score,
                         pixels: part,
+                        outside_boxes: false,
                     });
                 }
             }
@@ -188,6 +189,7 @@ pub(super) fn detect(
                 kind,
                 score,
                 pixels,
+                outside_boxes: false,
             });
         }
     }
