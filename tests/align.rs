@@ -200,7 +200,7 @@ fn streamed_pairs_align_like_the_list_and_within_a_small_budget() {
         for (e, p) in pairs.iter().enumerate().rev() {
             store.add(e, p.clone()).unwrap();
         }
-        store.finish().unwrap()
+        store.into_stored().unwrap()
     };
     let listed = align(&pairs, n, &AlignOptions::default()).unwrap();
     let everything = stream(usize::MAX);
@@ -264,7 +264,7 @@ fn the_focal_of_a_budgeted_view_comes_from_all_its_pairs() {
     for (e, p) in pairs.iter().enumerate() {
         store.add(e, p.clone()).unwrap();
     }
-    let stored = store.finish().unwrap();
+    let stored = store.into_stored().unwrap();
     assert_eq!(stored.full.len(), n, "one led pair per view");
     for v in 0..n {
         let kept = stored.full.iter().find(|p| p.first == v).unwrap();

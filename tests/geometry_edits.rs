@@ -654,11 +654,11 @@ fn scale_from_a_camera_or_two_corners_kinds_and_measurements() {
         region,
         kind: RegionKind::NotPlane,
     }];
-    let (clusters, rekinded) = edited_run(&out, &edits, &mut cache).unwrap();
+    let (clusters, kind_edited) = edited_run(&out, &edits, &mut cache).unwrap();
     assert!(!clusters.segments.iter().any(|s| s.region == region));
     assert_eq!(clusters.segments.len(), segments.len() - 1);
     assert_eq!(
-        rekinded.counts().0,
+        kind_edited.counts().0,
         base.counts().0,
         "its wall stays, from its other members"
     );

@@ -5,7 +5,7 @@ use std::collections::BTreeSet;
 use std::sync::atomic::AtomicBool;
 
 use glam::{DVec2, DVec3};
-use roomlayout::eval::{RoomMetrics, evaluate_room};
+use roomlayout::eval::{PlaneThreshold, RoomMetrics, evaluate_room};
 use roomlayout::geom::{Intrinsics, Pose};
 use roomlayout::model::OracleOptions;
 use roomlayout::model::{MergeMethod, Orientation, PlaneKind, RoomInput};
@@ -62,7 +62,11 @@ fn reconstruct(room: &RoomInput, merge: MergeMethod) -> (RunOutput, RoomMetrics)
 }
 
 fn assert_exact(metrics: &RoomMetrics) {
-    assert_eq!(metrics.true_positives[0], metrics.gt_planes, "{metrics:?}");
+    assert_eq!(
+        metrics.true_positives.at(PlaneThreshold::Deg5M010),
+        metrics.gt_planes,
+        "{metrics:?}"
+    );
     assert_eq!(metrics.predicted_planes, metrics.gt_planes, "{metrics:?}");
 }
 

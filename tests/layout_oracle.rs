@@ -3,7 +3,7 @@
 
 use std::sync::atomic::AtomicBool;
 
-use roomlayout::eval::evaluate_room;
+use roomlayout::eval::{PlaneThreshold, evaluate_room};
 use roomlayout::model::MergeMethod;
 use roomlayout::model::{NoiseProfile, OracleOptions};
 use roomlayout::model::{PoseSource, RunOptions};
@@ -48,10 +48,10 @@ fn exact_oracle_with_gt_poses_recovers_the_planes() {
                 metrics.true_positives,
                 metrics.views
             );
-            tp += metrics.true_positives[1];
+            tp += metrics.true_positives.at(PlaneThreshold::HEADLINE);
             pred += metrics.predicted_planes;
             gt += metrics.gt_planes;
-            ious.extend(metrics.views.iter().map(|v| v[0]));
+            ious.extend(metrics.views.iter().map(|v| v.re_iou));
         }
         let precision = tp as f64 / pred as f64;
         let recall = tp as f64 / gt as f64;
@@ -100,7 +100,7 @@ fn planes_from_the_pointmap_alone_find_the_visible_planes() {
                 .collect::<Vec<_>>()
         );
         let metrics = evaluate_room(&room, &output, true).unwrap();
-        found += metrics.true_positives[1];
+        found += metrics.true_positives.at(PlaneThreshold::HEADLINE);
         visible += metrics.gt_planes;
     }
     let recall = found as f64 / visible as f64;
@@ -144,7 +144,7 @@ fn planes_from_noisy_pointmaps_are_mostly_right() {
                 .collect::<Vec<_>>()
         );
         let metrics = evaluate_room(&room, &output, true).unwrap();
-        found += metrics.true_positives[1];
+        found += metrics.true_positives.at(PlaneThreshold::HEADLINE);
         visible += metrics.gt_planes;
         predicted += metrics.predicted_planes;
     }
@@ -217,7 +217,7 @@ fn a_three_room_flat_gives_three_layouts_each_right_against_its_own_room() {
         assert_eq!(layout.counts().1, 1, "one floor per room");
     }
     for score in evaluate_rooms(&room, &output, false).unwrap() {
-        let tp = score.score.true_positives[1] as f64;
+        let tp = score.score.true_positives.at(PlaneThreshold::HEADLINE) as f64;
         let precision = tp / score.score.predicted_planes.max(1) as f64;
         let recall = tp / score.score.gt_planes.max(1) as f64;
         eprintln!(
@@ -301,8 +301,10 @@ fn walls_few_of_many_photos_saw_are_left_out() {
         );
     }
     let metrics = evaluate_room(&room, &output, false).unwrap();
-    let precision = metrics.true_positives[1] as f64 / metrics.predicted_planes as f64;
-    let recall = metrics.true_positives[1] as f64 / metrics.gt_planes as f64;
+    let precision = metrics.true_positives.at(PlaneThreshold::HEADLINE) as f64
+        / metrics.predicted_planes as f64;
+    let recall =
+        metrics.true_positives.at(PlaneThreshold::HEADLINE) as f64 / metrics.gt_planes as f64;
     eprintln!("left out {unseen:?}; precision {precision:.3} recall {recall:.3}");
     assert!(
         precision >= 0.95 && recall >= 0.95,

@@ -171,9 +171,9 @@ fn the_pipeline_recovers_the_fixture_room_exactly_and_exports_it() {
     assert_eq!(output.layout.counts(), (4, 1, 1));
     let metrics = roomlayout::eval::evaluate_room(&room, &output, true).unwrap();
     assert_eq!(metrics.gt_planes, 6);
-    assert_eq!(metrics.true_positives, [6, 6, 6, 6]);
+    assert_eq!(metrics.true_positives.0, [6, 6, 6, 6]);
     assert!(
-        metrics.views.iter().all(|v| v[0] > 0.98),
+        metrics.views.iter().all(|v| v.re_iou > 0.98),
         "{:?}",
         metrics.views
     );

@@ -547,11 +547,7 @@ mod tests {
         let state = Cameras {
             world_from_cam: vec![Pose::new(DMat3::IDENTITY, DVec3::ZERO)],
             focal_px: vec![focal],
-            world_from_pair: vec![Sim3 {
-                scale: 1.0,
-                rotation: DMat3::IDENTITY,
-                translation: DVec3::ZERO,
-            }],
+            world_from_pair: vec![Sim3::IDENTITY],
         };
         let reweight = vec![1.0; 3];
         let depths = solve_depths(

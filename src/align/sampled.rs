@@ -243,7 +243,7 @@ impl PairStore {
 
     /// The contents, once every pair of the list is in (an error names the first missing
     /// pair and the first view in none).
-    pub fn finish(self) -> Result<StoredPairs> {
+    pub fn into_stored(self) -> Result<StoredPairs> {
         if let Some(missing) = self.sampled.iter().position(Option::is_none) {
             return Err(Error::Invalid(format!(
                 "pair {missing} of {} was never given",
@@ -325,7 +325,7 @@ mod tests {
         for (e, (i, j)) in [(0, 1), (1, 0), (1, 2), (2, 1)].into_iter().enumerate() {
             store.add(e, pair(i, j, 4.0 + e as f32)).unwrap();
         }
-        let stored = store.finish().unwrap();
+        let stored = store.into_stored().unwrap();
         assert_eq!(stored.full.len(), 4);
         assert_eq!(stored.sampled.sizes, vec![(8, 4); 3]);
         // Forced to one led pair per view: view 1 keeps the more confident of (1,0), (1,2).
@@ -334,7 +334,7 @@ mod tests {
         for (e, (i, j)) in [(0, 1), (1, 0), (1, 2), (2, 1)].into_iter().enumerate() {
             store.add(e, pair(i, j, 4.0 + e as f32)).unwrap();
         }
-        assert_eq!(store.finish().unwrap().full_index, vec![0, 2, 3]);
+        assert_eq!(store.into_stored().unwrap().full_index, vec![0, 2, 3]);
     }
 
     #[test]
@@ -371,7 +371,7 @@ mod tests {
                 .to_string()
                 .contains("given twice")
         );
-        let missing = store.finish().unwrap_err();
+        let missing = store.into_stored().unwrap_err();
         assert!(
             missing.to_string().contains("pair 1 of 2 was never given"),
             "{missing}"

@@ -149,7 +149,7 @@ impl RoomLayoutApp {
                     Backend::Oracle => None,
                     Backend::Onnx(_) => {
                         let work = move || check(&backend);
-                        match super::spawn("roomlayout-model-check", work) {
+                        match super::background::spawn("roomlayout-model-check", work) {
                             Some(receiver) => Some(ModelCheckState::Running(receiver)),
                             None => Some(ModelCheckState::Done(vec![(
                                 "check".into(),

@@ -5,6 +5,7 @@
 //! Every background thread
 //! the window starts (the worker, the writer, the builders, the thread pool the stages
 //! share) runs at a lower priority, and a replaced run is dropped on a thread of its own.
+//! [`spawn`] starts the builders' threads (photos, overlays, point clouds, model checks).
 
 /// How much lower than the thread that starts it a background thread runs (added to a
 /// Linux nice value, whose range ends at [`LOWEST_NICE`]).
@@ -55,6 +56,23 @@ pub fn drop_off_ui_thread<T: Send + 'static>(value: T) {
             give_way();
             drop(value)
         });
+}
+
+/// Runs `work` on a thread of its own named `name`; its result comes on the receiver.
+/// `None` if no thread could be had (the caller then does the work itself).
+pub(crate) fn spawn<T: Send + 'static>(
+    name: &str,
+    work: impl FnOnce() -> T + Send + 'static,
+) -> Option<std::sync::mpsc::Receiver<T>> {
+    let (sender, receiver) = std::sync::mpsc::channel();
+    std::thread::Builder::new()
+        .name(name.into())
+        .spawn(move || {
+            give_way();
+            let _ = sender.send(work());
+        })
+        .ok()
+        .map(|_| receiver)
 }
 
 #[cfg(test)]

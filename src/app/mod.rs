@@ -411,20 +411,3 @@ pub fn run_viewer(
     )
     .map_err(|e| anyhow::anyhow!("the window failed: {e}"))
 }
-
-/// Runs `work` on a thread of its own named `name`; its result comes on the receiver.
-/// `None` if no thread could be had (the caller then does the work itself).
-pub(crate) fn spawn<T: Send + 'static>(
-    name: &str,
-    work: impl FnOnce() -> T + Send + 'static,
-) -> Option<std::sync::mpsc::Receiver<T>> {
-    let (sender, receiver) = std::sync::mpsc::channel();
-    std::thread::Builder::new()
-        .name(name.into())
-        .spawn(move || {
-            background::give_way();
-            let _ = sender.send(work());
-        })
-        .ok()
-        .map(|_| receiver)
-}

@@ -108,12 +108,18 @@ pub fn panel_ui(
             let level = birdseye::height_strip_ui(&mut strip, state, &mut panels.birdseye);
             ui.allocate_rect(full, egui::Sense::hover());
             match picked.or(level) {
-                Some(birdseye::Picked::Click(Some(r), toggle)) => state.select_segment(r, toggle),
-                Some(birdseye::Picked::Click(None, toggle)) => state.select_cluster(None, toggle),
-                Some(birdseye::Picked::Boxed(regions)) => state.select_segments(&regions, false),
-                Some(birdseye::Picked::Wall(wall)) => state.select_wall(wall),
-                Some(birdseye::Picked::Edit(edit)) => return Some(edit),
-                Some(birdseye::Picked::Refused(reason)) => state.report_error(reason),
+                Some(birdseye::PlanAction::Click(Some(r), toggle)) => {
+                    state.select_segment(r, toggle)
+                }
+                Some(birdseye::PlanAction::Click(None, toggle)) => {
+                    state.select_cluster(None, toggle)
+                }
+                Some(birdseye::PlanAction::Boxed(regions)) => {
+                    state.select_segments(&regions, false)
+                }
+                Some(birdseye::PlanAction::Wall(wall)) => state.select_wall(wall),
+                Some(birdseye::PlanAction::Edit(edit)) => return Some(edit),
+                Some(birdseye::PlanAction::Refused(reason)) => state.report_error(reason),
                 None => {}
             }
             None

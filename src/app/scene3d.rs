@@ -203,7 +203,9 @@ impl SceneData {
             match (points_input(state), &state.loaded) {
                 (Some(input), Some(loaded)) => {
                     let room = loaded.room.clone();
-                    match super::spawn("roomlayout-points", move || build_points(&room, &input)) {
+                    match super::background::spawn("roomlayout-points", move || {
+                        build_points(&room, &input)
+                    }) {
                         Some(receiver) => {
                             self.pending_points = Some(PendingPoints { source, receiver })
                         }

@@ -25,7 +25,7 @@ pub enum Job {
     Run {
         /// The input.
         loaded: Loaded,
-        /// Settings.
+        /// The run's settings (backend, detector, thresholds).
         options: RunOptions,
     },
     /// Any other cancellable work (a test's fake slow stage, say): it is handed the job's
@@ -51,7 +51,7 @@ pub enum Event {
     Progress {
         /// Job number.
         job: u64,
-        /// Stage.
+        /// The stage reporting (detect, pointmaps, align, planes, merge, assemble).
         stage: Stage,
         /// 0..1.
         fraction: f64,
@@ -60,7 +60,7 @@ pub enum Event {
     Partial {
         /// Job number.
         job: u64,
-        /// Output.
+        /// What the stage gave (detections, the aligned scene, g1's views, g2's clusters).
         partial: Partial,
     },
     /// A line for the person watching (the pair graph, photos that resemble no other).
@@ -74,7 +74,7 @@ pub enum Event {
     Finished {
         /// Job number.
         job: u64,
-        /// Output.
+        /// The whole run's output.
         output: Box<RunOutput>,
     },
     /// A [`Job::Task`] finished.

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
-use roomlayout::eval::PLANE_THRESHOLDS;
+use roomlayout::eval::PlaneThreshold;
 use roomlayout::eval::dataset::{
     PartialReport, Shard, evaluate_dataset, evaluate_shard, merge_partials,
 };
@@ -161,7 +161,8 @@ fn print_report(
         "{:<14} {:>9} {:>9}   (evaluated rooms only: {:>9} {:>9})",
         "3D planes", "precision", "recall", "precision", "recall"
     ));
-    for (_, _, key) in PLANE_THRESHOLDS {
+    for threshold in PlaneThreshold::ALL {
+        let key = threshold.key();
         let get =
             |m: &std::collections::BTreeMap<String, f64>| m.get(key).copied().unwrap_or(f64::NAN);
         console.say(format!(
@@ -232,7 +233,7 @@ fn print_report(
 /// One evaluated room's line for `-v`: its plane precision and recall at 10°/0.15 m and
 /// what it missed.
 fn room_line(room: &roomlayout::eval::RoomMetrics) -> String {
-    let tp = room.true_positives[1] as f64;
+    let tp = room.true_positives.at(PlaneThreshold::HEADLINE) as f64;
     let missed = if room.missed_planes.is_empty() {
         String::new()
     } else {

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, bail};
-use roomlayout::eval::PLANE_THRESHOLDS;
+use roomlayout::eval::PlaneThreshold;
 use roomlayout::geom::{Plane, Pose};
 use serde_json::json;
 
@@ -91,8 +91,9 @@ pub(super) fn score(args: ScoreArgs, console: Console) -> anyhow::Result<()> {
         s.predicted_planes,
         s.gt_planes
     ));
-    for (k, (_, _, key)) in PLANE_THRESHOLDS.iter().enumerate() {
-        let tp = s.true_positives[k] as f64;
+    for threshold in PlaneThreshold::ALL {
+        let key = threshold.key();
+        let tp = s.true_positives.at(threshold) as f64;
         let (p, r) = (
             tp / s.predicted_planes.max(1) as f64,
             tp / s.gt_planes.max(1) as f64,

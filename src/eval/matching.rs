@@ -261,8 +261,8 @@ pub struct PlaneScore {
     pub gt_planes: usize,
     /// Predicted planes.
     pub predicted_planes: usize,
-    /// True positives at each of [`PLANE_THRESHOLDS`].
-    pub true_positives: [usize; 4],
+    /// True positives at each [`PlaneThreshold`].
+    pub true_positives: TruePositives,
 }
 
 /// Scores `planes` (world frame of `world_from_cam`, in its unit) against `room`'s
@@ -309,9 +309,12 @@ impl ComparedPlanes<'_> {
         self.counted.iter().map(|&k| self.predicted[k]).collect()
     }
 
-    pub(super) fn true_positives(&self) -> [usize; 4] {
+    /// The counted planes matched to the visible ones at each threshold.
+    pub(super) fn true_positives(&self) -> TruePositives {
         let counted = self.counted_planes();
-        PLANE_THRESHOLDS.map(|(a, d, _)| count_plane_matches(&counted, &self.gt_planes, a, d))
+        TruePositives::counted(|t| {
+            count_plane_matches(&counted, &self.gt_planes, t.angle_deg(), t.distance_m())
+        })
     }
 }
 
@@ -337,7 +340,10 @@ pub(super) fn counted_predictions(
     visible: &[Plane],
     slivers: &[Plane],
 ) -> Vec<usize> {
-    let (angle, distance, _) = PLANE_THRESHOLDS[1];
+    let (angle, distance) = (
+        PlaneThreshold::HEADLINE.angle_deg(),
+        PlaneThreshold::HEADLINE.distance_m(),
+    );
     let matched = plane_matches(predicted, visible, angle, distance);
     (0..predicted.len())
         .filter(|&k| {

@@ -40,13 +40,116 @@ use crate::model::RoomInput;
 use crate::pipeline::RunOutput;
 use crate::{Error, Result};
 
-/// The plane matching thresholds: (angle in degrees, distance in metres, report key).
-pub const PLANE_THRESHOLDS: [(f64, f64, &str); 4] = [
-    (5.0, 0.10, "5deg_0.10m"),
-    (10.0, 0.15, "10deg_0.15m"),
-    (15.0, 0.20, "15deg_0.20m"),
-    (30.0, 0.40, "30deg_0.40m"),
-];
+/// The paper's plane matching thresholds, by name: a predicted plane matches a
+/// ground-truth plane when the angle between them is under the threshold's degrees and
+/// their offsets differ by less than its metres.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum PlaneThreshold {
+    /// 5° and 0.10 m.
+    Deg5M010,
+    /// 10° and 0.15 m: the headline figure (docs/evaluation.md), as in the paper.
+    Deg10M015,
+    /// 15° and 0.20 m.
+    Deg15M020,
+    /// 30° and 0.40 m.
+    Deg30M040,
+}
+
+impl PlaneThreshold {
+    /// Every threshold, strictest first (the order of [`TruePositives`] and the reports).
+    pub const ALL: [PlaneThreshold; 4] = [
+        PlaneThreshold::Deg5M010,
+        PlaneThreshold::Deg10M015,
+        PlaneThreshold::Deg15M020,
+        PlaneThreshold::Deg30M040,
+    ];
+
+    /// The threshold of the headline figures, of the missed and unmatched planes, and of
+    /// the walls whose extent is scored.
+    pub const HEADLINE: PlaneThreshold = PlaneThreshold::Deg10M015;
+
+    /// The largest angle of a match, degrees.
+    pub fn angle_deg(self) -> f64 {
+        match self {
+            PlaneThreshold::Deg5M010 => 5.0,
+            PlaneThreshold::Deg10M015 => 10.0,
+            PlaneThreshold::Deg15M020 => 15.0,
+            PlaneThreshold::Deg30M040 => 30.0,
+        }
+    }
+
+    /// The largest offset difference of a match, metres.
+    pub fn distance_m(self) -> f64 {
+        match self {
+            PlaneThreshold::Deg5M010 => 0.10,
+            PlaneThreshold::Deg10M015 => 0.15,
+            PlaneThreshold::Deg15M020 => 0.20,
+            PlaneThreshold::Deg30M040 => 0.40,
+        }
+    }
+
+    /// Its key in the reports' JSON and tables: `10deg_0.15m`.
+    pub fn key(self) -> &'static str {
+        match self {
+            PlaneThreshold::Deg5M010 => "5deg_0.10m",
+            PlaneThreshold::Deg10M015 => "10deg_0.15m",
+            PlaneThreshold::Deg15M020 => "15deg_0.20m",
+            PlaneThreshold::Deg30M040 => "30deg_0.40m",
+        }
+    }
+}
+
+/// Planes matched one to one at each [`PlaneThreshold`] (in JSON, an array in the order
+/// of [`PlaneThreshold::ALL`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(transparent)]
+pub struct TruePositives(pub [usize; 4]);
+
+impl TruePositives {
+    /// The count at each threshold, from `count`.
+    pub fn counted(count: impl FnMut(PlaneThreshold) -> usize) -> TruePositives {
+        TruePositives(PlaneThreshold::ALL.map(count))
+    }
+
+    /// The count at `threshold`.
+    pub fn at(&self, threshold: PlaneThreshold) -> usize {
+        self.0[threshold as usize]
+    }
+}
+
+/// One view's reprojection metrics, the layout drawn with the run's camera against the
+/// ground truth's labels and depth; NaN where one cannot be measured (in JSON `null`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ViewMetrics {
+    /// re-IoU: matched intersections over matched unions plus the unmatched regions, 0–1.
+    pub re_iou: f64,
+    /// re-PE: the fraction of labelled pixels whose region is not matched to their label.
+    pub re_pe: f64,
+    /// re-EE: half the symmetric chamfer distance of the edge maps, photo pixels.
+    pub re_ee_px: f64,
+    /// re-RMSE: the depth error where both have a depth, metres.
+    pub re_rmse_m: f64,
+}
+
+impl ViewMetrics {
+    /// The reports' names of the four, in the order of [`ViewMetrics::values`].
+    pub const NAMES: [&'static str; 4] = ["re_iou", "re_pe", "re_ee", "re_rmse"];
+
+    /// re-IoU, re-PE, re-EE, re-RMSE.
+    pub fn values(&self) -> [f64; 4] {
+        [self.re_iou, self.re_pe, self.re_ee_px, self.re_rmse_m]
+    }
+
+    /// The metrics from [`ViewMetrics::values`]' order.
+    pub fn from_values([re_iou, re_pe, re_ee_px, re_rmse_m]: [f64; 4]) -> ViewMetrics {
+        ViewMetrics {
+            re_iou,
+            re_pe,
+            re_ee_px,
+            re_rmse_m,
+        }
+    }
+}
 
 /// Relative pose errors of one view pair.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
@@ -67,11 +170,12 @@ pub struct RoomMetrics {
     pub gt_planes: usize,
     /// Predicted planes.
     pub predicted_planes: usize,
-    /// True positives at each of [`PLANE_THRESHOLDS`].
-    pub true_positives: [usize; 4],
-    /// Per view: re-IoU, re-PE, re-EE (photo px), re-RMSE (m).
+    /// True positives at each [`PlaneThreshold`].
+    pub true_positives: TruePositives,
+    /// Per view: re-IoU, re-PE, re-EE (photo px), re-RMSE (m); in JSON each view is the
+    /// array of the four.
     #[serde(with = "nan_as_null")]
-    pub views: Vec<[f64; 4]>,
+    pub views: Vec<ViewMetrics>,
     /// Per view pair, when poses were estimated.
     pub pose_errors: Option<Vec<PairPoseError>>,
     /// For every wall matched at 10°/0.15 m whose annotated corners are known: the
@@ -94,19 +198,21 @@ pub struct RoomMetrics {
 mod nan_as_null {
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-    pub fn serialize<S: Serializer>(views: &[[f64; 4]], s: S) -> Result<S::Ok, S::Error> {
+    use super::ViewMetrics;
+
+    pub fn serialize<S: Serializer>(views: &[ViewMetrics], s: S) -> Result<S::Ok, S::Error> {
         let out: Vec<[Option<f64>; 4]> = views
             .iter()
-            .map(|v| v.map(|x| x.is_finite().then_some(x)))
+            .map(|v| v.values().map(|x| x.is_finite().then_some(x)))
             .collect();
         out.serialize(s)
     }
 
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<[f64; 4]>, D::Error> {
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<ViewMetrics>, D::Error> {
         let read: Vec<[Option<f64>; 4]> = Vec::deserialize(d)?;
         Ok(read
             .into_iter()
-            .map(|v| v.map(|x| x.unwrap_or(f64::NAN)))
+            .map(|v| ViewMetrics::from_values(v.map(|x| x.unwrap_or(f64::NAN))))
             .collect())
     }
 }
@@ -139,7 +245,10 @@ pub fn evaluate_room(
         poses_given,
     )?;
     let true_positives = compared.true_positives();
-    let (angle, distance, _) = PLANE_THRESHOLDS[1];
+    let (angle, distance) = (
+        PlaneThreshold::HEADLINE.angle_deg(),
+        PlaneThreshold::HEADLINE.distance_m(),
+    );
     let matched: Vec<(usize, u32)> =
         plane_matches(&compared.predicted, &compared.gt_planes, angle, distance)
             .into_iter()
@@ -296,8 +405,9 @@ pub fn evaluate_rooms(
             score: PlaneScore {
                 gt_planes: gt_planes.len(),
                 predicted_planes: predicted.len(),
-                true_positives: PLANE_THRESHOLDS
-                    .map(|(a, d, _)| count_plane_matches(&predicted, &gt_planes, a, d)),
+                true_positives: TruePositives::counted(|t| {
+                    count_plane_matches(&predicted, &gt_planes, t.angle_deg(), t.distance_m())
+                }),
             },
         });
     }

@@ -7,14 +7,16 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use super::{PLANE_THRESHOLDS, PairPoseError, RoomMetrics, pose_accuracy};
+use super::{
+    PairPoseError, PlaneThreshold, RoomMetrics, TruePositives, ViewMetrics, pose_accuracy,
+};
 
 /// A room that could not be evaluated.
 #[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct FailedRoom {
     /// Room name.
     pub room: String,
-    /// Why.
+    /// Why it has no metrics (unreadable, fewer than two views, a failed run).
     pub reason: String,
     /// Its visible ground-truth planes, when the room could be read.
     pub gt_planes: Option<usize>,
@@ -37,7 +39,7 @@ pub enum RoomOutcome {
 pub struct Summary {
     /// Mean (null when there is no value).
     pub mean: Option<f64>,
-    /// Median.
+    /// Median (null when there is no value).
     pub median: Option<f64>,
     /// 90th percentile.
     pub p90: Option<f64>,
@@ -116,8 +118,8 @@ pub struct RoomSummary {
     pub gt_planes: usize,
     /// Predicted planes.
     pub predicted_planes: usize,
-    /// True positives at each of [`PLANE_THRESHOLDS`].
-    pub true_positives: [usize; 4],
+    /// True positives at each [`PlaneThreshold`].
+    pub true_positives: TruePositives,
     /// Mean bird's-eye end error of its matched walls, metres.
     pub wall_end_error_m: Option<f64>,
     /// Its footprint IoU.
@@ -151,21 +153,24 @@ pub fn pool(outcomes: &[RoomOutcome], poses_given: bool) -> Report {
     let mut recall = BTreeMap::new();
     let mut precision_only = BTreeMap::new();
     let mut recall_only = BTreeMap::new();
-    for (k, (_, _, key)) in PLANE_THRESHOLDS.iter().enumerate() {
-        let tp = metrics.iter().map(|m| m.true_positives[k]).sum::<usize>() as f64;
+    for threshold in PlaneThreshold::ALL {
+        let key = threshold.key();
+        let tp = metrics
+            .iter()
+            .map(|m| m.true_positives.at(threshold))
+            .sum::<usize>() as f64;
         let p = tp / predicted.max(1) as f64;
         precision.insert(key.to_string(), p);
         precision_only.insert(key.to_string(), p);
         recall.insert(key.to_string(), tp / (truth + failed_truth).max(1) as f64);
         recall_only.insert(key.to_string(), tp / truth.max(1) as f64);
     }
-    let names = ["re_iou", "re_pe", "re_ee", "re_rmse"];
     let mut means = [0.0; 4];
     let mut nan_views = BTreeMap::new();
-    for (i, name) in names.iter().enumerate() {
+    for (i, name) in ViewMetrics::NAMES.iter().enumerate() {
         let values: Vec<f64> = metrics
             .iter()
-            .flat_map(|m| m.views.iter().map(move |v| v[i]))
+            .flat_map(|m| m.views.iter().map(move |v| v.values()[i]))
             .collect();
         means[i] = super::mean(values.iter().copied());
         nan_views.insert(
@@ -252,8 +257,8 @@ mod tests {
             room: name.into(),
             gt_planes: gt,
             predicted_planes: predicted,
-            true_positives: [tp; 4],
-            views,
+            true_positives: TruePositives([tp; 4]),
+            views: views.into_iter().map(ViewMetrics::from_values).collect(),
             pose_errors: Some(vec![PairPoseError {
                 rotation_deg: 1.0,
                 translation_deg: 1.0,

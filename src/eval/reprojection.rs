@@ -2,6 +2,7 @@
 //! with the run's camera against the ground-truth labels and depths (see the module
 //! comment of [`crate::eval`]).
 
+use super::ViewMetrics;
 use crate::geom::{Intrinsics, Pose};
 use crate::infer::oracle::OracleView;
 use crate::layout::ray_cast::ray_cast_layout;
@@ -81,7 +82,7 @@ fn edges(labels: &[u16], width: usize, height: usize) -> Vec<bool> {
     e
 }
 
-/// Reprojection metrics of one view: `[re-IoU, re-PE, re-EE (photo px), re-RMSE (m)]`.
+/// Reprojection metrics of one view (re-EE in photo pixels, re-RMSE in metres).
 pub(super) fn view_metrics(
     truth: &OracleView,
     layout: &Layout,
@@ -89,7 +90,7 @@ pub(super) fn view_metrics(
     intrinsics: &Intrinsics,
     depth_scale: f64,
     photo_scale: f64,
-) -> [f64; 4] {
+) -> ViewMetrics {
     let (width, height) = (intrinsics.width as usize, intrinsics.height as usize);
     let (predicted, depth) = ray_cast_layout(layout, world_from_cam, intrinsics);
     let gt_labels = &truth.labels;
@@ -220,7 +221,12 @@ pub(super) fn view_metrics(
     } else {
         f64::NAN
     };
-    [iou, pe, ee, rmse]
+    ViewMetrics {
+        re_iou: iou,
+        re_pe: pe,
+        re_ee_px: ee,
+        re_rmse_m: rmse,
+    }
 }
 
 #[cfg(test)]

@@ -142,6 +142,13 @@ impl TryFrom<[[f64; 4]; 4]> for Pose {
 }
 
 impl Sim3 {
+    /// The identity similarity (scale 1, no rotation, no translation).
+    pub const IDENTITY: Sim3 = Sim3 {
+        scale: 1.0,
+        rotation: DMat3::IDENTITY,
+        translation: DVec3::ZERO,
+    };
+
     /// Maps a point.
     pub fn transform_point(&self, point: DVec3) -> DVec3 {
         self.rotation * point * self.scale + self.translation

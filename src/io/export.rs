@@ -122,7 +122,7 @@ pub struct LayoutFile {
     pub planes: Vec<PlaneRecord>,
     /// Lines where planes meet.
     pub lines: Vec<LineRecord>,
-    /// Junctions.
+    /// Points where three planes meet.
     pub junctions: Vec<JunctionRecord>,
     /// Planes × planes, 1 where two planes share a line.
     pub plane_adjacency: Vec<Vec<u8>>,

@@ -177,7 +177,7 @@ pub enum Edit {
     },
     /// Put the floor or the ceiling at layout height `y`.
     SetHeight {
-        /// Which.
+        /// The floor or the ceiling.
         surface: Surface,
         /// Layout y, run units.
         y: f64,

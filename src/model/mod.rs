@@ -8,6 +8,7 @@ mod layout;
 mod network;
 mod onnx_models;
 mod options;
+mod outline;
 mod pointmap;
 mod raster;
 mod reference;
@@ -22,15 +23,16 @@ pub use graph::{
 #[cfg(test)]
 pub(crate) use layout::test_rooms;
 pub use layout::{
-    Clusters, FittedPlane, Layout, LayoutJunction, LayoutLine, LayoutPlane, Measurements,
-    MergeMethod, Orientation, Outline, RegionRef, RejectedRegion, SegmentSteps, UnseenWall,
-    ViewPlanes, WallGeometry, WallSegment, outline_of_walls,
+    Clusters, FittedPlane, Layout, LayoutJunction, LayoutLine, LayoutPlane, MergeMethod,
+    Orientation, RegionRef, RejectedRegion, SegmentSteps, UnseenWall, ViewPlanes, WallGeometry,
+    WallSegment,
 };
 pub use network::{NETWORK_LONG_EDGE, NetworkGeometry, REFERENCE_PHOTO_SIZE};
 pub use onnx_models::{
     ExecutionProvider, ModelConfig, OnnxModels, OnnxOptions, PointmapModelFiles, RuntimeChoice,
 };
 pub use options::{Backend, DetectorSource, NoiseProfile, OracleOptions, PoseSource, RunOptions};
+pub use outline::{Measurements, Outline, outline_of_walls};
 pub use pointmap::{
     AlignedScene, FOCAL_PRIOR_TOLERANCE, FocalSource, MIN_CONFIDENCE, PairPrediction, PlaneRegion,
     Pointmap, ViewDetections,

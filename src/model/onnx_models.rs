@@ -53,7 +53,7 @@ pub enum PointmapModelFiles {
 pub struct OnnxOptions {
     /// Which runtime.
     pub runtime: RuntimeChoice,
-    /// Where.
+    /// The device the runtime runs the models on (CPU, CUDA, ...).
     pub provider: ExecutionProvider,
     /// Pairs per run when the model's batch size is dynamic.
     pub batch: usize,

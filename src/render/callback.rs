@@ -17,7 +17,7 @@ pub struct ViewCallback {
     pub points: Option<(u64, Versioned<Vec<PointVertex>>)>,
     /// (layer key, lines).
     pub lines: Vec<(u64, Versioned<Vec<LineVertex>>)>,
-    /// Colours.
+    /// The colour of every cluster and role, uploaded when its version changes.
     pub palette: Versioned<Palette>,
 }
 

@@ -34,7 +34,7 @@ pub struct PointVertex {
     pub color: [u8; 4],
     /// View index and plane slot.
     pub view_slot: [u16; 2],
-    /// Confidence.
+    /// The pointmap's confidence at the point (1 and above; DUSt3R's scale).
     pub confidence: f32,
 }
 

@@ -8,7 +8,7 @@ pub fn height_strip_ui(
     ui: &mut egui::Ui,
     state: &AppState,
     panel: &mut BirdseyeState,
-) -> Option<Picked> {
+) -> Option<PlanAction> {
     let layout = &state.result.as_ref()?.layout;
     let (floor, ceiling) = (layout.floor_y?, layout.ceiling_y?);
     let unit = layout.metres_per_unit;
@@ -79,7 +79,7 @@ pub fn height_strip_ui(
         }
         if response.drag_stopped() {
             let (surface, y) = panel.level_drag.take()?;
-            picked = Some(Picked::Edit(Edit::SetHeight { surface, y }));
+            picked = Some(PlanAction::Edit(Edit::SetHeight { surface, y }));
         }
     }
     if let Some(p) = height_field(ui, Surface::Floor, floor, unit) {
@@ -96,7 +96,7 @@ pub(super) fn height_field(
     surface: Surface,
     value: f64,
     unit: Option<f64>,
-) -> Option<Picked> {
+) -> Option<PlanAction> {
     let name = match surface {
         Surface::Floor => "floor",
         Surface::Ceiling => "ceiling",
@@ -131,7 +131,8 @@ pub(super) fn height_field(
     if committed {
         ui.data_mut(|d| d.remove::<f64>(id));
         let y = shown / factor;
-        return ((y - value).abs() > 1e-9).then_some(Picked::Edit(Edit::SetHeight { surface, y }));
+        return ((y - value).abs() > 1e-9)
+            .then_some(PlanAction::Edit(Edit::SetHeight { surface, y }));
     }
     if response.dragged() || response.has_focus() {
         ui.data_mut(|d| d.insert_temp(id, shown));

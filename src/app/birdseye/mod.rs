@@ -22,18 +22,22 @@ use super::state::{AppState, layout_walls};
 use crate::model::{Edit, Layout, RegionRef, Surface, WallEnd, WallGeometry, WallRef};
 use crate::render::style::{SELECTED_RGB, cluster_rgb};
 
+mod draw;
 mod heights;
 mod labels;
 mod plan;
 #[cfg(test)]
 mod tests;
+mod tools;
 
+use draw::{PlanScene, draw_plan, segment_ends};
 pub use heights::height_strip_ui;
 use labels::*;
 use plan::*;
 pub use plan::{
     corner_end_to_drag, corner_partner, drag_edit, end_position, format_length, snap_point,
 };
+use tools::{PlanInput, draw_wall_tool, edit_walls_tool, measure_tool, select_tool};
 
 /// Which step of g2 is drawn.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -215,7 +219,7 @@ fn refusal_overlay(ui: &mut egui::Ui, plan: egui::Rect, reason: &str) {
 }
 
 /// What the user did in the panel.
-pub enum Picked {
+pub enum PlanAction {
     /// Clicked a segment (or empty space), with Ctrl/Shift toggling.
     Click(Option<RegionRef>, bool),
     /// Box-selected these segments.
@@ -239,7 +243,136 @@ pub fn birdseye_ui(
     step: &mut Step,
     show_lengths: &mut bool,
     panel: &mut BirdseyeState,
-) -> Option<Picked> {
+) -> Option<PlanAction> {
+    toolbar_ui(ui, step, show_lengths, panel);
+    let clusters = state
+        .result
+        .as_ref()
+        .map(|r| &r.clusters)
+        .or(state.partial.clusters.as_deref());
+    let Some(clusters) = clusters else {
+        ui.label("no walls yet: run the pipeline (Ctrl+R)");
+        return None;
+    };
+    let (shift, alt, command, escape) = ui.input(|i| {
+        (
+            i.modifiers.shift,
+            i.modifiers.alt,
+            i.modifiers.command,
+            i.key_pressed(Key::Escape),
+        )
+    });
+    if escape {
+        panel.cancel();
+    }
+    let walls = state
+        .result
+        .as_ref()
+        .map(|r| layout_walls(&r.layout))
+        .unwrap_or_default();
+    let editing = panel.tool != Tool::Select;
+    // What the pointer is over, from the last frame's transform (the plot must know
+    // before it is drawn whether a drag pans it or moves a handle): where the button went
+    // down while it is down, so a quick drag off a thin line still moves the line.
+    let hover = ui.input(|i| i.pointer.press_origin().or(i.pointer.hover_pos()));
+    let over = match (panel.tool, panel.transform, hover) {
+        (Tool::EditWalls, Some(t), Some(p)) if t.frame().contains(p) => {
+            hit_test(&walls, state.selection.wall, &t, p)
+        }
+        _ => None,
+    };
+    if panel.drag.is_some() {
+        ui.ctx().set_cursor_icon(CursorIcon::Grabbing);
+    } else if over.is_some() {
+        ui.ctx().set_cursor_icon(CursorIcon::Grab);
+    } else if matches!(panel.tool, Tool::DrawWall | Tool::Measure) {
+        ui.ctx().set_cursor_icon(CursorIcon::Crosshair);
+    }
+    // The walls drawn: the preview's while a drag is on and the edit applies.
+    let preview_walls = match &panel.preview {
+        Some((_, Ok(layout))) => Some(layout_walls(layout)),
+        _ => None,
+    };
+    let refused = match &panel.preview {
+        Some((_, Err(reason))) => Some(reason.clone()),
+        _ => None,
+    };
+    let scene = PlanScene {
+        state,
+        clusters,
+        step: *step,
+        walls: &walls,
+        shown_walls: preview_walls.as_deref().unwrap_or(&walls),
+        dragged: panel.drag.map(|d| d.wall()),
+        show_walls: *step == Step::Clustered || editing,
+        show_lengths: *show_lengths,
+        editing,
+        snapping: !alt,
+        metres_per_unit: state.result.as_ref().and_then(|r| r.layout.metres_per_unit),
+    };
+    let fit = state.result.is_some() && panel.fitted_room != Some(state.room_generation);
+    if fit {
+        panel.fitted_room = Some(state.room_generation);
+    }
+    let wheel = ui.input(|i| i.smooth_scroll_delta.y);
+    let response = Plot::new("birdseye")
+        .data_aspect(1.0)
+        .allow_drag(!shift && over.is_none() && panel.drag.is_none())
+        .allow_boxed_zoom(false)
+        .allow_double_click_reset(!editing)
+        // The wheel zooms (below), as in the 3D panels; dragging pans.
+        .allow_scroll(false)
+        .x_axis_label("layout x")
+        .y_axis_label("layout z (down)")
+        // Room for the ticks' numbers beside the axis label in a narrow (grid) panel.
+        .y_axis_min_width(AXIS_MIN_WIDTH_PX)
+        // Seen from above in the right-handed, y-up layout frame, with x to the right,
+        // z points down the screen (docs/formats.md, "Floor plan").
+        .invert_y(true)
+        .show(ui, |plot| {
+            // Fitted to a room newly shown or on request; else, while editing, the plan
+            // holds still: no refitting to walls being moved.
+            if fit {
+                plot.set_auto_bounds(true);
+            } else if editing {
+                plot.set_auto_bounds(false);
+            }
+            if wheel != 0.0 && plot.response().contains_pointer() {
+                plot.zoom_bounds_around_hovered(egui::Vec2::splat((wheel * WHEEL_ZOOM).exp()));
+            }
+            draw_plan(plot, &scene, panel)
+        });
+    let transform = response.transform;
+    panel.transform = Some(transform);
+    let (pointer, label_boxes) = response.inner;
+    panel.labels = label_boxes;
+    if let Some(reason) = &refused {
+        refusal_overlay(ui, *transform.frame(), reason);
+    }
+    let input = PlanInput {
+        response: &response.response,
+        transform: &transform,
+        pointer,
+        snap: (!alt).then_some(SNAP_PX * units_per_px(&transform)),
+        shift,
+        command,
+    };
+    match panel.tool {
+        Tool::Select => select_tool(ui, &input, clusters, *step, panel),
+        Tool::EditWalls => edit_walls_tool(ui, &input, state, &walls, panel),
+        Tool::DrawWall => draw_wall_tool(&input, state, &walls, panel),
+        Tool::Measure => measure_tool(&input, &walls, panel),
+    }
+}
+
+/// The panel's toolbar (the step, the tools with their keys, lengths, Fit) and the
+/// tool's one-line help.
+fn toolbar_ui(
+    ui: &mut egui::Ui,
+    step: &mut Step,
+    show_lengths: &mut bool,
+    panel: &mut BirdseyeState,
+) {
     ui.horizontal_wrapped(|ui| {
         ui.label("step");
         for s in Step::ALL {
@@ -277,471 +410,4 @@ pub fn birdseye_ui(
         })
         .small(),
     );
-    let clusters = state
-        .result
-        .as_ref()
-        .map(|r| &r.clusters)
-        .or(state.partial.clusters.as_deref());
-    let Some(clusters) = clusters else {
-        ui.label("no walls yet: run the pipeline (Ctrl+R)");
-        return None;
-    };
-    let (shift, alt, command, escape) = ui.input(|i| {
-        (
-            i.modifiers.shift,
-            i.modifiers.alt,
-            i.modifiers.command,
-            i.key_pressed(Key::Escape),
-        )
-    });
-    if escape {
-        panel.cancel();
-    }
-    let walls = state
-        .result
-        .as_ref()
-        .map(|r| layout_walls(&r.layout))
-        .unwrap_or_default();
-    let metres_per_unit = state.result.as_ref().and_then(|r| r.layout.metres_per_unit);
-    let editing = panel.tool != Tool::Select;
-    let show_walls = *step == Step::Clustered || editing;
-    // What the pointer is over, from the last frame's transform (the plot must know
-    // before it is drawn whether a drag pans it or moves a handle): where the button went
-    // down while it is down, so a quick drag off a thin line still moves the line.
-    let hover = ui.input(|i| i.pointer.press_origin().or(i.pointer.hover_pos()));
-    let over = match (panel.tool, panel.transform, hover) {
-        (Tool::EditWalls, Some(t), Some(p)) if t.frame().contains(p) => {
-            hit_test(&walls, state.selection.wall, &t, p)
-        }
-        _ => None,
-    };
-    if panel.drag.is_some() {
-        ui.ctx().set_cursor_icon(CursorIcon::Grabbing);
-    } else if over.is_some() {
-        ui.ctx().set_cursor_icon(CursorIcon::Grab);
-    } else if matches!(panel.tool, Tool::DrawWall | Tool::Measure) {
-        ui.ctx().set_cursor_icon(CursorIcon::Crosshair);
-    }
-    let selected = &state.selection.clusters;
-    let step_now = *step;
-    let ends = |s: &crate::model::SegmentSteps| match step_now {
-        Step::Projected => s.projected,
-        Step::Rotated => s.rotated,
-        Step::AxisAligned | Step::Clustered => s.snapped,
-    };
-    // The walls drawn: the preview's while a drag is on and the edit applies.
-    let preview_walls = match &panel.preview {
-        Some((_, Ok(layout))) => Some(layout_walls(layout)),
-        _ => None,
-    };
-    let shown_walls = preview_walls.as_ref().unwrap_or(&walls);
-    let refused = match &panel.preview {
-        Some((_, Err(reason))) => Some(reason.clone()),
-        _ => None,
-    };
-    let dragged = panel.drag.map(|d| d.wall());
-    let fit = state.result.is_some() && panel.fitted_room != Some(state.room_generation);
-    if fit {
-        panel.fitted_room = Some(state.room_generation);
-    }
-    let wheel = ui.input(|i| i.smooth_scroll_delta.y);
-    let (drawing, measure) = (panel.drawing, panel.measure.clone());
-    let response = Plot::new("birdseye")
-        .data_aspect(1.0)
-        .allow_drag(!shift && over.is_none() && panel.drag.is_none())
-        .allow_boxed_zoom(false)
-        .allow_double_click_reset(!editing)
-        // The wheel zooms (below), as in the 3D panels; dragging pans.
-        .allow_scroll(false)
-        .x_axis_label("layout x")
-        .y_axis_label("layout z (down)")
-        // Room for the ticks' numbers beside the axis label in a narrow (grid) panel.
-        .y_axis_min_width(AXIS_MIN_WIDTH_PX)
-        // Seen from above in the right-handed, y-up layout frame, with x to the right,
-        // z points down the screen (docs/formats.md, "Floor plan").
-        .invert_y(true)
-        .show(ui, |plot| {
-            // Fitted to a room newly shown or on request; else, while editing, the plan
-            // holds still: no refitting to walls being moved.
-            if fit {
-                plot.set_auto_bounds(true);
-            } else if editing {
-                plot.set_auto_bounds(false);
-            }
-            if wheel != 0.0 && plot.response().contains_pointer() {
-                plot.zoom_bounds_around_hovered(egui::Vec2::splat((wheel * WHEEL_ZOOM).exp()));
-            }
-            let t = *plot.transform();
-            let upp = units_per_px(&t);
-            // Labels beside their lines, never over a line or another label: every line
-            // drawn is known first (walls, the wall being drawn, the measurement).
-            let new_wall = match (drawing, plot.pointer_coordinate()) {
-                (Some(start), Some(now)) => {
-                    let snap = (!alt).then_some(SNAP_PX * upp);
-                    Some((start, snap_point(&walls, DVec2::new(now.x, now.y), snap)))
-                }
-                _ => None,
-            };
-            let picked: Vec<DVec2> = measure
-                .iter()
-                .filter_map(|e| end_position(&walls, *e))
-                .collect();
-            let measured = match picked[..] {
-                [a, b] => Some((a, b)),
-                _ => None,
-            };
-            let mut labels = PlanLabels::new(
-                plot.ctx(),
-                t,
-                show_walls
-                    .then_some(shown_walls.iter())
-                    .into_iter()
-                    .flatten()
-                    .map(|(r, w)| {
-                        let [a, b] = w.ends();
-                        (a, b, if Some(*r) == dragged { 3.0 } else { 4.5 })
-                    })
-                    .chain(new_wall.map(|(a, b)| (a, b, 1.5)))
-                    .chain(measured.map(|(a, b)| (a, b, 1.0))),
-            );
-            if show_walls {
-                for (r, w) in shown_walls {
-                    let c = if Some(*r) == state.selection.wall || selected.contains(&w.cluster) {
-                        SELECTED_RGB
-                    } else {
-                        cluster_rgb(w.cluster)
-                    };
-                    let [a, b] = w.ends();
-                    let mut line = Line::new(
-                        match r {
-                            WallRef::Drawn(id) => format!("drawn wall {id}"),
-                            WallRef::Region(_) => format!("wall {}", w.cluster),
-                        },
-                        PlotPoints::from(vec![[a.x, a.y], [b.x, b.y]]),
-                    )
-                    .color(color(c).gamma_multiply(if editing { 0.9 } else { 0.6 }))
-                    .width(if Some(*r) == dragged { 6.0 } else { 9.0 });
-                    if w.drawn.is_some() {
-                        line = line.style(LineStyle::dashed_loose());
-                    }
-                    plot.line(line);
-                    if *show_lengths || Some(*r) == dragged {
-                        labels.add(
-                            plot,
-                            format!("length {}", w.cluster),
-                            (mid(w), normal_of(w)),
-                            format_length(w.length(), metres_per_unit),
-                            Color32::WHITE,
-                        );
-                    }
-                }
-            }
-            if panel.tool == Tool::Select || !show_walls {
-                for s in &clusters.segments {
-                    let [a, b] = ends(s);
-                    let c = if selected.contains(&s.cluster) {
-                        SELECTED_RGB
-                    } else {
-                        cluster_rgb(s.cluster)
-                    };
-                    let width = if state.selection.segment == Some(s.region) {
-                        5.0
-                    } else {
-                        2.5
-                    };
-                    plot.line(
-                        Line::new(
-                            format!("cluster {}", s.cluster),
-                            PlotPoints::from(vec![[a.x, a.y], [b.x, b.y]]),
-                        )
-                        .color(color(c))
-                        .width(width),
-                    );
-                }
-            }
-            if panel.tool == Tool::EditWalls {
-                // Handles: every end, and the selected wall's turn handle.
-                let handle_ends: Vec<[f64; 2]> = shown_walls
-                    .iter()
-                    .flat_map(|(_, w)| w.ends())
-                    .map(|p| [p.x, p.y])
-                    .collect();
-                plot.points(
-                    Points::new("ends", PlotPoints::from(handle_ends))
-                        .radius(4.0)
-                        .shape(MarkerShape::Square)
-                        .color(Color32::WHITE),
-                );
-                let target = panel.drag.map(|d| d.wall()).or(state.selection.wall);
-                if let Some((_, w)) = shown_walls.iter().find(|(r, _)| Some(*r) == target) {
-                    let (m, h) = (mid(w), turn_handle(w, TURN_HANDLE_PX * upp));
-                    plot.line(
-                        Line::new("turn", PlotPoints::from(vec![[m.x, m.y], [h.x, h.y]]))
-                            .color(Color32::WHITE)
-                            .width(1.0),
-                    );
-                    plot.points(
-                        Points::new("turn handle", PlotPoints::from(vec![[h.x, h.y]]))
-                            .radius(6.0)
-                            .shape(MarkerShape::Circle)
-                            .filled(false)
-                            .color(Color32::WHITE),
-                    );
-                }
-            }
-            if let Some((start, end)) = new_wall {
-                let style = (Color32::WHITE, LineStyle::dashed_loose(), 3.0);
-                span(
-                    plot,
-                    &mut labels,
-                    "new wall",
-                    (start, end),
-                    style,
-                    metres_per_unit,
-                );
-            }
-            if !picked.is_empty() {
-                plot.points(
-                    Points::new(
-                        "measured",
-                        PlotPoints::from(picked.iter().map(|p| [p.x, p.y]).collect::<Vec<_>>()),
-                    )
-                    .radius(7.0)
-                    .shape(MarkerShape::Diamond)
-                    .color(Color32::YELLOW),
-                );
-            }
-            if let Some(ends) = measured {
-                let style = (Color32::YELLOW, LineStyle::dashed_dense(), 2.0);
-                span(plot, &mut labels, "measured", ends, style, metres_per_unit);
-            }
-            if let (Some(start), Some(now)) = (panel.box_start, plot.pointer_coordinate()) {
-                plot.polygon(
-                    Polygon::new(
-                        "selection",
-                        PlotPoints::from(vec![
-                            [start.x, start.y],
-                            [now.x, start.y],
-                            [now.x, now.y],
-                            [start.x, now.y],
-                        ]),
-                    )
-                    .stroke(Stroke::new(1.0, Color32::WHITE))
-                    .fill_color(Color32::from_white_alpha(20)),
-                );
-            }
-            (plot.pointer_coordinate(), labels.into_boxes())
-        });
-    let transform = response.transform;
-    panel.transform = Some(transform);
-    let (pointer, label_boxes) = response.inner;
-    panel.labels = label_boxes;
-    if let Some(reason) = &refused {
-        refusal_overlay(ui, *transform.frame(), reason);
-    }
-    let r = &response.response;
-    let snap = (!alt).then_some(SNAP_PX * units_per_px(&transform));
-    match panel.tool {
-        Tool::Select => select_tool(ui, r, &transform, pointer, clusters, ends, panel, shift),
-        Tool::EditWalls => {
-            let press = ui.input(|i| i.pointer.press_origin());
-            if r.drag_started()
-                && panel.drag.is_none()
-                && let Some(p) = press
-                && let Some(hit) = hit_test(&walls, state.selection.wall, &transform, p)
-            {
-                let drag = match hit {
-                    Hit::End(i, end) => {
-                        let start = transform.value_from_position(p);
-                        let moved = pointer.map(|now| DVec2::new(now.x - start.x, now.y - start.y));
-                        let (wall, end) = corner_end_to_drag(&walls, walls[i].0, end, moved);
-                        Drag::End { wall, end }
-                    }
-                    Hit::Turn(i) => Drag::Turn { wall: walls[i].0 },
-                    Hit::Line(i, grab) => Drag::Line {
-                        wall: walls[i].0,
-                        grab,
-                    },
-                };
-                panel.drag = Some(drag);
-                if state.selection.wall != Some(drag.wall()) {
-                    return Some(Picked::Wall(Some(drag.wall())));
-                }
-            }
-            if let Some(drag) = panel.drag {
-                if let Some(now) = pointer {
-                    let now = DVec2::new(now.x, now.y);
-                    match drag_edit(&walls, &drag, now, snap, shift, command) {
-                        Some(edit) => {
-                            let same = panel.preview.as_ref().is_some_and(|(e, _)| *e == edit);
-                            if !same {
-                                let result = state.preview(&edit);
-                                panel.preview = Some((edit, result));
-                            }
-                        }
-                        None => panel.preview = None,
-                    }
-                }
-                if r.drag_stopped() || !ui.input(|i| i.pointer.any_down()) {
-                    panel.drag = None;
-                    return match panel.preview.take() {
-                        Some((edit, Ok(_))) => Some(Picked::Edit(edit)),
-                        Some((_, Err(reason))) => Some(Picked::Refused(reason)),
-                        None => None,
-                    };
-                }
-                return None;
-            }
-            if r.double_clicked()
-                && let Some(p) = pointer
-                && hit_test(
-                    &walls,
-                    None,
-                    &transform,
-                    to_screen(&transform, DVec2::new(p.x, p.y)),
-                )
-                .is_none()
-            {
-                panel.drawing = Some(snap_point(&walls, DVec2::new(p.x, p.y), snap));
-                panel.tool = Tool::DrawWall;
-                return None;
-            }
-            if r.clicked()
-                && let Some(p) = r.interact_pointer_pos()
-            {
-                let wall = match hit_test(&walls, state.selection.wall, &transform, p) {
-                    Some(Hit::End(i, _) | Hit::Turn(i) | Hit::Line(i, _)) => Some(walls[i].0),
-                    None => None,
-                };
-                return Some(Picked::Wall(wall));
-            }
-            None
-        }
-        Tool::DrawWall => {
-            if (r.clicked() || r.double_clicked())
-                && let Some(p) = pointer
-            {
-                let p = snap_point(&walls, DVec2::new(p.x, p.y), snap);
-                match panel.drawing.take() {
-                    None => panel.drawing = Some(p),
-                    Some(start) if start.distance(p) <= 1e-9 => panel.drawing = Some(start),
-                    Some(start) => {
-                        return Some(Picked::Edit(Edit::AddWall {
-                            id: state.next_drawn_id(),
-                            from: [start.x, start.y],
-                            to: [p.x, p.y],
-                        }));
-                    }
-                }
-            }
-            None
-        }
-        Tool::Measure => {
-            if r.clicked()
-                && let Some(p) = r.interact_pointer_pos()
-            {
-                match nearest_end(&walls, &transform, p) {
-                    Some(end) => {
-                        if panel.measure.len() >= 2 {
-                            panel.measure.clear();
-                        }
-                        if panel.measure.first() != Some(&end) {
-                            panel.measure.push(end);
-                        }
-                    }
-                    None => {
-                        return Some(Picked::Refused(
-                            "measure: click on a wall end (a corner)".into(),
-                        ));
-                    }
-                }
-            }
-            None
-        }
-    }
-}
-
-/// A dashed line from `a` to `b` (layout x-z) with its length at its middle: the wall
-/// being drawn, or the measured distance. `style`: colour, dashes, width in points.
-fn span(
-    plot: &mut egui_plot::PlotUi<'_>,
-    labels: &mut PlanLabels,
-    name: &str,
-    (a, b): (DVec2, DVec2),
-    style: (Color32, LineStyle, f32),
-    metres_per_unit: Option<f64>,
-) {
-    let (colour, dashes, width) = style;
-    plot.line(
-        Line::new(name, PlotPoints::from(vec![[a.x, a.y], [b.x, b.y]]))
-            .color(colour)
-            .style(dashes)
-            .width(width),
-    );
-    let normal = (b - a).perp();
-    labels.add(
-        plot,
-        format!("{name} length"),
-        ((a + b) / 2.0, normal),
-        format_length(a.distance(b), metres_per_unit),
-        colour,
-    );
-}
-
-/// The select tool: click the nearest segment, Shift+drag a box.
-#[allow(clippy::too_many_arguments)]
-fn select_tool(
-    ui: &egui::Ui,
-    r: &egui::Response,
-    transform: &PlotTransform,
-    pointer: Option<PlotPoint>,
-    clusters: &crate::model::Clusters,
-    ends: impl Fn(&crate::model::SegmentSteps) -> [DVec2; 2],
-    panel: &mut BirdseyeState,
-    shift: bool,
-) -> Option<Picked> {
-    if shift && r.drag_started() {
-        panel.box_start = pointer;
-    }
-    if let Some(start) = panel.box_start
-        && r.drag_stopped()
-    {
-        panel.box_start = None;
-        let end = pointer.unwrap_or(start);
-        let (x0, x1) = (start.x.min(end.x), start.x.max(end.x));
-        let (y0, y1) = (start.y.min(end.y), start.y.max(end.y));
-        let inside: Vec<RegionRef> = clusters
-            .segments
-            .iter()
-            .filter(|s| {
-                let [a, b] = ends(s);
-                let m = (a + b) / 2.0;
-                (x0..=x1).contains(&m.x) && (y0..=y1).contains(&m.y)
-            })
-            .map(|s| s.region)
-            .collect();
-        return Some(Picked::Boxed(inside));
-    }
-    if r.clicked()
-        && let Some(p) = r.interact_pointer_pos()
-    {
-        let nearest = clusters
-            .segments
-            .iter()
-            .map(|s| {
-                let [a, b] = ends(s);
-                (
-                    s.region,
-                    distance_to_segment(p, to_screen(transform, a), to_screen(transform, b)),
-                )
-            })
-            .min_by(|x, y| x.1.total_cmp(&y.1))
-            .filter(|(_, d)| *d < 10.0)
-            .map(|(r, _)| r);
-        return Some(Picked::Click(
-            nearest,
-            ui.input(|i| i.modifiers.command || i.modifiers.shift),
-        ));
-    }
-    None
 }

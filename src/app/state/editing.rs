@@ -9,12 +9,13 @@ impl AppState {
         let Some(result) = &mut self.result else {
             return Err("nothing to edit: run the pipeline first".into());
         };
-        let mut rekinded = result.rekinded.clone();
-        let (clusters, layout) = edited_run(&result.output, self.history.applied(), &mut rekinded)
-            .map_err(|e| e.to_string())?;
+        let mut kind_edited = result.kind_edited.clone();
+        let (clusters, layout) =
+            edited_run(&result.output, self.history.applied(), &mut kind_edited)
+                .map_err(|e| e.to_string())?;
         result.clusters = clusters;
         result.layout = layout;
-        result.rekinded = rekinded;
+        result.kind_edited = kind_edited;
         // Selected clusters that no longer exist are dropped.
         let ids: BTreeSet<usize> = result.clusters.segments.iter().map(|s| s.cluster).collect();
         self.selection.clusters.retain(|c| ids.contains(c));
@@ -42,8 +43,8 @@ impl AppState {
             .ok_or("nothing to edit: run the pipeline first")?;
         let mut edits = self.history.applied().to_vec();
         edits.push(edit.clone());
-        let mut rekinded = result.rekinded.clone();
-        edited_run(&result.output, &edits, &mut rekinded)
+        let mut kind_edited = result.kind_edited.clone();
+        edited_run(&result.output, &edits, &mut kind_edited)
             .map(|(_, layout)| layout)
             .map_err(|e| e.to_string())
     }

@@ -16,7 +16,7 @@ use crate::model::{
     Clusters, Edit, Layout, PlaneKind, RegionKind, RegionRef, RoomInput, ViewDetections,
     ViewPlanes, WallGeometry, WallRef,
 };
-use crate::pipeline::{Partial, Rekinded, RunOutput, edited_run};
+use crate::pipeline::{KindEditedRun, Partial, RunOutput, edited_run};
 
 mod editing;
 mod files;
@@ -44,13 +44,13 @@ pub struct Reconstruction {
     /// The layout assembled from `clusters`.
     pub layout: Layout,
     /// g1 and g2 again with the kinds of the applied kind edits, while there are any.
-    pub rekinded: Option<Rekinded>,
+    pub kind_edited: Option<KindEditedRun>,
 }
 
 impl Reconstruction {
     /// g1's views the edits apply to: the run's, or those with the edited kinds.
     pub fn views(&self) -> &[ViewPlanes] {
-        match &self.rekinded {
+        match &self.kind_edited {
             Some(r) => &r.views,
             None => &self.output.views,
         }

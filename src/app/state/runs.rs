@@ -230,7 +230,7 @@ impl AppState {
     /// said in the status bar.
     pub(super) fn install(&mut self, output: Arc<RunOutput>) {
         let edits = self.history.applied().to_vec();
-        let (kept, dropped, (clusters, layout, rekinded)) = replay_keeping(&output, &edits);
+        let (kept, dropped, (clusters, layout, kind_edited)) = replay_keeping(&output, &edits);
         let undone = if dropped.is_empty() {
             self.history.undone().to_vec()
         } else {
@@ -241,7 +241,7 @@ impl AppState {
             output,
             clusters,
             layout,
-            rekinded,
+            kind_edited,
         });
         drop_off_ui_thread((replaced, std::mem::take(&mut self.partial)));
         self.selection = Selection::default();
@@ -274,11 +274,11 @@ fn replay_keeping(
 ) -> (
     Vec<Edit>,
     Vec<(Edit, String)>,
-    (Clusters, Layout, Option<Rekinded>),
+    (Clusters, Layout, Option<KindEditedRun>),
 ) {
-    let mut rekinded = None;
-    if let Ok((c, l)) = edited_run(output, edits, &mut rekinded) {
-        return (edits.to_vec(), Vec::new(), (c, l, rekinded));
+    let mut kind_edited = None;
+    if let Ok((c, l)) = edited_run(output, edits, &mut kind_edited) {
+        return (edits.to_vec(), Vec::new(), (c, l, kind_edited));
     }
     let mut kept: Vec<Edit> = Vec::new();
     let mut dropped = Vec::new();

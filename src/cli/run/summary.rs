@@ -3,7 +3,7 @@
 
 use std::time::Instant;
 
-use roomlayout::eval::{evaluate_room, evaluate_rooms, mean};
+use roomlayout::eval::{PlaneThreshold, ViewMetrics, evaluate_room, evaluate_rooms, mean};
 use roomlayout::model::{PoseSource, RoomInput};
 use roomlayout::pipeline::Stage;
 use serde_json::json;
@@ -88,7 +88,7 @@ pub(super) fn ground_truth_scores(
     if truth_rooms > 1 {
         let mut rooms = Vec::new();
         for score in evaluate_rooms(room, output, poses_given)? {
-            let tp = score.score.true_positives[1];
+            let tp = score.score.true_positives.at(PlaneThreshold::HEADLINE);
             let (precision, recall) = (
                 rate(tp, score.score.predicted_planes),
                 rate(tp, score.score.gt_planes),
@@ -114,18 +114,18 @@ pub(super) fn ground_truth_scores(
         return Ok(serde_json::Value::Null);
     }
     let metrics = evaluate_room(room, output, poses_given)?;
-    let tp = metrics.true_positives[1];
+    let tp = metrics.true_positives.at(PlaneThreshold::HEADLINE);
     let (precision, recall) = (
         rate(tp, metrics.predicted_planes),
         rate(tp, metrics.gt_planes),
     );
-    let view_mean = |i: usize| mean(metrics.views.iter().map(|v| v[i]));
+    let view_mean = |metric: fn(&ViewMetrics) -> f64| mean(metrics.views.iter().map(metric));
     console.say(format!(
         "against ground truth: plane precision {precision:.3}, recall {recall:.3} (10°, 0.15 m); re-IoU {:.4}, re-PE {:.4}, re-EE {:.2} px, re-RMSE {:.3} m",
-        view_mean(0),
-        view_mean(1),
-        view_mean(2),
-        view_mean(3),
+        view_mean(|v| v.re_iou),
+        view_mean(|v| v.re_pe),
+        view_mean(|v| v.re_ee_px),
+        view_mean(|v| v.re_rmse_m),
     ));
     let missed: Vec<String> = metrics
         .missed_planes
@@ -180,10 +180,10 @@ pub(super) fn ground_truth_scores(
         "thresholds": "10°, 0.15 m",
         "plane_precision": precision,
         "plane_recall": recall,
-        "re_iou": finite(view_mean(0)),
-        "re_pe": finite(view_mean(1)),
-        "re_ee_px": finite(view_mean(2)),
-        "re_rmse_m": finite(view_mean(3)),
+        "re_iou": finite(view_mean(|v| v.re_iou)),
+        "re_pe": finite(view_mean(|v| v.re_pe)),
+        "re_ee_px": finite(view_mean(|v| v.re_ee_px)),
+        "re_rmse_m": finite(view_mean(|v| v.re_rmse_m)),
         "missed_planes": missed,
         "unmatched_planes": unmatched,
         "relative_rotation_error_deg": rotation_deg,

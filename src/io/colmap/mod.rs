@@ -186,7 +186,7 @@ pub struct ColmapPoint {
     pub id: u64,
     /// Position (world).
     pub position: DVec3,
-    /// Colour.
+    /// Colour, 8-bit sRGB.
     pub rgb: [u8; 3],
     /// Mean reprojection error in pixels (`-1` when unknown).
     pub error: f64,

@@ -14,11 +14,11 @@ use crate::{Error, Result};
 /// Counts of planes by kind.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct KindCounts {
-    /// Walls.
+    /// Wall planes.
     pub walls: usize,
-    /// Floors.
+    /// Floor planes.
     pub floors: usize,
-    /// Ceilings.
+    /// Ceiling planes.
     pub ceilings: usize,
 }
 
