@@ -8,9 +8,9 @@ use glam::DVec3;
 use rand::SeedableRng;
 use roomlayout::align::global::{AlignOptions, align};
 use roomlayout::eval::pose_errors;
+use roomlayout::infer::PointmapNetwork;
 use roomlayout::infer::oracle::Oracle;
 use roomlayout::infer::oracle::pointmap::raw_confidence;
-use roomlayout::infer::{PlaneDetector, PointmapNetwork};
 use roomlayout::model::PairGraph;
 use roomlayout::model::{NO_PLANE, PlaneKind, RoomInput};
 use roomlayout::model::{NoiseProfile, OracleOptions};
@@ -203,8 +203,8 @@ fn the_detector_errs_like_noncuboid() {
         let oracle = Oracle::new(&room, OracleOptions::default()).unwrap();
         let exact = Oracle::new(&room, OracleOptions::exact(0)).unwrap();
         for v in 0..room.views.len() {
-            let noisy = oracle.detect(&room, v).unwrap();
-            let clean = exact.detect(&room, v).unwrap();
+            let noisy = oracle.detect_masks(v).unwrap();
+            let clean = exact.detect_masks(v).unwrap();
             fewer += usize::from(noisy.regions.len() < clean.regions.len());
             more += usize::from(noisy.regions.len() > clean.regions.len());
             let view = &oracle.views[v];
@@ -228,7 +228,7 @@ fn the_detector_errs_like_noncuboid() {
     // Exact detections are the labels as they are.
     let room = room(43, 0);
     let exact = Oracle::new(&room, OracleOptions::exact(0)).unwrap();
-    let clean = exact.detect(&room, 0).unwrap();
+    let clean = exact.detect_masks(0).unwrap();
     assert!(clean.regions.iter().all(|r| r.score == 1.0));
     assert!(clean.regions.iter().any(|r| r.kind == PlaneKind::Wall));
 }

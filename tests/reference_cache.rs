@@ -12,7 +12,6 @@ use std::sync::atomic::AtomicBool;
 
 use glam::DVec3;
 use npyz::WriterBuilder;
-use roomlayout::infer::PlaneDetector;
 use roomlayout::infer::oracle::Oracle;
 use roomlayout::io::input::{InputKind, classify};
 use roomlayout::io::reference_cache::{CONFIDENT, read_reference_cache};
@@ -137,7 +136,7 @@ fn write_cache(dir: &Path, seed: u64) -> roomlayout::model::RoomInput {
             poses.extend(row.map(|x| x as f32));
         }
         // Boxes around the true masks, in 1280×720 photo pixels (2.5 per network pixel).
-        let detections = oracle.detect(&room, v).unwrap();
+        let detections = oracle.detect_masks(v).unwrap();
         let mut lists = serde_json::Map::new();
         for (name, kind, class) in [
             ("plane", PlaneKind::Wall, 0.0),

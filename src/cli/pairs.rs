@@ -4,8 +4,8 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use rayon::prelude::*;
+use roomlayout::infer::PointmapNetwork;
 use roomlayout::infer::oracle::Oracle;
-use roomlayout::infer::{PlaneDetector, PointmapNetwork};
 use roomlayout::io::pairs_npz::{PairsFile, write_pairs_npz};
 
 use super::console::Console;
@@ -56,7 +56,7 @@ pub(super) fn pairs(args: PairsArgs, console: Console) -> anyhow::Result<()> {
     write_pairs_npz(out, &file)?;
     if let Some(path) = detections {
         let regions = (0..room.views.len())
-            .map(|v| oracle.detect(&room, v))
+            .map(|v| oracle.detect_masks(v))
             .collect::<roomlayout::Result<Vec<_>>>()?;
         let photo_per_network_px = room.views[0].intrinsics.map_or(1.0, |k| {
             k.width as f64 / oracle.views[0].intrinsics.width as f64

@@ -18,6 +18,7 @@
 
 use glam::DVec3;
 
+use super::PlaneDetector;
 use super::oracle::MIN_REGION_PIXELS;
 use super::planes_from_pointmap::{STENCIL, interior_mask, relative_noise};
 use crate::align::camera::estimate_focal;
@@ -39,8 +40,9 @@ fn vec3(p: [f32; 3]) -> DVec3 {
     DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)
 }
 
-/// View `view`'s pointmap in its own camera frame.
-fn camera_frame(cache: &ReferenceCache, view: usize) -> Pointmap {
+/// View `view`'s pointmap in its own camera frame (the cache's world points moved by its
+/// `cam_from_world`).
+pub fn camera_frame(cache: &ReferenceCache, view: usize) -> Pointmap {
     let map = &cache.points_world[view];
     let cam_from_world = cache.world_from_cam[view].inverse();
     Pointmap {
@@ -81,23 +83,82 @@ pub fn detections_from_boxes(
     cache: &ReferenceCache,
     unboxed_planes: bool,
 ) -> Result<Vec<ViewDetections>> {
-    let geometry = NetworkGeometry::for_image(REFERENCE_PHOTO_SIZE.0, REFERENCE_PHOTO_SIZE.1)?;
+    let detector = CachedBoxes {
+        cache,
+        unboxed_planes,
+    };
     (0..cache.points_world.len())
-        .map(|view| {
-            let map = camera_frame(cache, view);
-            if (map.width, map.height) != (geometry.width, geometry.height) {
-                return Err(Error::format(
-                    cache.dir.join(DETECTIONS_FILE),
-                    format!(
-                        "view {view}: the pointmap is {}×{}, but the boxes are in {}×{} photos, whose pointmaps are {}×{}",
-                        map.width, map.height, REFERENCE_PHOTO_SIZE.0, REFERENCE_PHOTO_SIZE.1, geometry.width, geometry.height
-                    ),
-                ));
-            }
-            regions_from_boxes(&map, &cache.detections[view].boxes, &geometry, unboxed_planes)
-                .map_err(|e| Error::Invalid(format!("{}: view {view}: {e}", cache.dir.display())))
-        })
+        .map(|view| detector.detect(view, &camera_frame(cache, view)))
         .collect()
+}
+
+/// The cache's boxes (`plane_detection.json`) as f1: turned into regions on each view's
+/// own pointmap ([`regions_from_boxes`]), as the authors' f3 uses them.
+#[derive(Clone, Copy, Debug)]
+pub struct CachedBoxes<'a> {
+    /// The cache whose boxes are taken.
+    pub cache: &'a ReferenceCache,
+    /// Also the planes the pointmap shows where no box took them (`--unboxed-planes`).
+    pub unboxed_planes: bool,
+}
+
+impl PlaneDetector for CachedBoxes<'_> {
+    fn detect(&self, view: usize, own_pointmap: &Pointmap) -> Result<ViewDetections> {
+        let cache = self.cache;
+        let geometry = NetworkGeometry::for_image(REFERENCE_PHOTO_SIZE.0, REFERENCE_PHOTO_SIZE.1)?;
+        let map = own_pointmap;
+        if (map.width, map.height) != (geometry.width, geometry.height) {
+            return Err(Error::format(
+                cache.dir.join(DETECTIONS_FILE),
+                format!(
+                    "view {view}: the pointmap is {}×{}, but the boxes are in {}×{} photos, whose pointmaps are {}×{}",
+                    map.width,
+                    map.height,
+                    REFERENCE_PHOTO_SIZE.0,
+                    REFERENCE_PHOTO_SIZE.1,
+                    geometry.width,
+                    geometry.height
+                ),
+            ));
+        }
+        let boxes = &cache
+            .detections
+            .get(view)
+            .ok_or_else(|| {
+                Error::format(
+                    cache.dir.join(DETECTIONS_FILE),
+                    format!("view {view}: no detections for it"),
+                )
+            })?
+            .boxes;
+        regions_from_boxes(map, boxes, &geometry, self.unboxed_planes)
+            .map_err(|e| Error::Invalid(format!("{}: view {view}: {e}", cache.dir.display())))
+    }
+}
+
+/// The oracle's NonCuboid-like boxes as f1 ([`Oracle::detect_boxes`]), turned into regions
+/// on each view's own pointmap by the real detector's code
+/// ([`regions_from_boxes`]): the default oracle detector.
+#[derive(Clone, Copy, Debug)]
+pub struct OracleBoxes<'a> {
+    /// The oracle of `room`.
+    pub oracle: &'a super::oracle::Oracle,
+    /// The room whose photos the boxes are in.
+    pub room: &'a crate::model::RoomInput,
+    /// Also the planes the pointmap shows where no box took them (`--unboxed-planes`).
+    pub unboxed_planes: bool,
+}
+
+impl PlaneDetector for OracleBoxes<'_> {
+    fn detect(&self, view: usize, own_pointmap: &Pointmap) -> Result<ViewDetections> {
+        let boxes = self.oracle.detect_boxes(self.room, view)?;
+        regions_from_boxes(
+            own_pointmap,
+            &boxes,
+            &self.room.network_geometry(view)?,
+            self.unboxed_planes,
+        )
+    }
 }
 
 /// `pixels` (sorted indices into a `width × height` image) without their 4-connected

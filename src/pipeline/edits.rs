@@ -6,7 +6,7 @@ use super::*;
 /// g1's views and g2's clusters again with the region kinds of hand edits
 /// ([`Edit::SetKind`]): what the other edits of a history apply to when it holds kind edits.
 #[derive(Clone, Debug)]
-pub struct Rekinded {
+pub struct KindEditedRun {
     /// The kinds as edited, per region (the last edit of a region counts).
     pub kinds: BTreeMap<RegionRef, RegionKind>,
     /// g1 with those kinds (only the views holding an edited region are fitted again).
@@ -29,7 +29,10 @@ pub fn kind_edits(edits: &[Edit]) -> BTreeMap<RegionRef, RegionKind> {
 /// Runs g1 (for the views holding an edited region, with gravity as the run found it)
 /// and g2 again with the region kinds `kinds`. A region not in f1's detections, or given
 /// a plane kind its plane cannot have (a vertical "floor"), is the error, with the reason.
-pub fn rekind(output: &RunOutput, kinds: &BTreeMap<RegionRef, RegionKind>) -> Result<Rekinded> {
+pub fn rerun_with_kinds(
+    output: &RunOutput,
+    kinds: &BTreeMap<RegionRef, RegionKind>,
+) -> Result<KindEditedRun> {
     // The edited room's views only: g2 merges one room.
     let mut views: Vec<ViewPlanes> = output
         .views
@@ -120,7 +123,7 @@ pub fn rekind(output: &RunOutput, kinds: &BTreeMap<RegionRef, RegionKind>) -> Re
     )?;
     // The clusters that stay keep their ids (and colours in the window).
     clusters.renumber_like(&output.clusters);
-    Ok(Rekinded {
+    Ok(KindEditedRun {
         kinds: kinds.clone(),
         views,
         clusters,
@@ -128,13 +131,13 @@ pub fn rekind(output: &RunOutput, kinds: &BTreeMap<RegionRef, RegionKind>) -> Re
 }
 
 /// The clusters and layout of `output` with `edits` applied: kind edits first (g1 and g2
-/// again, [`rekind`]; `cache` keeps the last such result and is reused while the kinds
+/// again, [`rerun_with_kinds`]; `cache` keeps the last such result and is reused while the kinds
 /// stay the same, and is emptied when `edits` hold none), then the cluster and geometry
 /// edits ([`edited_layout`]).
 pub fn edited_run(
     output: &RunOutput,
     edits: &[Edit],
-    cache: &mut Option<Rekinded>,
+    cache: &mut Option<KindEditedRun>,
 ) -> Result<(Clusters, Layout)> {
     let kinds = kind_edits(edits);
     if kinds.is_empty() {
@@ -149,7 +152,7 @@ pub fn edited_run(
     }
     let base = match cache.take() {
         Some(c) if c.kinds == kinds => c,
-        _ => rekind(output, &kinds)?,
+        _ => rerun_with_kinds(output, &kinds)?,
     };
     let result = edited_layout(
         &base.views,

@@ -1,21 +1,22 @@
-//! Runs the stages in order with progress reports and cancellation:
-//! f1 detect → f2 pair pointmaps → align → g1 → g2 → assemble.
+//! Runs the stages in order with progress reports and cancellation: a front per source
+//! (photos through f2 and f1's backends, a pairs file, the authors' cache) hands its
+//! pointmaps to one shared path: f1 detect → align → g1 → the rooms → g2 → assemble.
 
+mod context;
 mod edits;
+mod files;
 mod graph;
-mod onnx;
-mod oracle;
+mod photos;
 mod shared;
-mod sources;
 
-pub use edits::{Rekinded, edited_run, kind_edits, rekind};
+use context::RunContext;
+pub use edits::{KindEditedRun, edited_run, kind_edits, rerun_with_kinds};
+use files::{known_cameras, own_pointmap, run_on_pairs_with_known_poses};
+pub use files::{run_on_pairs, run_on_reference, run_on_reference_with};
 pub use graph::{choose_pair_graph, choose_pair_graph_with};
-use onnx::run_onnx;
-pub use oracle::run_observed;
+pub use photos::{run_observed, run_with};
 pub use shared::median_depth;
-use shared::{AlignInput, Cameras, cameras_for, finish, from_scene};
-use sources::{detect_in_pointmaps, known_cameras, own_pointmap, run_on_pairs_with_known_poses};
-pub use sources::{run_on_pairs, run_on_reference};
+use shared::{AlignInput, Cameras, Front, Pointmaps, cameras_for, run_front};
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -28,7 +29,7 @@ use crate::align::global::AlignOptions;
 use crate::align::sampled::{PairStore, StoredPairs};
 use crate::edit::edited_layout;
 use crate::infer::oracle::Oracle;
-use crate::infer::{PlaneDetector, PointmapNetwork};
+use crate::infer::{PlaneDetector, PointmapNetwork, PointmapPlanes};
 use crate::layout::single_view::{estimate_up, fit_regions, single_view, single_view_with_kinds};
 use crate::layout::{Thresholds, assemble::assemble, merge::merge};
 use crate::model::{

@@ -1,13 +1,25 @@
-//! The shared path after every front: alignment (or known cameras), then g1, the rooms,
-//! g2 and assemble.
+//! The shared path after every front: f1 on each view's own pointmap, the alignment (or
+//! the known cameras), then g1, the rooms, g2 and assemble.
 
 use super::*;
 
 /// The pairs a run aligns: all at full resolution (a pairs file, the ONNX path), or
 /// streamed into a [`PairStore`] that sampled every pair and kept some at full resolution.
 pub(super) enum AlignInput {
+    /// Every pair, at full resolution.
     All(Vec<PairPrediction>),
+    /// Every pair sampled, some kept at full resolution.
     Stored(StoredPairs),
+}
+
+impl AlignInput {
+    /// The pairs at full resolution.
+    fn full_pairs(&self) -> &[PairPrediction] {
+        match self {
+            AlignInput::All(pairs) => pairs,
+            AlignInput::Stored(stored) => &stored.full,
+        }
+    }
 }
 
 /// What a run knows of the cameras before its alignment.
@@ -56,91 +68,171 @@ fn focal_priors(
         .collect()
 }
 
-/// Align (or fuse with known cameras), g1, g2 and assemble.
-pub(super) fn finish(
+/// What a front hands the shared path: f2's pointmaps, the number of views, and the pair
+/// graph the network ran on (`None` for given pairs).
+pub(super) struct Front<'a> {
+    /// The pairs to align, or a scene aligned already.
+    pub(super) pointmaps: Pointmaps<'a>,
+    /// Number of views.
+    pub(super) view_count: usize,
+    /// The pair graph the network ran on.
+    pub(super) pair_graph: Option<GraphChoice>,
+}
+
+/// f2's output as a front gives it.
+pub(super) enum Pointmaps<'a> {
+    /// Pair pointmaps, aligned (or fused with the cameras) on the shared path.
+    Pairs {
+        /// The pairs.
+        input: AlignInput,
+        /// What is known of the cameras.
+        cameras: Cameras,
+    },
+    /// The authors' cache: its world pointmaps and cameras are the aligned scene.
+    Cache(&'a crate::model::ReferenceCache),
+}
+
+impl Pointmaps<'_> {
+    /// View `view`'s pointmap in its own camera frame, for f1: from the first pair it
+    /// leads, or the cache's world points moved into its camera.
+    fn own_pointmap(&self, view: usize) -> Result<std::borrow::Cow<'_, crate::model::Pointmap>> {
+        match self {
+            Pointmaps::Pairs { input, .. } => {
+                own_pointmap(input.full_pairs(), view).map(std::borrow::Cow::Borrowed)
+            }
+            Pointmaps::Cache(cache) => {
+                if view >= cache.points_world.len() {
+                    return Err(Error::Invalid(format!(
+                        "{}: there is no view {view}",
+                        cache.dir.display()
+                    )));
+                }
+                Ok(std::borrow::Cow::Owned(
+                    crate::infer::reference::camera_frame(cache, view),
+                ))
+            }
+        }
+    }
+}
+
+/// The shared path after every front: f1 with `detector` on each view's own pointmap, the
+/// alignment (or the known cameras, or the cache's scene), then g1, the rooms, g2 and
+/// assemble.
+pub(super) fn run_front(
+    front: Front,
+    detector: &dyn PlaneDetector,
+    options: &RunOptions,
+    ctx: &RunContext,
+) -> Result<RunOutput> {
+    let view_count = front.view_count;
+    let detections = ctx.stage(
+        Stage::Detect,
+        || {
+            (0..view_count)
+                .map(|v| {
+                    let own = front.pointmaps.own_pointmap(v)?;
+                    let detections = detector.detect(v, &own)?;
+                    ctx.progress(Stage::Detect, (v + 1) as f64 / view_count as f64);
+                    Ok(detections)
+                })
+                .collect::<Result<Vec<_>>>()
+        },
+        |detections| Partial::Detections(detections.clone()),
+    )?;
+    let (pairs, scene, pair_scales) = match front.pointmaps {
+        Pointmaps::Pairs { input, cameras } => {
+            align_pairs(input, cameras, view_count, options, ctx)?
+        }
+        Pointmaps::Cache(cache) => {
+            let scene = ctx.stage(
+                Stage::Align,
+                || crate::infer::reference::scene_from_cache(cache),
+                |scene| Partial::Scene(Box::new(scene.clone())),
+            )?;
+            (Vec::new(), scene, Vec::new())
+        }
+    };
+    let mut output = layout_from_scene(pairs, scene, pair_scales, detections, options, ctx)?;
+    output.pair_graph = front.pair_graph;
+    Ok(output)
+}
+
+/// f2's pairs aligned (or fused with the known cameras): the pairs kept at full
+/// resolution, the aligned scene and each kept pair's scale; the scene handed to the
+/// observer.
+fn align_pairs(
     input: AlignInput,
-    detections: Vec<ViewDetections>,
     cameras: Cameras,
     view_count: usize,
     options: &RunOptions,
-    observer: &Observer,
-    cancel: &AtomicBool,
-) -> Result<RunOutput> {
-    let progress = observer.progress;
-    progress(Stage::Align, 0.0);
+    ctx: &RunContext,
+) -> Result<(Vec<PairPrediction>, AlignedScene, Vec<f64>)> {
     let (pairs, sampled) = match input {
         AlignInput::All(pairs) => (pairs, None),
         AlignInput::Stored(stored) => (stored.full, Some((stored.sampled, stored.full_index))),
     };
-    let (scene, pair_scales) = match cameras {
-        Cameras::Given(known) => {
-            let (poses, intrinsics): (Vec<_>, Vec<_>) = known.into_iter().unzip();
-            let (mut scene, scales) = fuse_with_known_poses(&pairs, &poses, &intrinsics)?;
-            // Another tool's cameras (COLMAP's) are in its own unit, not known to be metres.
-            if options.poses == PoseSource::Known {
-                scene.scale = crate::model::Scale::Arbitrary;
-            }
-            (scene, scales)
-        }
-        Cameras::Align(focal_priors) => {
-            let align_options = AlignOptions {
-                refine_iterations: options.refine_iterations,
-                points_on_rays: options.points_on_rays,
-                focal_priors,
-                ..AlignOptions::default()
-            };
-            match &sampled {
-                None => {
-                    let alignment = crate::align::global::align_cancellable(
-                        &pairs,
-                        view_count,
-                        &align_options,
-                        cancel,
-                    )?;
-                    let scales = alignment.pair_scales.clone();
-                    (alignment.scene, scales)
+    let (scene, pair_scales) = ctx.stage(
+        Stage::Align,
+        || match cameras {
+            Cameras::Given(known) => {
+                let (poses, intrinsics): (Vec<_>, Vec<_>) = known.into_iter().unzip();
+                let (mut scene, scales) = fuse_with_known_poses(&pairs, &poses, &intrinsics)?;
+                // Another tool's cameras (COLMAP's) are in its own unit, not known to be
+                // metres.
+                if options.poses == PoseSource::Known {
+                    scene.scale = crate::model::Scale::Arbitrary;
                 }
-                Some((sampled, indices)) => {
-                    let full: Vec<(usize, &PairPrediction)> =
-                        indices.iter().copied().zip(&pairs).collect();
-                    let alignment = crate::align::global::align_sampled(
-                        sampled,
-                        &full,
-                        &align_options,
-                        cancel,
-                    )?;
-                    // The kept pairs' scales, in the order of the kept pairs.
-                    let scales = indices.iter().map(|&e| alignment.pair_scales[e]).collect();
-                    (alignment.scene, scales)
+                Ok((scene, scales))
+            }
+            Cameras::Align(focal_priors) => {
+                let align_options = AlignOptions {
+                    refine_iterations: options.refine_iterations,
+                    points_on_rays: options.points_on_rays,
+                    focal_priors,
+                    ..AlignOptions::default()
+                };
+                match &sampled {
+                    None => {
+                        let alignment = crate::align::global::align_cancellable(
+                            &pairs,
+                            view_count,
+                            &align_options,
+                            ctx.cancel,
+                        )?;
+                        let scales = alignment.pair_scales.clone();
+                        Ok((alignment.scene, scales))
+                    }
+                    Some((sampled, indices)) => {
+                        let full: Vec<(usize, &PairPrediction)> =
+                            indices.iter().copied().zip(&pairs).collect();
+                        let alignment = crate::align::global::align_sampled(
+                            sampled,
+                            &full,
+                            &align_options,
+                            ctx.cancel,
+                        )?;
+                        // The kept pairs' scales, in the order of the kept pairs.
+                        let scales = indices.iter().map(|&e| alignment.pair_scales[e]).collect();
+                        Ok((alignment.scene, scales))
+                    }
                 }
             }
-        }
-    };
-    progress(Stage::Align, 1.0);
-    observer.emit(|| Partial::Scene(Box::new(scene.clone())));
-    check_cancel(cancel)?;
-    from_scene(
-        pairs,
-        scene,
-        pair_scales,
-        detections,
-        options,
-        observer,
-        cancel,
-    )
+        },
+        |(scene, _)| Partial::Scene(Box::new(scene.clone())),
+    )?;
+    Ok((pairs, scene, pair_scales))
 }
 
-/// g1, g2 and assemble on an aligned scene.
-pub(super) fn from_scene(
+/// g1 per view, the rooms, g2 and assemble on an aligned scene.
+fn layout_from_scene(
     pairs: Vec<PairPrediction>,
     scene: AlignedScene,
     pair_scales: Vec<f64>,
     detections: Vec<ViewDetections>,
     options: &RunOptions,
-    observer: &Observer,
-    cancel: &AtomicBool,
+    ctx: &RunContext,
 ) -> Result<RunOutput> {
-    let progress = observer.progress;
+    let progress = |stage, fraction| ctx.progress(stage, fraction);
     let view_count = scene.points_world.len();
     let thresholds = Thresholds::for_scene(scene.scale, median_depth(&scene));
     progress(Stage::Planes, 0.0);
@@ -155,8 +247,8 @@ pub(super) fn from_scene(
         .map(|(v, f)| single_view(&scene, v, &detections[v], f, up, &thresholds))
         .collect();
     progress(Stage::Planes, 1.0);
-    observer.emit(|| Partial::Views(views.clone()));
-    check_cancel(cancel)?;
+    ctx.observer.emit(|| Partial::Views(views.clone()));
+    ctx.check_cancel()?;
     // The rooms the photos show, each merged and assembled on its own.
     let room_grouping =
         crate::layout::rooms::group_views(&scene, &detections, &views, up, &thresholds);
@@ -183,7 +275,8 @@ pub(super) fn from_scene(
         )?;
         progress(Stage::Merge, (k + 1) as f64 / room_count as f64);
         if k == 0 {
-            observer.emit(|| Partial::Clusters(Box::new(clusters.clone())));
+            ctx.observer
+                .emit(|| Partial::Clusters(Box::new(clusters.clone())));
         }
         progress(Stage::Assemble, k as f64 / room_count as f64);
         let layout = assemble(&room_planes, &clusters, scene.scale, &thresholds).map_err(|e| {

@@ -21,7 +21,8 @@ use ort::session::Session;
 use ort::value::Tensor;
 
 use super::{OnnxOptions, Port, check_ports, runtime};
-use crate::model::{DetectionBox, PlaneKind};
+use crate::infer::PlaneDetector;
+use crate::model::{DetectionBox, PlaneKind, Pointmap, RoomInput, ViewDetections};
 use crate::{Error, Result};
 
 /// Input width and height (640×360 padded to 384 rows).
@@ -238,6 +239,40 @@ impl OnnxDetector {
             (width, height),
             (photo.width(), photo.height()),
         ))
+    }
+}
+
+/// The detector model's boxes on each photo as f1, turned into regions on the view's own
+/// pointmap by [`crate::infer::reference::regions_from_boxes`].
+pub struct DetectorBoxes<'a> {
+    /// The detector model.
+    pub detector: &'a OnnxDetector,
+    /// The room whose photos it runs on.
+    pub room: &'a RoomInput,
+    /// Also the planes the pointmap shows where no box took them (`--unboxed-planes`).
+    pub unboxed_planes: bool,
+}
+
+impl PlaneDetector for DetectorBoxes<'_> {
+    fn detect(&self, view: usize, own_pointmap: &Pointmap) -> Result<ViewDetections> {
+        let photo = &self
+            .room
+            .views
+            .get(view)
+            .ok_or_else(|| {
+                Error::Invalid(format!(
+                    "room {}: there is no view {view} to detect planes in",
+                    self.room.name
+                ))
+            })?
+            .image;
+        let boxes = self.detector.detect_boxes(photo)?;
+        crate::infer::reference::regions_from_boxes(
+            own_pointmap,
+            &boxes,
+            &self.room.network_geometry(view)?,
+            self.unboxed_planes,
+        )
     }
 }
 

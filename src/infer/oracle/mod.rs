@@ -70,7 +70,7 @@ pub struct OracleView {
 /// The oracle backend for one room (implements both [`PlaneDetector`] and [`PointmapNetwork`]).
 #[derive(Clone, Debug)]
 pub struct Oracle {
-    /// Settings.
+    /// The error model's settings (noise level and profile, overrides, seed).
     pub options: OracleOptions,
     /// The error model the settings give.
     pub errors: ErrorModel,
@@ -289,11 +289,20 @@ impl Oracle {
     }
 }
 
-impl PlaneDetector for Oracle {
-    fn detect(&self, _room: &RoomInput, view_index: usize) -> Result<ViewDetections> {
+impl Oracle {
+    /// The regions of view `view_index` made from the ground truth's label masks under
+    /// the error model ([`detector::detect`]): the mask oracle (`--detector oracle-masks`).
+    pub fn detect_masks(&self, view_index: usize) -> Result<ViewDetections> {
         let view = self.view(view_index)?;
         let mut rng =
             ChaCha8Rng::seed_from_u64(mix(self.options.seed, view_index as u64 + 1, 0xDE7EC7));
         Ok(detector::detect(view, &self.errors, &mut rng))
+    }
+}
+
+/// The mask oracle as f1 ([`Oracle::detect_masks`]; the pointmap is not needed).
+impl PlaneDetector for Oracle {
+    fn detect(&self, view: usize, _own_pointmap: &Pointmap) -> Result<ViewDetections> {
+        self.detect_masks(view)
     }
 }

@@ -98,6 +98,7 @@ impl OnnxPointmapNetwork {
                     overlap_encoder: false,
                     runtime,
                     path: model.clone(),
+                    kept_encodings: Mutex::new(None),
                 })
             }
             PointmapModelFiles::Split { encoder, decoder } => {
@@ -173,6 +174,7 @@ impl OnnxPointmapNetwork {
                     overlap_encoder: options.overlap_encoder,
                     runtime,
                     path: decoder.clone(),
+                    kept_encodings: Mutex::new(None),
                 })
             }
         }

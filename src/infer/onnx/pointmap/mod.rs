@@ -56,4 +56,7 @@ pub struct OnnxPointmapNetwork {
     /// The runtime the models run on.
     pub runtime: &'static Runtime,
     path: PathBuf,
+    /// The encodings [`PointmapNetwork::describe_photos`] made, with the room's name, for
+    /// the next [`PointmapNetwork::predict_into`] on that room.
+    kept_encodings: Mutex<Option<(String, EncodedViews)>>,
 }

@@ -475,4 +475,53 @@ impl PointmapNetwork for OnnxPointmapNetwork {
             .pop()
             .ok_or_else(|| Error::Invalid("pointmap model: no prediction".into()))
     }
+
+    /// A split model's encoder tokens ([`Self::encode_and_describe`]), its share of the
+    /// stage's progress that of the photos' encodings among the at most 2·n·K pairs'
+    /// batches that follow; `None` for a one-graph model.
+    fn describe_photos(
+        &self,
+        room: &RoomInput,
+        neighbours: usize,
+        progress: &(dyn Fn(f64) + Sync),
+        cancel: &AtomicBool,
+    ) -> Result<Option<Vec<crate::infer::descriptor::PhotoDescriptor>>> {
+        let n = room.views.len();
+        let batches = (2 * n * neighbours).div_ceil(self.batch_size().max(1));
+        let share = n as f64 / (n + batches) as f64;
+        let Some((encoded, descriptors)) =
+            self.encode_and_describe(room, &|f| progress(share * f), cancel)?
+        else {
+            return Ok(None);
+        };
+        *self.kept_encodings.lock().map_err(|_| {
+            Error::Invalid("pointmap model: a previous run panicked while keeping encodings".into())
+        })? = Some((room.name.clone(), encoded));
+        Ok(Some(descriptors))
+    }
+
+    /// [`Self::predict_pairs_into`], with the encodings [`Self::describe_photos`] kept for
+    /// this room.
+    fn predict_into(
+        &self,
+        room: &RoomInput,
+        pairs: &[(usize, usize)],
+        progress: &(dyn Fn(f64) + Sync),
+        cancel: &AtomicBool,
+        sink: &mut crate::infer::PairSink,
+    ) -> Result<()> {
+        let kept = self
+            .kept_encodings
+            .lock()
+            .map_err(|_| {
+                Error::Invalid(
+                    "pointmap model: a previous run panicked while keeping encodings".into(),
+                )
+            })?
+            .take();
+        let encoded = kept
+            .filter(|(name, _)| *name == room.name)
+            .map(|(_, encoded)| encoded);
+        self.predict_pairs_into(room, pairs, encoded, progress, cancel, sink)
+    }
 }

@@ -1,6 +1,6 @@
 //! The fronts of inputs that start past f2: a `pairs.npz` (pairs only, planes from the
-//! pointmap), the authors' cache, and the helpers every front shares (known cameras, a
-//! view's own pointmap, planes from the pointmaps).
+//! pointmap) and the authors' cache, and the helpers every front shares (known cameras, a
+//! view's own pointmap).
 
 use super::*;
 
@@ -43,19 +43,6 @@ pub(super) fn own_pointmap(
         })
 }
 
-/// Plane regions of every view from its own pointmap (the first pair it leads).
-pub(super) fn detect_in_pointmaps(
-    pairs: &[PairPrediction],
-    view_count: usize,
-) -> Result<Vec<ViewDetections>> {
-    (0..view_count)
-        .map(|v| {
-            crate::infer::planes_from_pointmap::planes_from_pointmap(own_pointmap(pairs, v)?)
-                .map_err(|e| Error::Invalid(format!("view {v}: {e}")))
-        })
-        .collect()
-}
-
 /// Runs the pipeline on DUSt3R pair predictions read from a file (`pairs.npz`): the
 /// plane regions come from each view's own pointmap, the cameras from global alignment.
 pub fn run_on_pairs(
@@ -70,20 +57,20 @@ pub fn run_on_pairs(
             "{view_count} view(s); reconstruction needs at least 2"
         )));
     }
-    (observer.progress)(Stage::Pointmaps, 1.0);
-    (observer.progress)(Stage::Detect, 0.0);
-    let detections = detect_in_pointmaps(&pairs, view_count)?;
-    (observer.progress)(Stage::Detect, 1.0);
-    observer.emit(|| Partial::Detections(detections.clone()));
-    check_cancel(cancel)?;
-    finish(
-        AlignInput::All(pairs),
-        detections,
-        Cameras::Align(Vec::new()),
-        view_count,
+    let ctx = RunContext::new(observer, cancel);
+    ctx.progress(Stage::Pointmaps, 1.0);
+    run_front(
+        Front {
+            pointmaps: Pointmaps::Pairs {
+                input: AlignInput::All(pairs),
+                cameras: Cameras::Align(Vec::new()),
+            },
+            view_count,
+            pair_graph: None,
+        },
+        &PointmapPlanes,
         options,
-        observer,
-        cancel,
+        &ctx,
     )
 }
 
@@ -120,20 +107,20 @@ pub(super) fn run_on_pairs_with_known_poses(
             crate::geom::Intrinsics::centred(map.width, map.height, focal[v], focal[v])
         })
         .collect::<Result<Vec<_>>>()?;
-    (observer.progress)(Stage::Pointmaps, 1.0);
-    (observer.progress)(Stage::Detect, 0.0);
-    let detections = detect_in_pointmaps(&file.pairs, file.view_count)?;
-    (observer.progress)(Stage::Detect, 1.0);
-    observer.emit(|| Partial::Detections(detections.clone()));
-    check_cancel(cancel)?;
-    finish(
-        AlignInput::All(file.pairs.clone()),
-        detections,
-        Cameras::Given(poses.iter().copied().zip(intrinsics).collect()),
-        file.view_count,
+    let ctx = RunContext::new(observer, cancel);
+    ctx.progress(Stage::Pointmaps, 1.0);
+    run_front(
+        Front {
+            pointmaps: Pointmaps::Pairs {
+                input: AlignInput::All(file.pairs.clone()),
+                cameras: Cameras::Given(poses.iter().copied().zip(intrinsics).collect()),
+            },
+            view_count: file.view_count,
+            pair_graph: None,
+        },
+        &PointmapPlanes,
         options,
-        observer,
-        cancel,
+        &ctx,
     )
 }
 
@@ -146,6 +133,23 @@ pub fn run_on_reference(
     observer: &Observer,
     cancel: &AtomicBool,
 ) -> Result<RunOutput> {
+    let boxes = crate::infer::reference::CachedBoxes {
+        cache,
+        unboxed_planes: options.unboxed_planes,
+    };
+    run_on_reference_with(cache, &boxes, options, observer, cancel)
+}
+
+/// [`run_on_reference`] with `detector` as f1 on each view's pointmap moved into its
+/// camera (the cache's boxes, or [`crate::infer::PointmapPlanes`]: the cache's pointmaps
+/// alone).
+pub fn run_on_reference_with(
+    cache: &crate::model::ReferenceCache,
+    detector: &dyn PlaneDetector,
+    options: &RunOptions,
+    observer: &Observer,
+    cancel: &AtomicBool,
+) -> Result<RunOutput> {
     let view_count = cache.points_world.len();
     if view_count < 2 {
         return Err(Error::Invalid(format!(
@@ -153,24 +157,16 @@ pub fn run_on_reference(
             cache.dir.display()
         )));
     }
-    (observer.progress)(Stage::Pointmaps, 1.0);
-    (observer.progress)(Stage::Detect, 0.0);
-    let detections = crate::infer::reference::detections_from_boxes(cache, options.unboxed_planes)?;
-    (observer.progress)(Stage::Detect, 1.0);
-    observer.emit(|| Partial::Detections(detections.clone()));
-    check_cancel(cancel)?;
-    (observer.progress)(Stage::Align, 0.0);
-    let scene = crate::infer::reference::scene_from_cache(cache)?;
-    (observer.progress)(Stage::Align, 1.0);
-    observer.emit(|| Partial::Scene(Box::new(scene.clone())));
-    check_cancel(cancel)?;
-    from_scene(
-        Vec::new(),
-        scene,
-        Vec::new(),
-        detections,
+    let ctx = RunContext::new(observer, cancel);
+    ctx.progress(Stage::Pointmaps, 1.0);
+    run_front(
+        Front {
+            pointmaps: Pointmaps::Cache(cache),
+            view_count,
+            pair_graph: None,
+        },
+        detector,
         options,
-        observer,
-        cancel,
+        &ctx,
     )
 }
