@@ -77,21 +77,6 @@ pub fn scene_from_cache(cache: &ReferenceCache) -> Result<AlignedScene> {
     })
 }
 
-/// The plane regions of every view from the cache's boxes (see the module comment), with
-/// the planes no box took when `unboxed_planes` ([`regions_from_boxes`]).
-pub fn detections_from_boxes(
-    cache: &ReferenceCache,
-    unboxed_planes: bool,
-) -> Result<Vec<ViewDetections>> {
-    let detector = CachedBoxes {
-        cache,
-        unboxed_planes,
-    };
-    (0..cache.points_world.len())
-        .map(|view| detector.detect(view, &camera_frame(cache, view)))
-        .collect()
-}
-
 /// The cache's boxes (`plane_detection.json`) as f1: turned into regions on each view's
 /// own pointmap ([`regions_from_boxes`]), as the authors' f3 uses them.
 #[derive(Clone, Copy, Debug)]

@@ -11,7 +11,7 @@ mod shared;
 
 use context::RunContext;
 pub use edits::{KindEditedRun, edited_run, kind_edits, rerun_with_kinds};
-use files::{known_cameras, own_pointmap, run_on_pairs_with_known_poses};
+use files::run_on_pairs_with_known_poses;
 pub use files::{run_on_pairs, run_on_reference, run_on_reference_with};
 pub use graph::{choose_pair_graph, choose_pair_graph_with};
 pub use photos::{run_observed, run_with};

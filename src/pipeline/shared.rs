@@ -45,6 +45,40 @@ pub(super) fn cameras_for(
     })
 }
 
+/// Every view's [`View::known_camera`](crate::model::View::known_camera) with its
+/// intrinsics at the pointmaps' resolution, for a [`PoseSource::Known`] run; a view
+/// without one is the error, naming it.
+fn known_cameras(room: &RoomInput) -> Result<Vec<(crate::geom::Pose, crate::geom::Intrinsics)>> {
+    let geometries = room.network_geometries()?;
+    room.views
+        .iter()
+        .zip(&geometries)
+        .map(|(view, g)| {
+            let known = view.known_camera.ok_or_else(|| {
+                Error::Invalid(format!(
+                    "room {}: no known camera for photo `{}` (the cameras given with --poses \
+                     must include every photo)",
+                    room.name, view.name
+                ))
+            })?;
+            Ok((known.world_from_cam, g.intrinsics(&known.intrinsics)))
+        })
+        .collect()
+}
+
+/// View `view`'s pointmap in its own camera frame: from the first pair it leads.
+fn own_pointmap(pairs: &[PairPrediction], view: usize) -> Result<&crate::model::Pointmap> {
+    pairs
+        .iter()
+        .find(|p| p.first == view)
+        .map(|p| &p.points_first)
+        .ok_or_else(|| {
+            Error::Invalid(format!(
+                "view {view} leads no pair; its own pointmap is unknown"
+            ))
+        })
+}
+
 /// Each view's [`View::focal_prior`](crate::model::View::focal_prior) in pixels of its
 /// pointmap ([`crate::model::NetworkGeometry`]); EXIF priors only with
 /// [`RunOptions::exif_focal`].

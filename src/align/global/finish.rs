@@ -87,7 +87,7 @@ pub(super) fn focal_lengths(
     Ok(estimated
         .iter()
         .enumerate()
-        .map(|(v, &f)| FocalSource::choose(f, focal.priors[v]))
+        .map(|(v, &f)| FocalSource::choose(f, super::focal_prior(options, v)))
         .unzip())
 }
 

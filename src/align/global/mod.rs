@@ -349,8 +349,6 @@ struct FocalStart {
     initial_px: Vec<f64>,
     /// Where each initial focal came from.
     initial_sources: Vec<FocalSource>,
-    /// Each view's prior (`AlignOptions::focal_priors`).
-    priors: Vec<Option<(f64, FocalPriorKind)>>,
 }
 
 impl FocalStart {
@@ -378,9 +376,6 @@ impl FocalStart {
             }
         };
         let view_count = problem.sizes.len();
-        let priors: Vec<Option<(f64, FocalPriorKind)>> = (0..view_count)
-            .map(|v| options.focal_priors.get(v).copied().flatten())
-            .collect();
         let estimated_px: Vec<Option<f64>> = (0..view_count).map(view_focal).collect();
         let (initial_px, initial_sources) = estimated_px
             .iter()
@@ -389,16 +384,23 @@ impl FocalStart {
                 let (w, h) = problem.sizes[v];
                 // DUSt3R's focal range starts at half the focal of a 60° field of view.
                 let range_low = 0.5 * (w.max(h) as f64 / (2.0 * 30f64.to_radians().tan()));
-                FocalSource::choose(estimated.unwrap_or(range_low * 2.0), priors[v])
+                FocalSource::choose(
+                    estimated.unwrap_or(range_low * 2.0),
+                    focal_prior(options, v),
+                )
             })
             .unzip();
         FocalStart {
             estimated_px,
             initial_px,
             initial_sources,
-            priors,
         }
     }
+}
+
+/// View `view`'s focal prior (pixels of the pointmap) in `options`, if any.
+fn focal_prior(options: &AlignOptions, view: usize) -> Option<(f64, FocalPriorKind)> {
+    options.focal_priors.get(view).copied().flatten()
 }
 
 /// Initial world points on the sample grid, propagated from the most confident pair's
