@@ -297,6 +297,21 @@ fn heights_and_a_known_length() {
     .unwrap();
     let factor = measured.metres_per_unit.unwrap();
     assert!((length(find(&measured, wall)) * factor - 3.2).abs() < 1e-9);
+    // The scale stays what the known length made it when the measured wall is deleted
+    // afterwards (it was measured with the edits of its moment).
+    let deleted = layout(
+        &out,
+        &[
+            Edit::SetKnownLength {
+                wall,
+                length_m: 3.2,
+            },
+            Edit::DeleteWall { wall },
+        ],
+    )
+    .unwrap();
+    assert_eq!(walls(&deleted).len() + 1, walls(&measured).len());
+    assert_eq!(deleted.metres_per_unit, Some(factor));
     for bad in [0.0, -1.0, f64::NAN] {
         let err = refused(
             &out,

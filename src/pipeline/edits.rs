@@ -1,7 +1,8 @@
 //! Re-running only what hand edits need: kind edits redo g1 and g2 for the views they
-//! touch; cluster and geometry edits replay on g2's clusters ([`crate::edit`]).
+//! touch; cluster, geometry and scale edits replay on g2's clusters ([`crate::edit`]).
 
 use super::*;
+use crate::edit::{detections_with_kinds, edited_layout, kind_edits};
 
 /// g1's views and g2's clusters again with the region kinds of hand edits
 /// ([`Edit::SetKind`]): what the other edits of a history apply to when it holds kind edits.
@@ -13,17 +14,6 @@ pub struct KindEditedRun {
     pub views: Vec<ViewPlanes>,
     /// g2 over those views, with the run's merge method.
     pub clusters: Clusters,
-}
-
-/// The last kind given to each region by the [`Edit::SetKind`]s of `edits`.
-pub fn kind_edits(edits: &[Edit]) -> BTreeMap<RegionRef, RegionKind> {
-    edits
-        .iter()
-        .filter_map(|e| match e {
-            Edit::SetKind { region, kind } => Some((*region, *kind)),
-            _ => None,
-        })
-        .collect()
 }
 
 /// Runs g1 (for the views holding an edited region, with gravity as the run found it)
@@ -54,38 +44,7 @@ pub fn rerun_with_kinds(
                 output.detections.len()
             )));
         };
-        let mut detections = detections.clone();
-        let mut fixed = BTreeSet::new();
-        for (region, kind) in kinds.range(
-            RegionRef { view, region: 0 }..=RegionRef {
-                view,
-                region: usize::MAX,
-            },
-        ) {
-            let Some(index) = detections
-                .regions
-                .iter()
-                .position(|r| r.id == region.region)
-            else {
-                return Err(Error::Invalid(format!(
-                    "edit: view {view} has no region {}",
-                    region.region
-                )));
-            };
-            match kind {
-                RegionKind::NotPlane => {
-                    detections.regions.remove(index);
-                }
-                RegionKind::Wall | RegionKind::Floor | RegionKind::Ceiling => {
-                    detections.regions[index].kind = match kind {
-                        RegionKind::Wall => PlaneKind::Wall,
-                        RegionKind::Floor => PlaneKind::Floor,
-                        _ => PlaneKind::Ceiling,
-                    };
-                    fixed.insert(region.region);
-                }
-            }
-        }
+        let (detections, fixed) = detections_with_kinds(detections, view, kinds)?;
         let fits = fit_regions(&output.scene, view, &detections, &output.thresholds)?;
         let planes = single_view_with_kinds(
             &output.scene,

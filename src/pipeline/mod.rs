@@ -10,7 +10,7 @@ mod photos;
 mod shared;
 
 use context::RunContext;
-pub use edits::{KindEditedRun, edited_run, kind_edits, rerun_with_kinds};
+pub use edits::{KindEditedRun, edited_run, rerun_with_kinds};
 use files::run_on_pairs_with_known_poses;
 pub use files::{run_on_pairs, run_on_reference, run_on_reference_with};
 pub use graph::{choose_pair_graph, choose_pair_graph_with};
@@ -27,15 +27,14 @@ use rayon::prelude::*;
 use crate::align::fuse_with_known_poses;
 use crate::align::global::AlignOptions;
 use crate::align::sampled::{PairStore, StoredPairs};
-use crate::edit::edited_layout;
 use crate::infer::oracle::Oracle;
 use crate::infer::{PlaneDetector, PointmapNetwork, PointmapPlanes};
 use crate::layout::single_view::{estimate_up, fit_regions, single_view, single_view_with_kinds};
 use crate::layout::{Thresholds, assemble::assemble, merge::merge};
 use crate::model::{
     AlignedScene, Backend, Clusters, DetectorSource, Edit, GraphChoice, Layout, PairGraph,
-    PairPrediction, PlaneKind, PoseSource, RegionKind, RegionRef, RoomInput, RunOptions,
-    ViewDetections, ViewPlanes,
+    PairPrediction, PoseSource, RegionKind, RegionRef, RoomInput, RunOptions, ViewDetections,
+    ViewPlanes,
 };
 use crate::{Error, Result};
 

@@ -1,19 +1,18 @@
-//! The final layout {P, L, J, W} from (possibly edited) clusters.
+//! The final layout {P, L, J, W} from (possibly edited) clusters, in two phases.
 //!
-//! Each wall cluster becomes one plane: the class direction, the members' length-weighted
-//! mean position, the union of their extents, and the normal facing the members' cameras.
-//! Two walls meet at a corner when a view showed them meeting, or when an end of each lies
-//! within twice the merge proximity of their lines' intersection; each end takes its
-//! nearest such corner. Walls are ordered by following corners around the room (open
-//! chains, where a wall was never seen, are ordered by angle around the walls' centre).
-//! Floor and ceiling bound the walls; their polygons join the walls' ends in that order.
+//! [`draft`] makes one wall a cluster: the class direction, the members' length-weighted
+//! mean position, the union of their extents, and the normal facing the members' cameras,
+//! with the floor and ceiling heights. [`assemble_draft`] then finds the corners: two
+//! walls meet when a view showed them meeting, or when an end of each lies within twice
+//! the merge proximity of their lines' intersection; each end takes its nearest such
+//! corner. Walls are ordered by following corners around the room (open chains, where a
+//! wall was never seen, are ordered by angle around the walls' centre). Floor and ceiling
+//! bound the walls; their polygons join the walls' ends in that order.
 //!
-//! Geometry edits ([`Edit::MoveWall`] and the rest; [`assemble_edited`]) act on the walls
-//! once they are made from the clusters, before corners are found, so the corners with a
-//! moved or turned wall's neighbours follow it. An edit that would leave a wall of zero
-//! length, a wall crossing another, or the ceiling at or under the floor is refused.
+//! Hand geometry edits act on the [`Draft`] between the two phases ([`crate::edit`]), so
+//! the corners with a moved or turned wall's neighbours follow it. A wall an edit touched
+//! that ends with no length or crossing another wall is refused here.
 
-mod edits;
 mod order;
 
 use std::collections::BTreeMap;
@@ -23,106 +22,148 @@ use glam::{DVec2, DVec3};
 use super::Thresholds;
 use crate::geom::Plane;
 use crate::model::{
-    Clusters, Edit, Layout, LayoutJunction, LayoutLine, LayoutPlane, PlaneKind, RegionRef, Scale,
-    ViewPlanes, WallEnd, WallGeometry, WallRef,
+    Clusters, Layout, LayoutJunction, LayoutLine, LayoutPlane, PlaneKind, RegionRef, Scale,
+    ViewPlanes, WallGeometry, WallRef, WallSegment,
 };
-
-/// What a scale edit measured.
-#[derive(Clone, Copy, Debug)]
-enum Known {
-    /// A wall's length.
-    Wall(WallRef),
-    /// The distance between two wall ends.
-    Distance(WallEnd, WallEnd),
-    /// A camera's height over the floor.
-    CameraHeight(usize),
-}
 use crate::{Error, Result};
-use edits::{apply_geometry_edits, check_edited_walls, find_wall};
-use order::{close_open_ends, wall_order};
+use order::{close_open_ends, segments_cross, wall_order};
 
-struct Wall {
-    cluster: usize,
-    direction: DVec2,
-    position: f64,
-    extent: (f64, f64),
-    members: Vec<usize>,
-    sign: f64,
-    /// Corner (layout x-z) and the other wall, per end (0 = extent.0, 1 = extent.1).
+/// One wall of a [`Draft`]: a line in the layout x-z plane (run units) with an extent
+/// along it, before corners are found.
+#[derive(Clone, Debug)]
+pub struct DraftWall {
+    /// The wall cluster it came from (for a drawn wall, a number past every cluster's).
+    pub cluster: usize,
+    /// Unit direction along the wall (layout x-z).
+    pub direction: DVec2,
+    /// Position along the normal `(-direction.y, direction.x)`, run units.
+    pub position: f64,
+    /// Extent along `direction` (run units), `extent.0 < extent.1` once assembled.
+    pub extent: (f64, f64),
+    /// Indices in `Clusters::segments` of its members (none for a drawn wall).
+    pub members: Vec<usize>,
+    /// +1 or −1: the side of the line the room is on, relative to the normal.
+    pub sign: f64,
+    /// Corner (layout x-z), the other wall and the corner's score, per end (0 = extent.0,
+    /// 1 = extent.1); found by [`assemble_draft`].
     corners: [Option<(DVec2, usize, f64)>; 2],
     /// The id of a wall drawn by hand.
-    drawn: Option<usize>,
-    /// Ends put in place by hand free of any corner ([`Edit::MoveWallEnd`] without
-    /// `with`): they take no corner.
-    pinned: [bool; 2],
-    /// Whether a geometry edit touched it (then it may not cross another wall).
-    edited: bool,
+    pub drawn: Option<usize>,
+    /// Ends put in place by hand free of any corner: they take no corner.
+    pub pinned: [bool; 2],
+    /// Whether a hand edit touched it (then it may not cross another wall).
+    pub edited: bool,
 }
 
-impl Wall {
-    fn normal_2d(&self) -> DVec2 {
+impl DraftWall {
+    /// A wall drawn by hand with id `id` from `from` to `to` (layout x-z, run units), the
+    /// room on the side `sign` of its normal; `None` when the two ends coincide.
+    pub fn drawn(id: usize, cluster: usize, from: DVec2, to: DVec2, sign: f64) -> Option<Self> {
+        let direction = (to - from).try_normalize()?;
+        let normal = DVec2::new(-direction.y, direction.x);
+        Some(DraftWall {
+            cluster,
+            direction,
+            position: from.dot(normal),
+            extent: (from.dot(direction), to.dot(direction)),
+            members: Vec::new(),
+            sign,
+            corners: [None, None],
+            drawn: Some(id),
+            pinned: [false, false],
+            edited: true,
+        })
+    }
+
+    /// The unit normal of the wall's line, `(-direction.y, direction.x)`.
+    pub fn normal_2d(&self) -> DVec2 {
         DVec2::new(-self.direction.y, self.direction.x)
     }
-    fn point(&self, along: f64) -> DVec2 {
+
+    /// The point of the wall's line at `along` (run units along `direction`).
+    pub fn point(&self, along: f64) -> DVec2 {
         self.direction * along + self.normal_2d() * self.position
     }
-    fn end(&self, e: usize) -> DVec2 {
+
+    /// End `e` (0 at `extent.0`, 1 at `extent.1`), layout x-z.
+    pub fn end(&self, e: usize) -> DVec2 {
         self.point(if e == 0 { self.extent.0 } else { self.extent.1 })
     }
-}
 
-fn line_intersection(a: &Wall, b: &Wall) -> Option<DVec2> {
-    // m_a·x = p_a, m_b·x = p_b.
-    let (ma, mb) = (a.normal_2d(), b.normal_2d());
-    let det = ma.x * mb.y - ma.y * mb.x;
-    if det.abs() < 20f64.to_radians().sin() {
-        return None;
+    /// Where the two walls' lines cross (layout x-z); `None` when they are within 20° of
+    /// parallel.
+    pub fn intersection(&self, other: &DraftWall) -> Option<DVec2> {
+        // m_a·x = p_a, m_b·x = p_b.
+        let (ma, mb) = (self.normal_2d(), other.normal_2d());
+        let det = ma.x * mb.y - ma.y * mb.x;
+        if det.abs() < 20f64.to_radians().sin() {
+            return None;
+        }
+        Some(DVec2::new(
+            (self.position * mb.y - ma.y * other.position) / det,
+            (ma.x * other.position - self.position * mb.x) / det,
+        ))
     }
-    Some(DVec2::new(
-        (a.position * mb.y - ma.y * b.position) / det,
-        (ma.x * b.position - a.position * mb.x) / det,
-    ))
 }
 
-/// Assembles the layout from g1's views and g2's (possibly edited) clusters.
+/// The walls made from the clusters and the floor and ceiling heights (layout y, run
+/// units), before corners: what hand geometry edits change.
+#[derive(Clone, Debug)]
+pub struct Draft {
+    /// One wall a cluster, in cluster order, then the walls drawn by hand.
+    pub walls: Vec<DraftWall>,
+    /// Floor height (layout y): the floor cluster's, else the lowest wall point seen.
+    pub floor_y: Option<f64>,
+    /// Ceiling height (layout y): the ceiling cluster's, else the highest wall point seen.
+    pub ceiling_y: Option<f64>,
+}
+
+impl Draft {
+    /// The index in `walls` of the wall `wall` names (a detected wall by a member region,
+    /// a drawn one by its id); the error says it is not in the layout.
+    pub fn find(&self, clusters: &Clusters, wall: WallRef) -> Result<usize> {
+        let found = match wall {
+            WallRef::Region(region) => self.walls.iter().position(|w| {
+                w.members
+                    .iter()
+                    .any(|&m| clusters.segments[m].region == region)
+            }),
+            WallRef::Drawn(id) => self.walls.iter().position(|w| w.drawn == Some(id)),
+        };
+        found.ok_or_else(|| {
+            Error::Invalid(format!(
+                "edit: {} is not in the layout (any more)",
+                wall.describe()
+            ))
+        })
+    }
+}
+
+fn wall_of(views: &[ViewPlanes], view: usize, wall: usize) -> Result<&WallSegment> {
+    views
+        .iter()
+        .find(|v| v.view == view)
+        .and_then(|v| v.walls.get(wall))
+        .ok_or_else(|| Error::Invalid(format!("assemble: view {view} has no wall segment {wall}")))
+}
+
+/// Assembles the layout from g1's views and g2's (possibly edited) clusters, with no
+/// geometry edits: [`assemble_draft`] of [`draft`].
 pub fn assemble(
     views: &[ViewPlanes],
     clusters: &Clusters,
     scale: Scale,
     thresholds: &Thresholds,
 ) -> Result<Layout> {
-    assemble_edited(views, clusters, scale, thresholds, &[])
+    let draft = draft(views, clusters)?;
+    assemble_draft(views, clusters, scale, thresholds, draft)
 }
 
-/// [`assemble`], with the geometry edits among `edits` applied in order (cluster edits
-/// are skipped: they are applied to `clusters` already, [`crate::edit::apply_all`]).
-pub fn assemble_edited(
-    views: &[ViewPlanes],
-    clusters: &Clusters,
-    scale: Scale,
-    thresholds: &Thresholds,
-    edits: &[Edit],
-) -> Result<Layout> {
-    // The scale is what the last scale edit made it when it was given: the edits after
-    // it (a floor moved, a wall lengthened) keep it, and their lengths change instead.
-    let fixed_scale = match edits.iter().rposition(Edit::sets_scale) {
-        Some(k) if k + 1 < edits.len() => {
-            assemble_edited(views, clusters, scale, thresholds, &edits[..=k])?.metres_per_unit
-        }
-        _ => None,
-    };
+/// The first phase: one wall a cluster and the floor and ceiling heights.
+pub fn draft(views: &[ViewPlanes], clusters: &Clusters) -> Result<Draft> {
     let world_from_layout = clusters.world_from_layout;
     let layout_from_world = world_from_layout.inverse();
     let up = world_from_layout.rotation.y_axis;
-    let wall_of = |view: usize, wall: usize| {
-        views
-            .iter()
-            .find(|v| v.view == view)
-            .and_then(|v| v.walls.get(wall))
-            .ok_or_else(|| {
-                Error::Invalid(format!("assemble: view {view} has no wall segment {wall}"))
-            })
-    };
     // Heights (layout y).
     let height_of = |plane: &Option<Plane>| {
         plane.map(|p| {
@@ -136,12 +177,11 @@ pub fn assemble_edited(
     let origin_height = world_from_layout.translation.dot(up);
     let mut low = f64::INFINITY;
     let mut high = f64::NEG_INFINITY;
-    // Walls from clusters.
     let mut by_cluster: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
     for (i, s) in clusters.segments.iter().enumerate() {
         by_cluster.entry(s.cluster).or_default().push(i);
     }
-    let mut walls: Vec<Wall> = Vec::new();
+    let mut walls: Vec<DraftWall> = Vec::new();
     for (&cluster, members) in &by_cluster {
         let longest = members
             .iter()
@@ -166,13 +206,13 @@ pub fn assemble_edited(
             let w = s.length().max(1e-9);
             weighted += w * (s.rotated[0] + s.rotated[1]).dot(normal) / 2.0;
             total += w;
-            let segment = wall_of(s.region.view, s.wall)?;
+            let segment = wall_of(views, s.region.view, s.wall)?;
             let n = layout_from_world.transform_vector(segment.fit.plane.normal);
             sign += DVec2::new(n.x, n.z).dot(normal) * segment.fit.weight;
             low = low.min(segment.height_range.0 - origin_height);
             high = high.max(segment.height_range.1 - origin_height);
         }
-        walls.push(Wall {
+        walls.push(DraftWall {
             cluster,
             direction,
             position: weighted / total,
@@ -185,10 +225,31 @@ pub fn assemble_edited(
             edited: false,
         });
     }
-    let mut floor_y = floor_y.or((low.is_finite()).then_some(low));
-    let mut ceiling_y = ceiling_y.or((high.is_finite()).then_some(high));
-    let known_length =
-        apply_geometry_edits(&mut walls, clusters, &mut floor_y, &mut ceiling_y, edits)?;
+    Ok(Draft {
+        walls,
+        floor_y: floor_y.or((low.is_finite()).then_some(low)),
+        ceiling_y: ceiling_y.or((high.is_finite()).then_some(high)),
+    })
+}
+
+/// The second phase: the corners of the draft's walls (seen or near), the room closed
+/// where the views left it open, the walls' order, and the layout's planes, lines and
+/// junctions. `metres_per_unit` is 1 for a metric run, else `None` (a scale edit sets it,
+/// [`crate::edit`]). A wall an edit touched that has no length or crosses another is the
+/// error.
+pub fn assemble_draft(
+    views: &[ViewPlanes],
+    clusters: &Clusters,
+    scale: Scale,
+    thresholds: &Thresholds,
+    draft: Draft,
+) -> Result<Layout> {
+    let Draft {
+        mut walls,
+        floor_y,
+        ceiling_y,
+    } = draft;
+    let layout_from_world = clusters.world_from_layout.inverse();
     // Observed adjacency between clusters.
     let cluster_index: BTreeMap<usize, usize> = walls
         .iter()
@@ -197,7 +258,7 @@ pub fn assemble_edited(
         .collect();
     let mut observed = vec![vec![false; walls.len()]; walls.len()];
     for s in &clusters.segments {
-        let segment = wall_of(s.region.view, s.wall)?;
+        let segment = wall_of(views, s.region.view, s.wall)?;
         for &(other, _) in &segment.adjacent {
             if let Some(t) = clusters
                 .segments
@@ -216,10 +277,10 @@ pub fn assemble_edited(
     let reach = 2.0 * thresholds.merge_proximity;
     for a in 0..walls.len() {
         for b in a + 1..walls.len() {
-            let Some(x) = line_intersection(&walls[a], &walls[b]) else {
+            let Some(x) = walls[a].intersection(&walls[b]) else {
                 continue;
             };
-            let nearest_end = |w: &Wall| {
+            let nearest_end = |w: &DraftWall| {
                 let along = x.dot(w.direction);
                 let (d0, d1) = ((along - w.extent.0).abs(), (along - w.extent.1).abs());
                 if d0 <= d1 { (0, d0) } else { (1, d1) }
@@ -281,56 +342,46 @@ pub fn assemble_edited(
     }
     close_open_ends(&mut walls, &sight_lines, thresholds);
     check_edited_walls(&walls, thresholds)?;
-    let metres_per_unit = match known_length {
-        Some((known, length_m)) => {
-            let end_point = |e: &WallEnd| -> Result<DVec2> {
-                let w = find_wall(&walls, clusters, e.wall)?;
-                Ok(walls[w].end(e.end))
-            };
-            let (length, what) = match known {
-                Known::Wall(wall) => {
-                    let w = find_wall(&walls, clusters, wall)?;
-                    (walls[w].extent.1 - walls[w].extent.0, wall.describe())
-                }
-                Known::Distance(a, b) => (
-                    end_point(&a)?.distance(end_point(&b)?),
-                    format!("{} to {}", a.describe(), b.describe()),
-                ),
-                Known::CameraHeight(view) => {
-                    let camera = views.iter().find(|v| v.view == view).ok_or_else(|| {
-                        Error::Invalid(format!("edit: there is no view {view} with a camera"))
-                    })?;
-                    let floor = floor_y.ok_or_else(|| {
-                        Error::Invalid(
-                            "edit: a camera's height needs a floor, and no view saw one".into(),
-                        )
-                    })?;
-                    (
-                        layout_from_world.transform_point(camera.camera_centre).y - floor,
-                        format!("the camera of view {view} over the floor"),
-                    )
-                }
-            };
-            if length <= 1e-9 {
-                return Err(Error::Invalid(format!(
-                    "edit: {what} has no length to measure ({length:.3} run units)"
-                )));
-            }
-            Some(length_m / length)
-        }
-        None => (scale == Scale::Metric).then_some(1.0),
-    };
     let order = wall_order(&walls);
-    let mut layout = build_layout(clusters, scale, &walls, &order, floor_y, ceiling_y)?;
-    layout.metres_per_unit = fixed_scale.or(metres_per_unit);
-    Ok(layout)
+    build_layout(clusters, scale, &walls, &order, floor_y, ceiling_y)
 }
 
-/// The index in `walls` of the wall `wall` names.
+/// Refuses a layout where a wall a hand edit touched has (almost) no length or crosses
+/// another wall (beyond the intersection margin from their ends).
+fn check_edited_walls(walls: &[DraftWall], thresholds: &Thresholds) -> Result<()> {
+    let slack = thresholds.intersection_margin;
+    let name = |w: &DraftWall| match w.drawn {
+        Some(id) => WallRef::Drawn(id).describe(),
+        None => format!("wall cluster {}", w.cluster),
+    };
+    for (a, wall) in walls.iter().enumerate() {
+        if !wall.edited {
+            continue;
+        }
+        if wall.extent.1 - wall.extent.0 <= 1e-6 {
+            return Err(Error::Invalid(format!(
+                "edit: {} would have no length",
+                name(wall)
+            )));
+        }
+        for (b, other) in walls.iter().enumerate() {
+            if a != b && segments_cross(wall.end(0), wall.end(1), other.end(0), other.end(1), slack)
+            {
+                return Err(Error::Invalid(format!(
+                    "edit: {} would cross {}",
+                    name(wall),
+                    name(other)
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
 fn build_layout(
     clusters: &Clusters,
     scale: Scale,
-    walls: &[Wall],
+    walls: &[DraftWall],
     order: &[usize],
     floor_y: Option<f64>,
     ceiling_y: Option<f64>,

@@ -2,7 +2,7 @@
 
 use glam::DVec2;
 
-use super::{Thresholds, Wall, line_intersection};
+use super::{DraftWall, Thresholds};
 
 /// Whether the 2D segments `p0–p1` and `q0–q1` cross (strictly, beyond `slack` from
 /// their ends).
@@ -24,7 +24,7 @@ pub(super) fn segments_cross(p0: DVec2, p1: DVec2, q0: DVec2, q1: DVec2, slack: 
 /// saw are joined at that corner (nearest pairs first). Parallel open ends stay open,
 /// since joining them would invent a wall.
 pub(super) fn close_open_ends(
-    walls: &mut [Wall],
+    walls: &mut [DraftWall],
     sight_lines: &[(DVec2, DVec2)],
     thresholds: &Thresholds,
 ) {
@@ -32,12 +32,12 @@ pub(super) fn close_open_ends(
     let mut candidates = Vec::new();
     for a in 0..walls.len() {
         for b in a + 1..walls.len() {
-            let Some(x) = line_intersection(&walls[a], &walls[b]) else {
+            let Some(x) = walls[a].intersection(&walls[b]) else {
                 continue;
             };
             // The extension needed at each wall's end towards x (only forward: beyond
             // the end, never cutting the wall short by more than the slack).
-            let extension = |w: &Wall| -> Option<(usize, f64)> {
+            let extension = |w: &DraftWall| -> Option<(usize, f64)> {
                 let along = x.dot(w.direction);
                 if along >= w.extent.1 - slack && w.corners[1].is_none() && !w.pinned[1] {
                     Some((1, along - w.extent.1))
@@ -83,7 +83,7 @@ pub(super) fn close_open_ends(
 }
 
 /// Walls in order around the room: follow corners; chains ordered by angle.
-pub(super) fn wall_order(walls: &[Wall]) -> Vec<usize> {
+pub(super) fn wall_order(walls: &[DraftWall]) -> Vec<usize> {
     let centre = walls
         .iter()
         .map(|w| (w.end(0) + w.end(1)) / 2.0)

@@ -1,13 +1,6 @@
-//! Applying hand edits ([`Edit`]) to g2's clusters, and the undo/redo history.
-//!
-//! The history keeps the ordered list of edits and a cursor; the edited clusters are
-//! always g2's result with the first `cursor` edits replayed on it ([`apply_all`]), so
-//! undo and redo are exact and unlimited, and a session file only needs the list.
-//! Replaying is cheap (a few microseconds per edit for a room).
+//! Cluster edits on g2's wall clusters: merge, split, move a segment, "not a wall".
 
-use crate::layout::Thresholds;
-use crate::layout::assemble::assemble_edited;
-use crate::model::{Clusters, Edit, Layout, RegionRef, Scale, ViewPlanes};
+use crate::model::{Clusters, Edit, RegionRef};
 use crate::{Error, Result};
 
 fn segment_index(clusters: &Clusters, region: RegionRef) -> Result<usize> {
@@ -100,8 +93,8 @@ pub fn apply(clusters: &Clusters, edit: &Edit) -> Result<Clusters> {
     Ok(out)
 }
 
-/// Replays the cluster edits of `edits` in order on `base` (geometry edits are left to
-/// [`edited_layout`]).
+/// Replays the cluster edits of `edits` in order on `base` (geometry and scale edits are
+/// left to [`super::edited_layout`]); the error names the edit by its number.
 pub fn apply_all(base: &Clusters, edits: &[Edit]) -> Result<Clusters> {
     edits
         .iter()
@@ -110,82 +103,4 @@ pub fn apply_all(base: &Clusters, edits: &[Edit]) -> Result<Clusters> {
             apply(&c, e)
                 .map_err(|err| Error::Invalid(format!("edit {} ({}): {err}", i + 1, e.describe())))
         })
-}
-
-/// g2's clusters with `edits` replayed and the layout assembled from them with the
-/// geometry edits applied: what the viewer shows and exports. An edit that does not
-/// apply, or that would make the layout impossible, is the error (naming the edit).
-pub fn edited_layout(
-    views: &[ViewPlanes],
-    base: &Clusters,
-    scale: Scale,
-    thresholds: &Thresholds,
-    edits: &[Edit],
-) -> Result<(Clusters, Layout)> {
-    let clusters = apply_all(base, edits)?;
-    let layout = assemble_edited(views, &clusters, scale, thresholds, edits)?;
-    Ok((clusters, layout))
-}
-
-/// The ordered edit list with an undo cursor: `edits[..cursor]` are applied, the rest
-/// can be redone until a new edit replaces them.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct History {
-    edits: Vec<Edit>,
-    cursor: usize,
-}
-
-impl History {
-    /// A history holding `applied` followed by `undone` (redo-able) edits.
-    pub fn new(applied: Vec<Edit>, undone: Vec<Edit>) -> Self {
-        let cursor = applied.len();
-        let mut edits = applied;
-        edits.extend(undone);
-        History { edits, cursor }
-    }
-
-    /// The edits in effect, in order.
-    pub fn applied(&self) -> &[Edit] {
-        &self.edits[..self.cursor]
-    }
-
-    /// The edits undone and not yet replaced (next to redo first).
-    pub fn undone(&self) -> &[Edit] {
-        &self.edits[self.cursor..]
-    }
-
-    /// Records a new edit after the applied ones; the undone ones are dropped.
-    pub fn push(&mut self, edit: Edit) {
-        self.edits.truncate(self.cursor);
-        self.edits.push(edit);
-        self.cursor += 1;
-    }
-
-    /// Undoes the last applied edit; returns it, or `None` when there is none.
-    pub fn undo(&mut self) -> Option<&Edit> {
-        if self.cursor == 0 {
-            return None;
-        }
-        self.cursor -= 1;
-        self.edits.get(self.cursor)
-    }
-
-    /// Redoes the next undone edit; returns it, or `None` when there is none.
-    pub fn redo(&mut self) -> Option<&Edit> {
-        if self.cursor == self.edits.len() {
-            return None;
-        }
-        self.cursor += 1;
-        self.edits.get(self.cursor - 1)
-    }
-
-    /// Whether anything can be undone.
-    pub fn can_undo(&self) -> bool {
-        self.cursor > 0
-    }
-
-    /// Whether anything can be redone.
-    pub fn can_redo(&self) -> bool {
-        self.cursor < self.edits.len()
-    }
 }
