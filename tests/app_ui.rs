@@ -127,6 +127,19 @@ fn demo_run_merge_undo_redo_export() {
 }
 
 #[test]
+fn settings_turn_on_the_planes_no_box_took() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path(), None);
+    settle(&mut h);
+    assert!(!h.state().state().options.unboxed_planes);
+    h.get_by_label("Settings").click();
+    h.run();
+    h.get_by_label("and planes no box took").click();
+    h.run();
+    assert!(h.state().state().options.unboxed_planes);
+}
+
+#[test]
 fn a_bad_path_shows_an_error_and_keeps_the_room() {
     let dir = tempfile::tempdir().unwrap();
     let mut h = harness(dir.path(), None);

@@ -10,7 +10,8 @@ use common::demo_run;
 use roomlayout::edit::{History, edited_layout};
 use roomlayout::io::session::{SessionFile, SessionInput, parse_session, write_session};
 use roomlayout::model::{
-    Edit, Layout, LayoutPlane, PlaneKind, RegionKind, RunOptions, Surface, WallEnd, WallRef,
+    DoorSwing, Edit, Layout, LayoutPlane, Opening, OpeningKind, PlaneKind, RegionKind, RunOptions,
+    Surface, WallEnd, WallRef,
 };
 use roomlayout::pipeline::RunOutput;
 use roomlayout::pipeline::edited_run;
@@ -750,4 +751,205 @@ fn scale_from_a_camera_or_two_corners_kinds_and_measurements() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("view 0 has no region 999"), "{e}");
+}
+
+fn door(id: usize, wall: WallRef, along: [f64; 2]) -> Edit {
+    Edit::AddOpening {
+        opening: Opening {
+            id,
+            wall,
+            kind: OpeningKind::Door,
+            along,
+            sill: 0.0,
+            head: 2.0,
+            swing: None,
+        },
+    }
+}
+
+#[test]
+fn openings_are_placed_checked_kept_in_sessions_and_go_with_their_wall() {
+    let out = demo_run();
+    let base = layout(&out, &[]).unwrap();
+    let plane = walls(&base)[0];
+    let wall = wall_ref(plane);
+    let geometry = plane.wall.unwrap();
+    let length = geometry.extent.1 - geometry.extent.0;
+    let height = geometry.height.1 - geometry.height.0;
+    assert!(length > 2.0 && height > 2.2, "{length} {height}");
+
+    // A door: on the wall's plane, from the floor, with the default swing.
+    let with_door = layout(&out, &[door(1, wall, [0.5, 1.4])]).unwrap();
+    assert_eq!(with_door.openings.len(), 1);
+    let placed = with_door.openings[0];
+    assert_eq!(placed.opening.swing, Some(DoorSwing::DEFAULT));
+    let host = &with_door.planes[placed.plane];
+    assert_eq!(wall_ref(host), wall);
+    for corner in placed.corners {
+        assert!(
+            host.plane.signed_distance(corner).abs() < 1e-9,
+            "{corner:?}"
+        );
+    }
+    let world_from_layout = with_door.world_from_layout;
+    let layout_from_world = world_from_layout.inverse();
+    let bottom = layout_from_world.transform_point(placed.corners[0]);
+    let top = layout_from_world.transform_point(placed.corners[2]);
+    assert!((bottom.y - with_door.floor_y.unwrap()).abs() < 1e-9);
+    assert!((top.y - bottom.y - 2.0).abs() < 1e-9);
+    assert!((placed.corners[0].distance(placed.corners[1]) - 0.9).abs() < 1e-9);
+    // The rest of the layout is unchanged by it.
+    assert_eq!(with_door.planes, base.planes);
+
+    // Flip, re-kind, move, heights; a window has no swing to flip.
+    let edits = [
+        door(1, wall, [0.5, 1.4]),
+        Edit::FlipSwing { id: 1 },
+        Edit::MoveOpening {
+            id: 1,
+            along: [0.6, 1.6],
+        },
+    ];
+    let moved = layout(&out, &edits).unwrap();
+    let swing = moved.openings[0].opening.swing.unwrap();
+    assert!(swing.hinge_at_end_1 && swing.into_room);
+    assert_eq!(moved.openings[0].opening.along, [0.6, 1.6]);
+    let window = [
+        door(1, wall, [0.5, 1.4]),
+        Edit::SetOpeningKind {
+            id: 1,
+            kind: OpeningKind::Window,
+        },
+        Edit::SetOpeningHeights {
+            id: 1,
+            sill: 0.9,
+            head: 2.1,
+        },
+    ];
+    let as_window = layout(&out, &window).unwrap();
+    assert_eq!(as_window.openings[0].opening.swing, None);
+    assert_eq!(as_window.openings[0].opening.kind, OpeningKind::Window);
+    let mut flipped = window.to_vec();
+    flipped.push(Edit::FlipSwing { id: 1 });
+    let err = refused(&out, &flipped);
+    assert!(err.contains("window 1 has no swing"), "{err}");
+
+    // Bad openings are refused with the reason.
+    let err = refused(&out, &[door(1, wall, [-0.5, 0.4])]);
+    assert!(err.contains("does not fit"), "{err}");
+    let err = refused(&out, &[door(1, wall, [0.0, length + 0.5])]);
+    assert!(err.contains("does not fit"), "{err}");
+    let err = refused(&out, &[door(1, wall, [1.0, 1.0])]);
+    assert!(err.contains("no width"), "{err}");
+    let err = refused(
+        &out,
+        &[
+            door(1, wall, [0.5, 1.4]),
+            Edit::SetOpeningHeights {
+                id: 1,
+                sill: 0.5,
+                head: height + 0.5,
+            },
+        ],
+    );
+    assert!(err.contains("between the floor and the ceiling"), "{err}");
+    let err = refused(
+        &out,
+        &[door(1, wall, [0.5, 1.4]), door(2, wall, [1.2, 2.0])],
+    );
+    assert!(err.contains("door 2 would overlap door 1"), "{err}");
+    let err = refused(
+        &out,
+        &[door(1, wall, [0.5, 1.4]), door(1, wall, [1.6, 2.0])],
+    );
+    assert!(err.contains("id 1 exists already"), "{err}");
+    let err = refused(&out, &[Edit::DeleteOpening { id: 4 }]);
+    assert!(err.contains("no opening 4"), "{err}");
+    // A wall shortened under its opening is refused: nothing is lost.
+    let err = refused(
+        &out,
+        &[
+            door(1, wall, [length - 1.0, length - 0.1]),
+            Edit::MoveWallEnd {
+                wall,
+                end: 1,
+                along: geometry.extent.1 - 0.5,
+                with: None,
+            },
+        ],
+    );
+    assert!(err.contains("does not fit"), "{err}");
+
+    // Deleting the wall takes its door out of the layout, and says so; undo brings both.
+    let deleted_edits = vec![door(1, wall, [0.5, 1.4]), Edit::DeleteWall { wall }];
+    let deleted = layout(&out, &deleted_edits).unwrap();
+    assert!(deleted.openings.is_empty());
+    let change = roomlayout::model::describe_change(&with_door, &deleted);
+    assert!(change.warns, "{change:?}");
+    assert!(
+        change
+            .said
+            .iter()
+            .any(|s| s == "removes door 1 with its wall"),
+        "{change:?}"
+    );
+    let mut history = History::new(deleted_edits.clone(), Vec::new());
+    history.undo();
+    assert_eq!(layout(&out, history.applied()).unwrap(), with_door);
+
+    // layout.json lists them (version 2); a version 1 file, from before openings, is read.
+    let room = roomlayout::synth::demo_room().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    roomlayout::io::export::write_layout(dir.path(), &moved, &room, &out.scene, &edits, None)
+        .unwrap();
+    let json_path = dir.path().join("layout.json");
+    let file = roomlayout::io::export::read_layout_file(&json_path).unwrap();
+    assert_eq!(file.version, 2);
+    assert_eq!(file.openings.len(), 1);
+    let record = &file.openings[0];
+    assert_eq!(record.opening, moved.openings[0].opening);
+    assert_eq!(record.wall_plane, moved.openings[0].plane);
+    assert!((record.width - 1.0).abs() < 1e-9 && (record.height - 2.0).abs() < 1e-9);
+    assert_eq!(
+        record.corners,
+        moved.openings[0].corners.map(|c| c.to_array())
+    );
+    let mut old: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&json_path).unwrap()).unwrap();
+    old["version"] = 1.into();
+    old.as_object_mut().unwrap().remove("openings");
+    let old_path = dir.path().join("old.json");
+    std::fs::write(&old_path, serde_json::to_vec(&old).unwrap()).unwrap();
+    let read = roomlayout::io::export::read_layout_file(&old_path).unwrap();
+    assert!(read.openings.is_empty() && read.version == 1);
+    old["version"] = 3.into();
+    std::fs::write(&old_path, serde_json::to_vec(&old).unwrap()).unwrap();
+    let err = roomlayout::io::export::read_layout_file(&old_path)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("version 1 or 2, found") && err.contains("old.json"),
+        "{err}"
+    );
+
+    // Sessions keep every opening edit.
+    let path = dir.path().join("openings.roomlayout.json");
+    let mut session = SessionFile::new(SessionInput::Demo, RunOptions::default());
+    session.edits = edits.to_vec();
+    session.undone = vec![
+        Edit::SetOpeningKind {
+            id: 1,
+            kind: OpeningKind::Opening,
+        },
+        Edit::SetOpeningHeights {
+            id: 1,
+            sill: 0.0,
+            head: 2.1,
+        },
+        Edit::DeleteOpening { id: 1 },
+    ];
+    write_session(&path, &session).unwrap();
+    let back = parse_session(&path, &std::fs::read(&path).unwrap()).unwrap();
+    assert_eq!(back, session);
+    assert_eq!(layout(&out, &back.edits).unwrap(), moved);
 }

@@ -357,6 +357,7 @@ fn layout_glb_passes_the_khronos_validator_and_obj_faces_are_triangles() {
         plane_adjacency: Vec::new(),
         line_adjacency: Vec::new(),
         wall_order: Vec::new(),
+        openings: Vec::new(),
     };
     std::fs::write(&empty, roomlayout::io::gltf::layout_glb(&nothing).unwrap()).unwrap();
     let glb = out.join("layout.glb");

@@ -465,10 +465,15 @@ fn backends_mixed_in_one_run_come_back_exact() {
             ),
         ];
         for (mix, f2, f1) in mixes {
-            // Known shortfall (2026-12-23): on the synth room the stand-in's pointmaps
-            // with the oracle's masks find 3 of 4 walls (a mask region of view 0 fits a
-            // plane that is not its wall's, view 1's ceiling sliver fits a plane through
-            // the camera); the cause is not found yet. The other mixes are exact there.
+            // Known shortfall: on the synth room the stand-in's pointmaps with the oracle's
+            // masks misplace one wall. Its mask region in view 0 is a strip of a far wall
+            // (0.34 m wide at 7 m) narrower than the inlier threshold either side of a plane
+            // across it (0.24: the room's median depth over 2.5 m scales the 0.1 m), and 4 %
+            // of its pixels are a nearer wall's across an occlusion edge; counting inliers
+            // prefers the plane across the strip, which holds them all. MSAC scoring fixes
+            // it but lost planes on the peer rooms (docs/evaluation.md, "Robust plane
+            // fits"); `geom::fit`'s ignored test `a_strip_narrower_than_the_threshold_*`
+            // holds the case. The other mixes are exact there.
             if mix.ends_with("the oracle's masks") && room_dir.starts_with(synth) {
                 continue;
             }

@@ -47,6 +47,13 @@ pub fn apply_geometry_edits(draft: &mut Draft, clusters: &Clusters, edits: &[Edi
             | Edit::Move { .. }
             | Edit::NotWall { .. }
             | Edit::SetKind { .. } => {}
+            // Openings go in the finished walls (super::openings).
+            Edit::AddOpening { .. }
+            | Edit::MoveOpening { .. }
+            | Edit::SetOpeningHeights { .. }
+            | Edit::SetOpeningKind { .. }
+            | Edit::FlipSwing { .. }
+            | Edit::DeleteOpening { .. } => {}
             Edit::MoveWall { wall, offset } => {
                 let w = draft.find(clusters, *wall)?;
                 draft.walls[w].position += finite(*offset, "a wall's offset")?;

@@ -7,18 +7,20 @@
 //!   re-runs them).
 //! - [`geometry`]: walls moved, turned, ends put in place, drawn, deleted; floor and
 //!   ceiling heights: on the walls made from the clusters, before the corners are found.
+//! - [`openings`]: doors, windows and plain openings: put in the finished walls.
 //! - [`scale`]: a known length, distance or camera height: measured on the finished layout.
 //! - [`history`]: the ordered list and its undo cursor.
 //!
 //! [`edited_layout`] replays a list on g2's result: cluster edits, then the layout's first
 //! phase ([`crate::layout::assemble::draft`]), the geometry edits, the second phase
-//! ([`crate::layout::assemble::assemble_draft`]), and the scale. Replaying is cheap (a few
+//! ([`crate::layout::assemble::assemble_draft`]), the openings, and the scale. Replaying is cheap (a few
 //! microseconds per edit for a room), so undo and redo replay from the start.
 
 pub mod clusters;
 pub mod geometry;
 pub mod history;
 pub mod kinds;
+pub mod openings;
 pub mod scale;
 
 pub use clusters::{apply, apply_all};
@@ -57,6 +59,7 @@ fn layout_with_edits(
     let mut walls = draft(views, clusters)?;
     geometry::apply_geometry_edits(&mut walls, clusters, edits)?;
     let mut layout = assemble_draft(views, clusters, scale, thresholds, walls)?;
+    openings::place_openings(&mut layout, edits)?;
     // The scale is what the last scale edit made it when it was given: the edits after it
     // (a floor moved, a wall lengthened) keep it, and their lengths change instead.
     if let Some(k) = edits.iter().rposition(Edit::sets_scale) {

@@ -137,17 +137,23 @@ pub fn wall_end_errors(
     Some([lo.distance(g0), hi.distance(g1)])
 }
 
-/// The extent measures of one room: every matched wall's two end errors, and the
-/// footprint IoU (`None` when the annotation's walls do not close into a footprint).
+/// The extent measures of one room: the two end errors of every wall paired with an
+/// annotated wall, and the footprint IoU (`None` when the annotation's walls do not close
+/// into a footprint).
+///
+/// `candidates` are the (layout plane, ground-truth plane id) pairs within 10°/0.15 m.
+/// Walls are paired one to one among them by their mean end error, lowest first, so that
+/// two coplanar walls (the end walls of a U's arms, the walls either side of a recess),
+/// which the infinite-plane match cannot tell apart, are paired by where they are.
 pub fn room_extent(
     layout: &Layout,
     truth: &RoomGroundTruth,
-    matches: &[(usize, u32)],
+    candidates: &[(usize, u32)],
     gt_from_pred: &Pose,
     scale: f64,
 ) -> (Vec<f64>, Option<f64>) {
-    let mut errors = Vec::new();
-    for &(predicted, gt_id) in matches {
+    let mut paired: Vec<(f64, usize, u32, [f64; 2])> = Vec::new();
+    for &(predicted, gt_id) in candidates {
         let Some(plane) = layout.planes.get(predicted) else {
             continue;
         };
@@ -158,6 +164,16 @@ pub fn room_extent(
             && let Some(e) =
                 wall_end_errors(&plane.polygon, ends, gt_from_pred, scale, truth.world_up)
         {
+            paired.push(((e[0] + e[1]) / 2.0, predicted, gt_id, e));
+        }
+    }
+    paired.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (mut used_predicted, mut used_truth) = (Vec::new(), Vec::new());
+    let mut errors = Vec::new();
+    for (_, predicted, gt_id, e) in paired {
+        if !used_predicted.contains(&predicted) && !used_truth.contains(&gt_id) {
+            used_predicted.push(predicted);
+            used_truth.push(gt_id);
             errors.extend(e);
         }
     }
@@ -173,6 +189,7 @@ pub fn room_extent(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::LayoutPlane;
 
     fn square(size: f64) -> Vec<WallEnds> {
         let c = [
@@ -224,6 +241,65 @@ mod tests {
         let mut open = square(4.0);
         open.pop();
         assert!(ground_truth_footprint(&open, DVec3::Z).is_none());
+    }
+
+    #[test]
+    fn coplanar_walls_are_paired_by_where_they_are() {
+        // Two annotated walls on the plane y = 0 (the end walls of a U's arms), x 0–1 and
+        // x 3–4, and two predicted walls on the same plane, listed the other way round.
+        // The infinite-plane match cannot tell them apart; the pairing by end error must.
+        let truth = RoomGroundTruth {
+            planes: Vec::new(),
+            world_up: DVec3::Z,
+            wall_ends: vec![
+                WallEnds {
+                    id: 10,
+                    ends: [DVec3::new(0.0, 0.0, 0.0), DVec3::new(1.0, 0.0, 0.0)],
+                },
+                WallEnds {
+                    id: 11,
+                    ends: [DVec3::new(3.0, 0.0, 0.0), DVec3::new(4.0, 0.0, 0.0)],
+                },
+            ],
+            rooms: Vec::new(),
+        };
+        let wall = |id: usize, x0: f64, x1: f64| LayoutPlane {
+            id,
+            kind: PlaneKind::Wall,
+            plane: crate::geom::Plane {
+                normal: DVec3::Y,
+                offset: 0.0,
+            },
+            polygon: vec![
+                DVec3::new(x0, 0.0, 0.0),
+                DVec3::new(x1, 0.0, 0.0),
+                DVec3::new(x1, 0.0, 2.5),
+                DVec3::new(x0, 0.0, 2.5),
+            ],
+            members: Vec::new(),
+            wall: None,
+        };
+        let layout = Layout {
+            scale: crate::model::Scale::Metric,
+            metres_per_unit: Some(1.0),
+            world_from_layout: Pose::IDENTITY,
+            floor_y: None,
+            ceiling_y: None,
+            planes: vec![wall(0, 3.0, 4.0), wall(1, 0.05, 1.0)],
+            lines: Vec::new(),
+            junctions: Vec::new(),
+            plane_adjacency: Vec::new(),
+            line_adjacency: Vec::new(),
+            wall_order: vec![0, 1],
+            openings: Vec::new(),
+        };
+        let candidates = [(0, 10), (0, 11), (1, 10), (1, 11)];
+        let (errors, _) = room_extent(&layout, &truth, &candidates, &Pose::IDENTITY, 1.0);
+        let mut errors = errors;
+        errors.sort_by(f64::total_cmp);
+        assert_eq!(errors.len(), 4);
+        assert!(errors[..3].iter().all(|e| e.abs() < 1e-9), "{errors:?}");
+        assert!((errors[3] - 0.05).abs() < 1e-9, "{errors:?}");
     }
 
     #[test]

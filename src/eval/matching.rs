@@ -90,7 +90,7 @@ pub(super) fn plane_to_gt(plane: &Plane, gt_from_pred: &Pose, scale: f64) -> Pla
     }
 }
 
-/// One-to-one plane matches under `(angle_deg, distance)`.
+/// The number of one-to-one plane matches under `(angle_deg, distance)`.
 pub fn count_plane_matches(
     predicted: &[Plane],
     truth: &[Plane],
@@ -100,14 +100,14 @@ pub fn count_plane_matches(
     plane_matches(predicted, truth, angle_deg, distance).len()
 }
 
-/// One-to-one plane matches under `(angle_deg, distance)`, as (predicted, truth) indices,
-/// best (smallest normalised cost) first.
-pub fn plane_matches(
+/// Every (predicted, truth) pair within `(angle_deg, distance)`, with its normalised cost
+/// (angle over `angle_deg` plus offset gap over `distance`), in input order.
+pub fn plane_candidates(
     predicted: &[Plane],
     truth: &[Plane],
     angle_deg: f64,
     distance: f64,
-) -> Vec<(usize, usize)> {
+) -> Vec<(f64, usize, usize)> {
     let mut candidates = Vec::new();
     for (p, a) in predicted.iter().enumerate() {
         for (g, b) in truth.iter().enumerate() {
@@ -123,6 +123,18 @@ pub fn plane_matches(
             }
         }
     }
+    candidates
+}
+
+/// One-to-one plane matches under `(angle_deg, distance)`, as (predicted, truth) indices,
+/// best (smallest normalised cost) first.
+pub fn plane_matches(
+    predicted: &[Plane],
+    truth: &[Plane],
+    angle_deg: f64,
+    distance: f64,
+) -> Vec<(usize, usize)> {
+    let mut candidates = plane_candidates(predicted, truth, angle_deg, distance);
     candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
     let (mut used_p, mut used_g) = (vec![false; predicted.len()], vec![false; truth.len()]);
     let mut matches = Vec::new();

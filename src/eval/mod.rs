@@ -267,8 +267,18 @@ pub fn evaluate_room(
         .filter(|&k| !matched.iter().any(|&(p, _)| p == k))
         .collect();
     let (gt_from_pred, scale) = (compared.gt_from_pred, compared.scale);
-    let (wall_end_errors_m, footprint_iou) =
-        extent::room_extent(&output.layout, compared.gt, &matched, &gt_from_pred, scale);
+    let candidates: Vec<(usize, u32)> =
+        plane_candidates(&compared.predicted, &compared.gt_planes, angle, distance)
+            .into_iter()
+            .map(|(_, p, g)| (p, compared.gt_visible[g].id))
+            .collect();
+    let (wall_end_errors_m, footprint_iou) = extent::room_extent(
+        &output.layout,
+        compared.gt,
+        &candidates,
+        &gt_from_pred,
+        scale,
+    );
     let views = truth_views
         .iter()
         .enumerate()

@@ -293,6 +293,41 @@ mod tests {
     }
 
     #[test]
+    #[ignore = "known shortfall: counting inliers keeps the plane across the strip; MSAC \
+                scoring fixes it but lost planes on the peer rooms (docs/evaluation.md)"]
+    fn a_strip_narrower_than_the_threshold_keeps_its_own_plane() {
+        // A far wall (z = 7) seen as a tall strip 0.34 wide, narrower than the 0.24
+        // threshold either side of a plane across it, with 4 % of points from a nearer
+        // parallel wall (z = 4.35) along its left edge, as a mask bleeding over an
+        // occlusion edge gives: counting inliers prefers the plane across the strip,
+        // which holds every point; the wall's own plane must win.
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut points: Vec<DVec3> = (0..9600)
+            .map(|_| {
+                let (u, v) = (rng.random_range(0.063..0.111), rng.random_range(-0.3..0.3));
+                DVec3::new(u * 7.0, v * 7.0, 7.0)
+            })
+            .collect();
+        points.extend((0..400).map(|_| {
+            let (u, v) = (
+                rng.random_range(0.0575..0.0605),
+                rng.random_range(-0.3..0.3),
+            );
+            DVec3::new(u * 4.35, v * 4.35, 4.35)
+        }));
+        let weights = vec![1.0; points.len()];
+        let options = RobustPlaneOptions {
+            inlier_threshold: 0.24,
+            ..RobustPlaneOptions::default()
+        };
+        let fit = fit_plane_robust(&points, &weights, &options).unwrap();
+        let plane = fit.plane.oriented_towards(DVec3::ZERO);
+        assert!((plane.normal - DVec3::NEG_Z).length() < 1e-6, "{plane:?}");
+        assert!((plane.offset - 7.0).abs() < 1e-6, "{plane:?}");
+        assert_eq!(fit.inlier_count, 9600);
+    }
+
+    #[test]
     fn robust_fit_ignores_outliers() {
         let points = noisy_wall(800, 400);
         let weights = vec![1.0; points.len()];

@@ -19,8 +19,32 @@ use crate::{Error, Result};
 
 /// The `format` value of a `layout.json`.
 pub const LAYOUT_FORMAT: &str = "roomlayout.layout";
-/// The `version` value written.
-pub const LAYOUT_VERSION: u32 = 1;
+/// The `version` value written: 2 since openings (`openings`); version 1 files (which
+/// have none) are still read.
+pub const LAYOUT_VERSION: u32 = 2;
+
+/// The versions [`parse_layout_file`] reads.
+pub const LAYOUT_VERSIONS_READ: [u32; 2] = [1, 2];
+
+/// An opening as exported: the opening as placed (its wall, kind, sides along the wall
+/// from its end 0 and heights over the floor, in the layout's unit; a door's swing),
+/// the index of its wall in `planes`, and its corners (world).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OpeningRecord {
+    /// The opening as the edit placed it.
+    #[serde(flatten)]
+    pub opening: crate::model::Opening,
+    /// Index in `planes` of the wall it is in.
+    pub wall_plane: usize,
+    /// Width along the wall and height, metres when the layout has a scale, else the
+    /// run's unit.
+    pub width: f64,
+    /// Height, in the same unit as `width`.
+    pub height: f64,
+    /// Corners (world): bottom at its side 0, bottom at side 1, top at side 1, top at
+    /// side 0.
+    pub corners: [[f64; 3]; 4],
+}
 
 /// A camera as exported (photo resolution).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -143,6 +167,9 @@ pub struct LayoutFile {
     /// Which of `rooms` the file's own layout is (0, and absent, for one room).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub room: usize,
+    /// Doors, windows and plain openings in the walls (absent in version 1 files).
+    #[serde(default)]
+    pub openings: Vec<OpeningRecord>,
 }
 
 fn is_zero(n: &usize) -> bool {
@@ -177,6 +204,21 @@ pub struct RoomRecord {
 
 fn array(p: DVec3) -> [f64; 3] {
     p.to_array()
+}
+
+fn opening_records(layout: &Layout) -> Vec<OpeningRecord> {
+    let factor = layout.metres_per_unit.unwrap_or(1.0);
+    layout
+        .openings
+        .iter()
+        .map(|o| OpeningRecord {
+            opening: o.opening,
+            wall_plane: o.plane,
+            width: o.opening.width() * factor,
+            height: o.opening.height() * factor,
+            corners: o.corners.map(array),
+        })
+        .collect()
 }
 
 fn plane_records(layout: &Layout) -> Vec<PlaneRecord> {
@@ -307,6 +349,7 @@ pub fn layout_file(
         edits: edits.to_vec(),
         rooms,
         room: shown,
+        openings: opening_records(layout),
     })
 }
 
@@ -339,11 +382,12 @@ pub fn parse_layout_file(path: &Path, bytes: &[u8]) -> Result<LayoutFile> {
     check_count(path, "planes", file.planes.len(), MAX_PLANES)?;
     check_count(path, "cameras", file.cameras.len(), MAX_VIEWS)?;
     check_count(path, "edits", file.edits.len(), MAX_EDITS)?;
-    if file.format != LAYOUT_FORMAT || file.version != LAYOUT_VERSION {
+    check_count(path, "openings", file.openings.len(), MAX_PLANES)?;
+    if file.format != LAYOUT_FORMAT || !LAYOUT_VERSIONS_READ.contains(&file.version) {
         return Err(Error::format(
             path,
             format!(
-                "expected format `{LAYOUT_FORMAT}` version {LAYOUT_VERSION}, found `{}` version {}",
+                "expected format `{LAYOUT_FORMAT}` version 1 or {LAYOUT_VERSION}, found `{}` version {}",
                 file.format, file.version
             ),
         ));

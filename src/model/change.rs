@@ -70,6 +70,18 @@ pub fn describe_change(before: &Layout, after: &Layout) -> LayoutChange {
             added.iter().map(|p| name(p)).collect::<Vec<_>>().join(", ")
         ));
     }
+    // Openings that went with their wall (an opening edit itself says what it does).
+    let lost: Vec<String> = before
+        .openings
+        .iter()
+        .filter(|b| !after.openings.iter().any(|a| a.opening.id == b.opening.id))
+        .filter(|b| after.find_wall(b.opening.wall).is_none())
+        .map(|b| b.opening.describe())
+        .collect();
+    if !lost.is_empty() {
+        said.push(format!("removes {} with its wall", lost.join(", ")));
+        warns = true;
+    }
     // A wall added that shares a corner with no other: the outline reaches it by gaps.
     let outline = after.outline();
     let order: Vec<usize> = after

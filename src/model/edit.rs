@@ -14,6 +14,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::RegionRef;
+use super::opening::{Opening, OpeningKind};
 
 /// A wall of the layout: the one whose cluster holds a view region's segment, or a wall
 /// drawn by hand ([`Edit::AddWall`]'s id).
@@ -217,6 +218,46 @@ pub enum Edit {
         /// What it is.
         kind: RegionKind,
     },
+    /// Put a door, a window or a plain opening in a wall.
+    AddOpening {
+        /// The opening (its id unique among the openings).
+        opening: Opening,
+    },
+    /// Put an opening's two sides at new distances from its wall's end 0 (run units):
+    /// moves or widens it along the wall.
+    MoveOpening {
+        /// The opening's id.
+        id: usize,
+        /// Its sides' new distances from the wall's end 0, `along[0] < along[1]`.
+        along: [f64; 2],
+    },
+    /// Put an opening's sill and head at new heights over the floor (run units).
+    SetOpeningHeights {
+        /// The opening's id.
+        id: usize,
+        /// Height of its bottom over the floor.
+        sill: f64,
+        /// Height of its top over the floor.
+        head: f64,
+    },
+    /// Make an opening a door, a window or a plain opening (a door gets the default
+    /// swing; the others have none).
+    SetOpeningKind {
+        /// The opening's id.
+        id: usize,
+        /// What it is.
+        kind: OpeningKind,
+    },
+    /// Turn a door's swing to the next of its four ([`super::DoorSwing::flipped`]).
+    FlipSwing {
+        /// The door's id.
+        id: usize,
+    },
+    /// Take an opening out of its wall.
+    DeleteOpening {
+        /// The opening's id.
+        id: usize,
+    },
 }
 
 impl Edit {
@@ -288,7 +329,39 @@ impl Edit {
                 format!("camera of view {view} is {height_m:.2} m over the floor")
             }
             Edit::SetKind { region, kind } => format!("{} is {}", r(region), kind.name()),
+            Edit::AddOpening { opening } => format!(
+                "put {} in {}, {:.2} to {:.2} along it, {:.2} to {:.2} high",
+                opening.describe(),
+                opening.wall.describe(),
+                opening.along[0],
+                opening.along[1],
+                opening.sill,
+                opening.head
+            ),
+            Edit::MoveOpening { id, along } => format!(
+                "put opening {id} at {:.2} to {:.2} along its wall",
+                along[0], along[1]
+            ),
+            Edit::SetOpeningHeights { id, sill, head } => {
+                format!("make opening {id} {sill:.2} to {head:.2} high")
+            }
+            Edit::SetOpeningKind { id, kind } => format!("make opening {id} a {}", kind.name()),
+            Edit::FlipSwing { id } => format!("flip the swing of door {id}"),
+            Edit::DeleteOpening { id } => format!("delete opening {id}"),
         }
+    }
+
+    /// Whether it places, changes or removes an opening (applied to the assembled walls).
+    pub fn is_opening(&self) -> bool {
+        matches!(
+            self,
+            Edit::AddOpening { .. }
+                | Edit::MoveOpening { .. }
+                | Edit::SetOpeningHeights { .. }
+                | Edit::SetOpeningKind { .. }
+                | Edit::FlipSwing { .. }
+                | Edit::DeleteOpening { .. }
+        )
     }
 
     /// Whether the edit changes the geometry (applied at assembly) rather than the

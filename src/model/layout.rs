@@ -316,9 +316,23 @@ pub struct Layout {
     pub line_adjacency: Vec<Vec<u8>>,
     /// Wall plane indices in order around the room.
     pub wall_order: Vec<usize>,
+    /// Doors, windows and plain openings in its walls.
+    pub openings: Vec<super::LayoutOpening>,
 }
 
 impl Layout {
+    /// The index in `planes` of the wall `wall` names: a detected wall by a member
+    /// region, a drawn one by its id; `None` when it is not in the layout.
+    pub fn find_wall(&self, wall: super::WallRef) -> Option<usize> {
+        self.planes.iter().position(|p| match (wall, p.wall) {
+            (super::WallRef::Region(region), Some(g)) => {
+                g.drawn.is_none() && p.members.contains(&region)
+            }
+            (super::WallRef::Drawn(id), Some(g)) => g.drawn == Some(id),
+            (_, None) => false,
+        })
+    }
+
     /// Number of planes of each kind: (walls, floors, ceilings).
     pub fn counts(&self) -> (usize, usize, usize) {
         let count = |k| self.planes.iter().filter(|p| p.kind == k).count();
@@ -389,6 +403,7 @@ pub(crate) mod test_rooms {
             floor_y: Some(0.0),
             ceiling_y: Some(2.5),
             wall_order: (0..planes.len()).collect(),
+            openings: Vec::new(),
             planes,
             lines: Vec::new(),
             junctions: Vec::new(),

@@ -7,6 +7,7 @@ mod graph;
 mod layout;
 mod network;
 mod onnx_models;
+mod opening;
 mod options;
 mod outline;
 mod pointmap;
@@ -31,6 +32,7 @@ pub use network::{NETWORK_LONG_EDGE, NetworkGeometry, REFERENCE_PHOTO_SIZE};
 pub use onnx_models::{
     ExecutionProvider, ModelConfig, OnnxModels, OnnxOptions, PointmapModelFiles, RuntimeChoice,
 };
+pub use opening::{DoorSwing, LayoutOpening, Opening, OpeningKind, TruthOpening};
 pub use options::{Backend, DetectorSource, NoiseProfile, OracleOptions, PoseSource, RunOptions};
 pub use outline::{Measurements, Outline, outline_of_walls};
 pub use pointmap::{

@@ -74,8 +74,8 @@ pub struct RunOptions {
     pub exif_focal: bool,
     /// Regions from the detector's boxes, and also the planes the pointmap shows where no
     /// box is ([`regions_from_boxes`](crate::infer::reference)): walls a detector missed.
-    /// Off by default: it recovered walls on both generators but moved the 20 synth rooms'
-    /// wall ends (docs/evaluation.md, "Both generators").
+    /// Off by default: it recovered walls on both generators but cost the 20 synth rooms
+    /// precision at other oracle seeds (docs/evaluation.md, "Both generators").
     pub unboxed_planes: bool,
 }
 

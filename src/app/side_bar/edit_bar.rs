@@ -157,6 +157,8 @@ impl RoomLayoutApp {
             }
         });
         ui.horizontal(|ui| {
+            // The label names the list for screen readers (and the accessibility check).
+            let into = ui.label("into");
             egui::ComboBox::from_id_salt("move target")
                 .selected_text(match self.move_target {
                     Some(c) => format!("cluster {c}"),
@@ -170,7 +172,9 @@ impl RoomLayoutApp {
                             format!("cluster {c}"),
                         );
                     }
-                });
+                })
+                .response
+                .labelled_by(into.id);
             let can_move = segment.is_some() && self.move_target.is_some();
             self.button_ui(
                 ui,

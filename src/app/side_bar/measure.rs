@@ -171,7 +171,7 @@ impl RoomLayoutApp {
         });
         let views = result.output.scene.world_from_cam.len();
         ui.horizontal(|ui| {
-            ui.label("camera");
+            let camera_label = ui.label("camera");
             egui::ComboBox::from_id_salt("camera height view")
                 .selected_text(format!("view {}", self.camera_view))
                 .width(70.0)
@@ -179,7 +179,9 @@ impl RoomLayoutApp {
                     for v in 0..views {
                         ui.selectable_value(&mut self.camera_view, v, format!("view {v}"));
                     }
-                });
+                })
+                .response
+                .labelled_by(camera_label.id);
             let label = ui.label("at");
             let field = ui
                 .add(

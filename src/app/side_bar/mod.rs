@@ -142,6 +142,14 @@ impl RoomLayoutApp {
                         "from the pointmap",
                     );
                 });
+            ui.add_enabled(
+                o.detector == DetectorSource::Boxes,
+                egui::Checkbox::new(&mut o.unboxed_planes, "and planes no box took"),
+            )
+            .on_hover_text(
+                "with detector boxes, also the planes the pointmap shows where no box is (walls the detector missed; run --unboxed-planes)",
+            )
+            .on_disabled_hover_text("only with detector boxes: masks and the pointmap find every plane already");
             egui::ComboBox::from_label("pairs")
                 .selected_text(o.pairs.to_string())
                 .show_ui(ui, |ui| {

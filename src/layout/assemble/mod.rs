@@ -544,5 +544,6 @@ fn build_layout(
         plane_adjacency,
         line_adjacency,
         wall_order,
+        openings: Vec::new(),
     })
 }
