@@ -390,7 +390,7 @@ fn assert_exact_mix(mix: &str, room: &Path, output: &roomlayout::pipeline::RunOu
     let planes: Vec<roomlayout::geom::Plane> =
         output.layout.planes.iter().map(|p| p.plane).collect();
     let score =
-        roomlayout::eval::score_planes(&input, &planes, &output.scene.world_from_cam, false)
+        roomlayout::eval::score_planes(&input, &planes, &[], &output.scene.world_from_cam, false)
             .unwrap();
     let tp = score.true_positives.at(PlaneThreshold::HEADLINE);
     assert!(

@@ -212,3 +212,106 @@ fn bad_options_are_errors() {
     };
     assert!(generate_scene(0, 0, &none).is_err());
 }
+
+/// The synth rooms' doors and windows (painted in the photos) are written as Structured3D
+/// `semantics`, read back as the room's openings on their walls, and score 1.000 when
+/// given as the annotation; moved along the wall by more than half their width they do
+/// not match. The demo room has one door and one window.
+#[test]
+fn doors_and_windows_are_written_read_back_and_scored() {
+    use roomlayout::model::OpeningKind;
+    let demo = demo_room().unwrap();
+    let demo_openings = &demo.ground_truth.as_ref().unwrap().openings;
+    let kinds: Vec<OpeningKind> = demo_openings.iter().map(|o| o.kind).collect();
+    assert!(
+        kinds.contains(&OpeningKind::Door) && kinds.contains(&OpeningKind::Window),
+        "{demo_openings:?}"
+    );
+    for (seed, shape) in [(3, Shape::Rectangle), (5, Shape::U), (7, Shape::L)] {
+        let options = SynthOptions {
+            views: 2..=2,
+            shapes: vec![shape],
+            ..SynthOptions::default()
+        };
+        let scene = generate_scene(seed, 0, &options).unwrap();
+        let decals: Vec<_> = scene
+            .geometry
+            .decals
+            .iter()
+            .filter(|d| matches!(format!("{:?}", d.kind).as_str(), "Door" | "Window"))
+            .collect();
+        let dir = tempfile::tempdir().unwrap();
+        scene.write(dir.path()).unwrap();
+        let rooms = find_rooms(dir.path()).unwrap();
+        let room = read_room(&rooms[0]).unwrap();
+        let truth = room.ground_truth.as_ref().unwrap();
+        assert_eq!(truth.openings.len(), decals.len(), "{:?}", truth.openings);
+        for (opening, decal) in truth.openings.iter().zip(&decals) {
+            let wall = truth.planes.iter().find(|p| p.id == opening.wall).unwrap();
+            assert_eq!(wall.kind, PlaneKind::Wall);
+            for end in opening.ends {
+                assert!(wall.plane.signed_distance(end).abs() < 1e-6, "{opening:?}");
+            }
+            let width = decal.along_m.1 - decal.along_m.0;
+            assert!(
+                (opening.width_m() - width).abs() < 1e-6,
+                "{opening:?} {width}"
+            );
+            assert!((opening.sill_m - decal.height_m.0).abs() < 1e-6);
+            assert!((opening.head_m - decal.height_m.1).abs() < 1e-6);
+        }
+        // The annotated openings given back as a layout's: all matched, no width error.
+        let corners = |o: &roomlayout::model::TruthOpening, shift: f64| {
+            let along = (o.ends[1] - o.ends[0]).normalize();
+            let up = glam::DVec3::Z;
+            let (a, b) = (o.ends[0] + along * shift, o.ends[1] + along * shift);
+            [
+                a + up * o.sill_m,
+                b + up * o.sill_m,
+                b + up * o.head_m,
+                a + up * o.head_m,
+            ]
+        };
+        let given: Vec<_> = truth
+            .openings
+            .iter()
+            .map(|o| (o.kind, corners(o, 0.0)))
+            .collect();
+        let poses: Vec<_> = room
+            .views
+            .iter()
+            .map(|v| v.ground_truth.as_ref().unwrap().world_from_cam)
+            .collect();
+        let planes: Vec<_> = truth.planes.iter().map(|p| p.plane).collect();
+        let score = roomlayout::eval::score_planes(&room, &planes, &given, &poses, true).unwrap();
+        assert_eq!(score.openings.matched, truth.openings.len());
+        assert_eq!(
+            (score.openings.precision(), score.openings.recall()),
+            (1.0, 1.0)
+        );
+        assert!(score.openings.mean_width_error_m.unwrap() < 1e-9);
+        // Moved by their own width along the wall: no overlap, nothing matched.
+        let moved: Vec<_> = truth
+            .openings
+            .iter()
+            .map(|o| (o.kind, corners(o, o.width_m())))
+            .collect();
+        let score = roomlayout::eval::score_planes(&room, &planes, &moved, &poses, true).unwrap();
+        assert_eq!(score.openings.matched, 0);
+        // A door given as a window does not match it.
+        let rekinded: Vec<_> = given
+            .iter()
+            .map(|&(kind, c)| {
+                let other = if kind == OpeningKind::Door {
+                    OpeningKind::Window
+                } else {
+                    OpeningKind::Door
+                };
+                (other, c)
+            })
+            .collect();
+        let score =
+            roomlayout::eval::score_planes(&room, &planes, &rekinded, &poses, true).unwrap();
+        assert_eq!(score.openings.matched, 0);
+    }
+}

@@ -82,7 +82,33 @@ pub(super) fn score(args: ScoreArgs, console: Console) -> anyhow::Result<()> {
                 .with_context(|| format!("{}: planes[{i}]", layout_path.display()))
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
-    let s = roomlayout::eval::score_planes(&room, &planes, &poses, poses_given)?;
+    // Doors and windows, where the layout lists them (`openings[]` with `kind` and four
+    // world `corners`, as roomlayout's layout.json has them).
+    let openings = match value.get("openings").and_then(|o| o.as_array()) {
+        None => Vec::new(),
+        Some(list) => list
+            .iter()
+            .enumerate()
+            .map(|(i, o)| {
+                let kind: roomlayout::model::OpeningKind =
+                    serde_json::from_value(o["kind"].clone()).with_context(|| {
+                        format!(
+                            "{}: openings[{i}].kind is not door, window or opening",
+                            layout_path.display()
+                        )
+                    })?;
+                let corners: [[f64; 3]; 4] = serde_json::from_value(o["corners"].clone())
+                    .with_context(|| {
+                        format!(
+                            "{}: openings[{i}].corners is not four points",
+                            layout_path.display()
+                        )
+                    })?;
+                Ok((kind, corners.map(glam::DVec3::from_array)))
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?,
+    };
+    let s = roomlayout::eval::score_planes(&room, &planes, &openings, &poses, poses_given)?;
     let mut precision = serde_json::Map::new();
     let mut recall = serde_json::Map::new();
     console.say(format!(
@@ -102,10 +128,24 @@ pub(super) fn score(args: ScoreArgs, console: Console) -> anyhow::Result<()> {
         precision.insert(key.to_string(), json!(p));
         recall.insert(key.to_string(), json!(r));
     }
+    if s.openings.gt_openings + s.openings.predicted_openings > 0 {
+        console.say(format!(
+            "openings       precision {:.4} recall {:.4} ({} of {} annotated matched{})",
+            s.openings.precision(),
+            s.openings.recall(),
+            s.openings.matched,
+            s.openings.gt_openings,
+            s.openings
+                .mean_width_error_m
+                .map_or(String::new(), |e| format!(", width error {e:.3} m"))
+        ));
+    }
     if let Some(target) = json_path {
         let mut report = serde_json::to_value(&s).context("serialising the score")?;
         report["plane_precision"] = precision.into();
         report["plane_recall"] = recall.into();
+        report["opening_precision"] = json!(s.openings.precision());
+        report["opening_recall"] = json!(s.openings.recall());
         target.write(&report, "score", &console)?;
     }
     Ok(())

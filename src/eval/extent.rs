@@ -262,6 +262,7 @@ mod tests {
                 },
             ],
             rooms: Vec::new(),
+            openings: Vec::new(),
         };
         let wall = |id: usize, x0: f64, x1: f64| LayoutPlane {
             id,

@@ -275,14 +275,17 @@ pub struct PlaneScore {
     pub predicted_planes: usize,
     /// True positives at each [`PlaneThreshold`].
     pub true_positives: TruePositives,
+    /// The layout's doors and windows against the annotated ones.
+    pub openings: super::openings::OpeningScore,
 }
 
-/// Scores `planes` (world frame of `world_from_cam`, in its unit) against `room`'s
-/// visible ground-truth planes, after the same camera-based similarity as [`evaluate_room`]
-/// (none when `poses_given`).
+/// Scores `planes` and `openings` (world frame of `world_from_cam`, in its unit) against
+/// `room`'s visible ground-truth planes and its annotated doors and windows, after the
+/// same camera-based similarity as [`evaluate_room`] (none when `poses_given`).
 pub fn score_planes(
     room: &RoomInput,
     planes: &[Plane],
+    openings: &[super::openings::PredictedOpening],
     world_from_cam: &[Pose],
     poses_given: bool,
 ) -> Result<PlaneScore> {
@@ -292,6 +295,13 @@ pub fn score_planes(
         gt_planes: compared.gt_planes.len(),
         predicted_planes: compared.counted.len(),
         true_positives: compared.true_positives(),
+        openings: super::openings::score_openings(
+            &compared.gt.planes,
+            &compared.gt.openings,
+            openings,
+            &compared.gt_from_pred,
+            compared.scale,
+        ),
     })
 }
 

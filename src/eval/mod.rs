@@ -24,10 +24,14 @@
 pub mod dataset;
 pub mod extent;
 mod matching;
+pub mod openings;
 pub mod report;
 mod reprojection;
 
 pub use matching::*;
+pub use openings::{
+    OPENING_MIN_OVERLAP, OpeningScore, PredictedOpening, predicted_openings, score_openings,
+};
 
 use reprojection::view_metrics;
 
@@ -392,6 +396,13 @@ pub fn evaluate_rooms(
             .filter(|p| truth_room.plane_ids.contains(&p.id) && visible.contains(&p.id))
             .map(|p| p.plane)
             .collect();
+        let truth_openings: Vec<crate::model::TruthOpening> = truth
+            .openings
+            .iter()
+            .filter(|o| truth_room.plane_ids.contains(&o.wall))
+            .copied()
+            .collect();
+        let mut openings = OpeningScore::default();
         let (run_room, views, predicted) = match best.get(truth_room.id.as_str()) {
             Some(&(k, _)) => {
                 let (views, _, layout) = runs[k];
@@ -404,6 +415,13 @@ pub fn evaluate_rooms(
                     .into_iter()
                     .map(|k| predicted[k])
                     .collect();
+                openings = score_openings(
+                    &in_truth_room,
+                    &truth_openings,
+                    &openings::predicted_openings(layout),
+                    &gt_from_pred,
+                    scale,
+                );
                 (Some(k), views.to_vec(), counted)
             }
             None => (None, Vec::new(), Vec::new()),
@@ -418,6 +436,14 @@ pub fn evaluate_rooms(
                 true_positives: TruePositives::counted(|t| {
                     count_plane_matches(&predicted, &gt_planes, t.angle_deg(), t.distance_m())
                 }),
+                openings: if run_room.is_some() {
+                    openings
+                } else {
+                    OpeningScore {
+                        gt_openings: truth_openings.len(),
+                        ..OpeningScore::default()
+                    }
+                },
             },
         });
     }

@@ -1,6 +1,12 @@
 //! Floor-plan export of a layout seen from above: `floorplan.svg` (walls, their lengths,
-//! a scale bar) and `floorplan.dxf` (walls as lines, detected and hand-drawn ones on
-//! layers of their own), written with the `svg` and `dxf` crates.
+//! a scale bar, doors and windows) and `floorplan.dxf` (walls as lines, detected and
+//! hand-drawn ones on layers of their own, doors, windows and plain openings on theirs),
+//! written with the `svg` and `dxf` crates.
+//!
+//! Openings are drawn the way architectural plans draw them: the wall is broken across
+//! each one; a door is its leaf, open at right angles from its hinge to the side it
+//! swings to, and the quarter arc its edge sweeps; a window is the wall's double line
+//! across the gap; a plain opening is the gap alone.
 //!
 //! Coordinates are the layout frame's floor plane, `(x, z)` (y up, walls axis-aligned),
 //! multiplied by [`Layout::metres_per_unit`]: metres when the run is metric or a known
@@ -20,6 +26,121 @@ use crate::{Error, Result};
 pub const DXF_LAYER_WALLS: &str = "walls";
 /// DXF layer of walls drawn by hand.
 pub const DXF_LAYER_DRAWN_WALLS: &str = "walls_drawn";
+/// DXF layer of doors (leaf lines and swing arcs).
+pub const DXF_LAYER_DOORS: &str = "doors";
+/// DXF layer of windows (the double line across the gap).
+pub const DXF_LAYER_WINDOWS: &str = "windows";
+/// DXF layer of plain openings (their jambs).
+pub const DXF_LAYER_OPENINGS: &str = "openings";
+
+/// Distance of a window's two lines from the wall's line, as a share of the window's
+/// width, at most [`WINDOW_HALF_DEPTH_MAX`] (plan unit).
+const WINDOW_HALF_DEPTH: f64 = 0.05;
+/// The most a window's lines lie from the wall's line (plan unit).
+const WINDOW_HALF_DEPTH_MAX: f64 = 0.06;
+
+/// An opening of the plan, seen from above (layout x-z, scaled as the plan).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanOpening {
+    /// Its id.
+    pub id: usize,
+    /// Door, window or plain opening.
+    pub kind: crate::model::OpeningKind,
+    /// Its index in [`plan_walls`]' list (the wall it is in).
+    pub wall: usize,
+    /// Its side nearer the wall's end 0.
+    pub from: DVec2,
+    /// Its other side.
+    pub to: DVec2,
+    /// Unit normal of the wall into the room.
+    pub inward: DVec2,
+    /// A door's hinge (one of `from`, `to`) and the end of its open leaf.
+    pub leaf: Option<(DVec2, DVec2)>,
+}
+
+/// The openings of `layout` on the walls of [`plan_walls`], scaled the same way.
+pub fn plan_openings(layout: &Layout) -> Vec<PlanOpening> {
+    let factor = layout.metres_per_unit.unwrap_or(1.0);
+    let layout_from_world = layout.world_from_layout.inverse();
+    let wall_planes: Vec<usize> = layout
+        .wall_order
+        .iter()
+        .copied()
+        .filter(|&i| {
+            layout
+                .planes
+                .get(i)
+                .is_some_and(|p| p.kind == PlaneKind::Wall && p.wall.is_some())
+        })
+        .collect();
+    layout
+        .openings
+        .iter()
+        .filter_map(|o| {
+            let wall = wall_planes.iter().position(|&i| i == o.plane)?;
+            let plane = layout.planes.get(o.plane)?;
+            let g = plane.wall?;
+            let normal = DVec2::new(-g.direction.y, g.direction.x);
+            let at =
+                |along: f64| (g.direction * (g.extent.0 + along) + normal * g.position) * factor;
+            let (from, to) = (at(o.opening.along[0]), at(o.opening.along[1]));
+            let n = layout_from_world.transform_vector(plane.plane.normal);
+            let inward = DVec2::new(n.x, n.z).try_normalize().unwrap_or(normal);
+            let leaf = o.opening.swing.map(|swing| {
+                let hinge = if swing.hinge_at_end_1 { to } else { from };
+                let side = if swing.into_room { inward } else { -inward };
+                (hinge, hinge + side * from.distance(to))
+            });
+            Some(PlanOpening {
+                id: o.opening.id,
+                kind: o.opening.kind,
+                wall,
+                from,
+                to,
+                inward,
+                leaf,
+            })
+        })
+        .collect()
+}
+
+/// The pieces of the wall `from`–`to` left between `openings` (those on it), in order.
+fn wall_pieces(from: DVec2, to: DVec2, openings: &[&PlanOpening]) -> Vec<(DVec2, DVec2)> {
+    let length = from.distance(to);
+    let Some(direction) = (to - from).try_normalize() else {
+        return vec![(from, to)];
+    };
+    let mut cuts: Vec<(f64, f64)> = openings
+        .iter()
+        .map(|o| {
+            let (a, b) = ((o.from - from).dot(direction), (o.to - from).dot(direction));
+            (a.min(b).clamp(0.0, length), a.max(b).clamp(0.0, length))
+        })
+        .collect();
+    cuts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut pieces = Vec::new();
+    let mut start = 0.0;
+    for (a, b) in cuts {
+        if a > start + 1e-9 {
+            pieces.push((from + direction * start, from + direction * a));
+        }
+        start = start.max(b);
+    }
+    if length > start + 1e-9 {
+        pieces.push((from + direction * start, to));
+    }
+    pieces
+}
+
+/// A window's two lines across its gap, either side of the wall's line.
+fn window_lines(o: &PlanOpening) -> [(DVec2, DVec2); 2] {
+    let half = (WINDOW_HALF_DEPTH * o.from.distance(o.to)).min(WINDOW_HALF_DEPTH_MAX);
+    let offset = o.inward * half;
+    [
+        (o.from + offset, o.to + offset),
+        (o.from - offset, o.to - offset),
+    ]
+}
 
 /// A wall of the plan: its ends (layout x-z, scaled) and whether it was drawn by hand.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -153,21 +274,36 @@ pub fn floorplan_svg(layout: &Layout) -> String {
             "roomlayout floor plan: {} walls, lengths in {unit}",
             walls.len()
         )));
+    let openings = plan_openings(layout);
     for (i, (wall, (text, centre))) in walls.iter().zip(lengths).enumerate() {
-        let (a, b) = (to_svg(wall.from), to_svg(wall.to));
-        let mut line = Line::new()
-            .set("id", format!("wall-{i}"))
-            .set("x1", a.x)
-            .set("y1", a.y)
-            .set("x2", b.x)
-            .set("y2", b.y)
-            .set("stroke", if wall.drawn { "#1f6fd1" } else { "#202020" })
-            .set("stroke-width", SVG_WALL_STROKE)
-            .set("stroke-linecap", "round");
-        if wall.drawn {
-            line = line.set("stroke-dasharray", "14 8");
+        let on_wall: Vec<&PlanOpening> = openings.iter().filter(|o| o.wall == i).collect();
+        let pieces = wall_pieces(wall.from, wall.to, &on_wall);
+        for (k, (from, to)) in pieces.iter().enumerate() {
+            let (a, b) = (to_svg(*from), to_svg(*to));
+            // A wall broken by openings is drawn as its pieces.
+            let id = if on_wall.is_empty() {
+                format!("wall-{i}")
+            } else {
+                format!("wall-{i}-piece-{k}")
+            };
+            let mut line = Line::new()
+                .set("id", id)
+                .set("x1", a.x)
+                .set("y1", a.y)
+                .set("x2", b.x)
+                .set("y2", b.y)
+                .set("stroke", if wall.drawn { "#1f6fd1" } else { "#202020" })
+                .set("stroke-width", SVG_WALL_STROKE)
+                .set(
+                    "stroke-linecap",
+                    if on_wall.is_empty() { "round" } else { "butt" },
+                );
+            if wall.drawn {
+                line = line.set("stroke-dasharray", "14 8");
+            }
+            document = document.add(line);
         }
-        document = document.add(line).add(
+        document = document.add(
             Text::new(text)
                 .set("id", format!("length-{i}"))
                 .set("x", centre.x)
@@ -177,6 +313,7 @@ pub fn floorplan_svg(layout: &Layout) -> String {
                 .set("font-size", SVG_FONT_SIZE),
         );
     }
+    document = document.add(svg_openings(&openings, &to_svg));
     let y = size.y + 2.0 * margin;
     document = document
         .add(
@@ -199,10 +336,79 @@ pub fn floorplan_svg(layout: &Layout) -> String {
     document.to_string()
 }
 
+/// The SVG group `openings`: per door a group `door-ID` (class `door`) with its leaf
+/// (`line`, class `leaf`) and its swing (`path`, class `swing`, the quarter arc); per
+/// window a group `window-ID` (class `window`) with its two lines; per plain opening a
+/// group `opening-ID` (class `opening`) with its two jambs.
+fn svg_openings(
+    openings: &[PlanOpening],
+    to_svg: &dyn Fn(DVec2) -> DVec2,
+) -> svg::node::element::Group {
+    use crate::model::OpeningKind;
+    use svg::node::element::{Group, Line, Path};
+    let line = |a: DVec2, b: DVec2, class: &str, width: f64| {
+        let (a, b) = (to_svg(a), to_svg(b));
+        Line::new()
+            .set("class", class)
+            .set("x1", a.x)
+            .set("y1", a.y)
+            .set("x2", b.x)
+            .set("y2", b.y)
+            .set("stroke", "#202020")
+            .set("stroke-width", width)
+    };
+    let mut group = Group::new().set("id", "openings");
+    for o in openings {
+        let mut g = Group::new()
+            .set("id", format!("{}-{}", o.kind.name(), o.id))
+            .set("class", o.kind.name());
+        match o.kind {
+            OpeningKind::Door => {
+                if let Some((hinge, leaf_end)) = o.leaf {
+                    let closed = if hinge == o.from { o.to } else { o.from };
+                    let (h, e, c) = (to_svg(hinge), to_svg(leaf_end), to_svg(closed));
+                    let radius = h.distance(e);
+                    // SVG's sweep flag 1 turns by positive angles (x towards y).
+                    let sweep = u8::from((e - h).perp_dot(c - h) > 0.0);
+                    g = g.add(line(hinge, leaf_end, "leaf", 3.0)).add(
+                        Path::new()
+                            .set("class", "swing")
+                            .set(
+                                "d",
+                                format!(
+                                    "M {} {} A {radius} {radius} 0 0 {sweep} {} {}",
+                                    e.x, e.y, c.x, c.y
+                                ),
+                            )
+                            .set("fill", "none")
+                            .set("stroke", "#202020")
+                            .set("stroke-width", 1.5),
+                    );
+                }
+            }
+            OpeningKind::Window => {
+                for (a, b) in window_lines(o) {
+                    g = g.add(line(a, b, "glass", 2.0));
+                }
+            }
+            OpeningKind::Opening => {
+                let jamb = o.inward * WINDOW_HALF_DEPTH_MAX;
+                for p in [o.from, o.to] {
+                    g = g.add(line(p - jamb, p + jamb, "jamb", 2.0));
+                }
+            }
+        }
+        group = group.add(g);
+    }
+    group
+}
+
 /// `floorplan.dxf` (ASCII DXF, AutoCAD 2000 format): each wall a LINE from end to end
-/// (X = layout x, Y = −layout z, so that it reads as seen from above), on the layer
-/// [`DXF_LAYER_WALLS`] or [`DXF_LAYER_DRAWN_WALLS`], the drawing's units metres when
-/// the layout has a scale (else unitless).
+/// (X = layout x, Y = −layout z, so that it reads as seen from above), broken across its
+/// openings, on the layer [`DXF_LAYER_WALLS`] or [`DXF_LAYER_DRAWN_WALLS`]; each door's
+/// leaf (LINE) and swing (ARC) on [`DXF_LAYER_DOORS`], each window's two lines on
+/// [`DXF_LAYER_WINDOWS`], each plain opening's jambs on [`DXF_LAYER_OPENINGS`]; the
+/// drawing's units metres when the layout has a scale (else unitless).
 pub fn floorplan_dxf(layout: &Layout) -> Result<Vec<u8>> {
     use dxf::entities::{Entity, EntityType, Line};
     use dxf::tables::Layer;
@@ -215,24 +421,74 @@ pub fn floorplan_dxf(layout: &Layout) -> Result<Vec<u8>> {
     } else {
         dxf::enums::Units::Unitless
     };
-    for name in [DXF_LAYER_WALLS, DXF_LAYER_DRAWN_WALLS] {
+    for name in [
+        DXF_LAYER_WALLS,
+        DXF_LAYER_DRAWN_WALLS,
+        DXF_LAYER_DOORS,
+        DXF_LAYER_WINDOWS,
+        DXF_LAYER_OPENINGS,
+    ] {
         drawing.add_layer(Layer {
             name: name.into(),
             ..Default::default()
         });
     }
-    for wall in &walls {
-        let mut entity = Entity::new(EntityType::Line(Line::new(
-            dxf::Point::new(wall.from.x, -wall.from.y, 0.0),
-            dxf::Point::new(wall.to.x, -wall.to.y, 0.0),
-        )));
-        entity.common.layer = if wall.drawn {
+    let point = |p: DVec2| dxf::Point::new(p.x, -p.y, 0.0);
+    let line = |a: DVec2, b: DVec2, layer: &str| {
+        let mut entity = Entity::new(EntityType::Line(Line::new(point(a), point(b))));
+        entity.common.layer = layer.into();
+        entity
+    };
+    let openings = plan_openings(layout);
+    for (i, wall) in walls.iter().enumerate() {
+        let on_wall: Vec<&PlanOpening> = openings.iter().filter(|o| o.wall == i).collect();
+        let layer = if wall.drawn {
             DXF_LAYER_DRAWN_WALLS
         } else {
             DXF_LAYER_WALLS
+        };
+        for (a, b) in wall_pieces(wall.from, wall.to, &on_wall) {
+            drawing.add_entity(line(a, b, layer));
         }
-        .into();
-        drawing.add_entity(entity);
+    }
+    for o in &openings {
+        match o.kind {
+            crate::model::OpeningKind::Door => {
+                let Some((hinge, leaf_end)) = o.leaf else {
+                    continue;
+                };
+                let closed = if hinge == o.from { o.to } else { o.from };
+                drawing.add_entity(line(hinge, leaf_end, DXF_LAYER_DOORS));
+                // DXF angles are counter-clockwise in its (X, Y = −z) plane.
+                let angle = |p: DVec2| (-(p.y - hinge.y)).atan2(p.x - hinge.x).to_degrees();
+                let (open, shut) = (angle(leaf_end), angle(closed));
+                let ccw = (shut - open).rem_euclid(360.0);
+                let (start, end) = if ccw <= 180.0 {
+                    (open, shut)
+                } else {
+                    (shut, open)
+                };
+                let mut arc = Entity::new(EntityType::Arc(dxf::entities::Arc::new(
+                    point(hinge),
+                    hinge.distance(leaf_end),
+                    start.rem_euclid(360.0),
+                    end.rem_euclid(360.0),
+                )));
+                arc.common.layer = DXF_LAYER_DOORS.into();
+                drawing.add_entity(arc);
+            }
+            crate::model::OpeningKind::Window => {
+                for (a, b) in window_lines(o) {
+                    drawing.add_entity(line(a, b, DXF_LAYER_WINDOWS));
+                }
+            }
+            crate::model::OpeningKind::Opening => {
+                let jamb = o.inward * WINDOW_HALF_DEPTH_MAX;
+                for p in [o.from, o.to] {
+                    drawing.add_entity(line(p - jamb, p + jamb, DXF_LAYER_OPENINGS));
+                }
+            }
+        }
     }
     let mut bytes = Vec::new();
     drawing
@@ -271,6 +527,101 @@ mod tests {
                 && (l[0].min(l[2]) - lo).abs() < 1e-6
                 && (l[0].max(l[2]) - hi).abs() < 1e-6
         })
+    }
+
+    #[test]
+    fn doors_and_windows_are_drawn_as_plans_draw_them() {
+        use crate::model::{DoorSwing, LayoutOpening, Opening, OpeningKind, WallRef};
+        let mut layout = walls_layout(&l_walls(), Some(1.0));
+        let wall_of = |i: usize| WallRef::Region(layout.planes[i].members[0]);
+        let opening = |id, plane: usize, kind, along, swing| LayoutOpening {
+            opening: Opening {
+                id,
+                wall: wall_of(plane),
+                kind,
+                along,
+                sill: if kind == OpeningKind::Door { 0.0 } else { 0.9 },
+                head: 2.0,
+                swing,
+            },
+            plane,
+            corners: [glam::DVec3::ZERO; 4],
+        };
+        layout.openings = vec![
+            opening(
+                0,
+                0,
+                OpeningKind::Door,
+                [1.0, 1.9],
+                Some(DoorSwing::DEFAULT),
+            ),
+            opening(1, 0, OpeningKind::Window, [2.5, 3.7], None),
+        ];
+        let svg = floorplan_svg(&layout);
+        // The first wall (4 long) is drawn as its three pieces around the two openings.
+        for k in 0..3 {
+            assert!(svg.contains(&format!("id=\"wall-0-piece-{k}\"")), "{svg}");
+        }
+        assert!(!svg.contains("id=\"wall-0\""), "{svg}");
+        assert!(svg.contains("id=\"door-0\"") && svg.contains("class=\"swing\""));
+        assert!(svg.contains("id=\"window-1\"") && svg.contains("class=\"glass\""));
+
+        let bytes = floorplan_dxf(&layout).unwrap();
+        let drawing = dxf::Drawing::load(&mut bytes.as_slice()).unwrap();
+        let mut arcs = Vec::new();
+        let mut lines: Vec<(String, f64)> = Vec::new();
+        for e in drawing.entities() {
+            match &e.specific {
+                dxf::entities::EntityType::Arc(a) => arcs.push((e.common.layer.clone(), a.clone())),
+                dxf::entities::EntityType::Line(l) => lines.push((
+                    e.common.layer.clone(),
+                    ((l.p2.x - l.p1.x).powi(2) + (l.p2.y - l.p1.y).powi(2)).sqrt(),
+                )),
+                _ => {}
+            }
+        }
+        assert_eq!(arcs.len(), 1);
+        let (layer, arc) = &arcs[0];
+        assert_eq!(layer, DXF_LAYER_DOORS);
+        assert!((arc.radius - 0.9).abs() < 1e-9);
+        let sweep = (arc.end_angle - arc.start_angle).rem_euclid(360.0);
+        assert!((sweep - 90.0).abs() < 1e-6, "{arc:?}");
+        // The arc runs from the leaf's end (the hinge at x 1, the leaf 0.9 across the
+        // wall) to the closed side (x 1.9 on the wall).
+        let end_at = |degrees: f64| {
+            let r = degrees.to_radians();
+            (
+                arc.center.x + arc.radius * r.cos(),
+                arc.center.y + arc.radius * r.sin(),
+            )
+        };
+        let mut ends = [end_at(arc.start_angle), end_at(arc.end_angle)];
+        ends.sort_by(|a, b| a.0.total_cmp(&b.0));
+        assert!((ends[0].0 - 1.0).abs() < 1e-9 && (ends[0].1.abs() - 0.9).abs() < 1e-9);
+        assert!(
+            (ends[1].0 - 1.9).abs() < 1e-9 && ends[1].1.abs() < 1e-9,
+            "{ends:?}"
+        );
+        let leaf: Vec<_> = lines.iter().filter(|(l, _)| l == DXF_LAYER_DOORS).collect();
+        assert_eq!(leaf.len(), 1);
+        assert!((leaf[0].1 - 0.9).abs() < 1e-9);
+        let glass: Vec<_> = lines
+            .iter()
+            .filter(|(l, _)| l == DXF_LAYER_WINDOWS)
+            .collect();
+        assert_eq!(glass.len(), 2);
+        assert!(glass.iter().all(|(_, length)| (length - 1.2).abs() < 1e-9));
+        // The walls' lines add up to the walls' lengths less the two openings.
+        let walls: f64 = lines
+            .iter()
+            .filter(|(l, _)| l == DXF_LAYER_WALLS)
+            .map(|(_, d)| d)
+            .sum();
+        let total: f64 = l_walls().iter().map(|[a, b]| a.distance(*b)).sum();
+        assert!(
+            (walls - (total - 0.9 - 1.2)).abs() < 1e-9,
+            "{walls} {total}"
+        );
     }
 
     /// Every length of the SVG sits beside its wall: its box (from the text's size) is

@@ -175,6 +175,9 @@ pub struct RoomGroundTruth {
     /// The rooms these planes belong to: one for a room, several for a flat (a scene read
     /// whole), each with its plane ids.
     pub rooms: Vec<TruthRoom>,
+    /// The doors and windows in these planes' walls (Structured3D `semantics` of type
+    /// `door` and `window`).
+    pub openings: Vec<super::TruthOpening>,
 }
 
 /// One annotated room of a capture: its id and its planes' ids.
@@ -226,6 +229,12 @@ impl RoomInput {
                     .copied()
                     .collect(),
                 rooms: vec![room.clone()],
+                openings: truth
+                    .openings
+                    .iter()
+                    .filter(|o| keep(o.wall))
+                    .copied()
+                    .collect(),
             }),
         })
     }

@@ -25,6 +25,7 @@ use serde_json::json;
 
 pub use flat::{SynthFlat, generate_flat};
 pub use footprint::Shape;
+use scene::DecalKind;
 pub use scene::RoomGeometry;
 
 use crate::geom::{Intrinsics, Pose};
@@ -129,6 +130,12 @@ pub(super) fn pick<T: Copy>(rng: &mut impl Rng, items: &[T]) -> T {
     items[rng.random_range(0..items.len())]
 }
 
+/// The first plane, junction and line id of a room's doors and windows in its annotation
+/// (past every room's own ids).
+const OPENING_ID_BASE: u32 = 1_000_000;
+/// The first `semantics` id of a room's doors and windows.
+const OPENING_SEMANTIC_BASE: u32 = 2_000_000;
+
 /// The first plane, junction and line id of a room's annotation: 0 for a scene of one
 /// room; past the previous rooms' ids in a flat, whose rooms share one annotation.
 #[derive(Clone, Copy, Debug, Default)]
@@ -209,6 +216,70 @@ fn annotation(
         })
         .collect();
     let plane_ids: Vec<u32> = planes.iter().map(|p| p.id).collect();
+    // Doors and windows: each one face in its wall's plane (a rectangle of 4 junctions and
+    // 4 lines) and a `semantics` entry naming it, as Structured3D lists openings. Their
+    // ids sit apart from the rooms' (a flat's rooms number theirs one after another).
+    let mut planes = planes;
+    let mut opening_semantics = Vec::new();
+    let walls_face = 2;
+    for (k, decal) in room
+        .decals
+        .iter()
+        .filter(|d| matches!(d.kind, DecalKind::Door | DecalKind::Window))
+        .enumerate()
+    {
+        let face = walls_face + decal.wall;
+        let base = OPENING_ID_BASE + 64 * first.plane + 4 * k as u32;
+        let plane_index = planes.len();
+        let plane = room.face_plane(face).transformed(world_from_local);
+        planes.push(AnnotationPlane {
+            id: OPENING_ID_BASE + 16 * first.plane + k as u32,
+            kind: "wall".into(),
+            normal: plane.normal.to_array(),
+            offset: plane.offset * 1000.0,
+        });
+        let wall = room.walls[decal.wall];
+        let along = (wall.b - wall.a).normalize();
+        let at = |s: f64, z: f64| {
+            let p = wall.a + along * s;
+            DVec3::new(p.x, p.y, z)
+        };
+        let corners = [
+            at(decal.along_m.0, decal.height_m.0),
+            at(decal.along_m.1, decal.height_m.0),
+            at(decal.along_m.1, decal.height_m.1),
+            at(decal.along_m.0, decal.height_m.1),
+        ];
+        let first_junction = junctions.len();
+        for (c, corner) in corners.iter().enumerate() {
+            junctions.push(Junction3d {
+                id: base + c as u32,
+                coordinate: mm(*corner),
+            });
+        }
+        for e in 0..4 {
+            let (a, b) = (corners[e], corners[(e + 1) % 4]);
+            lines.push(Line3dRecord {
+                id: base + e as u32,
+                point: mm(a),
+                direction: world_from_local
+                    .transform_vector((b - a).normalize())
+                    .to_array(),
+            });
+            line_junctions.push([first_junction + e, first_junction + (e + 1) % 4]);
+            // Its own plane only: the opening's lines are not the room's.
+            line_planes.push([plane_index, plane_index]);
+        }
+        opening_semantics.push(Semantic {
+            id: i64::from(OPENING_SEMANTIC_BASE + 16 * first.plane + k as u32),
+            kind: match decal.kind {
+                DecalKind::Door => "door",
+                _ => "window",
+            }
+            .into(),
+            plane_ids: vec![OPENING_ID_BASE + 16 * first.plane + k as u32],
+        });
+    }
     let plane_line: Vec<Vec<u8>> = (0..planes.len())
         .map(|p| line_planes.iter().map(|lp| lp.contains(&p) as u8).collect())
         .collect();
@@ -224,11 +295,13 @@ fn annotation(
         junctions,
         lines,
         planes,
-        semantics: vec![Semantic {
+        semantics: std::iter::once(Semantic {
             id: room_id,
             kind: room_type.into(),
             plane_ids: plane_ids.clone(),
-        }],
+        })
+        .chain(opening_semantics)
+        .collect(),
         plane_line_matrix: json!(plane_line),
         line_junction_matrix: json!(line_junction),
         cuboids: json!([]),
