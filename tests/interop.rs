@@ -1,8 +1,10 @@
 //! Files other tools read and write, checked by those tools: COLMAP models read and written
 //! by PyPI `pycolmap` (COLMAP's own reader and writer), and nerfstudio's `transforms.json`
-//! read back, on the Structured3D fixture room.
+//! read back, on the Structured3D fixture room; the floor plans' doors and windows read by
+//! `ezdxf` and `svgelements`.
 //!
-//! Needs python3 with pycolmap (`.ci/run` installs it); without it the tests fail and say so.
+//! Needs python3 with pycolmap, ezdxf and svgelements (`.ci/run` installs them); without
+//! them the tests fail and say so.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers may fail loudly
 
 use std::path::Path;
@@ -634,4 +636,116 @@ with zipfile.ZipFile(sys.argv[1], "w") as z:
         "{stderr}"
     );
     assert!(!marker.exists(), "the file's command ran");
+}
+
+/// ezdxf and svgelements read the door and the window of an edited demo layout's floor
+/// plans: on the DXF layers `doors` (the leaf, a LINE, and its swing, a quarter ARC as
+/// wide as the door) and `windows` (two LINEs as wide as the window), and in the SVG as
+/// the groups `door-1` (a leaf line and an arc path) and `window-2` (two lines).
+#[test]
+fn floor_plans_doors_and_windows_read_by_ezdxf_and_svgelements() {
+    use roomlayout::model::{Edit, Opening, OpeningKind, WallRef};
+    let room = roomlayout::synth::demo_room().unwrap();
+    let out = common::demo_run();
+    // The longest wall, long enough for both.
+    let length =
+        |p: &&roomlayout::model::LayoutPlane| p.wall.map_or(0.0, |g| g.extent.1 - g.extent.0);
+    let wall = out
+        .layout
+        .planes
+        .iter()
+        .filter(|p| p.wall.is_some())
+        .max_by(|a, b| length(a).total_cmp(&length(b)))
+        .map(|p| WallRef::Region(p.members[0]))
+        .unwrap();
+    let opening = |id, kind, along, sill| Edit::AddOpening {
+        opening: Opening {
+            id,
+            wall,
+            kind,
+            along,
+            sill,
+            head: 2.0,
+            swing: None,
+        },
+    };
+    let edits = vec![
+        opening(1, OpeningKind::Door, [0.3, 1.2], 0.0),
+        opening(2, OpeningKind::Window, [1.6, 2.8], 0.9),
+    ];
+    let (_, layout) = roomlayout::edit::edited_layout(
+        &out.views,
+        &out.clusters,
+        out.scene.scale,
+        &out.thresholds,
+        &edits,
+    )
+    .unwrap();
+    let factor = layout.metres_per_unit.unwrap_or(1.0);
+    let dir = tempfile::tempdir().unwrap();
+    roomlayout::io::export::write_layout(dir.path(), &layout, &room, &out.scene, &edits, None)
+        .unwrap();
+    let read = python(
+        r#"
+import json, sys
+import ezdxf, svgelements
+doc = ezdxf.readfile(sys.argv[1])
+entities = [(e.dxf.layer, e.dxftype(), e) for e in doc.modelspace()]
+def length(e):
+    return ((e.dxf.end.x - e.dxf.start.x) ** 2 + (e.dxf.end.y - e.dxf.start.y) ** 2) ** 0.5
+out = {
+    "door_lines": [length(e) for l, t, e in entities if l == "doors" and t == "LINE"],
+    "door_arcs": [[e.dxf.radius, (e.dxf.end_angle - e.dxf.start_angle) % 360]
+                  for l, t, e in entities if l == "doors" and t == "ARC"],
+    "window_lines": [length(e) for l, t, e in entities if l == "windows" and t == "LINE"],
+}
+svg = svgelements.SVG.parse(sys.argv[2])
+groups = {g.id: g for g in svg.elements() if isinstance(g, svgelements.Group) and g.id}
+def kinds(group):
+    return sorted(type(e).__name__ for e in group.select() if e is not group
+                  and not isinstance(e, svgelements.Group))
+out["svg_door"] = kinds(groups["door-1"]) if "door-1" in groups else None
+out["svg_window"] = kinds(groups["window-2"]) if "window-2" in groups else None
+print(json.dumps(out))
+"#,
+        &[
+            dir.path().join("floorplan.dxf").to_str().unwrap(),
+            dir.path().join("floorplan.svg").to_str().unwrap(),
+        ],
+    );
+    let read: serde_json::Value = serde_json::from_str(&read).unwrap();
+    let numbers = |key: &str| -> Vec<f64> {
+        read[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    let door = numbers("door_lines");
+    assert_eq!(door.len(), 1, "{read}");
+    assert!((door[0] - 0.9 * factor).abs() < 1e-6, "{read}");
+    let arcs = read["door_arcs"].as_array().unwrap();
+    assert_eq!(arcs.len(), 1, "{read}");
+    assert!(
+        (arcs[0][0].as_f64().unwrap() - 0.9 * factor).abs() < 1e-6,
+        "{read}"
+    );
+    assert!((arcs[0][1].as_f64().unwrap() - 90.0).abs() < 1e-6, "{read}");
+    let window = numbers("window_lines");
+    assert_eq!(window.len(), 2, "{read}");
+    assert!(
+        window.iter().all(|l| (l - 1.2 * factor).abs() < 1e-6),
+        "{read}"
+    );
+    assert_eq!(
+        read["svg_door"],
+        serde_json::json!(["Path", "SimpleLine"]),
+        "{read}"
+    );
+    assert_eq!(
+        read["svg_window"],
+        serde_json::json!(["SimpleLine", "SimpleLine"]),
+        "{read}"
+    );
 }

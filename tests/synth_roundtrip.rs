@@ -229,7 +229,7 @@ fn doors_and_windows_are_written_read_back_and_scored() {
     );
     for (seed, shape) in [(3, Shape::Rectangle), (5, Shape::U), (7, Shape::L)] {
         let options = SynthOptions {
-            views: 2..=2,
+            views: 4..=4,
             shapes: vec![shape],
             ..SynthOptions::default()
         };
@@ -272,11 +272,16 @@ fn doors_and_windows_are_written_read_back_and_scored() {
                 a + up * o.head_m,
             ]
         };
-        let given: Vec<_> = truth
-            .openings
-            .iter()
-            .map(|o| (o.kind, corners(o, 0.0)))
-            .collect();
+        // Only the openings a photo shows count (the views may miss a wall's).
+        let truth_views = roomlayout::infer::oracle::Oracle::new(
+            &room,
+            roomlayout::model::OracleOptions::exact(0),
+        )
+        .unwrap()
+        .views;
+        let visible = roomlayout::eval::openings::visible_openings(&truth_views, &truth.openings);
+        assert!(!visible.is_empty());
+        let given: Vec<_> = visible.iter().map(|o| (o.kind, corners(o, 0.0))).collect();
         let poses: Vec<_> = room
             .views
             .iter()
@@ -284,15 +289,15 @@ fn doors_and_windows_are_written_read_back_and_scored() {
             .collect();
         let planes: Vec<_> = truth.planes.iter().map(|p| p.plane).collect();
         let score = roomlayout::eval::score_planes(&room, &planes, &given, &poses, true).unwrap();
-        assert_eq!(score.openings.matched, truth.openings.len());
+        assert_eq!(score.openings.gt_openings, visible.len());
+        assert_eq!(score.openings.matched, visible.len());
         assert_eq!(
             (score.openings.precision(), score.openings.recall()),
             (1.0, 1.0)
         );
         assert!(score.openings.mean_width_error_m.unwrap() < 1e-9);
         // Moved by their own width along the wall: no overlap, nothing matched.
-        let moved: Vec<_> = truth
-            .openings
+        let moved: Vec<_> = visible
             .iter()
             .map(|o| (o.kind, corners(o, o.width_m())))
             .collect();

@@ -36,6 +36,11 @@ pub(super) struct EvalArgs {
     /// evaluating (`--merge` is the wall merge method's).
     #[arg(long, value_name = "PART", num_args = 1.., conflicts_with_all = ["dataset", "shard"])]
     merge_shards: Vec<PathBuf>,
+    /// Put each room's annotated doors and windows in its layout's walls (as opening
+    /// edits) before scoring: measures the openings' path from an annotation to a scored
+    /// layout (a run's own layouts have no openings).
+    #[arg(long)]
+    openings_from_annotation: bool,
 }
 
 /// Evaluates the dataset (or one shard of it, or merges shards) with a progress bar and
@@ -45,7 +50,8 @@ pub(super) fn eval(args: EvalArgs, console: Console) -> anyhow::Result<()> {
     if !args.merge_shards.is_empty() {
         return merge(&args.merge_shards, args.json.as_ref(), &console);
     }
-    let options = args.pipeline.options_for("eval")?;
+    let mut options = args.pipeline.options_for("eval")?;
+    options.openings_from_annotation = args.openings_from_annotation;
     let Some(dataset) = args.dataset.as_deref() else {
         anyhow::bail!("eval: give a dataset, or --merge-shards PART…");
     };
@@ -202,6 +208,18 @@ fn print_report(
         show(pooled.footprint_iou.mean),
         pooled.footprint_iou.count,
     ));
+    let openings = &pooled.openings;
+    if openings.gt_openings + openings.predicted_openings > 0 {
+        console.say(format!(
+            "doors and windows: precision {:.4} recall {:.4} ({} of {} annotated matched, {} in the layouts; width error {} m)",
+            pooled.opening_precision,
+            pooled.opening_recall,
+            openings.matched,
+            openings.gt_openings,
+            openings.predicted_openings,
+            show(openings.mean_width_error_m),
+        ));
+    }
     match (rra, rta, maa) {
         (Some(a), Some(b), Some(c)) => {
             console.say(format!("RRA@15 {a:.4}  RTA@15 {b:.4}  mAA@30 {c:.4}"))

@@ -349,6 +349,7 @@ impl PipelineArgs {
             points_on_rays: self.points_on_rays,
             exif_focal: false,
             unboxed_planes: self.unboxed_planes,
+            openings_from_annotation: false,
         })
     }
 }

@@ -14,7 +14,7 @@ use super::report::{FailedRoom, Report, RoomOutcome, pool};
 use super::{evaluate_room, ground_truth_plane_count};
 use crate::io::structured3d::{find_rooms, read_room, split_multiview};
 use crate::model::{PoseSource, RunOptions};
-use crate::pipeline::run as run_pipeline;
+use crate::pipeline::{RunOutput, run as run_pipeline};
 use crate::{Error, Result};
 
 /// A dataset's evaluation: the pooled report and every room's outcome.
@@ -249,6 +249,24 @@ struct Evaluated {
     poses_given: bool,
 }
 
+/// `output` with the room's annotated openings put in its layout's walls when `options`
+/// ask for it (`openings_from_annotation`), else as it is.
+fn with_annotated_openings(
+    room: &crate::model::RoomInput,
+    mut output: RunOutput,
+    options: &RunOptions,
+    poses_given: bool,
+) -> Result<RunOutput> {
+    if !options.openings_from_annotation {
+        return Ok(output);
+    }
+    let edits = super::openings::annotated_opening_edits(room, &output, poses_given)?;
+    let (clusters, layout) = crate::pipeline::edited_run(&output, &edits, &mut None)?;
+    output.clusters = clusters;
+    output.layout = layout;
+    Ok(output)
+}
+
 /// Evaluates every room under `dataset` (a root, a scene or a room) with `options`.
 /// `progress(done, total)` is called as rooms finish (from worker threads). Rooms with
 /// fewer than two views are skipped and rooms that fail are counted, each with its
@@ -325,6 +343,7 @@ fn evaluate_rooms(
                     views: None,
                 }),
                 Ok(room) => match run_pipeline(&room, options, &|_, _| {}, cancel)
+                    .and_then(|output| with_annotated_openings(&room, output, options, poses_given))
                     .and_then(|output| evaluate_room(&room, &output, poses_given))
                 {
                     Ok(m) => RoomOutcome::Evaluated(m),

@@ -297,7 +297,7 @@ pub fn score_planes(
         true_positives: compared.true_positives(),
         openings: super::openings::score_openings(
             &compared.gt.planes,
-            &compared.gt.openings,
+            &super::openings::visible_openings(&truth_views, &compared.gt.openings),
             openings,
             &compared.gt_from_pred,
             compared.scale,

@@ -196,6 +196,10 @@ pub struct RoomMetrics {
     /// plane at 10°/0.15 m: the planes a run invented or put in the wrong place.
     #[serde(default)]
     pub unmatched_planes: Vec<usize>,
+    /// The layout's doors and windows against the annotated ones (none predicted unless
+    /// placed by edits, or from the annotation with `openings_from_annotation`).
+    #[serde(default)]
+    pub openings: OpeningScore,
 }
 
 /// A view metric that is NaN (not measurable) is `null` in JSON and NaN again when read.
@@ -301,7 +305,15 @@ pub fn evaluate_room(
             )
         })
         .collect();
+    let openings = score_openings(
+        &compared.gt.planes,
+        &openings::visible_openings(truth_views, &compared.gt.openings),
+        &predicted_openings(&output.layout),
+        &gt_from_pred,
+        scale,
+    );
     Ok(RoomMetrics {
+        openings,
         room: room.name.clone(),
         gt_planes: compared.gt_planes.len(),
         predicted_planes: compared.counted.len(),
@@ -396,12 +408,15 @@ pub fn evaluate_rooms(
             .filter(|p| truth_room.plane_ids.contains(&p.id) && visible.contains(&p.id))
             .map(|p| p.plane)
             .collect();
-        let truth_openings: Vec<crate::model::TruthOpening> = truth
-            .openings
-            .iter()
-            .filter(|o| truth_room.plane_ids.contains(&o.wall))
-            .copied()
-            .collect();
+        let truth_openings: Vec<crate::model::TruthOpening> = openings::visible_openings(
+            &in_room,
+            &truth
+                .openings
+                .iter()
+                .filter(|o| truth_room.plane_ids.contains(&o.wall))
+                .copied()
+                .collect::<Vec<_>>(),
+        );
         let mut openings = OpeningScore::default();
         let (run_room, views, predicted) = match best.get(truth_room.id.as_str()) {
             Some(&(k, _)) => {

@@ -2,7 +2,7 @@
 //! overlap along the wall; precision, recall and the mean width error.
 
 use glam::DVec3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::geom::Pose;
 use crate::model::{OpeningKind, RoomPlane, TruthOpening};
@@ -12,6 +12,41 @@ use super::PlaneThreshold;
 /// Two openings overlap enough to match when the intersection of their extents along
 /// the wall over their union is at least this.
 pub const OPENING_MIN_OVERLAP: f64 = 0.5;
+
+/// The annotated openings some photo shows: a point of its face (its centre or a point a
+/// quarter in from a side, at mid-height) projects into a view onto its host wall's
+/// label. An opening in a wall no photo shows, or hidden behind another wall, is neither
+/// required of a layout nor counted against it, as planes no view sees are not.
+pub fn visible_openings(
+    truth_views: &[crate::infer::oracle::OracleView],
+    openings: &[TruthOpening],
+) -> Vec<TruthOpening> {
+    openings
+        .iter()
+        .filter(|o| {
+            let middle = (o.sill_m + o.head_m) / 2.0;
+            [0.25, 0.5, 0.75].iter().any(|&t| {
+                let point = o.ends[0] + (o.ends[1] - o.ends[0]) * t + DVec3::Z * middle;
+                truth_views.iter().any(|view| {
+                    let cam = view.world_from_cam.inverse().transform_point(point);
+                    let Some(pixel) = view.intrinsics.project(cam) else {
+                        return false;
+                    };
+                    if !view.intrinsics.contains(pixel) {
+                        return false;
+                    }
+                    let (column, row) = (pixel.x as usize, pixel.y as usize);
+                    let index = row * view.intrinsics.width as usize + column;
+                    view.labels
+                        .get(index)
+                        .and_then(|&label| view.plane_ids.get(label as usize).copied().flatten())
+                        == Some(o.wall)
+                })
+            })
+        })
+        .copied()
+        .collect()
+}
 
 /// The openings of a layout as [`score_openings`] takes them.
 pub fn predicted_openings(layout: &crate::model::Layout) -> Vec<PredictedOpening> {
@@ -27,7 +62,7 @@ pub fn predicted_openings(layout: &crate::model::Layout) -> Vec<PredictedOpening
 pub type PredictedOpening = (OpeningKind, [DVec3; 4]);
 
 /// How a layout's openings compare with the annotated ones.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct OpeningScore {
     /// Annotated doors and windows of the room.
     pub gt_openings: usize,
@@ -163,4 +198,98 @@ pub fn score_openings(
         matched,
         mean_width_error_m: (matched > 0).then(|| error_sum / matched as f64),
     }
+}
+
+/// The room's annotated doors and windows as opening edits on `output`'s layout: each
+/// one put in the layout wall that pairs with its host wall (within 10°/0.15 m, the
+/// nearest by mean end error, as the wall-end measure pairs them), at its sides projected
+/// on that wall and its sill and head, all mapped into the run's frame and unit by the
+/// plane metrics' similarity. Only the openings some photo shows ([`visible_openings`]).
+/// One whose wall the layout lacks is left out (it then counts as missed); one reaching
+/// past its wall's end is cut at it.
+pub fn annotated_opening_edits(
+    room: &crate::model::RoomInput,
+    output: &crate::pipeline::RunOutput,
+    poses_given: bool,
+) -> crate::Result<Vec<crate::model::Edit>> {
+    use crate::model::{Edit, Opening, wall_ref_of};
+    let Some(truth) = room.ground_truth.as_ref() else {
+        return Ok(Vec::new());
+    };
+    let truth_views = super::run_truth_views(room, output)?;
+    let visible = visible_openings(&truth_views, &truth.openings);
+    let true_poses: Vec<Pose> = truth_views.iter().map(|v| v.world_from_cam).collect();
+    let (gt_from_pred, scale) =
+        super::gt_from_prediction(&output.scene.world_from_cam, &true_poses, poses_given)?;
+    let pred_from_gt = gt_from_pred.inverse();
+    let to_pred = |p: DVec3| pred_from_gt.transform_point(p) / scale;
+    let layout = &output.layout;
+    let layout_from_world = layout.world_from_layout.inverse();
+    let (angle, distance) = (
+        PlaneThreshold::HEADLINE.angle_deg(),
+        PlaneThreshold::HEADLINE.distance_m(),
+    );
+    let mut edits = Vec::new();
+    for (k, gt) in visible.iter().enumerate() {
+        let Some(host) = truth.planes.iter().find(|p| p.id == gt.wall) else {
+            continue;
+        };
+        let Some(host_ends) = truth.wall_ends.iter().find(|w| w.id == gt.wall) else {
+            continue;
+        };
+        // The layout wall within the thresholds of the host whose ends are nearest.
+        let best = layout
+            .planes
+            .iter()
+            .filter(|p| p.wall.is_some())
+            .filter_map(|p| {
+                let mapped = super::plane_to_gt(&p.plane, &gt_from_pred, scale);
+                let aligned = if mapped.normal.dot(host.plane.normal) < 0.0 {
+                    mapped.flipped()
+                } else {
+                    mapped
+                };
+                let ok = mapped.unoriented_angle_deg_to(&host.plane) < angle
+                    && (aligned.offset - host.plane.offset).abs() < distance;
+                let errors = super::extent::wall_end_errors(
+                    &p.polygon,
+                    host_ends,
+                    &gt_from_pred,
+                    scale,
+                    truth.world_up,
+                )?;
+                ok.then_some((errors[0] + errors[1], p))
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        let Some((_, plane)) = best else {
+            continue;
+        };
+        let (Some(wall), Some(wall_ref)) = (plane.wall, wall_ref_of(plane)) else {
+            continue;
+        };
+        let along = |p: DVec3| {
+            let q = layout_from_world.transform_point(to_pred(p));
+            glam::DVec2::new(q.x, q.z).dot(wall.direction) - wall.extent.0
+        };
+        let (a, b) = (along(gt.ends[0]), along(gt.ends[1]));
+        // Clamped to the wall: a wall whose end no photo shows is shorter than its
+        // annotation, and the opening's overlap then says how much of it is placed.
+        let length = wall.extent.1 - wall.extent.0;
+        let (a, b) = (a.min(b).max(0.0), a.max(b).min(length));
+        if b - a <= 1e-6 {
+            continue;
+        }
+        edits.push(Edit::AddOpening {
+            opening: Opening {
+                id: k,
+                wall: wall_ref,
+                kind: gt.kind,
+                along: [a, b],
+                sill: gt.sill_m / scale,
+                head: (gt.head_m / scale).min(wall.height.1 - wall.height.0),
+                swing: None,
+            },
+        });
+    }
+    Ok(edits)
 }

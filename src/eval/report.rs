@@ -107,6 +107,12 @@ pub struct Report {
     pub pose_pairs_failed: usize,
     /// Each evaluated room's own counts and extent figures.
     pub per_room: Vec<RoomSummary>,
+    /// Doors and windows, pooled over the evaluated rooms.
+    pub openings: crate::eval::OpeningScore,
+    /// `openings`' precision (matched over predicted).
+    pub opening_precision: f64,
+    /// `openings`' recall (matched over annotated).
+    pub opening_recall: f64,
 }
 
 /// One evaluated room in a report.
@@ -205,7 +211,15 @@ pub fn pool(outcomes: &[RoomOutcome], poses_given: bool) -> Report {
         let (a, b, c) = pose_accuracy(&errors);
         (Some(a), Some(b), Some(c))
     };
+    let openings = metrics
+        .iter()
+        .fold(crate::eval::OpeningScore::default(), |pooled, m| {
+            pooled.pooled(&m.openings)
+        });
     Report {
+        opening_precision: openings.precision(),
+        opening_recall: openings.recall(),
+        openings,
         rooms: metrics.len(),
         rooms_failed_unknown_gt: failed.iter().filter(|f| f.gt_planes.is_none()).count(),
         rooms_failed: failed,

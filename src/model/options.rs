@@ -77,6 +77,12 @@ pub struct RunOptions {
     /// Off by default: it recovered walls on both generators but cost the 20 synth rooms
     /// precision at other oracle seeds (docs/evaluation.md, "Both generators").
     pub unboxed_planes: bool,
+    /// `eval`: the room's annotated doors and windows put in each layout's walls (as
+    /// opening edits, [`crate::eval::openings::annotated_opening_edits`]) before it is
+    /// scored, so that the openings' path from an annotation to a scored layout is
+    /// measured. Off: a run's layouts have no openings.
+    #[serde(default)]
+    pub openings_from_annotation: bool,
 }
 
 impl Default for RunOptions {
@@ -92,6 +98,7 @@ impl Default for RunOptions {
             points_on_rays: false,
             exif_focal: false,
             unboxed_planes: false,
+            openings_from_annotation: false,
         }
     }
 }
