@@ -139,6 +139,64 @@ fn settings_turn_on_the_planes_no_box_took() {
     assert!(h.state().state().options.unboxed_planes);
 }
 
+/// A door put in a wall through the window's state is drawn in the plan (frames run with
+/// it), said in the status bar, undone with its edit, and deleting its wall says the door
+/// goes with it.
+#[test]
+fn a_door_in_a_wall_is_shown_said_and_undone() {
+    use roomlayout::model::{Opening, OpeningKind, WallRef};
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path(), None);
+    settle(&mut h);
+    let layout = &h.state().state().result.as_ref().unwrap().layout;
+    let wall = layout
+        .planes
+        .iter()
+        .find(|p| p.wall.is_some_and(|g| g.extent.1 - g.extent.0 > 1.5))
+        .map(|p| WallRef::Region(p.members[0]))
+        .unwrap();
+    let door = Edit::AddOpening {
+        opening: Opening {
+            id: 1,
+            wall,
+            kind: OpeningKind::Door,
+            along: [0.2, 1.1],
+            sill: 0.0,
+            head: 2.0,
+            swing: None,
+        },
+    };
+    h.state_mut().state_mut().edit(door).unwrap();
+    h.run();
+    let state = h.state().state();
+    assert_eq!(state.result.as_ref().unwrap().layout.openings.len(), 1);
+    let status = state.status.clone().unwrap_or_default();
+    assert!(status.contains("put door 1"), "{status}");
+    h.state_mut()
+        .state_mut()
+        .edit(Edit::DeleteWall { wall })
+        .unwrap();
+    h.run();
+    let state = h.state().state();
+    assert!(state.result.as_ref().unwrap().layout.openings.is_empty());
+    let status = state.status.clone().unwrap_or_default();
+    assert!(status.contains("removes door 1 with its wall"), "{status}");
+    assert!(state.status_warns);
+    h.state_mut().state_mut().undo().unwrap();
+    h.run();
+    assert_eq!(
+        h.state()
+            .state()
+            .result
+            .as_ref()
+            .unwrap()
+            .layout
+            .openings
+            .len(),
+        1
+    );
+}
+
 #[test]
 fn a_bad_path_shows_an_error_and_keeps_the_room() {
     let dir = tempfile::tempdir().unwrap();
