@@ -293,3 +293,45 @@ pub fn annotated_opening_edits(
     }
     Ok(edits)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scores_pool_by_counts_and_the_width_error_by_matches() {
+        let a = OpeningScore {
+            gt_openings: 2,
+            predicted_openings: 2,
+            matched: 1,
+            mean_width_error_m: Some(0.3),
+        };
+        let b = OpeningScore {
+            gt_openings: 3,
+            predicted_openings: 2,
+            matched: 2,
+            mean_width_error_m: Some(0.0),
+        };
+        let pooled = a.pooled(&b).pooled(&OpeningScore::default());
+        assert_eq!(
+            (
+                pooled.gt_openings,
+                pooled.predicted_openings,
+                pooled.matched
+            ),
+            (5, 4, 3)
+        );
+        assert!((pooled.mean_width_error_m.unwrap() - 0.1).abs() < 1e-12);
+        assert!((pooled.precision() - 0.75).abs() < 1e-12);
+        assert!((pooled.recall() - 0.6).abs() < 1e-12);
+        // Nothing annotated and nothing predicted is perfect; something annotated and
+        // nothing predicted finds nothing.
+        assert_eq!(OpeningScore::default().precision(), 1.0);
+        let missed = OpeningScore {
+            gt_openings: 2,
+            ..OpeningScore::default()
+        };
+        assert_eq!((missed.precision(), missed.recall()), (0.0, 0.0));
+        assert_eq!(missed.mean_width_error_m, None);
+    }
+}

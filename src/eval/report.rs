@@ -281,6 +281,7 @@ mod tests {
             footprint_iou: Some(0.8),
             missed_planes: Vec::new(),
             unmatched_planes: Vec::new(),
+            openings: crate::eval::OpeningScore::default(),
         })
     }
 
