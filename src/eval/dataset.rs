@@ -260,8 +260,16 @@ fn with_annotated_openings(
     if !options.openings_from_annotation {
         return Ok(output);
     }
-    let edits = super::openings::annotated_opening_edits(room, &output, poses_given)?;
-    let (clusters, layout) = crate::pipeline::edited_run(&output, &edits, &mut None)?;
+    // One at a time: an opening the layout's wall cannot hold (its sill over the layout's
+    // ceiling) is refused alone and counts as missed, instead of failing the room.
+    let mut kept = Vec::new();
+    for edit in super::openings::annotated_opening_edits(room, &output, poses_given)? {
+        kept.push(edit);
+        if crate::pipeline::edited_run(&output, &kept, &mut None).is_err() {
+            kept.pop();
+        }
+    }
+    let (clusters, layout) = crate::pipeline::edited_run(&output, &kept, &mut None)?;
     output.clusters = clusters;
     output.layout = layout;
     Ok(output)

@@ -145,13 +145,13 @@ pub fn room_planes(
 /// Junctions (metres) closer than this to a plane lie on it.
 const ON_PLANE_M: f64 = 0.02;
 
-/// Each wall's floor corners. From the annotation's topology where its matrices fit
-/// (`planeLineMatrix` planes × lines, `lineJunctionMatrix` lines × junctions): the two
-/// junctions of the line the wall shares with a floor. Otherwise from geometry: the
-/// junctions on both the wall and a floor, used only when there are exactly two (coplanar
-/// walls share a plane equation, so more would be ambiguous). Walls without two ends are
-/// left out.
-fn wall_ends(annotation: &Annotation3d, planes: &[RoomPlane]) -> Vec<WallEnds> {
+/// An annotation's incidence matrices: planes × lines (`planeLineMatrix`) and lines ×
+/// junctions (`lineJunctionMatrix`).
+type Incidence = (Vec<Vec<f64>>, Vec<Vec<f64>>);
+
+/// The annotation's junctions (world, metres) and its incidence matrices where both fit
+/// its lists of planes, lines and junctions.
+fn junctions_and_topology(annotation: &Annotation3d) -> (Vec<DVec3>, Option<Incidence>) {
     let junctions: Vec<DVec3> = annotation
         .junctions
         .iter()
@@ -171,6 +171,17 @@ fn wall_ends(annotation: &Annotation3d, planes: &[RoomPlane]) -> Vec<WallEnds> {
         annotation.lines.len(),
         junctions.len(),
     ));
+    (junctions, topology)
+}
+
+/// Each wall's floor corners. From the annotation's topology where its matrices fit
+/// (`planeLineMatrix` planes × lines, `lineJunctionMatrix` lines × junctions): the two
+/// junctions of the line the wall shares with a floor. Otherwise from geometry: the
+/// junctions on both the wall and a floor, used only when there are exactly two (coplanar
+/// walls share a plane equation, so more would be ambiguous). Walls without two ends are
+/// left out.
+fn wall_ends(annotation: &Annotation3d, planes: &[RoomPlane]) -> Vec<WallEnds> {
+    let (junctions, topology) = junctions_and_topology(annotation);
     let position = |id: u32| annotation.planes.iter().position(|p| p.id == id);
     let floors: Vec<&RoomPlane> = planes
         .iter()
@@ -234,25 +245,7 @@ fn openings(
     planes: &[RoomPlane],
     ends: &[WallEnds],
 ) -> Vec<TruthOpening> {
-    let junctions: Vec<DVec3> = annotation
-        .junctions
-        .iter()
-        .map(|j| DVec3::from_array(j.coordinate) / 1000.0)
-        .collect();
-    let matrix = |value: &serde_json::Value, rows: usize, cols: usize| -> Option<Vec<Vec<f64>>> {
-        let m: Vec<Vec<f64>> = serde_json::from_value(value.clone()).ok()?;
-        (m.len() == rows && m.iter().all(|r| r.len() == cols)).then_some(m)
-    };
-    let topology = matrix(
-        &annotation.plane_line_matrix,
-        annotation.planes.len(),
-        annotation.lines.len(),
-    )
-    .zip(matrix(
-        &annotation.line_junction_matrix,
-        annotation.lines.len(),
-        junctions.len(),
-    ));
+    let (junctions, topology) = junctions_and_topology(annotation);
     let walls: Vec<(&RoomPlane, &WallEnds)> = planes
         .iter()
         .filter(|p| p.kind == PlaneKind::Wall)
