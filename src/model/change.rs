@@ -2,8 +2,8 @@
 //! wall that joins no other, the outline opening or closing, the area changing. The
 //! window appends it to the edit's status so that nothing changes silently.
 
-use super::edit::WallRef;
 use super::layout::{Layout, LayoutPlane};
+use super::wall_ref::WallRef;
 
 /// Relative change of the floor area below which it is not mentioned.
 const AREA_UNCHANGED: f64 = 1e-3;

@@ -14,9 +14,10 @@ mod pointmap;
 mod raster;
 mod reference;
 mod room;
+mod wall_ref;
 
 pub use change::{LayoutChange, describe_change, wall_ref_of};
-pub use edit::{Edit, RegionKind, Surface, WallEnd, WallRef};
+pub use edit::{Edit, RegionKind, Surface};
 pub use graph::{
     AUTO_COMPLETE_MAX_VIEWS, AUTO_NEIGHBOURS, AUTO_WINDOW, GraphChoice, PairGraph, WEAK_SIMILARITY,
     WeakView, check_connected, keyframes,
@@ -47,3 +48,4 @@ pub use room::{
     FocalPrior, FocalPriorKind, KnownCamera, PlaneKind, RoomGroundTruth, RoomInput, RoomPlane,
     Scale, TruthRoom, View, ViewGroundTruth, ViewPlane, WallEnds,
 };
+pub use wall_ref::{WallEnd, WallRef};

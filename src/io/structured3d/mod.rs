@@ -10,6 +10,7 @@
 mod build;
 mod files;
 mod inspect;
+mod topology;
 mod write;
 
 use std::path::{Path, PathBuf};
