@@ -157,9 +157,7 @@ impl RoomLayoutApp {
             }
         });
         ui.horizontal(|ui| {
-            // The label names the list for screen readers (and the accessibility check).
-            let into = ui.label("into");
-            egui::ComboBox::from_id_salt("move target")
+            let move_target = egui::ComboBox::from_id_salt("move target")
                 .selected_text(match self.move_target {
                     Some(c) => format!("cluster {c}"),
                     None => "move to…".into(),
@@ -173,8 +171,11 @@ impl RoomLayoutApp {
                         );
                     }
                 })
-                .response
-                .labelled_by(into.id);
+                .response;
+            // Named for screen readers (and the accessibility check) with no visible label.
+            move_target.widget_info(|| {
+                egui::WidgetInfo::labeled(egui::Role::ComboBox, true, "move the segment into")
+            });
             let can_move = segment.is_some() && self.move_target.is_some();
             self.button_ui(
                 ui,
