@@ -6,18 +6,11 @@ use glam::DVec2;
 use crate::model::{Edit, Layout, ViewPlanes, WallEnd, WallGeometry, WallRef};
 use crate::{Error, Result};
 
-/// The geometry of the wall `wall` names in `layout`: a detected wall by a member
-/// region, a drawn one by its id.
+/// The geometry of the wall `wall` names in `layout` ([`Layout::find_wall`]).
 fn wall_in(layout: &Layout, wall: WallRef) -> Result<WallGeometry> {
     layout
-        .planes
-        .iter()
-        .filter_map(|p| Some((p, p.wall?)))
-        .find(|(p, g)| match wall {
-            WallRef::Region(region) => g.drawn.is_none() && p.members.contains(&region),
-            WallRef::Drawn(id) => g.drawn == Some(id),
-        })
-        .map(|(_, g)| g)
+        .find_wall(wall)
+        .and_then(|i| layout.planes[i].wall)
         .ok_or_else(|| {
             Error::Invalid(format!(
                 "edit: {} is not in the layout (any more)",

@@ -178,55 +178,36 @@ pub(super) fn draw_plan(
     (plot.pointer_coordinate(), labels.into_boxes())
 }
 
-/// The layout's doors, windows and plain openings over its walls (layout x-z), as the
-/// floor plans draw them: the wall's gap in the plot's background colour, a door's leaf
-/// and swing, a window's two lines.
+/// The layout's doors, windows and plain openings over its walls (layout x-z), placed as
+/// the floor plans place them ([`crate::io::floorplan::plan_openings_scaled`]): the wall's
+/// gap in the plot's background colour, a door's leaf and swing, a window's two lines.
 fn draw_openings(plot: &mut egui_plot::PlotUi<'_>, layout: &crate::model::Layout) {
+    use crate::io::floorplan::{plan_openings_scaled, window_lines};
     use crate::model::OpeningKind;
     let background = plot.ctx().global_style().visuals.extreme_bg_color;
-    let layout_from_world = layout.world_from_layout.inverse();
-    for o in &layout.openings {
-        let Some(plane) = layout.planes.get(o.plane) else {
-            continue;
-        };
-        let Some(g) = plane.wall else {
-            continue;
-        };
-        let normal = DVec2::new(-g.direction.y, g.direction.x);
-        let at = |along: f64| g.direction * (g.extent.0 + along) + normal * g.position;
-        let (from, to) = (at(o.opening.along[0]), at(o.opening.along[1]));
-        let n = layout_from_world.transform_vector(plane.plane.normal);
-        let inward = DVec2::new(n.x, n.z).try_normalize().unwrap_or(normal);
-        let name = o.opening.describe();
-        let points =
-            |p: &[DVec2]| PlotPoints::from(p.iter().map(|q| [q.x, q.y]).collect::<Vec<_>>());
+    let ink = Color32::from_rgb(230, 230, 230);
+    let points = |p: &[DVec2]| PlotPoints::from(p.iter().map(|q| [q.x, q.y]).collect::<Vec<_>>());
+    for o in plan_openings_scaled(layout, 1.0) {
+        let name = format!("{} {}", o.kind.name(), o.id);
         plot.line(
-            Line::new(format!("{name} gap"), points(&[from, to]))
+            Line::new(format!("{name} gap"), points(&[o.from, o.to]))
                 .color(background)
                 .width(10.0),
         );
-        let ink = Color32::from_rgb(230, 230, 230);
-        match o.opening.kind {
+        match o.kind {
             OpeningKind::Door => {
-                let swing = o.opening.swing.unwrap_or(crate::model::DoorSwing::DEFAULT);
-                let (hinge, closed) = if swing.hinge_at_end_1 {
-                    (to, from)
-                } else {
-                    (from, to)
+                let Some((hinge, open)) = o.leaf else {
+                    continue;
                 };
-                let side = if swing.into_room { inward } else { -inward };
-                let width = from.distance(to);
-                let open = hinge + side * width;
+                let closed = if hinge == o.from { o.to } else { o.from };
+                let width = hinge.distance(open).max(1e-12);
                 plot.line(
                     Line::new(format!("{name} leaf"), points(&[hinge, open]))
                         .color(ink)
                         .width(2.5),
                 );
                 // The quarter arc from the open leaf's end to the closed side.
-                let (u, v) = (
-                    (open - hinge) / width.max(1e-12),
-                    (closed - hinge) / width.max(1e-12),
-                );
+                let (u, v) = ((open - hinge) / width, (closed - hinge) / width);
                 let arc: Vec<DVec2> = (0..=16)
                     .map(|k| {
                         let t = k as f64 / 16.0 * std::f64::consts::FRAC_PI_2;
@@ -240,11 +221,9 @@ fn draw_openings(plot: &mut egui_plot::PlotUi<'_>, layout: &crate::model::Layout
                 );
             }
             OpeningKind::Window => {
-                let half = (0.05 * from.distance(to)).min(0.06);
-                for k in [-1.0, 1.0] {
-                    let offset = inward * half * k;
+                for (a, b) in window_lines(&o) {
                     plot.line(
-                        Line::new(name.clone(), points(&[from + offset, to + offset]))
+                        Line::new(name.clone(), points(&[a, b]))
                             .color(Color32::from_rgb(150, 200, 255))
                             .width(1.5),
                     );

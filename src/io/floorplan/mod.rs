@@ -37,8 +37,8 @@ mod openings;
 #[cfg(test)]
 mod tests;
 
-pub use openings::{PlanOpening, plan_openings};
-use openings::{WINDOW_HALF_DEPTH_MAX, svg_openings, wall_pieces, window_lines};
+pub use openings::{PlanOpening, plan_openings, plan_openings_scaled, window_lines};
+use openings::{WINDOW_HALF_DEPTH_MAX, svg_openings, wall_pieces};
 
 /// A wall of the plan: its ends (layout x-z, scaled) and whether it was drawn by hand.
 #[derive(Clone, Copy, Debug, PartialEq)]

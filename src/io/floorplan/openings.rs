@@ -31,9 +31,14 @@ pub struct PlanOpening {
     pub leaf: Option<(DVec2, DVec2)>,
 }
 
-/// The openings of `layout` on the walls of [`plan_walls`], scaled the same way.
+/// The openings of `layout` on the walls of [`super::plan_walls`], scaled the same way.
 pub fn plan_openings(layout: &Layout) -> Vec<PlanOpening> {
-    let factor = layout.metres_per_unit.unwrap_or(1.0);
+    plan_openings_scaled(layout, layout.metres_per_unit.unwrap_or(1.0))
+}
+
+/// The openings of `layout` with plan coordinates `factor` times the layout's x-z (1: the
+/// layout's own unit, as the window's bird's-eye plan draws it).
+pub fn plan_openings_scaled(layout: &Layout, factor: f64) -> Vec<PlanOpening> {
     let layout_from_world = layout.world_from_layout.inverse();
     let wall_planes: Vec<usize> = layout
         .wall_order
@@ -109,8 +114,8 @@ pub(super) fn wall_pieces(
     pieces
 }
 
-/// A window's two lines across its gap, either side of the wall's line.
-pub(super) fn window_lines(o: &PlanOpening) -> [(DVec2, DVec2); 2] {
+/// A window's two lines across its gap, either side of the wall's line (plan unit).
+pub fn window_lines(o: &PlanOpening) -> [(DVec2, DVec2); 2] {
     let half = (WINDOW_HALF_DEPTH * o.from.distance(o.to)).min(WINDOW_HALF_DEPTH_MAX);
     let offset = o.inward * half;
     [
