@@ -31,13 +31,16 @@ pub(super) enum Action {
     ToolSelect,
     ToolEditWalls,
     ToolDrawWall,
+    ToolOpenings,
     ToolMeasure,
     ToggleLengths,
+    FlipSwing,
+    NextOpeningKind,
 }
 
 /// Every action with its shortcut. This is also the order shortcuts are consumed in:
 /// egui matches Ctrl+Z on Ctrl+Shift+Z too, so redo comes before undo.
-pub(super) const ACTIONS: [(Action, Modifiers, Key, &str); 22] = [
+pub(super) const ACTIONS: [(Action, Modifiers, Key, &str); 25] = [
     (
         Action::OpenFiles,
         Modifiers::COMMAND.plus(Modifiers::SHIFT),
@@ -85,7 +88,7 @@ pub(super) const ACTIONS: [(Action, Modifiers, Key, &str); 22] = [
         Action::NotWall,
         Modifiers::NONE,
         Key::Delete,
-        "delete the selected wall (edit walls tool), else mark the selected segment as not a wall",
+        "delete the selected opening, else the selected wall (edit walls tool), else mark the selected segment as not a wall",
     ),
     (
         Action::Redo,
@@ -139,6 +142,24 @@ pub(super) const ACTIONS: [(Action, Modifiers, Key, &str); 22] = [
         "bird's-eye: draw a wall (two clicks)",
     ),
     (
+        Action::ToolOpenings,
+        Modifiers::NONE,
+        Key::O,
+        "bird's-eye: openings (two clicks along a wall, or a rectangle on a photo, draw a door, window or opening; click one to select it, drag its sides)",
+    ),
+    (
+        Action::FlipSwing,
+        Modifiers::NONE,
+        Key::F,
+        "flip the selected door's swing (hinge side, then the side it opens to)",
+    ),
+    (
+        Action::NextOpeningKind,
+        Modifiers::NONE,
+        Key::K,
+        "the selected opening's next kind (door, window, plain opening)",
+    ),
+    (
         Action::ToolMeasure,
         Modifiers::NONE,
         Key::D,
@@ -169,10 +190,7 @@ impl RoomLayoutApp {
             Action::Cancel => {
                 if self.show_help {
                     self.show_help = false;
-                } else if self.panels.birdseye.drag.is_some()
-                    || self.panels.birdseye.drawing.is_some()
-                    || !self.panels.birdseye.measure.is_empty()
-                {
+                } else if self.panels.birdseye.busy() {
                     self.panels.birdseye.cancel();
                 } else {
                     self.cancel();
@@ -190,9 +208,12 @@ impl RoomLayoutApp {
                     .report_error("choose a cluster under move to… first"),
             },
             Action::OpenDemo => self.open_demo(),
+            Action::FlipSwing => self.after_edit(AppState::flip_selected_swing),
+            Action::NextOpeningKind => self.after_edit(AppState::next_kind_of_selected_opening),
             Action::ToolSelect
             | Action::ToolEditWalls
             | Action::ToolDrawWall
+            | Action::ToolOpenings
             | Action::ToolMeasure => {
                 use super::birdseye::Tool;
                 self.panels.birdseye.cancel();
@@ -200,6 +221,7 @@ impl RoomLayoutApp {
                     Action::ToolSelect => Tool::Select,
                     Action::ToolEditWalls => Tool::EditWalls,
                     Action::ToolDrawWall => Tool::DrawWall,
+                    Action::ToolOpenings => Tool::Openings,
                     _ => Tool::Measure,
                 };
                 if self.panels.birdseye.tool != Tool::Select && !self.settings.grid {

@@ -156,6 +156,9 @@ pub struct RoomLayoutApp {
     scale_text: String,
     camera_view: usize,
     camera_text: String,
+    /// The selected opening's sill and head fields (as typed) and the opening they were
+    /// filled from.
+    opening_text: (String, String, Option<usize>),
 }
 
 impl RoomLayoutApp {
@@ -208,6 +211,7 @@ impl RoomLayoutApp {
             scale_text: String::new(),
             camera_view: 0,
             camera_text: String::new(),
+            opening_text: Default::default(),
         };
         app.state.options = config.options;
         // The command line's backend wins; else the one chosen in the window last time.

@@ -67,12 +67,22 @@ pub fn panel_ui(
 ) -> Option<Edit> {
     match tab {
         Tab::Views => {
-            match views::views_ui(ui, &mut panels.textures, state, &mut settings.views_zoom) {
+            let drawing = (panels.birdseye.tool == birdseye::Tool::Openings)
+                .then_some(panels.birdseye.opening_kind);
+            match views::views_ui(
+                ui,
+                &mut panels.textures,
+                state,
+                &mut settings.views_zoom,
+                drawing,
+            ) {
                 Some(views::ViewsAction::Click(Some(r), toggle)) => state.select_segment(r, toggle),
                 Some(views::ViewsAction::Click(None, toggle)) => state.select_cluster(None, toggle),
                 Some(views::ViewsAction::SetKind(region, kind)) => {
                     return Some(Edit::SetKind { region, kind });
                 }
+                Some(views::ViewsAction::Edit(edit)) => return Some(edit),
+                Some(views::ViewsAction::Refused(reason)) => state.report_error(reason),
                 None => {}
             }
             None
@@ -118,6 +128,7 @@ pub fn panel_ui(
                     state.select_segments(&regions, false)
                 }
                 Some(birdseye::PlanAction::Wall(wall)) => state.select_wall(wall),
+                Some(birdseye::PlanAction::Opening(id)) => state.select_opening(id),
                 Some(birdseye::PlanAction::Edit(edit)) => return Some(edit),
                 Some(birdseye::PlanAction::Refused(reason)) => state.report_error(reason),
                 None => {}

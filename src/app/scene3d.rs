@@ -15,7 +15,7 @@ use crate::render::callback::ViewCallback;
 use crate::render::camera::OrbitCamera;
 use crate::render::gpu::{ColorMode, FrameParams, LineVertex, Palette, PointVertex, Versioned};
 use crate::render::style::{
-    Slots, bounds, frustum_lines, layout_lines, other_room_lines, region_roles,
+    Slots, bounds, frustum_lines, layout_lines, opening_lines, other_room_lines, region_roles,
 };
 
 /// Layer keys of the renderer's buffers.
@@ -245,6 +245,7 @@ impl SceneData {
                     {
                         // The capture's other rooms, greyed, around the edited one.
                         let mut lines = layout_lines(&r.layout, &selected, cross);
+                        lines.extend(opening_lines(&r.layout, &r.truth_openings));
                         for other in &r.output.other_rooms {
                             lines.extend(other_room_lines(&other.layout));
                         }

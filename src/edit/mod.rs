@@ -7,7 +7,8 @@
 //!   re-runs them).
 //! - [`geometry`]: walls moved, turned, ends put in place, drawn, deleted; floor and
 //!   ceiling heights: on the walls made from the clusters, before the corners are found.
-//! - [`openings`]: doors, windows and plain openings: put in the finished walls.
+//! - [`openings`]: doors, windows and plain openings: put in the finished walls;
+//!   [`opening_draw`]: a plan click pair or a photo rectangle turned into one.
 //! - [`scale`]: a known length, distance or camera height: measured on the finished layout.
 //! - [`history`]: the ordered list and its undo cursor.
 //!
@@ -20,6 +21,7 @@ pub mod clusters;
 pub mod geometry;
 pub mod history;
 pub mod kinds;
+pub mod opening_draw;
 pub mod openings;
 pub mod scale;
 

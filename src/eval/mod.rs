@@ -31,6 +31,7 @@ mod reprojection;
 pub use matching::*;
 pub use openings::{
     OPENING_MIN_OVERLAP, OpeningScore, PredictedOpening, predicted_openings, score_openings,
+    truth_openings_in_run,
 };
 
 use reprojection::view_metrics;

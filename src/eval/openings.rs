@@ -48,6 +48,41 @@ pub fn visible_openings(
         .collect()
 }
 
+/// A room's annotated doors and windows that some photo shows ([`visible_openings`]),
+/// mapped into the run's world frame and unit by the plane metrics' similarity, as
+/// [`PredictedOpening`]s: what the window draws as ground truth over the run's own.
+/// Empty for a room with no ground truth or no openings.
+pub fn truth_openings_in_run(
+    room: &crate::model::RoomInput,
+    output: &crate::pipeline::RunOutput,
+    poses_given: bool,
+) -> crate::Result<Vec<PredictedOpening>> {
+    let Some(truth) = room.ground_truth.as_ref() else {
+        return Ok(Vec::new());
+    };
+    if truth.openings.is_empty() {
+        return Ok(Vec::new());
+    }
+    let truth_views = super::run_truth_views(room, output)?;
+    let visible = visible_openings(&truth_views, &truth.openings);
+    let true_poses: Vec<Pose> = truth_views.iter().map(|v| v.world_from_cam).collect();
+    let (gt_from_pred, scale) =
+        super::gt_from_prediction(&output.scene.world_from_cam, &true_poses, poses_given)?;
+    let pred_from_gt = gt_from_pred.inverse();
+    let to_pred = |p: DVec3| pred_from_gt.transform_point(p) / scale;
+    Ok(visible
+        .iter()
+        .map(|o| {
+            let [a, b] = o.ends;
+            let (sill, head) = (truth.world_up * o.sill_m, truth.world_up * o.head_m);
+            (
+                o.kind,
+                [a + sill, b + sill, b + head, a + head].map(to_pred),
+            )
+        })
+        .collect())
+}
+
 /// The openings of a layout as [`score_openings`] takes them.
 pub fn predicted_openings(layout: &crate::model::Layout) -> Vec<PredictedOpening> {
     layout

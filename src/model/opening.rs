@@ -12,10 +12,11 @@ use serde::{Deserialize, Serialize};
 use super::wall_ref::WallRef;
 
 /// What an opening is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum OpeningKind {
     /// A door: from the floor (sill 0), with a leaf that swings.
+    #[default]
     Door,
     /// A window: a sill above the floor and a head under the ceiling.
     Window,

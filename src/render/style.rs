@@ -263,6 +263,30 @@ pub fn layout_lines(layout: &Layout, selected: &[usize], cross: f64) -> Vec<Line
     out
 }
 
+/// Colour of the layout's doors, windows and plain openings in the 3D wireframe.
+pub const OPENING_RGB: [u8; 3] = [255, 200, 90];
+/// Colour of the annotated (ground-truth) openings in every panel.
+pub const TRUTH_OPENING_RGB: [u8; 3] = [120, 255, 160];
+
+/// The layout's openings as the outlines of their four corners (world frame) in
+/// [`OPENING_RGB`], and the annotated ones `truth` (world frame of the run) in
+/// [`TRUTH_OPENING_RGB`].
+pub fn opening_lines(layout: &Layout, truth: &[(crate::model::OpeningKind, [DVec3; 4])]) -> Vec<LineVertex> {
+    let mut out = Vec::new();
+    let outlines = layout
+        .openings
+        .iter()
+        .map(|o| (o.corners, OPENING_RGB))
+        .chain(truth.iter().map(|(_, c)| (*c, TRUTH_OPENING_RGB)));
+    for (corners, rgb) in outlines {
+        for i in 0..4 {
+            out.push(vertex(corners[i], rgb));
+            out.push(vertex(corners[(i + 1) % 4], rgb));
+        }
+    }
+    out
+}
+
 /// Colour of the layouts of a capture's rooms other than the one being edited.
 pub const OTHER_ROOM_RGB: [u8; 3] = [140, 140, 150];
 

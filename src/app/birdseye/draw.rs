@@ -8,6 +8,8 @@ use crate::model::{Clusters, SegmentSteps};
 pub(super) struct PlanScene<'a> {
     /// The app's state (selection, result).
     pub(super) state: &'a AppState,
+    /// The layout drawn: the preview's while a drag is on and its edit applies.
+    pub(super) shown_layout: Option<&'a Layout>,
     /// g2's clusters, whose segments are drawn.
     pub(super) clusters: &'a Clusters,
     /// The step of g2 whose segment ends are drawn.
@@ -69,6 +71,17 @@ pub(super) fn draw_plan(
         [a, b] => Some((a, b)),
         _ => None,
     };
+    // The opening being drawn: from its first side to the pointer, on its wall's line.
+    let new_opening = match (panel.opening_start, plot.pointer_coordinate()) {
+        (Some((wall_ref, start)), Some(now)) => walls
+            .iter()
+            .find(|(r, _)| *r == wall_ref)
+            .map(|(_, w)| {
+                let along = crate::edit::opening_draw::along_wall(w, DVec2::new(now.x, now.y));
+                (start, super::openings_tool::point_along(w, along))
+            }),
+        _ => None,
+    };
     let mut labels = PlanLabels::new(
         plot.ctx(),
         t,
@@ -82,6 +95,7 @@ pub(super) fn draw_plan(
                 (a, b, if Some(*r) == dragged { 3.0 } else { 4.5 })
             })
             .chain(new_wall.map(|(a, b)| (a, b, 1.5)))
+            .chain(new_opening.map(|(a, b)| (a, b, 1.5)))
             .chain(measured.map(|(a, b)| (a, b, 1.0))),
     );
     if scene.show_walls {
@@ -117,9 +131,26 @@ pub(super) fn draw_plan(
         }
     }
     if scene.show_walls
-        && let Some(result) = scene.state.result.as_ref()
+        && let Some(layout) = scene.shown_layout
     {
-        draw_openings(plot, &result.layout);
+        draw_openings(plot, layout, selection.opening);
+        if let Some(result) = &scene.state.result {
+            draw_truth_openings(plot, layout, &result.truth_openings);
+        }
+        if panel.tool == Tool::Openings {
+            opening_handles(plot, &mut labels, layout, shown_walls, scene);
+        }
+    }
+    if let Some((start, end)) = new_opening {
+        let style = (Color32::from_rgb(255, 200, 90), LineStyle::dashed_dense(), 4.0);
+        span(
+            plot,
+            &mut labels,
+            &format!("new {}", panel.opening_kind.name()),
+            (start, end),
+            style,
+            scene.metres_per_unit,
+        );
     }
     if panel.tool == Tool::Select || !scene.show_walls {
         draw_segments(plot, scene);
@@ -181,19 +212,30 @@ pub(super) fn draw_plan(
 /// The layout's doors, windows and plain openings over its walls (layout x-z), placed as
 /// the floor plans place them ([`crate::io::floorplan::plan_openings_scaled`]): the wall's
 /// gap in the plot's background colour, a door's leaf and swing, a window's two lines.
-fn draw_openings(plot: &mut egui_plot::PlotUi<'_>, layout: &crate::model::Layout) {
+fn draw_openings(plot: &mut egui_plot::PlotUi<'_>, layout: &Layout, selected: Option<usize>) {
     use crate::io::floorplan::{plan_openings_scaled, window_lines};
     use crate::model::OpeningKind;
     let background = plot.ctx().global_style().visuals.extreme_bg_color;
-    let ink = Color32::from_rgb(230, 230, 230);
     let points = |p: &[DVec2]| PlotPoints::from(p.iter().map(|q| [q.x, q.y]).collect::<Vec<_>>());
     for o in plan_openings_scaled(layout, 1.0) {
         let name = format!("{} {}", o.kind.name(), o.id);
+        let ink = if selected == Some(o.id) {
+            color(SELECTED_RGB)
+        } else {
+            Color32::from_rgb(230, 230, 230)
+        };
         plot.line(
             Line::new(format!("{name} gap"), points(&[o.from, o.to]))
                 .color(background)
                 .width(10.0),
         );
+        if selected == Some(o.id) {
+            plot.line(
+                Line::new(format!("{name} selected"), points(&[o.from, o.to]))
+                    .color(ink.gamma_multiply(0.5))
+                    .width(4.0),
+            );
+        }
         match o.kind {
             OpeningKind::Door => {
                 let Some((hinge, open)) = o.leaf else {
@@ -222,15 +264,81 @@ fn draw_openings(plot: &mut egui_plot::PlotUi<'_>, layout: &crate::model::Layout
             }
             OpeningKind::Window => {
                 for (a, b) in window_lines(&o) {
+                    let glass = if selected == Some(o.id) {
+                        ink
+                    } else {
+                        Color32::from_rgb(150, 200, 255)
+                    };
                     plot.line(
                         Line::new(name.clone(), points(&[a, b]))
-                            .color(Color32::from_rgb(150, 200, 255))
+                            .color(glass)
                             .width(1.5),
                     );
                 }
             }
             OpeningKind::Opening => {}
         }
+    }
+}
+
+/// The annotated doors and windows (world frame of the run) as dashed green spans on
+/// the plan, beside the layout's own.
+fn draw_truth_openings(
+    plot: &mut egui_plot::PlotUi<'_>,
+    layout: &Layout,
+    truth: &[crate::eval::PredictedOpening],
+) {
+    let layout_from_world = layout.world_from_layout.inverse();
+    for (k, (kind, corners)) in truth.iter().enumerate() {
+        let [a, b] = [corners[0], corners[1]].map(|c| layout_from_world.transform_point(c));
+        plot.line(
+            Line::new(
+                format!("annotated {} {k}", kind.name()),
+                PlotPoints::from(vec![[a.x, a.z], [b.x, b.z]]),
+            )
+            .color(Color32::from_rgb(120, 255, 160))
+            .style(LineStyle::dashed_dense())
+            .width(2.0),
+        );
+    }
+}
+
+/// The openings tool's handles: a square at each side of every opening, and the selected
+/// one's width as a measurement beside it (metres once the scale is known).
+fn opening_handles(
+    plot: &mut egui_plot::PlotUi<'_>,
+    labels: &mut PlanLabels,
+    layout: &Layout,
+    walls: &[(WallRef, WallGeometry)],
+    scene: &PlanScene,
+) {
+    use super::openings_tool::{openings_with_walls, point_along};
+    let mut sides = Vec::new();
+    for (o, wall) in openings_with_walls(layout, walls) {
+        let [a, b] = o.opening.along.map(|t| point_along(wall, t));
+        sides.extend([[a.x, a.y], [b.x, b.y]]);
+        if scene.state.selection.opening == Some(o.opening.id) {
+            labels.add(
+                plot,
+                format!("width {}", o.opening.id),
+                ((a + b) / 2.0, normal_of(wall)),
+                format!(
+                    "{} {} · {} high",
+                    o.opening.kind.name(),
+                    format_length(o.opening.width(), scene.metres_per_unit),
+                    format_length(o.opening.height(), scene.metres_per_unit)
+                ),
+                color(SELECTED_RGB),
+            );
+        }
+    }
+    if !sides.is_empty() {
+        plot.points(
+            Points::new("opening sides", PlotPoints::from(sides))
+                .radius(4.0)
+                .shape(MarkerShape::Square)
+                .color(Color32::from_rgb(255, 200, 90)),
+        );
     }
 }
 

@@ -6,7 +6,11 @@
 //! Shift+drag boxes), edit walls [E] (drag a wall's line to move it along its normal,
 //! an end to lengthen or shorten it, the round handle to turn it, Shift snapping the
 //! turn to 15° and the room's axes; double-click an empty place to start a wall),
-//! draw a wall [W] (two clicks) and measure [D] (click two wall ends). Ends and lines
+//! draw a wall [W] (two clicks), openings [O] (two clicks along a wall draw a door, window
+//! or plain opening of the toolbar's kind; click one to select it, drag a side or its
+//! middle to move it; F flips a door, K changes the kind, Delete removes it; a rectangle
+//! dragged on a photo in the Views panel draws one too) and measure [D] (click two wall
+//! ends). Ends and lines
 //! snap to the other walls' corners and lines within 10 pixels; Alt turns snapping off.
 //! While a handle is dragged the panel shows the layout the edit would give; on release
 //! it becomes one [`Edit`], so one drag is one undo step. A side strip shows the floor
@@ -19,12 +23,15 @@ use egui_plot::{
 use glam::DVec2;
 
 use super::state::{AppState, layout_walls};
-use crate::model::{Edit, Layout, RegionRef, Surface, WallEnd, WallGeometry, WallRef};
+use crate::model::{
+    Edit, Layout, OpeningKind, RegionRef, Surface, WallEnd, WallGeometry, WallRef,
+};
 use crate::render::style::{SELECTED_RGB, cluster_rgb};
 
 mod draw;
 mod heights;
 mod labels;
+mod openings_tool;
 mod plan;
 #[cfg(test)]
 mod tests;
@@ -37,6 +44,7 @@ use plan::*;
 pub use plan::{
     corner_end_to_drag, corner_partner, drag_edit, end_position, format_length, snap_point,
 };
+use openings_tool::{OpeningDrag, opening_hit, openings_tool};
 use tools::{PlanInput, draw_wall_tool, edit_walls_tool, measure_tool, select_tool};
 
 /// Which step of g2 is drawn.
@@ -83,13 +91,22 @@ pub enum Tool {
     EditWalls,
     /// Draw a wall the detector missed: two clicks.
     DrawWall,
+    /// Draw doors, windows and plain openings (two clicks along a wall), select, move,
+    /// re-kind, flip and delete them.
+    Openings,
     /// Pick two wall ends to measure their distance (and give it in metres).
     Measure,
 }
 
 impl Tool {
     /// All tools, in toolbar order.
-    pub const ALL: [Tool; 4] = [Tool::Select, Tool::EditWalls, Tool::DrawWall, Tool::Measure];
+    pub const ALL: [Tool; 5] = [
+        Tool::Select,
+        Tool::EditWalls,
+        Tool::DrawWall,
+        Tool::Openings,
+        Tool::Measure,
+    ];
 
     /// Display name.
     pub fn name(self) -> &'static str {
@@ -97,6 +114,7 @@ impl Tool {
             Tool::Select => "select",
             Tool::EditWalls => "edit walls",
             Tool::DrawWall => "draw wall",
+            Tool::Openings => "openings",
             Tool::Measure => "measure",
         }
     }
@@ -149,6 +167,13 @@ pub struct BirdseyeState {
     pub drawing: Option<DVec2>,
     /// Wall ends picked with the measure tool (at most two).
     pub measure: Vec<WallEnd>,
+    /// The kind the openings tool draws (in the plan and on the photos).
+    pub opening_kind: OpeningKind,
+    /// The first side of an opening being drawn: its wall and the point on its line
+    /// (layout x-z).
+    pub opening_start: Option<(WallRef, DVec2)>,
+    /// An opening's side or middle being dragged.
+    pub opening_drag: Option<OpeningDrag>,
     /// The plot's last screen transform (for hit tests before the plot is drawn, and for
     /// tests that click a layout point).
     pub transform: Option<PlotTransform>,
@@ -179,6 +204,18 @@ impl BirdseyeState {
         self.measure.clear();
         self.box_start = None;
         self.level_drag = None;
+        self.opening_start = None;
+        self.opening_drag = None;
+    }
+
+    /// Whether a drag, a wall or opening being drawn or picked ends are in progress
+    /// (what Escape cancels before it cancels a run).
+    pub fn busy(&self) -> bool {
+        self.drag.is_some()
+            || self.drawing.is_some()
+            || !self.measure.is_empty()
+            || self.opening_start.is_some()
+            || self.opening_drag.is_some()
     }
 
     /// The screen position of layout height `y` on the height strip, as last drawn.
@@ -226,6 +263,8 @@ pub enum PlanAction {
     Boxed(Vec<RegionRef>),
     /// Selected a wall of the layout (or none).
     Wall(Option<WallRef>),
+    /// Selected an opening by its id (or none).
+    Opening(Option<usize>),
     /// Made an edit (a drag released, a wall drawn, a level set).
     Edit(Edit),
     /// Tried something that cannot be done, with the reason.
@@ -281,11 +320,17 @@ pub fn birdseye_ui(
         }
         _ => None,
     };
-    if panel.drag.is_some() {
+    let over_opening = match (panel.tool, panel.transform, hover, &state.result) {
+        (Tool::Openings, Some(t), Some(p), Some(r)) if t.frame().contains(p) => {
+            opening_hit(&r.layout, &walls, &t, p).is_some()
+        }
+        _ => false,
+    };
+    if panel.drag.is_some() || panel.opening_drag.is_some() {
         ui.ctx().set_cursor_icon(CursorIcon::Grabbing);
-    } else if over.is_some() {
+    } else if over.is_some() || over_opening {
         ui.ctx().set_cursor_icon(CursorIcon::Grab);
-    } else if matches!(panel.tool, Tool::DrawWall | Tool::Measure) {
+    } else if matches!(panel.tool, Tool::DrawWall | Tool::Measure | Tool::Openings) {
         ui.ctx().set_cursor_icon(CursorIcon::Crosshair);
     }
     // The walls drawn: the preview's while a drag is on and the edit applies.
@@ -297,8 +342,13 @@ pub fn birdseye_ui(
         Some((_, Err(reason))) => Some(reason.clone()),
         _ => None,
     };
+    let shown_layout = match &panel.preview {
+        Some((_, Ok(layout))) => Some(layout),
+        _ => state.result.as_ref().map(|r| &r.layout),
+    };
     let scene = PlanScene {
         state,
+        shown_layout,
         clusters,
         step: *step,
         walls: &walls,
@@ -317,7 +367,13 @@ pub fn birdseye_ui(
     let wheel = ui.input(|i| i.smooth_scroll_delta.y);
     let response = Plot::new("birdseye")
         .data_aspect(1.0)
-        .allow_drag(!shift && over.is_none() && panel.drag.is_none())
+        .allow_drag(
+            !shift
+                && over.is_none()
+                && !over_opening
+                && panel.drag.is_none()
+                && panel.opening_drag.is_none(),
+        )
         .allow_boxed_zoom(false)
         .allow_double_click_reset(!editing)
         // The wheel zooms (below), as in the 3D panels; dragging pans.
@@ -361,6 +417,7 @@ pub fn birdseye_ui(
         Tool::Select => select_tool(ui, &input, clusters, *step, panel),
         Tool::EditWalls => edit_walls_tool(ui, &input, state, &walls, panel),
         Tool::DrawWall => draw_wall_tool(&input, state, &walls, panel),
+        Tool::Openings => openings_tool(ui, &input, state, &walls, panel),
         Tool::Measure => measure_tool(&input, &walls, panel),
     }
 }
@@ -379,7 +436,7 @@ fn toolbar_ui(
             ui.selectable_value(step, s, s.name());
         }
         ui.separator();
-        for (t, key) in Tool::ALL.into_iter().zip(["Q", "E", "W", "D"]) {
+        for (t, key) in Tool::ALL.into_iter().zip(["Q", "E", "W", "O", "D"]) {
             if ui
                 .selectable_label(panel.tool == t, t.name())
                 .on_hover_text(format!("{} tool ({key})", t.name()))
@@ -388,6 +445,22 @@ fn toolbar_ui(
                 panel.tool = t;
                 panel.cancel();
             }
+        }
+        if panel.tool == Tool::Openings {
+            for kind in OpeningKind::ALL {
+                if ui
+                    .radio(panel.opening_kind == kind, kind.name())
+                    .on_hover_text(format!(
+                        "the openings tool draws a {} (K changes the selected one's kind)",
+                        kind.name()
+                    ))
+                    .clicked()
+                {
+                    panel.opening_kind = kind;
+                    panel.opening_start = None;
+                }
+            }
+            ui.separator();
         }
         ui.checkbox(show_lengths, "lengths")
             .on_hover_text("wall lengths on the plan (L)");
@@ -406,6 +479,9 @@ fn toolbar_ui(
                 "drag a wall to move it, an end to lengthen it (a corner moves with its other wall; Ctrl: the end comes free), the round handle to turn it (Shift: 15°) · double-click: new wall · Delete removes · Alt: no snapping"
             }
             Tool::DrawWall => "click the wall's two ends (Esc cancels) · Alt: no snapping",
+            Tool::Openings => {
+                "click two places on a wall: its sides (Esc cancels) · or drag a rectangle on a wall in a photo (Views) · click an opening to select it, drag a side or its middle · F flips a door · K: next kind · Delete removes"
+            }
             Tool::Measure => "click two wall ends; give their distance in the side bar",
         })
         .small(),

@@ -10,6 +10,7 @@ use crate::pipeline::Stage;
 
 mod edit_bar;
 mod measure;
+mod openings_bar;
 
 impl RoomLayoutApp {
     /// A button that fires `action`, its tooltip naming the shortcut.
@@ -234,6 +235,7 @@ impl RoomLayoutApp {
         ui.separator();
         self.room_selector_ui(ui);
         self.edit_bar_ui(ui);
+        self.openings_bar_ui(ui);
         ui.separator();
         self.measure_ui(ui);
         ui.separator();

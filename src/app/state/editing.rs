@@ -29,6 +29,11 @@ impl AppState {
         {
             self.selection.wall = None;
         }
+        if let Some(id) = self.selection.opening
+            && !result.layout.openings.iter().any(|o| o.opening.id == id)
+        {
+            self.selection.opening = None;
+        }
         self.bump_data();
         Ok(())
     }
@@ -73,9 +78,68 @@ impl AppState {
         self.style_generation += 1;
     }
 
-    /// Delete: removes the selected wall of the layout, or else marks the selected
-    /// segment as not a wall.
+    /// The id the next opening drawn by hand gets: one past every opening id in the
+    /// history.
+    pub fn next_opening_id(&self) -> usize {
+        crate::edit::opening_draw::next_opening_id(self.history.applied())
+    }
+
+    /// Selects an opening of the layout by its id (`None` clears the selection).
+    pub fn select_opening(&mut self, id: Option<usize>) {
+        self.selection = Selection::default();
+        self.selection.opening = id;
+        self.style_generation += 1;
+    }
+
+    /// The selected opening as the layout places it.
+    pub fn selected_opening(&self) -> Result<crate::model::Opening, String> {
+        let id = self
+            .selection
+            .opening
+            .ok_or("select an opening first (openings tool O, click it)")?;
+        self.result
+            .as_ref()
+            .and_then(|r| r.layout.openings.iter().find(|o| o.opening.id == id))
+            .map(|o| o.opening)
+            .ok_or_else(|| format!("opening {id} is not in the layout"))
+    }
+
+    /// F: flips the selected door's swing to the next of its four.
+    pub fn flip_selected_swing(&mut self) -> Result<(), String> {
+        let opening = self.selected_opening()?;
+        if opening.swing.is_none() {
+            return Err(format!(
+                "{} has no swing to flip: only a door has (K changes its kind)",
+                opening.describe()
+            ));
+        }
+        self.edit(Edit::FlipSwing { id: opening.id })
+    }
+
+    /// K: makes the selected opening the next kind (door, window, plain opening), its
+    /// heights kept.
+    pub fn next_kind_of_selected_opening(&mut self) -> Result<(), String> {
+        use crate::model::OpeningKind;
+        let opening = self.selected_opening()?;
+        let i = OpeningKind::ALL
+            .iter()
+            .position(|k| *k == opening.kind)
+            .unwrap_or(0);
+        let kind = OpeningKind::ALL[(i + 1) % OpeningKind::ALL.len()];
+        self.edit(Edit::SetOpeningKind {
+            id: opening.id,
+            kind,
+        })
+    }
+
+    /// Delete: removes the selected opening, else the selected wall of the layout, or
+    /// else marks the selected segment as not a wall.
     pub fn delete_selected(&mut self) -> Result<(), String> {
+        if let Some(id) = self.selection.opening {
+            self.edit(Edit::DeleteOpening { id })?;
+            self.selection.opening = None;
+            return Ok(());
+        }
         match self.selection.wall {
             Some(wall) => {
                 self.edit(Edit::DeleteWall { wall })?;
@@ -128,7 +192,16 @@ impl AppState {
                 kind.name()
             ));
         }
-        let description = edit.describe();
+        let mut description = edit.describe();
+        let opening_id = match &edit {
+            Edit::AddOpening { opening } => Some(opening.id),
+            Edit::MoveOpening { id, .. }
+            | Edit::SetOpeningHeights { id, .. }
+            | Edit::SetOpeningKind { id, .. }
+            | Edit::FlipSwing { id } => Some(*id),
+            _ => None,
+        };
+        let added = matches!(edit, Edit::AddOpening { .. });
         let before = self.history.clone();
         let layout_before = self.result.as_ref().map(|r| r.layout.clone());
         self.history.push(edit);
@@ -136,8 +209,32 @@ impl AppState {
             self.history = before;
             return Err(e);
         }
+        if let Some(id) = opening_id {
+            if let Some(size) = self.opening_size(id) {
+                description = format!("{description} ({size})");
+            }
+            if added {
+                self.select_opening(Some(id));
+            }
+        }
         self.report_with_consequences(description, layout_before);
         Ok(())
+    }
+
+    /// Opening `id`'s width and height as the layout has it, in metres once the scale is
+    /// known (`0.90 m wide, 2.05 m high`), else in run units.
+    pub fn opening_size(&self, id: usize) -> Option<String> {
+        let layout = &self.result.as_ref()?.layout;
+        let opening = layout.openings.iter().find(|o| o.opening.id == id)?.opening;
+        let length = |v: f64| match layout.metres_per_unit {
+            Some(m) => format!("{:.2} m", v * m),
+            None => format!("{v:.2} u"),
+        };
+        Some(format!(
+            "{} wide, {} high",
+            length(opening.width()),
+            length(opening.height())
+        ))
     }
 
     /// Reports `what` followed by what it did to the layout since `before`

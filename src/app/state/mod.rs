@@ -45,6 +45,9 @@ pub struct Reconstruction {
     pub layout: Layout,
     /// g1 and g2 again with the kinds of the applied kind edits, while there are any.
     pub kind_edited: Option<KindEditedRun>,
+    /// The annotated doors and windows a photo shows, in the run's world frame and unit
+    /// (empty without ground truth): drawn dashed beside the layout's own.
+    pub truth_openings: Vec<crate::eval::PredictedOpening>,
 }
 
 impl Reconstruction {
@@ -81,6 +84,9 @@ pub struct Selection {
     /// The selected wall of the layout (the bird's-eye's edit tool): the target of the
     /// wall handles, Delete and a known length.
     pub wall: Option<WallRef>,
+    /// The selected opening's id (the openings tool): the target of its side handles,
+    /// Delete, F (flip a door's swing) and K (its next kind).
+    pub opening: Option<usize>,
 }
 
 /// The whole state.

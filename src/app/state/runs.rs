@@ -225,6 +225,22 @@ impl AppState {
         Ok(())
     }
 
+    /// The annotated openings of the loaded room in `output`'s frame (none without
+    /// ground truth); a failure to map them is said in the status bar, not hidden.
+    fn truth_openings_of(&mut self, output: &RunOutput) -> Vec<crate::eval::PredictedOpening> {
+        let Some(loaded) = &self.loaded else {
+            return Vec::new();
+        };
+        let poses_given = self.options.poses == crate::model::PoseSource::GroundTruth;
+        match crate::eval::truth_openings_in_run(&loaded.room, output, poses_given) {
+            Ok(openings) => openings,
+            Err(e) => {
+                self.report_warning(format!("the annotated doors and windows are not shown: {e}"));
+                Vec::new()
+            }
+        }
+    }
+
     /// Takes `output` (the run with the active room first) and replays the history's
     /// edits on it; an edit that does not apply is left out (the callers ask first) and
     /// said in the status bar.
@@ -237,11 +253,13 @@ impl AppState {
             Vec::new()
         };
         self.history = History::new(kept, undone);
+        let truth_openings = self.truth_openings_of(&output);
         let replaced = self.result.replace(Reconstruction {
             output,
             clusters,
             layout,
             kind_edited,
+            truth_openings,
         });
         drop_off_ui_thread((replaced, std::mem::take(&mut self.partial)));
         self.selection = Selection::default();

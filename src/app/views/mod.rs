@@ -1,6 +1,8 @@
 //! The Views panel: every photo with its plane regions over it, coloured by what they
 //! now are (wall cluster, floor, ceiling, unused), occlusion lines in red, hover names
-//! the region, click selects its wall, zoom with the slider or Ctrl+scroll.
+//! the region, click selects its wall, zoom with the slider or Ctrl+scroll. The layout's
+//! openings are outlined on the photos; with the plan's openings tool a rectangle dragged
+//! over a wall draws one ([`openings`]).
 //!
 //! The photos' and overlays' pixels are built on a worker thread (50 photos of 1280 × 720
 //! take a good part of a second); the UI thread only uploads what changed: an overlay is
@@ -9,9 +11,10 @@
 use eframe::egui::{self, Color32, Rect, RichText, Sense, TextureHandle, pos2, vec2};
 
 use super::state::AppState;
-use crate::model::{RegionKind, RegionRef};
+use crate::model::{Edit, OpeningKind, RegionKind, RegionRef};
 use crate::render::style::{RegionRole, region_roles};
 
+mod openings;
 mod textures;
 pub use textures::ViewTextures;
 
@@ -21,14 +24,20 @@ pub enum ViewsAction {
     Click(Option<RegionRef>, bool),
     /// Chose another kind for a region in its context menu (right click).
     SetKind(RegionRef, RegionKind),
+    /// Drew an opening with the openings tool's rectangle.
+    Edit(Edit),
+    /// Tried something that cannot be done, with the reason.
+    Refused(String),
 }
 
-/// Draws the panel; returns a click on a region.
+/// Draws the panel; returns a click on a region, a kind chosen, or the opening a
+/// rectangle drew while `drawing` (the plan's openings tool and its kind) is on.
 pub fn views_ui(
     ui: &mut egui::Ui,
     textures: &mut ViewTextures,
     state: &AppState,
     zoom: &mut f32,
+    drawing: Option<OpeningKind>,
 ) -> Option<ViewsAction> {
     let Some(loaded) = &state.loaded else {
         ui.label("Open an input (Ctrl+O) or the demo room.");
@@ -45,6 +54,15 @@ pub fn views_ui(
         ui.add(egui::Slider::new(zoom, 0.1..=3.0).logarithmic(true))
             .on_hover_text("Ctrl+scroll over a photo also zooms");
         ui.label(egui::RichText::new("red: occlusion lines").color(Color32::from_rgb(255, 80, 80)));
+        if let Some(kind) = drawing {
+            ui.label(
+                egui::RichText::new(format!(
+                    "openings tool: drag a rectangle over a wall to draw a {} (O in the plan, Q ends it)",
+                    kind.name()
+                ))
+                .color(Color32::from_rgb(255, 200, 90)),
+            );
+        }
     });
     let mut clicked = None;
     let roles = state
@@ -53,6 +71,7 @@ pub fn views_ui(
         .map(|r| region_roles(&r.clusters))
         .unwrap_or_default();
     let mut rects = Vec::new();
+    let mut opening_rect = textures.opening_rect;
     // Vertical only, so that the photos wrap into rows at the panel's width.
     egui::ScrollArea::vertical()
         .auto_shrink([false, false])
@@ -77,9 +96,14 @@ pub fn views_ui(
                             .vertical(|ui| {
                                 let geometry =
                                     geometries.as_ref().and_then(|g| g.get(view)).copied();
+                                let drawn = PhotoDrawing {
+                                    rects: &mut rects,
+                                    opening: drawing,
+                                    opening_rect: &mut opening_rect,
+                                };
                                 photo_ui(
                                     ui, view, &texture, geometry, textures, state, &roles, zoom,
-                                    &mut rects,
+                                    drawn,
                                 )
                             })
                             .inner
@@ -91,7 +115,16 @@ pub fn views_ui(
             }
         });
     textures.overlay_rects = rects;
+    textures.opening_rect = opening_rect;
     clicked
+}
+
+/// What a photo's drawing gives back and the openings tool's state: the overlay
+/// rectangles drawn, the kind the tool draws (when it is on) and its rectangle's start.
+struct PhotoDrawing<'a> {
+    rects: &'a mut Vec<(usize, Rect)>,
+    opening: Option<OpeningKind>,
+    opening_rect: &'a mut Option<(usize, egui::Pos2)>,
 }
 
 /// One photo with its label and region overlay (its rectangle pushed on `rects`); returns
@@ -106,7 +139,7 @@ fn photo_ui(
     state: &AppState,
     roles: &std::collections::BTreeMap<RegionRef, RegionRole>,
     zoom: &mut f32,
-    rects: &mut Vec<(usize, Rect)>,
+    drawn: PhotoDrawing,
 ) -> Option<ViewsAction> {
     let loaded = state.loaded.as_ref()?;
     let image = &loaded.room.views[view].image;
@@ -117,7 +150,12 @@ fn photo_ui(
     } else {
         format!("view {view}: {name}")
     });
-    let (rect, response) = ui.allocate_exact_size(size, Sense::click());
+    let sense = if drawn.opening.is_some() {
+        Sense::click_and_drag()
+    } else {
+        Sense::click()
+    };
+    let (rect, response) = ui.allocate_exact_size(size, sense);
     let painter = ui.painter_at(rect);
     let uv = Rect::from_min_max(pos2(0.0, 0.0), pos2(1.0, 1.0));
     painter.image(photo.id(), rect, uv, Color32::WHITE);
@@ -134,7 +172,30 @@ fn photo_ui(
         rect.min + vec2(u1 as f32, v1 as f32) * scale,
     );
     painter.image(overlay.id(), overlay_rect, uv, Color32::WHITE);
-    rects.push((view, overlay_rect));
+    drawn.rects.push((view, overlay_rect));
+    if let Some(planes) = state
+        .result
+        .as_ref()
+        .and_then(|r| r.views().iter().find(|p| p.view == view))
+    {
+        let truth = state.result.as_ref().map(|r| r.truth_openings.as_slice()).unwrap_or(&[]);
+        openings::draw_openings(&painter, overlay_rect, planes, state, truth);
+    }
+    if let Some(kind) = drawn.opening {
+        if let Some(action) = openings::rectangle_tool(
+            ui,
+            &response,
+            (view, overlay_rect),
+            kind,
+            state,
+            drawn.opening_rect,
+        ) {
+            return Some(action);
+        }
+        if drawn.opening_rect.is_some() {
+            return None;
+        }
+    }
     if response.hovered() && ui.input(|i| i.modifiers.command) {
         let scroll = ui.input(|i| i.smooth_scroll_delta.y);
         if scroll != 0.0 {

@@ -119,6 +119,9 @@ pub struct ViewTextures {
     /// Overlays built and not yet handed to the GPU: a few a frame
     /// ([`OVERLAY_PIXELS_PER_FRAME`]), so that 50 views' overlays do not make one long frame.
     uploading: std::collections::VecDeque<(usize, OverlayStyle, ColorImage)>,
+    /// The openings tool's rectangle being dragged on a photo: its view and where it
+    /// started (screen points).
+    pub(super) opening_rect: Option<(usize, egui::Pos2)>,
 }
 
 /// How many overlay pixels are handed to the GPU in one frame (at least one overlay): at
@@ -127,6 +130,21 @@ pub struct ViewTextures {
 const OVERLAY_PIXELS_PER_FRAME: usize = 1_000_000;
 
 impl ViewTextures {
+    /// The screen point (as last drawn) of continuous pixel `(u, v)` of view `view`'s
+    /// pointmap (the network's resolution), for tests and tools that point at a place a
+    /// view sees.
+    pub fn pixel_screen_pos(&self, view: usize, pixel: [f64; 2]) -> Option<egui::Pos2> {
+        let rect = self.overlay_rects.iter().find(|(v, _)| *v == view)?.1;
+        let size = self.overlays.get(view)?.as_ref()?.size();
+        Some(
+            rect.min
+                + vec2(
+                    pixel[0] as f32 / size[0] as f32 * rect.width(),
+                    pixel[1] as f32 / size[1] as f32 * rect.height(),
+                ),
+        )
+    }
+
     /// A screen point (as last drawn) inside region `region` of its view, for tests and
     /// tools that click a region: its middle pixel in row-major order.
     pub fn region_screen_pos(&self, region: RegionRef) -> Option<egui::Pos2> {
