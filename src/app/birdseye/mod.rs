@@ -284,6 +284,13 @@ pub fn birdseye_ui(
     panel: &mut BirdseyeState,
 ) -> Option<PlanAction> {
     toolbar_ui(ui, step, show_lengths, panel);
+    if state.result.as_ref().is_some_and(|r| !r.truth_openings.is_empty()) {
+        ui.label(
+            RichText::new("green dashes: annotated doors and windows")
+                .small()
+                .color(Color32::from_rgb(120, 255, 160)),
+        );
+    }
     let clusters = state
         .result
         .as_ref()

@@ -54,6 +54,12 @@ pub fn views_ui(
         ui.add(egui::Slider::new(zoom, 0.1..=3.0).logarithmic(true))
             .on_hover_text("Ctrl+scroll over a photo also zooms");
         ui.label(egui::RichText::new("red: occlusion lines").color(Color32::from_rgb(255, 80, 80)));
+        if state.result.as_ref().is_some_and(|r| !r.truth_openings.is_empty()) {
+            ui.label(
+                egui::RichText::new("green dashes: annotated doors and windows")
+                    .color(Color32::from_rgb(120, 255, 160)),
+            );
+        }
         if let Some(kind) = drawing {
             ui.label(
                 egui::RichText::new(format!(
