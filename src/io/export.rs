@@ -395,8 +395,8 @@ pub fn parse_layout_file(path: &Path, bytes: &[u8]) -> Result<LayoutFile> {
     Ok(file)
 }
 
-/// The Wavefront OBJ text: a group per plane with its polygon's vertices and its
-/// triangles as faces, then the 3D lines as `l` elements (metres or the run's unit).
+/// The Wavefront OBJ text: a group per plane with its face's vertices and its triangles
+/// as faces (doors and windows cut out of the walls, [`super::gltf::plane_face`]), then the 3D lines as `l` elements (metres or the run's unit).
 pub fn layout_obj(layout: &Layout) -> String {
     let mut out = String::from("# roomlayout layout (world frame)\n");
     let mut next = 1;
@@ -404,12 +404,12 @@ pub fn layout_obj(layout: &Layout) -> String {
         if p.polygon.len() < 3 {
             continue;
         }
-        let triangles = super::gltf::triangulate_planar(&p.polygon, p.plane.normal);
+        let (vertices, triangles) = super::gltf::plane_face(layout, p);
         if triangles.is_empty() {
             continue;
         }
         let _ = writeln!(out, "g plane_{}_{}", p.id, p.kind.name());
-        for v in &p.polygon {
+        for v in &vertices {
             let _ = writeln!(out, "v {} {} {}", v.x, v.y, v.z);
         }
         // Triangles (an L-shaped floor is not convex: one face of its outline would be
@@ -418,7 +418,7 @@ pub fn layout_obj(layout: &Layout) -> String {
             let [a, b, c] = t.map(|i| next + i as usize);
             let _ = writeln!(out, "f {a} {b} {c}");
         }
-        next += p.polygon.len();
+        next += vertices.len();
     }
     if !layout.lines.is_empty() {
         out.push_str("g lines\n");

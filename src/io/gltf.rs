@@ -1,6 +1,6 @@
 //! Binary glTF 2.0 (`layout.glb`) of a layout, for viewers that take glTF (Blender,
-//! three.js, model-viewer): one node per plane holding its triangulated polygon (a
-//! material per kind, double-sided), and one node with the 3D lines as a `LINES`
+//! three.js, model-viewer): one node per plane holding its triangulated polygon with its
+//! doors and windows cut out ([`plane_face`]; a material per kind, double-sided), and one node with the 3D lines as a `LINES`
 //! primitive; one node per photo's camera (a glTF perspective camera, named after the
 //! photo); and, when asked, the fused points as a `POINTS` primitive with their colours.
 //! Vertices are in the world frame (metres or the run's unit); the root node's matrix is
@@ -8,12 +8,12 @@
 //! along their −z with +y up (OpenGL axes): a camera node's matrix is `world_from_cam ·
 //! diag(1, −1, −1, 1)`. A layout with nothing to draw is a valid file with an empty scene.
 
-use geo::{Coord, LineString, Polygon, TriangulateEarcut};
+use geo::{BooleanOps, Coord, LineString, MultiPolygon, Polygon, TriangulateEarcut};
 use glam::DVec3;
 use serde_json::{Value, json};
 
 use crate::geom::{Intrinsics, Pose};
-use crate::model::{Layout, PlaneKind};
+use crate::model::{Layout, LayoutPlane, PlaneKind};
 use crate::{Error, Result};
 
 const GLB_MAGIC: u32 = 0x4654_6C67; // "glTF"
@@ -62,6 +62,70 @@ pub fn triangulate_planar(polygon: &[DVec3], normal: DVec3) -> Vec<[u32; 3]> {
             }
         })
         .collect()
+}
+
+/// A plane's face as the mesh exports give it: its polygon with the layout's openings in
+/// it (doors, windows, plain openings) cut out, as world vertices and triangles wound
+/// counter-clockwise seen from where the plane's normal points. A plane with no opening
+/// is its polygon's own vertices and [`triangulate_planar`]'s triangles.
+pub fn plane_face(layout: &Layout, plane: &LayoutPlane) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+    let openings: Vec<&[DVec3; 4]> = layout
+        .openings
+        .iter()
+        .filter(|o| o.plane == plane.id)
+        .map(|o| &o.corners)
+        .collect();
+    let normal = plane.plane.normal;
+    if openings.is_empty() || plane.polygon.len() < 3 {
+        return (
+            plane.polygon.clone(),
+            triangulate_planar(&plane.polygon, normal),
+        );
+    }
+    let helper = if normal.x.abs() < 0.9 {
+        DVec3::X
+    } else {
+        DVec3::Y
+    };
+    let u = normal.cross(helper).normalize();
+    let v = normal.cross(u);
+    let level = plane.polygon[0].dot(normal);
+    let flat = |points: &[DVec3]| -> Polygon<f64> {
+        let ring: Vec<Coord<f64>> = points
+            .iter()
+            .map(|p| Coord {
+                x: p.dot(u),
+                y: p.dot(v),
+            })
+            .collect();
+        Polygon::new(LineString::new(ring), Vec::new())
+    };
+    let holes = MultiPolygon::new(openings.iter().map(|c| flat(&c[..])).collect());
+    let face = flat(&plane.polygon).difference(&holes);
+    let (mut vertices, mut triangles) = (Vec::new(), Vec::new());
+    for part in &face {
+        let raw = part.earcut_triangles_raw();
+        let base = vertices.len() as u32;
+        vertices.extend(
+            raw.vertices
+                .chunks_exact(2)
+                .map(|xy| u * xy[0] + v * xy[1] + normal * level),
+        );
+        for t in raw.triangle_indices.chunks_exact(3) {
+            let [a, b, c] = [t[0], t[1], t[2]].map(|i| base + i as u32);
+            let [pa, pb, pc] = [a, b, c].map(|i| vertices[i as usize]);
+            let twice_area = (pb - pa).cross(pc - pa);
+            if twice_area.length() <= 1e-12 {
+                continue;
+            }
+            triangles.push(if twice_area.dot(normal) < 0.0 {
+                [a, c, b]
+            } else {
+                [a, b, c]
+            });
+        }
+    }
+    (vertices, triangles)
 }
 
 struct Builder {
@@ -148,13 +212,13 @@ pub fn layout_glb_with(
     let mut meshes = Vec::new();
     let mut nodes = Vec::new();
     for plane in &layout.planes {
-        let triangles = triangulate_planar(&plane.polygon, plane.plane.normal);
+        let (vertices, triangles) = plane_face(layout, plane);
         if triangles.is_empty() {
             continue;
         }
         let flat: Vec<u32> = triangles.iter().flatten().copied().collect();
-        let position = b.positions(&plane.polygon);
-        let normals = vec![plane.plane.normal; plane.polygon.len()];
+        let position = b.positions(&vertices);
+        let normals = vec![plane.plane.normal; vertices.len()];
         let normal = b.positions(&normals);
         let indices = b.indices(&flat);
         meshes.push(
@@ -295,5 +359,63 @@ mod tests {
             })
             .sum();
         assert!((area - 3.0).abs() < 1e-12, "area {area}");
+    }
+
+    /// A 4 × 2.5 wall with a door from the floor (0.9 × 2.0) and a window (1.0 × 1.2):
+    /// its face is the wall's area less theirs, none of its triangles inside either, in
+    /// the OBJ and the GLB alike; the floor is untouched.
+    #[test]
+    fn doors_and_windows_are_cut_out_of_their_wall_face() {
+        use crate::model::{LayoutOpening, Opening, OpeningKind, RegionRef, WallRef};
+        let walls = [[glam::DVec2::new(0.0, 0.0), glam::DVec2::new(4.0, 0.0)]];
+        let mut layout = crate::model::test_rooms::walls_layout(&walls, Some(1.0));
+        let at = |x: f64, y: f64| DVec3::new(x, y, 0.0);
+        layout.planes[0].polygon = vec![at(0.0, 0.0), at(4.0, 0.0), at(4.0, 2.5), at(0.0, 2.5)];
+        let wall = WallRef::Region(RegionRef { view: 0, region: 0 });
+        let opening = |id, kind, (x0, x1): (f64, f64), (y0, y1): (f64, f64)| LayoutOpening {
+            opening: Opening {
+                id,
+                wall,
+                kind,
+                along: [x0, x1],
+                sill: y0,
+                head: y1,
+                swing: None,
+            },
+            plane: 0,
+            corners: [at(x0, y0), at(x1, y0), at(x1, y1), at(x0, y1)],
+        };
+        layout.openings = vec![
+            opening(1, OpeningKind::Door, (0.5, 1.4), (0.0, 2.0)),
+            opening(2, OpeningKind::Window, (2.2, 3.2), (0.9, 2.1)),
+        ];
+        let (vertices, triangles) = plane_face(&layout, &layout.planes[0]);
+        let area_of = |t: &[u32; 3]| {
+            let [a, b, c] = t.map(|i| vertices[i as usize]);
+            (b - a).cross(c - a).length() / 2.0
+        };
+        let area: f64 = triangles.iter().map(area_of).sum();
+        assert!((area - (10.0 - 1.8 - 1.2)).abs() < 1e-9, "area {area}");
+        for t in &triangles {
+            let centre = t.map(|i| vertices[i as usize]).iter().sum::<DVec3>() / 3.0;
+            let inside = |(x0, x1): (f64, f64), (y0, y1): (f64, f64)| {
+                centre.x > x0 && centre.x < x1 && centre.y > y0 && centre.y < y1
+            };
+            assert!(!inside((0.5, 1.4), (0.0, 2.0)) && !inside((2.2, 3.2), (0.9, 2.1)));
+            // Wound as the plane's normal faces.
+            let [a, b, c] = t.map(|i| vertices[i as usize]);
+            assert!((b - a).cross(c - a).dot(layout.planes[0].plane.normal) > 0.0);
+        }
+        // The OBJ writes those triangles.
+        let obj = crate::io::export::layout_obj(&layout);
+        assert_eq!(obj.lines().filter(|l| l.starts_with("f ")).count(), triangles.len());
+        assert_eq!(obj.lines().filter(|l| l.starts_with("v ")).count(), vertices.len());
+        // The GLB's one mesh indexes as many triangles.
+        let glb = layout_glb(&layout).unwrap();
+        let json_length = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
+        let document: Value = serde_json::from_slice(&glb[20..20 + json_length]).unwrap();
+        let indices = document["meshes"][0]["primitives"][0]["indices"].as_u64().unwrap();
+        let count = document["accessors"][indices as usize]["count"].as_u64().unwrap();
+        assert_eq!(count as usize, 3 * triangles.len());
     }
 }
