@@ -116,9 +116,9 @@ fn svg_text_size(text: &str) -> DVec2 {
     )
 }
 
-/// `floorplan.svg`: the walls (drawn ones dashed), each wall's length beside its middle
-/// (clear of every wall and of the other lengths), a scale bar and the unit, 1 unit = 100
-/// SVG user units, with a margin.
+/// `floorplan.svg`: on a white page, the walls (drawn ones dashed), each wall's length
+/// beside its middle (clear of every wall and of the other lengths), the doors and
+/// windows, a scale bar and the unit, 1 unit = 100 SVG user units, with a margin.
 pub fn floorplan_svg(layout: &Layout) -> String {
     use svg::node::element::{Line, Text, Title};
     let (walls, unit) = plan_walls(layout);
@@ -171,7 +171,17 @@ pub fn floorplan_svg(layout: &Layout) -> String {
         .add(Title::new(format!(
             "roomlayout floor plan: {} walls, lengths in {unit}",
             walls.len()
-        )));
+        )))
+        // On paper's white in every viewer (a dark page would hide the black walls).
+        .add(
+            svg::node::element::Rectangle::new()
+                .set("id", "paper")
+                .set("x", view_min.x)
+                .set("y", view_min.y)
+                .set("width", view.x)
+                .set("height", view.y)
+                .set("fill", "#ffffff"),
+        );
     let openings = plan_openings(layout);
     for (i, (wall, (text, centre))) in walls.iter().zip(lengths).enumerate() {
         let on_wall: Vec<&PlanOpening> = openings.iter().filter(|o| o.wall == i).collect();
