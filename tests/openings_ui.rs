@@ -212,3 +212,69 @@ fn a_window_drawn_as_a_rectangle_on_a_photo_is_cast_onto_its_wall_and_exported()
     let dxf = std::fs::read_to_string(out.join("floorplan.dxf")).unwrap();
     assert!(dxf.contains("windows"), "no window layer in the DXF");
 }
+
+#[test]
+fn suggestions_from_the_sensor_depth_are_offered_then_accepted_or_rejected() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    settle(&mut h);
+    assert!(h.state().state().can_suggest_openings(), "the demo room has depth.png");
+    h.get_by_label("Suggest from depth").click();
+    for _ in 0..600 {
+        h.step();
+        if !h.state().state().suggestions.pending() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    h.run_steps(3);
+    no_error(&h);
+    let offered = h.state().state().suggestions.offered.clone();
+    // Nothing is added by itself.
+    assert!(layout(&h).openings.is_empty());
+    // The demo room's photos show its window: it is offered.
+    let truth = h.state().state().result.as_ref().unwrap().truth_openings.clone();
+    assert!(
+        offered.iter().any(|s| s.opening.kind == OpeningKind::Window),
+        "{offered:?} (annotated: {truth:?})"
+    );
+    let status = h.state().state().status.clone().unwrap_or_default();
+    assert!(status.contains("suggests"), "{status}");
+    let window = offered
+        .iter()
+        .position(|s| s.opening.kind == OpeningKind::Window)
+        .unwrap();
+    h.get_all_by_label("Accept").nth(window).unwrap().click();
+    h.run_steps(3);
+    no_error(&h);
+    let placed = layout(&h).openings;
+    assert_eq!(placed.len(), 1);
+    assert_eq!(placed[0].opening.kind, OpeningKind::Window);
+    assert_eq!(placed[0].opening.along, offered[window].opening.along);
+    // The accepted one lies near its annotated counterpart (the realistic oracle's walls
+    // are off by some centimetres): within a quarter of its width.
+    let (_, corners) = truth
+        .iter()
+        .find(|(k, _)| *k == OpeningKind::Window)
+        .unwrap();
+    let off = placed[0].corners[0]
+        .distance(corners[0])
+        .min(placed[0].corners[0].distance(corners[1]));
+    let width = corners[0].distance(corners[1]);
+    assert!(off < 0.25 * width, "{off} of {width}");
+    // The others are rejected one by one; undo takes the accepted one back.
+    while !h.state().state().suggestions.offered.is_empty() {
+        h.get_all_by_label("Reject").next().unwrap().click();
+        h.run_steps(2);
+    }
+    assert_eq!(layout(&h).openings.len(), 1);
+    h.event(Event::Key {
+        key: Key::Z,
+        physical_key: None,
+        pressed: true,
+        repeat: false,
+        modifiers: Modifiers::COMMAND,
+    });
+    h.run_steps(3);
+    assert!(layout(&h).openings.is_empty());
+}

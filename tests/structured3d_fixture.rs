@@ -87,7 +87,7 @@ fn plane_depth_matches_depth_png_where_no_furniture_and_lands_on_the_plane() {
     for view in &room.views {
         let view_gt = view.ground_truth.as_ref().unwrap();
         let k = view.intrinsics.unwrap();
-        let depth = view_gt.depth.as_ref().unwrap();
+        let depth = view.sensor_depth.as_ref().unwrap();
         let labelled = view_gt.plane_depth.valid_count();
         assert!(
             labelled as f64 > 0.99 * (k.width * k.height) as f64,

@@ -56,11 +56,16 @@ fn plane_depth_from_layout_json_matches_ray_cast_depth() {
                 room.name,
                 view.name
             );
-            // The furniture depth is never behind the layout.
-            let depth = gt.depth.as_ref().unwrap();
-            for i in (0..pixels).step_by(97) {
-                assert!(depth.depth_m[i] <= truth.layout_depth.depth_m[i] + 0.0006);
-            }
+            // The sensor depth is never behind the layout but in a door's or window's
+            // reveal (a part of the photo, a window's 0.20 m behind its wall's face).
+            let depth = view.sensor_depth.as_ref().unwrap();
+            let behind: Vec<f32> = (0..pixels)
+                .step_by(97)
+                .map(|i| depth.depth_m[i] - truth.layout_depth.depth_m[i])
+                .filter(|&excess| excess > 0.0006)
+                .collect();
+            assert!(behind.len() * 97 < pixels / 3, "{} sampled pixels behind", behind.len());
+            assert!(behind.iter().all(|&e| e < 1.0), "{behind:?}");
         }
         // Every view sees several planes, and its pose puts the camera inside the room.
         let room_gt = room.ground_truth.as_ref().unwrap();
@@ -319,4 +324,58 @@ fn doors_and_windows_are_written_read_back_and_scored() {
             roomlayout::eval::score_planes(&room, &planes, &rekinded, &poses, true).unwrap();
         assert_eq!(score.openings.matched, 0);
     }
+}
+
+/// The sensor depth (`depth.png`, doors and windows seen in their reveals) suggests the
+/// demo room's window its photos show, at its place (matched by the openings' score), and
+/// nothing else; with a depth that lies on the walls' planes everywhere it suggests none.
+#[test]
+fn the_sensor_depth_suggests_the_window_the_photos_show_and_nothing_without_recesses() {
+    use roomlayout::edit::suggest_openings::{suggest_openings, view_depths};
+    let mut room = demo_room().unwrap();
+    let mut options = roomlayout::model::RunOptions::default();
+    options.oracle.noise = 0.0;
+    let run = |room: &roomlayout::model::RoomInput| {
+        roomlayout::pipeline::run(
+            room,
+            &options,
+            &|_, _| {},
+            &std::sync::atomic::AtomicBool::new(false),
+        )
+        .unwrap()
+    };
+    let out = run(&room);
+    let suggested = suggest_openings(&out.layout, &out.views, &view_depths(&room).unwrap());
+    let truth = roomlayout::eval::truth_openings_in_run(&room, &out, false).unwrap();
+    assert_eq!(truth.len(), 1, "the photos show the window only");
+    assert_eq!(suggested.len(), 1, "{suggested:?}");
+    let predicted: Vec<_> = suggested
+        .iter()
+        .map(|s| {
+            let mut layout = out.layout.clone();
+            roomlayout::edit::openings::place_openings(
+                &mut layout,
+                &[roomlayout::model::Edit::AddOpening { opening: s.opening }],
+            )
+            .unwrap();
+            (s.opening.kind, layout.openings[0].corners)
+        })
+        .collect();
+    let gt = room.ground_truth.as_ref().unwrap();
+    let truth_views: Vec<_> = out.ground_truth.as_ref().unwrap().to_vec();
+    let visible = roomlayout::eval::openings::visible_openings(&truth_views, &gt.openings);
+    let poses: Vec<_> = truth_views.iter().map(|v| v.world_from_cam).collect();
+    let (gt_from_pred, scale) =
+        roomlayout::eval::gt_from_prediction(&out.scene.world_from_cam, &poses, false).unwrap();
+    let score =
+        roomlayout::eval::score_openings(&gt.planes, &visible, &predicted, &gt_from_pred, scale);
+    assert_eq!((score.matched, score.predicted_openings, score.gt_openings), (1, 1, 1));
+    assert!(score.mean_width_error_m.unwrap() < 0.1, "{score:?}");
+    // Depth on the walls' planes (the occlusion-free layout depth): nothing to suggest.
+    for view in &mut room.views {
+        let truth = view.ground_truth.as_ref().unwrap();
+        view.sensor_depth = Some(truth.plane_depth.clone());
+    }
+    let suggested = suggest_openings(&out.layout, &out.views, &view_depths(&room).unwrap());
+    assert!(suggested.is_empty(), "{suggested:?}");
 }

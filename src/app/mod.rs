@@ -273,6 +273,9 @@ impl eframe::App for RoomLayoutApp {
         let ctx = ui.ctx().clone();
         self.handle_events();
         self.handle_writes();
+        if self.state.poll_suggestions() {
+            ctx.request_repaint_after(std::time::Duration::from_millis(50));
+        }
         self.handle_dialog();
         self.poll_model_check();
         self.handle_shortcuts(&ctx);

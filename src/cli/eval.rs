@@ -41,6 +41,11 @@ pub(super) struct EvalArgs {
     /// layout (a run's own layouts have no openings).
     #[arg(long)]
     openings_from_annotation: bool,
+    /// Accept every door and window the views' sensor depth (Structured3D `depth.png`)
+    /// suggests into each layout before scoring: measures the suggestions the window
+    /// offers.
+    #[arg(long, conflicts_with = "openings_from_annotation")]
+    openings_from_depth: bool,
 }
 
 /// Evaluates the dataset (or one shard of it, or merges shards) with a progress bar and
@@ -52,6 +57,7 @@ pub(super) fn eval(args: EvalArgs, console: Console) -> anyhow::Result<()> {
     }
     let mut options = args.pipeline.options_for("eval")?;
     options.openings_from_annotation = args.openings_from_annotation;
+    options.openings_from_depth = args.openings_from_depth;
     let Some(dataset) = args.dataset.as_deref() else {
         anyhow::bail!("eval: give a dataset, or --merge-shards PART…");
     };

@@ -350,6 +350,7 @@ impl PipelineArgs {
             exif_focal: false,
             unboxed_planes: self.unboxed_planes,
             openings_from_annotation: false,
+            openings_from_depth: false,
         })
     }
 }

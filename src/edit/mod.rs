@@ -8,7 +8,8 @@
 //! - [`geometry`]: walls moved, turned, ends put in place, drawn, deleted; floor and
 //!   ceiling heights: on the walls made from the clusters, before the corners are found.
 //! - [`openings`]: doors, windows and plain openings: put in the finished walls;
-//!   [`opening_draw`]: a plan click pair or a photo rectangle turned into one.
+//!   [`opening_draw`]: a plan click pair or a photo rectangle turned into one;
+//!   [`suggest_openings`]: ones a view's sensor depth suggests, for the user to accept.
 //! - [`scale`]: a known length, distance or camera height: measured on the finished layout.
 //! - [`history`]: the ordered list and its undo cursor.
 //!
@@ -24,6 +25,7 @@ pub mod kinds;
 pub mod opening_draw;
 pub mod openings;
 pub mod scale;
+pub mod suggest_openings;
 
 pub use clusters::{apply, apply_all};
 pub use history::History;

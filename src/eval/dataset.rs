@@ -250,20 +250,29 @@ struct Evaluated {
 }
 
 /// `output` with the room's annotated openings put in its layout's walls when `options`
-/// ask for it (`openings_from_annotation`), else as it is.
+/// ask for it (`openings_from_annotation`), or every opening its sensor depth suggests
+/// (`openings_from_depth`), else as it is.
 fn with_annotated_openings(
     room: &crate::model::RoomInput,
     mut output: RunOutput,
     options: &RunOptions,
     poses_given: bool,
 ) -> Result<RunOutput> {
-    if !options.openings_from_annotation {
+    let offered = if options.openings_from_annotation {
+        super::openings::annotated_opening_edits(room, &output, poses_given)?
+    } else if options.openings_from_depth {
+        let depths = crate::edit::suggest_openings::view_depths(room)?;
+        crate::edit::suggest_openings::suggest_openings(&output.layout, &output.views, &depths)
+            .into_iter()
+            .map(|s| crate::model::Edit::AddOpening { opening: s.opening })
+            .collect()
+    } else {
         return Ok(output);
-    }
+    };
     // One at a time: an opening the layout's wall cannot hold (its sill over the layout's
     // ceiling) is refused alone and counts as missed, instead of failing the room.
     let mut kept = Vec::new();
-    for edit in super::openings::annotated_opening_edits(room, &output, poses_given)? {
+    for edit in offered {
         kept.push(edit);
         if crate::pipeline::edited_run(&output, &kept, &mut None).is_err() {
             kept.pop();

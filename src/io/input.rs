@@ -259,6 +259,7 @@ fn photos_as_room(
                 ground_truth: None,
                 focal_prior,
                 known_camera: None,
+                sensor_depth: None,
             })
         })
         .collect::<Result<Vec<_>>>()?;
@@ -309,6 +310,7 @@ fn placeholder_room(path: &Path, count: usize, width: u32, height: u32) -> RoomI
                 ground_truth: None,
                 focal_prior: None,
                 known_camera: None,
+                sensor_depth: None,
             })
             .collect(),
         ground_truth: None,
@@ -388,6 +390,7 @@ fn reference_cache_photos(
                 ground_truth: None,
                 focal_prior: None,
                 known_camera: None,
+                sensor_depth: None,
             })
         })
         .collect::<Result<Vec<_>>>()

@@ -204,6 +204,7 @@ mod tests {
                 ground_truth: None,
                 focal_prior: None,
                 known_camera: None,
+                sensor_depth: None,
             }],
             ground_truth: None,
         };

@@ -83,6 +83,11 @@ pub struct RunOptions {
     /// measured. Off: a run's layouts have no openings.
     #[serde(default)]
     pub openings_from_annotation: bool,
+    /// `eval`: every opening the views' sensor depth suggests
+    /// ([`crate::edit::suggest_openings`]) accepted into each layout before it is scored,
+    /// so that the suggestions' precision and recall are measured.
+    #[serde(default)]
+    pub openings_from_depth: bool,
 }
 
 impl Default for RunOptions {
@@ -99,6 +104,7 @@ impl Default for RunOptions {
             exif_focal: false,
             unboxed_planes: false,
             openings_from_annotation: false,
+            openings_from_depth: false,
         }
     }
 }

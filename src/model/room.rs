@@ -83,6 +83,11 @@ pub struct View {
     /// A camera another tool gave for this photo (a COLMAP model), used by
     /// [`PoseSource::Known`](super::PoseSource::Known) runs.
     pub known_camera: Option<KnownCamera>,
+    /// The sensor's or renderer's depth at the photo's resolution (Structured3D
+    /// `depth.png`: z-depth, metres, furniture included), when the input has one: a
+    /// measurement, not an annotation; openings are suggested from it
+    /// ([`crate::layout::depth_openings`]).
+    pub sensor_depth: Option<DepthMap>,
 }
 
 /// A focal length known before the alignment, in pixels of the photo (upright, at its
@@ -140,8 +145,6 @@ pub struct ViewGroundTruth {
     /// Occlusion-free layout depth re-rendered from `planes` and `labels`
     /// (z-depth, metres; furniture ignored), as the paper's training labels.
     pub plane_depth: DepthMap,
-    /// The sensor/renderer depth, furniture included, when the dataset has one.
-    pub depth: Option<DepthMap>,
     /// The room the view was taken in (Structured3D: its `2D_rendering/<roomID>` folder),
     /// one of [`RoomGroundTruth::rooms`].
     pub room_id: String,

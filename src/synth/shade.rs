@@ -16,7 +16,8 @@ use crate::{Error, Result};
 pub struct RenderedView {
     /// The photo.
     pub rgb: RgbImage,
-    /// Z-depth with furniture, uint16 millimetres.
+    /// Z-depth with furniture, uint16 millimetres; doors and windows seen in their
+    /// reveals ([`DOOR_RECESS_M`], [`WINDOW_RECESS_M`]).
     pub depth_mm: DepthMillimetres,
     /// Exact z-depth of the nearest layout face (furniture ignored), metres, row-major.
     pub layout_depth_m: Vec<f32>,
@@ -78,6 +79,34 @@ fn floor_material(room: &RoomGeometry, p: DVec3, seed: u64) -> Material {
         albedo,
         emissive: DVec3::ZERO,
     }
+}
+
+/// How far behind its wall's face a door's leaf (0.12 m, hung in its frame's reveal) and
+/// a window's glass (0.20 m, in the reveal of a wall's thickness) lie, metres: the
+/// sensor depth (`depth.png`) sees them there, while the layout depth and the photo's
+/// painting stay on the wall's plane.
+pub const DOOR_RECESS_M: f64 = 0.12;
+/// See [`DOOR_RECESS_M`].
+pub const WINDOW_RECESS_M: f64 = 0.20;
+
+/// The depth behind wall `wall`'s face of what a ray meeting it at `p` (room frame) sees:
+/// a door's or window's recess inside one, else 0.
+fn recess_behind_wall_m(room: &RoomGeometry, wall: usize, p: DVec3) -> f64 {
+    let w = &room.walls[wall];
+    let along = (DVec2::new(p.x, p.y) - w.a).dot((w.b - w.a).normalize());
+    room.decals
+        .iter()
+        .filter(|d| d.wall == wall)
+        .filter(|d| {
+            (d.along_m.0..=d.along_m.1).contains(&along)
+                && (d.height_m.0..=d.height_m.1).contains(&p.z)
+        })
+        .find_map(|d| match d.kind {
+            DecalKind::Door => Some(DOOR_RECESS_M),
+            DecalKind::Window => Some(WINDOW_RECESS_M),
+            DecalKind::Picture => None,
+        })
+        .unwrap_or(0.0)
 }
 
 fn wall_material(room: &RoomGeometry, wall: usize, p: DVec3, seed: u64) -> Material {
@@ -270,7 +299,23 @@ pub fn render_view(
                 let colour = shade(room, &lamps, origin + direction * hit.t, hit.surface, seed);
                 let dither = hash01(column as i64, row as i64, seed ^ 0x5EED) * 2.0 - 1.0;
                 rgb.extend([colour.x, colour.y, colour.z].map(|c| to_srgb(&table, c, dither)));
-                depth.push((hit.t * 1000.0).round().clamp(1.0, 65535.0) as u16);
+                // A door or window: the sensor sees its leaf or glass in the reveal,
+                // `recess` behind the wall's face along its normal.
+                let seen_t = match hit.surface {
+                    Surface::Face(face) if face >= 2 => {
+                        let wall = (face - 2) as usize;
+                        let recess = recess_behind_wall_m(room, wall, origin + direction * hit.t);
+                        let inward = room.walls[wall].inward;
+                        let across = direction.x * inward.x + direction.y * inward.y;
+                        if recess > 0.0 && across.abs() > 1e-9 {
+                            hit.t + recess / across.abs()
+                        } else {
+                            hit.t
+                        }
+                    }
+                    _ => hit.t,
+                };
+                depth.push((seen_t * 1000.0).round().clamp(1.0, 65535.0) as u16);
                 layout_depth.push(hit.layout_t as f32);
                 layout_face.push(hit.layout_face);
             }

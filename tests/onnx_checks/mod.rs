@@ -74,6 +74,7 @@ pub fn photo_room(width: u32, height: u32, views: usize) -> RoomInput {
                 ground_truth: None,
                 focal_prior: None,
                 known_camera: None,
+                sensor_depth: None,
             })
             .collect(),
         ground_truth: None,
@@ -509,6 +510,7 @@ pub fn real_architecture_matches_pytorch(runtime: RuntimeChoice, tolerance: f64)
                 ground_truth: None,
                 focal_prior: None,
                 known_camera: None,
+                sensor_depth: None,
             })
             .collect(),
         ground_truth: None,

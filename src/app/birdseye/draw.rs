@@ -137,6 +137,7 @@ pub(super) fn draw_plan(
         if let Some(result) = &scene.state.result {
             draw_truth_openings(plot, layout, &result.truth_openings);
         }
+        draw_suggestions(plot, shown_walls, &scene.state.suggestions.offered);
         if panel.tool == Tool::Openings {
             opening_handles(plot, &mut labels, layout, shown_walls, scene);
         }
@@ -299,6 +300,30 @@ fn draw_truth_openings(
             .color(Color32::from_rgb(120, 255, 160))
             .style(LineStyle::dashed_dense())
             .width(2.0),
+        );
+    }
+}
+
+/// The openings the sensor depth suggests, not yet accepted: dotted orange spans.
+fn draw_suggestions(
+    plot: &mut egui_plot::PlotUi<'_>,
+    walls: &[(WallRef, WallGeometry)],
+    offered: &[crate::edit::suggest_openings::SuggestedOpening],
+) {
+    use super::openings_tool::point_along;
+    for (k, s) in offered.iter().enumerate() {
+        let Some((_, wall)) = walls.iter().find(|(r, _)| *r == s.opening.wall) else {
+            continue;
+        };
+        let [a, b] = s.opening.along.map(|t| point_along(wall, t));
+        plot.line(
+            Line::new(
+                format!("suggested {} {k}", s.opening.kind.name()),
+                PlotPoints::from(vec![[a.x, a.y], [b.x, b.y]]),
+            )
+            .color(Color32::from_rgb(255, 160, 40))
+            .style(LineStyle::dotted_dense())
+            .width(4.0),
         );
     }
 }

@@ -11,18 +11,82 @@ use crate::app::menu::Action;
 use crate::model::{Edit, OpeningKind};
 
 impl RoomLayoutApp {
+    /// The button that asks the sensor depth for doors and windows, and each suggestion
+    /// with Accept and Reject.
+    fn suggestions_ui(&mut self, ui: &mut egui::Ui) {
+        let pending = self.state.suggestions.pending();
+        ui.horizontal(|ui| {
+            if ui
+                .add_enabled(!pending, egui::Button::new("Suggest from depth"))
+                .on_hover_text(
+                    "doors and windows where the photos' sensor depth runs beyond a wall: offered, never added until you accept",
+                )
+                .clicked()
+            {
+                let started = self.state.start_suggesting_openings();
+                self.report(started);
+            }
+            if pending {
+                ui.spinner();
+            }
+        });
+        let unit = self.state.result.as_ref().and_then(|r| r.layout.metres_per_unit);
+        let mut chosen: Option<(usize, bool)> = None;
+        for (k, s) in self.state.suggestions.offered.iter().enumerate() {
+            let o = s.opening;
+            ui.horizontal_wrapped(|ui| {
+                ui.label(format!(
+                    "suggested {} · {} × {} · {} · seen in view(s) {:?}",
+                    o.kind.name(),
+                    format_length(o.width(), unit),
+                    format_length(o.height(), unit),
+                    o.wall.describe(),
+                    s.views
+                ));
+                if ui
+                    .button("Accept")
+                    .on_hover_text("put it in its wall (undo with Ctrl+Z)")
+                    .clicked()
+                {
+                    chosen = Some((k, true));
+                }
+                if ui.button("Reject").on_hover_text("drop this suggestion").clicked() {
+                    chosen = Some((k, false));
+                }
+            });
+        }
+        match chosen {
+            Some((k, true)) => self.after_edit(|s| s.accept_suggestion(k)),
+            Some((k, false)) => {
+                let rejected = self.state.reject_suggestion(k);
+                self.report(rejected);
+            }
+            None => {}
+        }
+    }
+
     /// The openings list and the selected opening's controls.
     pub(super) fn openings_bar_ui(&mut self, ui: &mut egui::Ui) {
         let Some(result) = &self.state.result else {
             return;
         };
         let layout = &result.layout;
-        if layout.openings.is_empty() && self.panels.birdseye.tool != Tool::Openings {
+        let can_suggest = self.state.can_suggest_openings();
+        if layout.openings.is_empty()
+            && self.panels.birdseye.tool != Tool::Openings
+            && !can_suggest
+        {
             return;
         }
         ui.label(RichText::new("Openings").strong());
+        if can_suggest {
+            self.suggestions_ui(ui);
+        }
+        let Some(layout) = self.state.result.as_ref().map(|r| &r.layout) else {
+            return;
+        };
         if layout.openings.is_empty() {
-            ui.label("none yet: click two places on a wall in the plan, or drag a rectangle on a wall in a photo");
+            ui.label("none yet: the openings tool (O) draws one on the plan or on a photo");
             return;
         }
         let unit = layout.metres_per_unit;

@@ -21,6 +21,7 @@ use crate::pipeline::{KindEditedRun, Partial, RunOutput, edited_run};
 mod editing;
 mod files;
 mod runs;
+pub mod suggestions;
 #[cfg(test)]
 mod tests;
 
@@ -137,6 +138,8 @@ pub struct AppState {
     pub pending_run: Option<PendingRun>,
     /// The run and edits a taken run replaced, for [`Self::restore_previous_run`].
     previous_run: Option<PreviousRun>,
+    /// Doors and windows the sensor depth suggests, offered to accept or reject.
+    pub suggestions: suggestions::Suggestions,
 }
 
 /// A finished run whose replay keeps only some of the edits.
@@ -254,6 +257,7 @@ impl AppState {
             parked: BTreeMap::new(),
             pending_run: None,
             previous_run: None,
+            suggestions: Default::default(),
         }
     }
 }

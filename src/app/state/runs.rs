@@ -254,6 +254,8 @@ impl AppState {
         };
         self.history = History::new(kept, undone);
         let truth_openings = self.truth_openings_of(&output);
+        // Suggestions were for the layout this run replaces.
+        self.suggestions = Default::default();
         let replaced = self.result.replace(Reconstruction {
             output,
             clusters,

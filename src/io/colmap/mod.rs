@@ -536,6 +536,7 @@ mod tests {
                     ground_truth: None,
                     focal_prior: None,
                     known_camera: None,
+                    sensor_depth: None,
                 })
                 .collect(),
             ground_truth: None,

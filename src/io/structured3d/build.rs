@@ -260,11 +260,11 @@ fn build_view(files: ViewFiles, room_id: &str) -> Result<View> {
             planes,
             labels,
             plane_depth,
-            depth: Some(depth),
             room_id: room_id.to_string(),
         }),
         focal_prior: None,
         known_camera: None,
+        sensor_depth: Some(depth),
     })
 }
 
