@@ -55,6 +55,11 @@ pub const BEYOND_SHARE: f64 = 0.012;
 /// Pixels whose ray meets its wall at less than this cosine with the wall's normal (some
 /// 75° off it) are not read: there a wall's small error is a large depth difference.
 pub const MIN_FACING: f64 = 0.1;
+/// Samples within this of a wall's depth surface fit it ([`wall_surfaces`]), metres.
+pub const SURFACE_INLIER_M: f64 = 0.05;
+/// The first fit's window about the layout's plane, and the most a fit may move a wall's
+/// surface, metres.
+pub const SURFACE_START_M: f64 = 0.2;
 /// Cells from floor to ceiling of every wall's grid.
 pub const CELLS_UP_A_WALL: usize = 60;
 /// A door's (width, height) range, metres.
@@ -160,6 +165,90 @@ fn samples_of_view(
     out
 }
 
+/// Per wall, the sensor's depth surface relative to the layout's plane, as a view sees it:
+/// `sensor − scale · wall depth ≈ a + b · along + c · height` (metres; along and height in
+/// run units), fitted by least squares to the samples within [`SURFACE_INLIER_M`] of the
+/// fit, three times, from [`surface_start`]. A wall a little off in position or turn (a realistic run's) is
+/// then compared with the surface the sensor saw, and an opening is what departs from it
+/// locally. A fit that holds under half of the wall's samples, or that moves it by more
+/// than [`SURFACE_START_M`] anywhere over the samples, is not taken (`[0, 0, 0]`): the
+/// wall is then mostly hidden (furniture) or mostly open, and its own plane is the best
+/// guess.
+fn wall_surfaces(samples: &[PixelSample], walls: usize, metres_per_unit: f64) -> Vec<[f64; 3]> {
+    let mut by_wall: Vec<Vec<(f64, f64, f64)>> = vec![Vec::new(); walls];
+    for &(wall, along, height, wall_z, sensor_m) in samples {
+        by_wall[wall].push((along, height, sensor_m - wall_z * metres_per_unit));
+    }
+    by_wall
+        .iter()
+        .map(|points| {
+            if points.len() < 50 {
+                return [0.0; 3];
+            }
+            let at = |m: &[f64; 3], along: f64, height: f64| m[0] + m[1] * along + m[2] * height;
+            let Some(start) = surface_start(points.iter().map(|p| p.2)) else {
+                return [0.0; 3];
+            };
+            let mut model = [start, 0.0, 0.0];
+            let mut inliers = 0usize;
+            for _ in 0..3 {
+                let mut normal = glam::DMat3::ZERO;
+                let mut right = glam::DVec3::ZERO;
+                inliers = 0;
+                for &(along, height, residual) in points {
+                    if (residual - at(&model, along, height)).abs() > SURFACE_INLIER_M {
+                        continue;
+                    }
+                    inliers += 1;
+                    let x = glam::DVec3::new(1.0, along, height);
+                    normal += glam::DMat3::from_cols(x * x.x, x * x.y, x * x.z);
+                    right += x * residual;
+                }
+                if normal.determinant().abs() < 1e-12 {
+                    return [0.0; 3];
+                }
+                model = (normal.inverse() * right).to_array();
+            }
+            let largest = points
+                .iter()
+                .map(|&(along, height, _)| at(&model, along, height).abs())
+                .fold(0.0, f64::max);
+            if 2 * inliers < points.len() || largest > SURFACE_START_M {
+                return [0.0; 3];
+            }
+            model
+        })
+        .collect()
+}
+
+/// Where a wall's depth surface fit starts: of the clusters of residuals (sensor less
+/// layout depth, metres) within [`SURFACE_START_M`] of the layout's plane that hold at
+/// least a sixth of them, the one nearest the plane, at its median. A door filling most
+/// of a short wall is a cluster 0.1 m or so behind the wall's own: the wall's is taken.
+fn surface_start(residuals: impl Iterator<Item = f64>) -> Option<f64> {
+    const BIN_M: f64 = 0.02;
+    let near: Vec<f64> = residuals.filter(|r| r.abs() < SURFACE_START_M).collect();
+    let bins = (2.0 * SURFACE_START_M / BIN_M).ceil() as usize;
+    let bin_of = |r: f64| (((r + SURFACE_START_M) / BIN_M) as usize).min(bins - 1);
+    let mut counts = vec![0usize; bins];
+    for &r in &near {
+        counts[bin_of(r)] += 1;
+    }
+    let centre = |b: usize| -SURFACE_START_M + (b as f64 + 0.5) * BIN_M;
+    let peak = (0..bins)
+        .filter(|&b| {
+            6 * counts[b] >= near.len()
+                && (b == 0 || counts[b] >= counts[b - 1])
+                && (b + 1 == bins || counts[b] >= counts[b + 1])
+        })
+        .min_by(|&a, &b| centre(a).abs().total_cmp(&centre(b).abs()))?;
+    median(
+        near.into_iter()
+            .filter(|r| (r - centre(peak)).abs() <= 1.5 * BIN_M)
+            .collect(),
+    )
+}
+
 fn median(mut values: Vec<f64>) -> Option<f64> {
     if values.is_empty() {
         return None;
@@ -205,13 +294,15 @@ pub fn suggest_openings(
             continue;
         };
         scales.push(metres_per_unit);
+        let surfaces = wall_surfaces(&samples, walls.len(), metres_per_unit);
         for (wall, along, height, wall_z, sensor_m) in samples {
             let grid = &mut grids[wall];
             let column = ((along / grid.cell) as usize).min(grid.columns - 1);
             let row = ((height / grid.cell) as usize).min(CELLS_UP_A_WALL - 1);
             let cell = row * grid.columns + column;
             grid.seen[cell] += 1;
-            let past_m = sensor_m - wall_z * metres_per_unit;
+            let [a, b, c] = surfaces[wall];
+            let past_m = sensor_m - wall_z * metres_per_unit - (a + b * along + c * height);
             let margin = BEYOND_M.max(BEYOND_SHARE * sensor_m);
             if past_m > margin {
                 grid.beyond[cell] += 1;
