@@ -50,7 +50,10 @@ fn a_door_drawn_in_the_plan_is_flipped_moved_rekinded_and_exported() {
         let p = screen(&h, point_along(&wall, a));
         click_at(&mut h, p, PointerButton::Primary, Modifiers::NONE);
     }
-    assert!(h.state().birdseye().opening_start.is_some(), "the first click starts it");
+    assert!(
+        h.state().birdseye().opening_start.is_some(),
+        "the first click starts it"
+    );
     {
         let p = screen(&h, point_along(&wall, b) + normal * 3.0 * upp);
         click_at(&mut h, p, PointerButton::Primary, Modifiers::NONE);
@@ -61,13 +64,28 @@ fn a_door_drawn_in_the_plan_is_flipped_moved_rekinded_and_exported() {
     };
     assert_eq!(opening.kind, OpeningKind::Door);
     assert_eq!(opening.wall, wall_ref);
-    assert!((opening.along[0] - a).abs() < 2.0 * upp, "{:?}", opening.along);
-    assert!((opening.along[1] - b).abs() < 2.0 * upp, "{:?}", opening.along);
+    assert!(
+        (opening.along[0] - a).abs() < 2.0 * upp,
+        "{:?}",
+        opening.along
+    );
+    assert!(
+        (opening.along[1] - b).abs() < 2.0 * upp,
+        "{:?}",
+        opening.along
+    );
     assert_eq!(opening.sill, 0.0);
     let state = h.state().state();
-    assert_eq!(state.selection.opening, Some(opening.id), "the new door is selected");
+    assert_eq!(
+        state.selection.opening,
+        Some(opening.id),
+        "the new door is selected"
+    );
     let status = state.status.clone().unwrap_or_default();
-    assert!(status.contains("wide") && status.contains("high"), "{status}");
+    assert!(
+        status.contains("wide") && status.contains("high"),
+        "{status}"
+    );
     assert_eq!(layout(&h).openings.len(), 1);
 
     // F flips its swing.
@@ -88,7 +106,11 @@ fn a_door_drawn_in_the_plan_is_flipped_moved_rekinded_and_exported() {
         Modifiers::NONE,
     );
     no_error(&h);
-    assert!(matches!(last_edit(&h), Edit::MoveOpening { .. }), "{:?}", last_edit(&h));
+    assert!(
+        matches!(last_edit(&h), Edit::MoveOpening { .. }),
+        "{:?}",
+        last_edit(&h)
+    );
     let moved = layout(&h).openings[0].opening;
     assert!((moved.along[1] - c).abs() < 2.0 * upp, "{:?}", moved.along);
     assert!((moved.along[0] - a).abs() < 2.0 * upp, "{:?}", moved.along);
@@ -119,7 +141,10 @@ fn a_door_drawn_in_the_plan_is_flipped_moved_rekinded_and_exported() {
     let svg = std::fs::read_to_string(out.join("floorplan.svg")).unwrap();
     assert!(svg.contains(&format!("id=\"door-{}\"", door.id)), "{svg}");
     let dxf = std::fs::read_to_string(out.join("floorplan.dxf")).unwrap();
-    assert!(dxf.contains("ARC") && dxf.contains("doors"), "no door arc in the DXF");
+    assert!(
+        dxf.contains("ARC") && dxf.contains("doors"),
+        "no door arc in the DXF"
+    );
 
     // Delete removes the selected door.
     h.key_press(Key::Delete);
@@ -196,11 +221,27 @@ fn a_window_drawn_as_a_rectangle_on_a_photo_is_cast_onto_its_wall_and_exported()
     assert_eq!(opening.wall, wall_ref);
     // A screen point is a pixel or so of the pointmap: a few per cent of the span.
     let tolerance = 0.03 * wall.length();
-    assert!((opening.along[0] - corners[0].0).abs() < tolerance, "{:?}", opening.along);
-    assert!((opening.along[1] - corners[1].0).abs() < tolerance, "{:?}", opening.along);
+    assert!(
+        (opening.along[0] - corners[0].0).abs() < tolerance,
+        "{:?}",
+        opening.along
+    );
+    assert!(
+        (opening.along[1] - corners[1].0).abs() < tolerance,
+        "{:?}",
+        opening.along
+    );
     let height = wall.height.1 - wall.height.0;
-    assert!((opening.sill - corners[1].1).abs() < 0.03 * height, "{}", opening.sill);
-    assert!((opening.head - corners[0].1).abs() < 0.03 * height, "{}", opening.head);
+    assert!(
+        (opening.sill - corners[1].1).abs() < 0.03 * height,
+        "{}",
+        opening.sill
+    );
+    assert!(
+        (opening.head - corners[0].1).abs() < 0.03 * height,
+        "{}",
+        opening.head
+    );
     assert_eq!(h.state().state().selection.opening, Some(opening.id));
 
     let out = export(&mut h, dir.path());
@@ -208,7 +249,10 @@ fn a_window_drawn_as_a_rectangle_on_a_photo_is_cast_onto_its_wall_and_exported()
     assert_eq!(file.openings.len(), 1);
     assert_eq!(file.openings[0].opening.kind, OpeningKind::Window);
     let svg = std::fs::read_to_string(out.join("floorplan.svg")).unwrap();
-    assert!(svg.contains(&format!("id=\"window-{}\"", opening.id)), "{svg}");
+    assert!(
+        svg.contains(&format!("id=\"window-{}\"", opening.id)),
+        "{svg}"
+    );
     let dxf = std::fs::read_to_string(out.join("floorplan.dxf")).unwrap();
     assert!(dxf.contains("windows"), "no window layer in the DXF");
 }
@@ -218,7 +262,10 @@ fn suggestions_from_the_sensor_depth_are_offered_then_accepted_or_rejected() {
     let dir = tempfile::tempdir().unwrap();
     let mut h = harness(dir.path());
     settle(&mut h);
-    assert!(h.state().state().can_suggest_openings(), "the demo room has depth.png");
+    assert!(
+        h.state().state().can_suggest_openings(),
+        "the demo room has depth.png"
+    );
     h.get_by_label("Suggest from depth").click();
     for _ in 0..600 {
         h.step();
@@ -233,9 +280,18 @@ fn suggestions_from_the_sensor_depth_are_offered_then_accepted_or_rejected() {
     // Nothing is added by itself.
     assert!(layout(&h).openings.is_empty());
     // The demo room's photos show its window: it is offered.
-    let truth = h.state().state().result.as_ref().unwrap().truth_openings.clone();
+    let truth = h
+        .state()
+        .state()
+        .result
+        .as_ref()
+        .unwrap()
+        .truth_openings
+        .clone();
     assert!(
-        offered.iter().any(|s| s.opening.kind == OpeningKind::Window),
+        offered
+            .iter()
+            .any(|s| s.opening.kind == OpeningKind::Window),
         "{offered:?} (annotated: {truth:?})"
     );
     let status = h.state().state().status.clone().unwrap_or_default();

@@ -30,7 +30,10 @@ fn the_readme_floor_plan_is_the_exporters_own_on_the_demo_room() {
         Edit::AddOpening { opening } if opening.kind == OpeningKind::Window => Some(opening.wall),
         _ => None,
     });
-    assert!(window_wall.is_some(), "the demo room's photos show its window");
+    assert!(
+        window_wall.is_some(),
+        "the demo room's photos show its window"
+    );
     // The scale the annotation gives: the longest wall at its length in metres.
     let truth: Vec<_> = out
         .ground_truth

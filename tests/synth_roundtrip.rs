@@ -64,7 +64,11 @@ fn plane_depth_from_layout_json_matches_ray_cast_depth() {
                 .map(|i| depth.depth_m[i] - truth.layout_depth.depth_m[i])
                 .filter(|&excess| excess > 0.0006)
                 .collect();
-            assert!(behind.len() * 97 < pixels / 3, "{} sampled pixels behind", behind.len());
+            assert!(
+                behind.len() * 97 < pixels / 3,
+                "{} sampled pixels behind",
+                behind.len()
+            );
             assert!(behind.iter().all(|&e| e < 1.0), "{behind:?}");
         }
         // Every view sees several planes, and its pose puts the camera inside the room.
@@ -369,7 +373,10 @@ fn the_sensor_depth_suggests_the_window_the_photos_show_and_nothing_without_rece
         roomlayout::eval::gt_from_prediction(&out.scene.world_from_cam, &poses, false).unwrap();
     let score =
         roomlayout::eval::score_openings(&gt.planes, &visible, &predicted, &gt_from_pred, scale);
-    assert_eq!((score.matched, score.predicted_openings, score.gt_openings), (1, 1, 1));
+    assert_eq!(
+        (score.matched, score.predicted_openings, score.gt_openings),
+        (1, 1, 1)
+    );
     assert!(score.mean_width_error_m.unwrap() < 0.1, "{score:?}");
     // Depth on the walls' planes (the occlusion-free layout depth): nothing to suggest.
     for view in &mut room.views {

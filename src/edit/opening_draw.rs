@@ -60,7 +60,14 @@ pub fn opening_from_plan(
     let height = wall.height.1 - wall.height.0;
     let (sill, head) = default_heights(kind, height, metres_per_unit);
     let [a, b] = points_xz.map(|p| along_wall(wall, p));
-    opening_with(id, kind, wall_ref, [a.min(b), a.max(b)], (sill, head), height)
+    opening_with(
+        id,
+        kind,
+        wall_ref,
+        [a.min(b), a.max(b)],
+        (sill, head),
+        height,
+    )
 }
 
 fn opening_with(
@@ -241,7 +248,8 @@ mod tests {
     }
 
     fn layout_of(world_from_layout: Pose) -> Layout {
-        let corners = [(0.0, 0.0), (4.0, 0.0), (4.0, 3.0), (0.0, 3.0)].map(|(x, z)| DVec2::new(x, z));
+        let corners =
+            [(0.0, 0.0), (4.0, 0.0), (4.0, 3.0), (0.0, 3.0)].map(|(x, z)| DVec2::new(x, z));
         let walls: Vec<[DVec2; 2]> = (0..4).map(|i| [corners[i], corners[(i + 1) % 4]]).collect();
         let mut layout = crate::model::test_rooms::walls_layout(&walls, None);
         layout.world_from_layout = world_from_layout;
@@ -344,8 +352,8 @@ mod tests {
         assert_eq!(door.sill, 0.0);
         // A corner looking straight up meets no wall between floor and ceiling.
         let up = (centre, world_from_layout.transform_vector(DVec3::Y));
-        let err = opening_from_rectangle(4, OpeningKind::Window, &layout, &walls, [up, up])
-            .unwrap_err();
+        let err =
+            opening_from_rectangle(4, OpeningKind::Window, &layout, &walls, [up, up]).unwrap_err();
         assert!(err.to_string().contains("no wall is under"), "{err}");
     }
 
@@ -364,6 +372,9 @@ mod tests {
             },
         };
         assert_eq!(next_opening_id(&[]), 1);
-        assert_eq!(next_opening_id(&[add(3), Edit::DeleteOpening { id: 3 }, add(1)]), 4);
+        assert_eq!(
+            next_opening_id(&[add(3), Edit::DeleteOpening { id: 3 }, add(1)]),
+            4
+        );
     }
 }

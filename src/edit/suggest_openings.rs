@@ -21,8 +21,8 @@ use std::collections::VecDeque;
 
 use super::opening_draw::first_wall_hit;
 use crate::model::{
-    DepthMap, DoorSwing, Layout, NetworkGeometry, Opening, OpeningKind, ViewPlanes,
-    WallGeometry, WallRef, wall_ref_of,
+    DepthMap, DoorSwing, Layout, NetworkGeometry, Opening, OpeningKind, ViewPlanes, WallGeometry,
+    WallRef, wall_ref_of,
 };
 
 /// A view's sensor depth as the suggestions read it.
@@ -121,9 +121,11 @@ fn samples_of_view(
     let normals: Vec<glam::DVec3> = walls
         .iter()
         .map(|(_, w)| {
-            layout
-                .world_from_layout
-                .transform_vector(glam::DVec3::new(-w.direction.y, 0.0, w.direction.x))
+            layout.world_from_layout.transform_vector(glam::DVec3::new(
+                -w.direction.y,
+                0.0,
+                w.direction.x,
+            ))
         })
         .collect();
     let mut out = Vec::new();

@@ -408,14 +408,24 @@ mod tests {
         }
         // The OBJ writes those triangles.
         let obj = crate::io::export::layout_obj(&layout);
-        assert_eq!(obj.lines().filter(|l| l.starts_with("f ")).count(), triangles.len());
-        assert_eq!(obj.lines().filter(|l| l.starts_with("v ")).count(), vertices.len());
+        assert_eq!(
+            obj.lines().filter(|l| l.starts_with("f ")).count(),
+            triangles.len()
+        );
+        assert_eq!(
+            obj.lines().filter(|l| l.starts_with("v ")).count(),
+            vertices.len()
+        );
         // The GLB's one mesh indexes as many triangles.
         let glb = layout_glb(&layout).unwrap();
         let json_length = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
         let document: Value = serde_json::from_slice(&glb[20..20 + json_length]).unwrap();
-        let indices = document["meshes"][0]["primitives"][0]["indices"].as_u64().unwrap();
-        let count = document["accessors"][indices as usize]["count"].as_u64().unwrap();
+        let indices = document["meshes"][0]["primitives"][0]["indices"]
+            .as_u64()
+            .unwrap();
+        let count = document["accessors"][indices as usize]["count"]
+            .as_u64()
+            .unwrap();
         assert_eq!(count as usize, 3 * triangles.len());
     }
 }

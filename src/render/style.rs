@@ -271,7 +271,10 @@ pub const TRUTH_OPENING_RGB: [u8; 3] = [120, 255, 160];
 /// The layout's openings as the outlines of their four corners (world frame) in
 /// [`OPENING_RGB`], and the annotated ones `truth` (world frame of the run) in
 /// [`TRUTH_OPENING_RGB`].
-pub fn opening_lines(layout: &Layout, truth: &[(crate::model::OpeningKind, [DVec3; 4])]) -> Vec<LineVertex> {
+pub fn opening_lines(
+    layout: &Layout,
+    truth: &[(crate::model::OpeningKind, [DVec3; 4])],
+) -> Vec<LineVertex> {
     let mut out = Vec::new();
     let outlines = layout
         .openings

@@ -73,13 +73,12 @@ pub(super) fn draw_plan(
     };
     // The opening being drawn: from its first side to the pointer, on its wall's line.
     let new_opening = match (panel.opening_start, plot.pointer_coordinate()) {
-        (Some((wall_ref, start)), Some(now)) => walls
-            .iter()
-            .find(|(r, _)| *r == wall_ref)
-            .map(|(_, w)| {
+        (Some((wall_ref, start)), Some(now)) => {
+            walls.iter().find(|(r, _)| *r == wall_ref).map(|(_, w)| {
                 let along = crate::edit::opening_draw::along_wall(w, DVec2::new(now.x, now.y));
                 (start, super::openings_tool::point_along(w, along))
-            }),
+            })
+        }
         _ => None,
     };
     let mut labels = PlanLabels::new(
@@ -143,7 +142,11 @@ pub(super) fn draw_plan(
         }
     }
     if let Some((start, end)) = new_opening {
-        let style = (Color32::from_rgb(255, 200, 90), LineStyle::dashed_dense(), 4.0);
+        let style = (
+            Color32::from_rgb(255, 200, 90),
+            LineStyle::dashed_dense(),
+            4.0,
+        );
         span(
             plot,
             &mut labels,

@@ -23,9 +23,7 @@ use egui_plot::{
 use glam::DVec2;
 
 use super::state::{AppState, layout_walls};
-use crate::model::{
-    Edit, Layout, OpeningKind, RegionRef, Surface, WallEnd, WallGeometry, WallRef,
-};
+use crate::model::{Edit, Layout, OpeningKind, RegionRef, Surface, WallEnd, WallGeometry, WallRef};
 use crate::render::style::{SELECTED_RGB, cluster_rgb};
 
 mod draw;
@@ -40,11 +38,11 @@ mod tools;
 use draw::{PlanScene, draw_plan, segment_ends};
 pub use heights::height_strip_ui;
 use labels::*;
+use openings_tool::{OpeningDrag, opening_hit, openings_tool};
 use plan::*;
 pub use plan::{
     corner_end_to_drag, corner_partner, drag_edit, end_position, format_length, snap_point,
 };
-use openings_tool::{OpeningDrag, opening_hit, openings_tool};
 use tools::{PlanInput, draw_wall_tool, edit_walls_tool, measure_tool, select_tool};
 
 /// Which step of g2 is drawn.
@@ -284,7 +282,11 @@ pub fn birdseye_ui(
     panel: &mut BirdseyeState,
 ) -> Option<PlanAction> {
     toolbar_ui(ui, step, show_lengths, panel);
-    if state.result.as_ref().is_some_and(|r| !r.truth_openings.is_empty()) {
+    if state
+        .result
+        .as_ref()
+        .is_some_and(|r| !r.truth_openings.is_empty())
+    {
         ui.label(
             RichText::new("green dashes: annotated doors and windows")
                 .small()

@@ -90,7 +90,12 @@ fn drag_id(drag: &OpeningDrag) -> usize {
 
 /// The sides a drag gives with the pointer at `now` (layout x-z): a side follows it
 /// along the wall, the middle slides the opening, kept inside the wall.
-fn dragged_sides(opening: &Opening, wall: &WallGeometry, drag: &OpeningDrag, now: DVec2) -> [f64; 2] {
+fn dragged_sides(
+    opening: &Opening,
+    wall: &WallGeometry,
+    drag: &OpeningDrag,
+    now: DVec2,
+) -> [f64; 2] {
     let at = along_wall(wall, now);
     match *drag {
         OpeningDrag::Side { side, .. } => {
@@ -100,7 +105,8 @@ fn dragged_sides(opening: &Opening, wall: &WallGeometry, drag: &OpeningDrag, now
         }
         OpeningDrag::Middle { grab_along, .. } => {
             let width = opening.width();
-            let start = (opening.along[0] + at - grab_along).clamp(0.0, (wall.length() - width).max(0.0));
+            let start =
+                (opening.along[0] + at - grab_along).clamp(0.0, (wall.length() - width).max(0.0));
             [start, start + width]
         }
     }
@@ -129,7 +135,8 @@ pub(super) fn openings_tool(
         }
     }
     if let Some(drag) = panel.opening_drag {
-        let dragged = openings_with_walls(layout, walls).find(|(o, _)| o.opening.id == drag_id(&drag));
+        let dragged =
+            openings_with_walls(layout, walls).find(|(o, _)| o.opening.id == drag_id(&drag));
         if let (Some(now), Some((o, wall))) = (pointer, dragged) {
             let along = dragged_sides(&o.opening, wall, &drag, DVec2::new(now.x, now.y));
             let edit = Edit::MoveOpening {

@@ -30,7 +30,11 @@ impl RoomLayoutApp {
                 ui.spinner();
             }
         });
-        let unit = self.state.result.as_ref().and_then(|r| r.layout.metres_per_unit);
+        let unit = self
+            .state
+            .result
+            .as_ref()
+            .and_then(|r| r.layout.metres_per_unit);
         let mut chosen: Option<(usize, bool)> = None;
         for (k, s) in self.state.suggestions.offered.iter().enumerate() {
             let o = s.opening;
@@ -50,7 +54,11 @@ impl RoomLayoutApp {
                 {
                     chosen = Some((k, true));
                 }
-                if ui.button("Reject").on_hover_text("drop this suggestion").clicked() {
+                if ui
+                    .button("Reject")
+                    .on_hover_text("drop this suggestion")
+                    .clicked()
+                {
                     chosen = Some((k, false));
                 }
             });
@@ -72,9 +80,7 @@ impl RoomLayoutApp {
         };
         let layout = &result.layout;
         let can_suggest = self.state.can_suggest_openings();
-        if layout.openings.is_empty()
-            && self.panels.birdseye.tool != Tool::Openings
-            && !can_suggest
+        if layout.openings.is_empty() && self.panels.birdseye.tool != Tool::Openings && !can_suggest
         {
             return;
         }
@@ -161,8 +167,8 @@ impl RoomLayoutApp {
                         .id_salt("opening head"),
                 )
                 .labelled_by(label.id);
-            let enter = (sill.lost_focus() || head.lost_focus())
-                && ui.input(|i| i.key_pressed(Key::Enter));
+            let enter =
+                (sill.lost_focus() || head.lost_focus()) && ui.input(|i| i.key_pressed(Key::Enter));
             if ui
                 .button("Set heights")
                 .on_hover_text("its bottom and top over the floor")
@@ -176,15 +182,13 @@ impl RoomLayoutApp {
                         .parse::<f64>()
                         .map_err(|_| format!("\"{}\" is not a number of run units", t.trim())),
                 };
-                edit = Some(
-                    parse(&self.opening_text.0).and_then(|sill| {
-                        parse(&self.opening_text.1).map(|head| Edit::SetOpeningHeights {
-                            id: selected.id,
-                            sill,
-                            head,
-                        })
-                    }),
-                );
+                edit = Some(parse(&self.opening_text.0).and_then(|sill| {
+                    parse(&self.opening_text.1).map(|head| Edit::SetOpeningHeights {
+                        id: selected.id,
+                        sill,
+                        head,
+                    })
+                }));
                 self.opening_text.2 = None;
             }
         });

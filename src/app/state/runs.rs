@@ -235,7 +235,9 @@ impl AppState {
         match crate::eval::truth_openings_in_run(&loaded.room, output, poses_given) {
             Ok(openings) => openings,
             Err(e) => {
-                self.report_warning(format!("the annotated doors and windows are not shown: {e}"));
+                self.report_warning(format!(
+                    "the annotated doors and windows are not shown: {e}"
+                ));
                 Vec::new()
             }
         }

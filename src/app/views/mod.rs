@@ -184,7 +184,11 @@ fn photo_ui(
         .as_ref()
         .and_then(|r| r.views().iter().find(|p| p.view == view))
     {
-        let truth = state.result.as_ref().map(|r| r.truth_openings.as_slice()).unwrap_or(&[]);
+        let truth = state
+            .result
+            .as_ref()
+            .map(|r| r.truth_openings.as_slice())
+            .unwrap_or(&[]);
         openings::draw_openings(&painter, overlay_rect, planes, state, truth);
     }
     if let Some(kind) = drawn.opening {

@@ -43,12 +43,18 @@ fn ray_through(planes: &ViewPlanes, overlay_rect: Rect, pos: Pos2) -> (DVec3, DV
 
 /// Screen points of world corners as view `planes` sees them; `None` when one is behind
 /// its camera.
-fn corners_on_screen(planes: &ViewPlanes, overlay_rect: Rect, corners: &[DVec3; 4]) -> Option<Vec<Pos2>> {
+fn corners_on_screen(
+    planes: &ViewPlanes,
+    overlay_rect: Rect,
+    corners: &[DVec3; 4],
+) -> Option<Vec<Pos2>> {
     let cam_from_world = planes.world_from_cam.inverse();
     corners
         .iter()
         .map(|c| {
-            let pixel = planes.intrinsics.project(cam_from_world.transform_point(*c))?;
+            let pixel = planes
+                .intrinsics
+                .project(cam_from_world.transform_point(*c))?;
             Some(pixel_to_screen(overlay_rect, &planes.intrinsics, pixel))
         })
         .collect()
@@ -110,7 +116,9 @@ pub(super) fn rectangle_tool(
     if from_view != view {
         return None;
     }
-    let now = response.interact_pointer_pos().or(ui.input(|i| i.pointer.hover_pos()))?;
+    let now = response
+        .interact_pointer_pos()
+        .or(ui.input(|i| i.pointer.hover_pos()))?;
     ui.painter_at(overlay_rect).rect_stroke(
         Rect::from_two_pos(from, now),
         0.0,
