@@ -24,6 +24,18 @@ fn point_along(w: &WallGeometry, along: f64) -> DVec2 {
     w.direction * (w.extent.0 + along) + n * w.position
 }
 
+/// Ctrl+Z.
+fn undo(h: &mut App) {
+    h.event(Event::Key {
+        key: Key::Z,
+        physical_key: None,
+        pressed: true,
+        repeat: false,
+        modifiers: Modifiers::COMMAND,
+    });
+    h.run_steps(3);
+}
+
 fn export(h: &mut App, dir: &std::path::Path) -> std::path::PathBuf {
     h.get_by_label("Export").click();
     h.run_steps(2);
@@ -120,14 +132,7 @@ fn a_door_drawn_in_the_plan_is_flipped_moved_rekinded_and_exported() {
     h.run_steps(3);
     assert_eq!(layout(&h).openings[0].opening.kind, OpeningKind::Window);
     assert_eq!(layout(&h).openings[0].opening.swing, None);
-    h.event(Event::Key {
-        key: Key::Z,
-        physical_key: None,
-        pressed: true,
-        repeat: false,
-        modifiers: Modifiers::COMMAND,
-    });
-    h.run_steps(3);
+    undo(&mut h);
     let door = layout(&h).openings[0].opening;
     assert_eq!(door.kind, OpeningKind::Door);
     assert_eq!(door.swing, Some(DoorSwing::DEFAULT.flipped()));
@@ -324,13 +329,6 @@ fn suggestions_from_the_sensor_depth_are_offered_then_accepted_or_rejected() {
         h.run_steps(2);
     }
     assert_eq!(layout(&h).openings.len(), 1);
-    h.event(Event::Key {
-        key: Key::Z,
-        physical_key: None,
-        pressed: true,
-        repeat: false,
-        modifiers: Modifiers::COMMAND,
-    });
-    h.run_steps(3);
+    undo(&mut h);
     assert!(layout(&h).openings.is_empty());
 }

@@ -48,6 +48,23 @@ pub fn visible_openings(
         .collect()
 }
 
+/// The annotated openings of `truth` some photo of the run shows ([`visible_openings`]),
+/// with the plane metrics' similarity from the run's frame to the ground truth's
+/// (`gt_from_pred`, its scale).
+fn shown_in_run(
+    room: &crate::model::RoomInput,
+    output: &crate::pipeline::RunOutput,
+    poses_given: bool,
+    truth: &crate::model::RoomGroundTruth,
+) -> crate::Result<(Vec<TruthOpening>, Pose, f64)> {
+    let truth_views = super::run_truth_views(room, output)?;
+    let visible = visible_openings(&truth_views, &truth.openings);
+    let true_poses: Vec<Pose> = truth_views.iter().map(|v| v.world_from_cam).collect();
+    let (gt_from_pred, scale) =
+        super::gt_from_prediction(&output.scene.world_from_cam, &true_poses, poses_given)?;
+    Ok((visible, gt_from_pred, scale))
+}
+
 /// A room's annotated doors and windows that some photo shows ([`visible_openings`]),
 /// mapped into the run's world frame and unit by the plane metrics' similarity, as
 /// [`PredictedOpening`]s: what the window draws as ground truth over the run's own.
@@ -63,11 +80,7 @@ pub fn truth_openings_in_run(
     if truth.openings.is_empty() {
         return Ok(Vec::new());
     }
-    let truth_views = super::run_truth_views(room, output)?;
-    let visible = visible_openings(&truth_views, &truth.openings);
-    let true_poses: Vec<Pose> = truth_views.iter().map(|v| v.world_from_cam).collect();
-    let (gt_from_pred, scale) =
-        super::gt_from_prediction(&output.scene.world_from_cam, &true_poses, poses_given)?;
+    let (visible, gt_from_pred, scale) = shown_in_run(room, output, poses_given, truth)?;
     let pred_from_gt = gt_from_pred.inverse();
     let to_pred = |p: DVec3| pred_from_gt.transform_point(p) / scale;
     Ok(visible
@@ -251,11 +264,7 @@ pub fn annotated_opening_edits(
     let Some(truth) = room.ground_truth.as_ref() else {
         return Ok(Vec::new());
     };
-    let truth_views = super::run_truth_views(room, output)?;
-    let visible = visible_openings(&truth_views, &truth.openings);
-    let true_poses: Vec<Pose> = truth_views.iter().map(|v| v.world_from_cam).collect();
-    let (gt_from_pred, scale) =
-        super::gt_from_prediction(&output.scene.world_from_cam, &true_poses, poses_given)?;
+    let (visible, gt_from_pred, scale) = shown_in_run(room, output, poses_given, truth)?;
     let pred_from_gt = gt_from_pred.inverse();
     let to_pred = |p: DVec3| pred_from_gt.transform_point(p) / scale;
     let layout = &output.layout;

@@ -24,19 +24,25 @@ const UNSIGNED_INT: u32 = 5125;
 const ARRAY_BUFFER: u32 = 34962;
 const ELEMENT_ARRAY_BUFFER: u32 = 34963;
 
-/// Triangles of a planar polygon (indices into `polygon`), by ear cutting in the plane's
-/// own 2D basis, each wound counter-clockwise seen from where `normal` points.
-pub fn triangulate_planar(polygon: &[DVec3], normal: DVec3) -> Vec<[u32; 3]> {
-    if polygon.len() < 3 {
-        return Vec::new();
-    }
+/// Two unit vectors spanning the plane of unit normal `normal`, with it a right-handed
+/// frame (`u × v = normal`).
+fn plane_basis(normal: DVec3) -> (DVec3, DVec3) {
     let helper = if normal.x.abs() < 0.9 {
         DVec3::X
     } else {
         DVec3::Y
     };
     let u = normal.cross(helper).normalize();
-    let v = normal.cross(u);
+    (u, normal.cross(u))
+}
+
+/// Triangles of a planar polygon (indices into `polygon`), by ear cutting in the plane's
+/// own 2D basis, each wound counter-clockwise seen from where `normal` points.
+pub fn triangulate_planar(polygon: &[DVec3], normal: DVec3) -> Vec<[u32; 3]> {
+    if polygon.len() < 3 {
+        return Vec::new();
+    }
+    let (u, v) = plane_basis(normal);
     let ring: Vec<Coord<f64>> = polygon
         .iter()
         .map(|p| Coord {
@@ -82,13 +88,7 @@ pub fn plane_face(layout: &Layout, plane: &LayoutPlane) -> (Vec<DVec3>, Vec<[u32
             triangulate_planar(&plane.polygon, normal),
         );
     }
-    let helper = if normal.x.abs() < 0.9 {
-        DVec3::X
-    } else {
-        DVec3::Y
-    };
-    let u = normal.cross(helper).normalize();
-    let v = normal.cross(u);
+    let (u, v) = plane_basis(normal);
     let level = plane.polygon[0].dot(normal);
     let flat = |points: &[DVec3]| -> Polygon<f64> {
         let ring: Vec<Coord<f64>> = points

@@ -206,6 +206,24 @@ impl BirdseyeState {
         self.opening_drag = None;
     }
 
+    /// Previews `edit` (the layout it would give, or why it is refused) unless it is the
+    /// edit previewed already: a drag that has not moved costs nothing.
+    fn preview_edit(&mut self, state: &AppState, edit: Edit) {
+        if self.preview.as_ref().is_none_or(|(e, _)| *e != edit) {
+            let result = state.preview(&edit);
+            self.preview = Some((edit, result));
+        }
+    }
+
+    /// On release, the previewed edit given (or why it is refused).
+    fn release_preview(&mut self) -> Option<PlanAction> {
+        match self.preview.take() {
+            Some((edit, Ok(_))) => Some(PlanAction::Edit(edit)),
+            Some((_, Err(reason))) => Some(PlanAction::Refused(reason)),
+            None => None,
+        }
+    }
+
     /// Whether a drag, a wall or opening being drawn or picked ends are in progress
     /// (what Escape cancels before it cancels a run).
     pub fn busy(&self) -> bool {

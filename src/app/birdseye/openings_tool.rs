@@ -143,24 +143,17 @@ pub(super) fn openings_tool(
                 id: o.opening.id,
                 along,
             };
-            let same = panel.preview.as_ref().is_some_and(|(e, _)| *e == edit);
-            if !same {
-                let result = state.preview(&edit);
-                panel.preview = Some((edit, result));
-            }
+            panel.preview_edit(state, edit);
         }
         if r.drag_stopped() || !ui.input(|i| i.pointer.any_down()) {
             panel.opening_drag = None;
-            return match panel.preview.take() {
-                Some((Edit::MoveOpening { along, .. }, _))
-                    if dragged.is_some_and(|(o, _)| o.opening.along == along) =>
-                {
-                    None
-                }
-                Some((edit, Ok(_))) => Some(PlanAction::Edit(edit)),
-                Some((_, Err(reason))) => Some(PlanAction::Refused(reason)),
-                None => None,
-            };
+            // A drag that left the opening where it was is no edit.
+            if let Some((Edit::MoveOpening { along, .. }, _)) = &panel.preview
+                && dragged.is_some_and(|(o, _)| o.opening.along == *along)
+            {
+                panel.preview = None;
+            }
+            return panel.release_preview();
         }
         return None;
     }

@@ -118,23 +118,13 @@ pub(super) fn edit_walls_tool(
         if let Some(now) = pointer {
             let now = DVec2::new(now.x, now.y);
             match drag_edit(walls, &drag, now, input.snap, input.shift, input.command) {
-                Some(edit) => {
-                    let same = panel.preview.as_ref().is_some_and(|(e, _)| *e == edit);
-                    if !same {
-                        let result = state.preview(&edit);
-                        panel.preview = Some((edit, result));
-                    }
-                }
+                Some(edit) => panel.preview_edit(state, edit),
                 None => panel.preview = None,
             }
         }
         if r.drag_stopped() || !ui.input(|i| i.pointer.any_down()) {
             panel.drag = None;
-            return match panel.preview.take() {
-                Some((edit, Ok(_))) => Some(PlanAction::Edit(edit)),
-                Some((_, Err(reason))) => Some(PlanAction::Refused(reason)),
-                None => None,
-            };
+            return panel.release_preview();
         }
         return None;
     }
