@@ -337,8 +337,31 @@ pub fn suggest_openings(
 /// The door- and window-like rectangles of beyond cells in one wall's grid.
 fn rectangles_of(grid: &WallGrid, metres_per_unit: f64) -> Vec<SuggestedOpening> {
     let (columns, rows) = (grid.columns, CELLS_UP_A_WALL);
-    let beyond: Vec<bool> = (0..columns * rows)
+    let measured: Vec<bool> = (0..columns * rows)
         .map(|c| grid.seen[c] > 0 && 2 * grid.beyond[c] > grid.seen[c])
+        .collect();
+    // One pass of closing: a cell whose eight neighbours are at least five beyond is
+    // beyond (a rectangle broken up by a few cells of noise is whole again).
+    let beyond: Vec<bool> = (0..columns * rows)
+        .map(|cell| {
+            if measured[cell] {
+                return true;
+            }
+            let (row, column) = ((cell / columns) as i64, (cell % columns) as i64);
+            let around = (-1..=1i64)
+                .flat_map(|dr| (-1..=1i64).map(move |dc| (dr, dc)))
+                .filter(|&(dr, dc)| (dr, dc) != (0, 0))
+                .filter(|&(dr, dc)| {
+                    let (r, c) = (row + dr, column + dc);
+                    r >= 0
+                        && c >= 0
+                        && (r as usize) < rows
+                        && (c as usize) < columns
+                        && measured[r as usize * columns + c as usize]
+                })
+                .count();
+            around >= 5
+        })
         .collect();
     let mut taken = vec![false; beyond.len()];
     let mut out = Vec::new();
