@@ -367,12 +367,19 @@ fn the_sensor_depth_suggests_the_window_the_photos_show_and_nothing_without_rece
         .collect();
     let gt = room.ground_truth.as_ref().unwrap();
     let truth_views: Vec<_> = out.ground_truth.as_ref().unwrap().to_vec();
-    let visible = roomlayout::eval::openings::visible_openings(&truth_views, &gt.openings);
+    let (visible, unshown) =
+        roomlayout::eval::openings::shown_and_unshown(&truth_views, &gt.openings);
     let poses: Vec<_> = truth_views.iter().map(|v| v.world_from_cam).collect();
     let (gt_from_pred, scale) =
         roomlayout::eval::gt_from_prediction(&out.scene.world_from_cam, &poses, false).unwrap();
-    let score =
-        roomlayout::eval::score_openings(&gt.planes, &visible, &predicted, &gt_from_pred, scale);
+    let score = roomlayout::eval::score_openings(
+        &gt.planes,
+        &visible,
+        &unshown,
+        &predicted,
+        &gt_from_pred,
+        scale,
+    );
     assert_eq!(
         (score.matched, score.predicted_openings, score.gt_openings),
         (1, 1, 1)

@@ -215,9 +215,15 @@ fn print_report(
         pooled.footprint_iou.count,
     ));
     let openings = &pooled.openings;
-    if openings.gt_openings + openings.predicted_openings > 0 {
+    if openings.gt_openings + openings.predicted_openings + openings.on_unshown > 0 {
+        let unshown = match openings.on_unshown {
+            0 => String::new(),
+            n => format!(
+                "; {n} more on doors or windows the photos show too little of to count, left out"
+            ),
+        };
         console.say(format!(
-            "doors and windows: precision {:.4} recall {:.4} ({} of {} annotated matched, {} in the layouts; width error {} m)",
+            "doors and windows: precision {:.4} recall {:.4} ({} of {} annotated matched, {} in the layouts; width error {} m{unshown})",
             pooled.opening_precision,
             pooled.opening_recall,
             openings.matched,

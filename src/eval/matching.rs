@@ -295,13 +295,18 @@ pub fn score_planes(
         gt_planes: compared.gt_planes.len(),
         predicted_planes: compared.counted.len(),
         true_positives: compared.true_positives(),
-        openings: super::openings::score_openings(
-            &compared.gt.planes,
-            &super::openings::visible_openings(&truth_views, &compared.gt.openings),
-            openings,
-            &compared.gt_from_pred,
-            compared.scale,
-        ),
+        openings: {
+            let (shown, unshown) =
+                super::openings::shown_and_unshown(&truth_views, &compared.gt.openings);
+            super::openings::score_openings(
+                &compared.gt.planes,
+                &shown,
+                &unshown,
+                openings,
+                &compared.gt_from_pred,
+                compared.scale,
+            )
+        },
     })
 }
 

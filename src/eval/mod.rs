@@ -306,9 +306,11 @@ pub fn evaluate_room(
             )
         })
         .collect();
+    let (shown, unshown) = openings::shown_and_unshown(truth_views, &compared.gt.openings);
     let openings = score_openings(
         &compared.gt.planes,
-        &openings::visible_openings(truth_views, &compared.gt.openings),
+        &shown,
+        &unshown,
         &predicted_openings(&output.layout),
         &gt_from_pred,
         scale,
@@ -409,7 +411,7 @@ pub fn evaluate_rooms(
             .filter(|p| truth_room.plane_ids.contains(&p.id) && visible.contains(&p.id))
             .map(|p| p.plane)
             .collect();
-        let truth_openings: Vec<crate::model::TruthOpening> = openings::visible_openings(
+        let (truth_openings, unshown_openings) = openings::shown_and_unshown(
             &in_room,
             &truth
                 .openings
@@ -434,6 +436,7 @@ pub fn evaluate_rooms(
                 openings = score_openings(
                     &in_truth_room,
                     &truth_openings,
+                    &unshown_openings,
                     &openings::predicted_openings(layout),
                     &gt_from_pred,
                     scale,

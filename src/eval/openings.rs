@@ -21,31 +21,37 @@ pub fn visible_openings(
     truth_views: &[crate::infer::oracle::OracleView],
     openings: &[TruthOpening],
 ) -> Vec<TruthOpening> {
-    openings
-        .iter()
-        .filter(|o| {
-            let middle = (o.sill_m + o.head_m) / 2.0;
-            [0.25, 0.5, 0.75].iter().any(|&t| {
-                let point = o.ends[0] + (o.ends[1] - o.ends[0]) * t + DVec3::Z * middle;
-                truth_views.iter().any(|view| {
-                    let cam = view.world_from_cam.inverse().transform_point(point);
-                    let Some(pixel) = view.intrinsics.project(cam) else {
-                        return false;
-                    };
-                    if !view.intrinsics.contains(pixel) {
-                        return false;
-                    }
-                    let (column, row) = (pixel.x as usize, pixel.y as usize);
-                    let index = row * view.intrinsics.width as usize + column;
-                    view.labels
-                        .get(index)
-                        .and_then(|&label| view.plane_ids.get(label as usize).copied().flatten())
-                        == Some(o.wall)
-                })
+    shown_and_unshown(truth_views, openings).0
+}
+
+/// `openings` split into those some photo shows ([`visible_openings`]) and the others
+/// (which a layout may still hold where a photo shows a sliver of them: such a match is
+/// neither required nor counted against it, see [`score_openings`]).
+pub fn shown_and_unshown(
+    truth_views: &[crate::infer::oracle::OracleView],
+    openings: &[TruthOpening],
+) -> (Vec<TruthOpening>, Vec<TruthOpening>) {
+    openings.iter().copied().partition(|o| {
+        let middle = (o.sill_m + o.head_m) / 2.0;
+        [0.25, 0.5, 0.75].iter().any(|&t| {
+            let point = o.ends[0] + (o.ends[1] - o.ends[0]) * t + DVec3::Z * middle;
+            truth_views.iter().any(|view| {
+                let cam = view.world_from_cam.inverse().transform_point(point);
+                let Some(pixel) = view.intrinsics.project(cam) else {
+                    return false;
+                };
+                if !view.intrinsics.contains(pixel) {
+                    return false;
+                }
+                let (column, row) = (pixel.x as usize, pixel.y as usize);
+                let index = row * view.intrinsics.width as usize + column;
+                view.labels
+                    .get(index)
+                    .and_then(|&label| view.plane_ids.get(label as usize).copied().flatten())
+                    == Some(o.wall)
             })
         })
-        .copied()
-        .collect()
+    })
 }
 
 /// The annotated openings of `truth` some photo of the run shows ([`visible_openings`]),
@@ -121,6 +127,10 @@ pub struct OpeningScore {
     pub matched: usize,
     /// Mean |predicted − annotated| width of the matches, metres; `None` without one.
     pub mean_width_error_m: Option<f64>,
+    /// The layout's doors and windows that match only an annotated opening too little of
+    /// which the photos show to be required: neither matched nor in `predicted_openings`.
+    #[serde(default)]
+    pub on_unshown: usize,
 }
 
 impl OpeningScore {
@@ -152,21 +162,28 @@ impl OpeningScore {
             predicted_openings: self.predicted_openings + other.predicted_openings,
             matched,
             mean_width_error_m: (matched > 0).then(|| error_sum / matched as f64),
+            on_unshown: self.on_unshown + other.on_unshown,
         }
     }
 }
 
 /// Scores `predicted` (world frame of the prediction) against the annotated openings
-/// `truth` in the walls of `planes`, after
-/// the prediction-to-truth similarity (`gt_from_pred`, `scale`) of the plane metrics.
+/// `shown` in the walls of `planes`, after the prediction-to-truth similarity
+/// (`gt_from_pred`, `scale`) of the plane metrics.
 /// A prediction and an annotated opening match when they are of the same kind, the
 /// prediction lies on the annotated one's wall (its bottom side within the headline
 /// distance, 0.15 m, of the wall's plane and within its angle, 10°, of its direction) and
 /// their extents along that wall overlap by at least [`OPENING_MIN_OVERLAP`]; one to one,
-/// largest overlap first.
+/// largest overlap first. A prediction left unmatched that lies on one of `unshown` (the
+/// room's annotated openings too little of which a photo shows to be required: of the
+/// same kind, on its wall, at least half of the prediction's extent within it) is an
+/// opening that is there: it is neither matched nor counted as predicted
+/// ([`OpeningScore::on_unshown`]), as COCO neither counts nor rewards a detection on a
+/// crowd region.
 pub fn score_openings(
     planes: &[RoomPlane],
-    truth: &[TruthOpening],
+    shown: &[TruthOpening],
+    unshown: &[TruthOpening],
     predicted: &[PredictedOpening],
     gt_from_pred: &Pose,
     scale: f64,
@@ -181,56 +198,18 @@ pub fn score_openings(
             )
         })
         .collect();
-    let (angle, distance) = (
-        PlaneThreshold::HEADLINE.angle_deg(),
-        PlaneThreshold::HEADLINE.distance_m(),
-    );
     let mut candidates: Vec<(f64, usize, usize, f64)> = Vec::new();
-    for (p, (kind, corners)) in predicted.iter().enumerate() {
-        for (g, gt) in truth.iter().enumerate() {
-            if gt.kind != *kind {
-                continue;
-            }
-            let Some(wall) = planes.iter().find(|w| w.id == gt.wall) else {
-                continue;
-            };
-            let Some(direction) = (gt.ends[1] - gt.ends[0]).try_normalize() else {
-                continue;
-            };
-            let side = corners[1] - corners[0];
-            let turned = side
-                .normalize_or_zero()
-                .dot(direction)
-                .abs()
-                .clamp(0.0, 1.0)
-                .acos()
-                .to_degrees();
-            let off = wall
-                .plane
-                .signed_distance(corners[0])
-                .abs()
-                .max(wall.plane.signed_distance(corners[1]).abs());
-            if turned >= angle || off >= distance {
-                continue;
-            }
-            let along = |q: DVec3| (q - gt.ends[0]).dot(direction);
-            let (a0, a1) = (along(corners[0]), along(corners[1]));
-            let (a0, a1) = (a0.min(a1), a0.max(a1));
-            let (g0, g1) = (0.0, gt.width_m());
-            let intersection = (a1.min(g1) - a0.max(g0)).max(0.0);
-            let union = a1.max(g1) - a0.min(g0);
-            let overlap = if union > 0.0 {
-                intersection / union
-            } else {
-                0.0
-            };
-            if overlap >= OPENING_MIN_OVERLAP {
-                candidates.push((overlap, p, g, ((a1 - a0) - gt.width_m()).abs()));
+    for (p, prediction) in predicted.iter().enumerate() {
+        for (g, gt) in shown.iter().enumerate() {
+            if let Some((overlap, width_error)) =
+                opening_match(planes, prediction, gt, Overlap::OverUnion)
+            {
+                candidates.push((overlap, p, g, width_error));
             }
         }
     }
     candidates.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let (mut used_p, mut used_g) = (vec![false; predicted.len()], vec![false; truth.len()]);
+    let (mut used_p, mut used_g) = (vec![false; predicted.len()], vec![false; shown.len()]);
     let (mut matched, mut error_sum) = (0, 0.0);
     for (_, p, g, width_error) in candidates {
         if !used_p[p] && !used_g[g] {
@@ -240,12 +219,83 @@ pub fn score_openings(
             error_sum += width_error;
         }
     }
+    let on_unshown = predicted
+        .iter()
+        .zip(&used_p)
+        .filter(|(prediction, used)| {
+            !**used
+                && unshown.iter().any(|gt| {
+                    opening_match(planes, prediction, gt, Overlap::OverPrediction).is_some()
+                })
+        })
+        .count();
     OpeningScore {
-        gt_openings: truth.len(),
-        predicted_openings: predicted.len(),
+        gt_openings: shown.len(),
+        predicted_openings: predicted.len() - on_unshown,
         matched,
         mean_width_error_m: (matched > 0).then(|| error_sum / matched as f64),
+        on_unshown,
     }
+}
+
+/// What an overlap of extents along a wall is measured against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Overlap {
+    /// The union of both extents (a required opening: the prediction must cover it).
+    OverUnion,
+    /// The prediction's extent (an opening the photos show too little of to require: the
+    /// prediction need only lie on it, as COCO scores a detection on a crowd region).
+    OverPrediction,
+}
+
+/// Whether `prediction` (ground-truth frame) matches the annotated `gt` in `planes`' walls
+/// by [`score_openings`]' rule: `(overlap along the wall, |width error| m)` when it does.
+fn opening_match(
+    planes: &[RoomPlane],
+    (kind, corners): &(OpeningKind, [DVec3; 4]),
+    gt: &TruthOpening,
+    measure: Overlap,
+) -> Option<(f64, f64)> {
+    let (angle, distance) = (
+        PlaneThreshold::HEADLINE.angle_deg(),
+        PlaneThreshold::HEADLINE.distance_m(),
+    );
+    if gt.kind != *kind {
+        return None;
+    }
+    let wall = planes.iter().find(|w| w.id == gt.wall)?;
+    let direction = (gt.ends[1] - gt.ends[0]).try_normalize()?;
+    let side = corners[1] - corners[0];
+    let turned = side
+        .normalize_or_zero()
+        .dot(direction)
+        .abs()
+        .clamp(0.0, 1.0)
+        .acos()
+        .to_degrees();
+    let off = wall
+        .plane
+        .signed_distance(corners[0])
+        .abs()
+        .max(wall.plane.signed_distance(corners[1]).abs());
+    if turned >= angle || off >= distance {
+        return None;
+    }
+    let along = |q: DVec3| (q - gt.ends[0]).dot(direction);
+    let (a0, a1) = (along(corners[0]), along(corners[1]));
+    let (a0, a1) = (a0.min(a1), a0.max(a1));
+    let (g0, g1) = (0.0, gt.width_m());
+    let intersection = (a1.min(g1) - a0.max(g0)).max(0.0);
+    let against = match measure {
+        Overlap::OverUnion => a1.max(g1) - a0.min(g0),
+        Overlap::OverPrediction => a1 - a0,
+    };
+    let overlap = if against > 0.0 {
+        intersection / against
+    } else {
+        0.0
+    };
+    (overlap >= OPENING_MIN_OVERLAP).then_some((overlap, ((a1 - a0) - gt.width_m()).abs()))
 }
 
 /// The room's annotated doors and windows as opening edits on `output`'s layout: each
@@ -349,12 +399,14 @@ mod tests {
             predicted_openings: 2,
             matched: 1,
             mean_width_error_m: Some(0.3),
+            on_unshown: 1,
         };
         let b = OpeningScore {
             gt_openings: 3,
             predicted_openings: 2,
             matched: 2,
             mean_width_error_m: Some(0.0),
+            on_unshown: 0,
         };
         let pooled = a.pooled(&b).pooled(&OpeningScore::default());
         assert_eq!(
@@ -377,5 +429,81 @@ mod tests {
         };
         assert_eq!((missed.precision(), missed.recall()), (0.0, 0.0));
         assert_eq!(missed.mean_width_error_m, None);
+    }
+
+    /// A wall on y = 0 (normal +y into the room), 6 m long, with a window 1.5 m wide
+    /// from x = 1 to x = 2.5 at 0.9–2.1 m.
+    fn window_on_a_wall() -> (Vec<RoomPlane>, TruthOpening) {
+        let wall = RoomPlane {
+            id: 7,
+            kind: crate::model::PlaneKind::Wall,
+            plane: crate::geom::Plane::new(DVec3::Y, 0.0).unwrap(),
+        };
+        let window = TruthOpening {
+            id: 1,
+            kind: OpeningKind::Window,
+            wall: 7,
+            ends: [DVec3::new(1.0, 0.0, 0.0), DVec3::new(2.5, 0.0, 0.0)],
+            sill_m: 0.9,
+            head_m: 2.1,
+        };
+        (vec![wall], window)
+    }
+
+    fn window_from(x0: f64, x1: f64) -> PredictedOpening {
+        let (sill, head) = (0.9, 2.1);
+        (
+            OpeningKind::Window,
+            [
+                DVec3::new(x0, 0.0, sill),
+                DVec3::new(x1, 0.0, sill),
+                DVec3::new(x1, 0.0, head),
+                DVec3::new(x0, 0.0, head),
+            ],
+        )
+    }
+
+    #[test]
+    fn a_prediction_on_an_opening_the_photos_barely_show_is_neither_hit_nor_invented() {
+        let (planes, window) = window_on_a_wall();
+        let id = Pose::IDENTITY;
+        // The photos show only its first 0.4 m: a prediction of that part overlaps the
+        // whole window by 0.27 of their union, short of a match if it were required.
+        let part = [window_from(1.0, 1.4)];
+        let required = score_openings(&planes, &[window], &[], &part, &id, 1.0);
+        assert_eq!(
+            (
+                required.matched,
+                required.predicted_openings,
+                required.on_unshown
+            ),
+            (0, 1, 0)
+        );
+        // Not required: it lies on the window, so it is left out of both counts.
+        let unshown = score_openings(&planes, &[], &[window], &part, &id, 1.0);
+        assert_eq!(
+            (
+                unshown.gt_openings,
+                unshown.predicted_openings,
+                unshown.on_unshown
+            ),
+            (0, 0, 1)
+        );
+        assert_eq!(unshown.precision(), 1.0);
+        // Half of it or more off the window, or a door there, is still invented.
+        for wrong in [
+            window_from(2.2, 3.0),
+            (OpeningKind::Door, window_from(1.0, 1.4).1),
+        ] {
+            let score = score_openings(&planes, &[], &[window], &[wrong], &id, 1.0);
+            assert_eq!(
+                (score.predicted_openings, score.on_unshown),
+                (1, 0),
+                "{wrong:?}"
+            );
+        }
+        // A required window and its full prediction match as before.
+        let whole = score_openings(&planes, &[window], &[], &[window_from(1.0, 2.5)], &id, 1.0);
+        assert_eq!((whole.matched, whole.mean_width_error_m), (1, Some(0.0)));
     }
 }

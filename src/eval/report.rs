@@ -134,6 +134,8 @@ pub struct RoomSummary {
     pub missed_planes: Vec<(u32, crate::model::PlaneKind)>,
     /// Layout planes (indices) matching no ground-truth plane at 10°/0.15 m.
     pub unmatched_planes: Vec<usize>,
+    /// Its doors and windows: annotated (shown), in the layout, matched.
+    pub openings: crate::eval::OpeningScore,
 }
 
 /// Pools `outcomes`; `poses_given` leaves the pose figures out.
@@ -251,6 +253,7 @@ pub fn pool(outcomes: &[RoomOutcome], poses_given: bool) -> Report {
                 footprint_iou: m.footprint_iou,
                 missed_planes: m.missed_planes.clone(),
                 unmatched_planes: m.unmatched_planes.clone(),
+                openings: m.openings.clone(),
             })
             .collect(),
     }
