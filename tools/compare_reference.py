@@ -21,6 +21,13 @@ justacar/Plane-DUSt3R (--plane-dust3r DIR, holding plane_merge_planedust3r.py an
     roomlayout synth --out /tmp/cmp --scenes 8 --seed 3
     python3 tools/compare_reference.py --roomlayout target/release/roomlayout \\
         --plane-dust3r /tmp/planedust3r --work /tmp/cmp-work /tmp/cmp/scene_*/2D_rendering/*
+
+With --peer-pairs LEVEL the pairs are the peer error model's instead of the oracle's
+(../shared/tools/peer_pairs.py ROOM pairs.npz --level LEVEL --seed N, N the room's scene
+number): roomlayout from those pairs alone (regions from the pointmaps, our alignment),
+DUSt3R's alignment of the same file with our f3 and with the authors' f3 (both on the
+oracle's NonCuboid-like boxes of step 1, which their f3 needs); the whole-room run on the
+oracle's own pairs is left out, its input being another file.
 """
 
 import argparse
@@ -85,6 +92,11 @@ def main():
                              "when it was made from identical pair arrays (checked by SHA-256); its "
                              "recorded seconds are reported")
     parser.add_argument("--threads", type=int, default=0, help="torch threads (0: torch's default)")
+    parser.add_argument("--peer-pairs", type=float, default=None, metavar="LEVEL",
+                        help="the pairs from the peer error model at this level (see above)")
+    parser.add_argument("--peer-tool", default=os.path.join(os.path.dirname(os.path.abspath(__file__)),
+                                                            "..", "..", "shared", "tools", "peer_pairs.py"),
+                        help="the peer error model's script")
     args = parser.parse_args()
     if args.threads > 0:
         import torch
@@ -93,6 +105,8 @@ def main():
     from plane_merge_planedust3r import plane_merge  # the authors' f3
 
     methods = ["ours", "ours_pairs_only", "dust3r_ga+our_f3", "dust3r_ga+their_f3"]
+    if args.peer_pairs is not None:
+        methods.remove("ours")
     totals = {m: {"tp": [0] * 4, "pred": 0, "gt": 0, "rot": [], "seconds": 0.0, "failed": 0} for m in methods}
     rows = []
     noise = ["--noise", args.noise, "--seed", args.seed]
@@ -102,6 +116,10 @@ def main():
         pairs_path = os.path.join(work, "pairs.npz")
         run([args.roomlayout, "pairs", room, "--out", pairs_path,
              "--detections", os.path.join(work, "plane_detection.json")] + noise)
+        if args.peer_pairs is not None:
+            scene = os.path.basename(os.path.dirname(os.path.dirname(os.path.abspath(room))))
+            run([sys.executable, args.peer_tool, room, pairs_path, "--level", str(args.peer_pairs),
+                 "--seed", str(int(scene.split("_")[-1]))])
         pairs = dict(np.load(pairs_path))
         truth = pairs["gt_world_from_cam"].astype(float)
         row = {"room": room}
@@ -131,6 +149,8 @@ def main():
             ("ours", [args.roomlayout, "run", room] + noise),
             ("ours_pairs_only", [args.roomlayout, "run", pairs_path]),
         ]:
+            if method not in methods:
+                continue
             out = os.path.join(work, method)
             started = time.perf_counter()
             try:
@@ -193,7 +213,9 @@ def main():
             for m in methods)
         print(line, flush=True)
 
-    print(f"\n{len(rows)} rooms, noise {args.noise}, seed {args.seed}; failed rooms count with nothing found")
+    pairs_from = "oracle" if args.peer_pairs is None else f"peer_pairs.py level {args.peer_pairs:g}"
+    print(f"\n{len(rows)} rooms, pairs from the {pairs_from}, noise {args.noise}, seed {args.seed}; "
+          "failed rooms count with nothing found")
     print("| pipeline | P / R 5°, 0.10 m | P / R 10°, 0.15 m | P / R 15°, 0.20 m | P / R 30°, 0.40 m "
           "| mean rotation error | RRA@15 | failed | time |")
     print("|---|---|---|---|---|---|---|---|---|")
