@@ -303,6 +303,51 @@ fn cache_path(root: &Path) {
     }
 }
 
+/// `roomlayout pairs --detections` writes its boxes in the authors' photo pixels (1280×720)
+/// whatever the room's photo size: its boxes beside the stand-in's fused pointmaps (the
+/// authors' `dust3r_output.npz`, written independently) make a cache that comes back
+/// exact. (Until 2026-12-24 they were in the room's photo pixels, a quarter of the size
+/// for these 320×180 rooms, and no wall came back.)
+#[test]
+fn pairs_detections_make_an_exact_cache_with_photos_of_any_size() {
+    let work = tempfile::tempdir().unwrap();
+    let out = work.path().join("out");
+    for room in rooms(&datasets().1).into_iter().take(4) {
+        let cache = work.path().join("cache");
+        if standin(&room, work.path(), Some(&cache)).is_none() {
+            continue;
+        }
+        output(
+            roomlayout()
+                .arg("pairs")
+                .arg(&room)
+                .arg("--out")
+                .arg(work.path().join("pairs.npz"))
+                .arg("--detections")
+                .arg(cache.join("plane_detection.json"))
+                .args(["--noise", "0"]),
+            "pairs --detections",
+        );
+        let text = output(
+            roomlayout().arg("run").arg(&cache).arg("--out").arg(&out),
+            "run on the stand-in's pointmaps and pairs' boxes",
+        );
+        let scored = output(
+            roomlayout()
+                .arg("score")
+                .arg(scene_of(&room))
+                .arg(out.join("layout.json")),
+            "score",
+        );
+        assert_exact(
+            "pairs' boxes in a cache",
+            &room,
+            &text,
+            score_scores(&scored),
+        );
+    }
+}
+
 /// The photos through the ONNX path with the exact stand-in network, regions from the
 /// pointmaps. Returns how many rooms ran.
 fn onnx_path(root: &Path) -> usize {

@@ -58,9 +58,10 @@ pub(super) fn pairs(args: PairsArgs, console: Console) -> anyhow::Result<()> {
         let regions = (0..room.views.len())
             .map(|v| oracle.detect_masks(v))
             .collect::<roomlayout::Result<Vec<_>>>()?;
-        let photo_per_network_px = room.views[0].intrinsics.map_or(1.0, |k| {
-            k.width as f64 / oracle.views[0].intrinsics.width as f64
-        });
+        // The cache's boxes are in the authors' photo pixels (1280×720, REFERENCE.md),
+        // whatever the room's own photo size: the reader maps them from there.
+        let photo_per_network_px = roomlayout::model::REFERENCE_PHOTO_SIZE.0 as f64
+            / oracle.views[0].intrinsics.width.max(1) as f64;
         let value =
             roomlayout::io::reference_cache::detections_json(&regions, photo_per_network_px);
         let bytes = serde_json::to_vec(&value).context("serialising the detections")?;
