@@ -288,26 +288,31 @@ fn cache_path(root: &Path) {
         if standin(&room, work.path(), Some(&cache)).is_none() {
             continue;
         }
-        let text = output(
-            roomlayout().arg("run").arg(&cache).arg("--out").arg(&out),
-            "run on the authors' cache",
-        );
-        let scored = output(
-            roomlayout()
-                .arg("score")
-                .arg(scene_of(&room))
-                .arg(out.join("layout.json")),
-            "score",
-        );
-        assert_exact("the authors' cache", &room, &text, score_scores(&scored));
+        cache_comes_back_exact(&cache, &out, &room, "the authors' cache");
     }
+}
+
+/// Runs the cache folder `cache` into `out` and asserts that `room` comes back exact.
+fn cache_comes_back_exact(cache: &Path, out: &Path, room: &Path, what: &str) {
+    let text = output(
+        roomlayout().arg("run").arg(cache).arg("--out").arg(out),
+        &format!("run on {what}"),
+    );
+    let scored = output(
+        roomlayout()
+            .arg("score")
+            .arg(scene_of(room))
+            .arg(out.join("layout.json")),
+        "score",
+    );
+    assert_exact(what, room, &text, score_scores(&scored));
 }
 
 /// `roomlayout pairs --detections` writes its boxes in the authors' photo pixels (1280×720)
 /// whatever the room's photo size: its boxes beside the stand-in's fused pointmaps (the
 /// authors' `dust3r_output.npz`, written independently) make a cache that comes back
 /// exact. (Until 2026-12-24 they were in the room's photo pixels, a quarter of the size
-/// for these 320×180 rooms, and no wall came back.)
+/// for these 320×180 rooms, and walls were lost: recall 0.375 on one.)
 #[test]
 fn pairs_detections_make_an_exact_cache_with_photos_of_any_size() {
     let work = tempfile::tempdir().unwrap();
@@ -328,23 +333,7 @@ fn pairs_detections_make_an_exact_cache_with_photos_of_any_size() {
                 .args(["--noise", "0"]),
             "pairs --detections",
         );
-        let text = output(
-            roomlayout().arg("run").arg(&cache).arg("--out").arg(&out),
-            "run on the stand-in's pointmaps and pairs' boxes",
-        );
-        let scored = output(
-            roomlayout()
-                .arg("score")
-                .arg(scene_of(&room))
-                .arg(out.join("layout.json")),
-            "score",
-        );
-        assert_exact(
-            "pairs' boxes in a cache",
-            &room,
-            &text,
-            score_scores(&scored),
-        );
+        cache_comes_back_exact(&cache, &out, &room, "pairs' boxes in a cache");
     }
 }
 
