@@ -24,7 +24,7 @@ use super::planes_from_pointmap::{STENCIL, interior_mask, relative_noise};
 use crate::align::camera::estimate_focal;
 use crate::geom::{Intrinsics, RobustPlaneOptions, fit_plane_robust};
 use crate::model::{
-    AlignedScene, DETECTIONS_FILE, DetectionBox, NetworkGeometry, PlaneRegion, Pointmap,
+    AlignedScene, DETECTIONS_FILE, DetectionBox, NetworkGeometry, PlaneKind, PlaneRegion, Pointmap,
     REFERENCE_PHOTO_SIZE, ReferenceCache, Scale, ViewDetections,
 };
 use crate::{Error, Result};
@@ -195,9 +195,9 @@ fn without_strips(pixels: &[u32], width: usize, height: usize) -> Vec<u32> {
 }
 
 /// The regions of one view from its boxes (photo pixels of the photo `geometry` describes)
-/// on its pointmap in its own camera frame: see the module comment. With
-/// `unboxed_planes`, after them the planes the pointmap shows where no box is
-/// ([`planes_no_box_took`]).
+/// on its pointmap in its own camera frame: see the module comment. After them the
+/// planes the pointmap shows where no box is ([`planes_no_box_took`]): with
+/// `unboxed_planes` all of them, else only floors and ceilings.
 pub(crate) fn regions_from_boxes(
     map: &Pointmap,
     boxes: &[DetectionBox],
@@ -266,9 +266,17 @@ pub(crate) fn regions_from_boxes(
             outside_boxes: false,
         })
         .collect();
-    if unboxed_planes {
-        regions.extend(planes_no_box_took(map, &regions, tolerance)?);
+    // Without `unboxed_planes` only a floor or ceiling no box took is offered: g2 uses it
+    // where no box of the room's photos gave one (a room has exactly one of each, so it
+    // cannot double a plane; `layout::merge`).
+    let mut unboxed = planes_no_box_took(map, &regions, tolerance)?;
+    if !unboxed_planes {
+        unboxed.retain(|r| matches!(r.kind, PlaneKind::Floor | PlaneKind::Ceiling));
+        for (i, region) in unboxed.iter_mut().enumerate() {
+            region.id = regions.len() + i;
+        }
     }
+    regions.extend(unboxed);
     Ok(ViewDetections {
         width: map.width,
         height: map.height,
@@ -385,7 +393,6 @@ fn planes_no_box_took(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::PlaneKind;
 
     /// A 512×288 view of a corner (OpenCV camera frame): a wall 3 m ahead, and a side wall
     /// 1.2 m to the right where it is nearer; with the column where the two meet.
@@ -464,6 +471,61 @@ mod tests {
         let both = regions_from_boxes(&map, &boxed_both, &geometry, true).unwrap();
         assert_eq!(both.regions.len(), 2);
         assert!(both.regions.iter().all(|r| !r.outside_boxes));
+    }
+
+    /// The floor merged into the wall's box (NonCuboid merges neighbouring planes): the
+    /// floor the pointmap shows is offered as a region no box took even without
+    /// `unboxed_planes`, since g2 uses it only where no box gave a floor.
+    #[test]
+    fn a_floor_merged_into_a_walls_box_is_offered_as_a_plane_no_box_took() {
+        let (w, h) = (512usize, 288usize);
+        let f = w as f64 / 2.0;
+        // A wall 4 m ahead, the floor 1.2 m below the camera (y down).
+        let points: Vec<[f32; 3]> = (0..w * h)
+            .map(|i| {
+                let ray = DVec3::new(
+                    ((i % w) as f64 + 0.5 - w as f64 / 2.0) / f,
+                    ((i / w) as f64 + 0.5 - h as f64 / 2.0) / f,
+                    1.0,
+                );
+                let floor = if ray.y > 0.0 {
+                    1.2 / ray.y
+                } else {
+                    f64::INFINITY
+                };
+                let p = ray * 4.0f64.min(floor);
+                [p.x as f32, p.y as f32, p.z as f32]
+            })
+            .collect();
+        let map = Pointmap::new(w as u32, h as u32, points, vec![10.0; w * h]).unwrap();
+        let geometry = NetworkGeometry::for_image(512, 288).unwrap();
+        let boxes = [DetectionBox {
+            rect_px: [0.0, 0.0, 512.0, 288.0],
+            score: 0.9,
+            kind: PlaneKind::Wall,
+        }];
+        let regions = regions_from_boxes(&map, &boxes, &geometry, false)
+            .unwrap()
+            .regions;
+        assert_eq!(regions.len(), 2, "{regions:?}");
+        assert!(!regions[0].outside_boxes);
+        let floor = &regions[1];
+        assert!(floor.outside_boxes);
+        assert_eq!((floor.kind, floor.id), (PlaneKind::Floor, 1));
+        // The floor's rows are those below 1.2 / 4 of the focal length under the centre.
+        let first_floor_row = (h as f64 / 2.0 + 0.3 * f).ceil() as usize;
+        let floor_pixels = (h - first_floor_row) * w;
+        assert!(
+            floor.pixels.len() as f64 > 0.8 * floor_pixels as f64,
+            "{} of the floor's {floor_pixels} pixels",
+            floor.pixels.len()
+        );
+        assert!(
+            floor
+                .pixels
+                .iter()
+                .all(|&p| p as usize / w + 2 >= first_floor_row)
+        );
     }
 
     /// A 20×12 image: a solid 8×8 block of a box's plane, and a 2-pixel-wide strip of

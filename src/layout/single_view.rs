@@ -154,6 +154,7 @@ pub fn fit_regions(
                                 },
                             centroid,
                             rms: fit.inlier_rms,
+                            outside_boxes: region.outside_boxes,
                         },
                         inliers,
                     )
@@ -299,8 +300,10 @@ pub fn single_view_with_kinds(
         } else {
             None
         };
+        // A plane no box took has the pointmap's kind already, from its orientation.
         if let Some(kind) = geometric
             && !fixed_kinds.contains(&fitted.region.region)
+            && !fitted.outside_boxes
         {
             fitted.kind = kind;
         }

@@ -32,6 +32,9 @@ pub struct FittedPlane {
     pub centroid: DVec3,
     /// RMS distance of the inliers, world units.
     pub rms: f64,
+    /// Whether the region is a plane of the pointmap that no detector box took
+    /// ([`PlaneRegion::outside_boxes`](crate::model::PlaneRegion)).
+    pub outside_boxes: bool,
 }
 
 /// A wall region of one view reduced to a segment (g1).

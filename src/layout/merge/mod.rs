@@ -58,6 +58,18 @@ fn fuse(fits: &[&FittedPlane], reference: DVec3) -> Option<Plane> {
     Some(Plane { normal, offset })
 }
 
+/// The floor (or ceiling) fits of a room to fuse: those of the detector's boxes, or,
+/// where no box of any photo gave one, the planes of the pointmaps no box took. A room has
+/// one floor and one ceiling, so a plane no box took fills a miss (a box merged into its
+/// neighbour's in the one photo that shows it) and never doubles a plane.
+fn boxed_first(fits: Vec<&FittedPlane>) -> Vec<&FittedPlane> {
+    if fits.iter().any(|f| !f.outside_boxes) {
+        fits.into_iter().filter(|f| !f.outside_boxes).collect()
+    } else {
+        fits
+    }
+}
+
 fn angle_of(v: DVec2) -> f64 {
     v.y.atan2(v.x)
 }
@@ -206,8 +218,8 @@ pub fn merge(
     if views.is_empty() {
         return Err(Error::Invalid("g2: no views to merge".into()));
     }
-    let floors: Vec<&FittedPlane> = views.iter().flat_map(|v| &v.floors).collect();
-    let ceilings: Vec<&FittedPlane> = views.iter().flat_map(|v| &v.ceilings).collect();
+    let floors = boxed_first(views.iter().flat_map(|v| &v.floors).collect());
+    let ceilings = boxed_first(views.iter().flat_map(|v| &v.ceilings).collect());
     let floor = fuse(&floors, up);
     let ceiling = fuse(&ceilings, -up);
     // Gravity from the fused floor and ceiling when there are any.

@@ -121,3 +121,38 @@ fn angle_folding() {
         mean.to_degrees()
     );
 }
+
+/// A floor fit of view `view`, `offset` below the origin, from a box or not.
+fn floor_fit(view: usize, offset: f64, outside_boxes: bool) -> FittedPlane {
+    FittedPlane {
+        region: RegionRef { view, region: 0 },
+        kind: crate::model::PlaneKind::Floor,
+        plane: Plane {
+            normal: DVec3::Y,
+            offset,
+        },
+        inliers: 100,
+        weight: 100.0,
+        centroid: DVec3::new(0.0, -offset, 0.0),
+        rms: 0.0,
+        outside_boxes,
+    }
+}
+
+#[test]
+fn a_floor_no_box_took_is_fused_only_where_no_box_gave_one() {
+    let boxed = floor_fit(0, 1.5, false);
+    let unboxed = floor_fit(1, 1.2, true);
+    // A box's floor in one photo: the plane no box took in another is not fused with it.
+    let kept = boxed_first(vec![&boxed, &unboxed]);
+    assert_eq!(kept.len(), 1);
+    assert_eq!(kept[0].region.view, 0);
+    let floor = fuse(&kept, DVec3::Y).unwrap();
+    assert!((floor.offset - 1.5).abs() < 1e-12, "{floor:?}");
+    // No box gave a floor (merged into a wall's box in the one photo that shows it):
+    // the pointmap's floor is the room's.
+    let kept = boxed_first(vec![&unboxed]);
+    assert_eq!(kept.len(), 1);
+    let floor = fuse(&kept, DVec3::Y).unwrap();
+    assert!((floor.offset - 1.2).abs() < 1e-12, "{floor:?}");
+}
