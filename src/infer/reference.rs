@@ -394,35 +394,41 @@ fn planes_no_box_took(
 mod tests {
     use super::*;
 
-    /// A 512×288 view of a corner (OpenCV camera frame): a wall 3 m ahead, and a side wall
-    /// 1.2 m to the right where it is nearer; with the column where the two meet.
-    fn corner() -> (Pointmap, usize) {
+    /// A 512×288 view (OpenCV camera frame, focal 256 px, centred) whose ray `r` (z = 1)
+    /// meets a surface at `r · depth(r)`.
+    fn view_of(depth: impl Fn(DVec3) -> f64) -> Pointmap {
         let (w, h) = (512usize, 288usize);
         let f = w as f64 / 2.0;
-        let mut points = Vec::with_capacity(w * h);
-        for y in 0..h {
-            for x in 0..w {
+        let points: Vec<[f32; 3]> = (0..w * h)
+            .map(|i| {
                 let ray = DVec3::new(
-                    (x as f64 + 0.5 - w as f64 / 2.0) / f,
-                    (y as f64 + 0.5 - h as f64 / 2.0) / f,
+                    ((i % w) as f64 + 0.5 - w as f64 / 2.0) / f,
+                    ((i / w) as f64 + 0.5 - h as f64 / 2.0) / f,
                     1.0,
                 );
-                let side = if ray.x > 0.0 {
-                    1.2 / ray.x
-                } else {
-                    f64::INFINITY
-                };
-                let p = ray * 3.0f64.min(side);
-                points.push([p.x as f32, p.y as f32, p.z as f32]);
-            }
+                let p = ray * depth(ray);
+                [p.x as f32, p.y as f32, p.z as f32]
+            })
+            .collect();
+        Pointmap::new(w as u32, h as u32, points, vec![10.0; w * h]).unwrap()
+    }
+
+    /// Depth along a ray (z = 1) whose `component` along a plane's normal axis is given, to
+    /// that plane `distance` away on the positive side; infinite where the ray points away.
+    fn depth_to(component: f64, distance: f64) -> f64 {
+        if component > 0.0 {
+            distance / component
+        } else {
+            f64::INFINITY
         }
-        let n = points.len();
+    }
+
+    /// A view of a corner: a wall 3 m ahead, and a side wall 1.2 m to the right where it
+    /// is nearer; with the column where the two meet.
+    fn corner() -> (Pointmap, usize) {
+        let map = view_of(|ray| 3.0f64.min(depth_to(ray.x, 1.2)));
         // The side wall starts where ray.x = 1.2 / 3.
-        let crease = (w as f64 / 2.0 + 0.4 * f) as usize;
-        (
-            Pointmap::new(w as u32, h as u32, points, vec![10.0; n]).unwrap(),
-            crease,
-        )
+        (map, (256.0 + 0.4 * 256.0) as usize)
     }
 
     #[test]
@@ -481,23 +487,7 @@ mod tests {
         let (w, h) = (512usize, 288usize);
         let f = w as f64 / 2.0;
         // A wall 4 m ahead, the floor 1.2 m below the camera (y down).
-        let points: Vec<[f32; 3]> = (0..w * h)
-            .map(|i| {
-                let ray = DVec3::new(
-                    ((i % w) as f64 + 0.5 - w as f64 / 2.0) / f,
-                    ((i / w) as f64 + 0.5 - h as f64 / 2.0) / f,
-                    1.0,
-                );
-                let floor = if ray.y > 0.0 {
-                    1.2 / ray.y
-                } else {
-                    f64::INFINITY
-                };
-                let p = ray * 4.0f64.min(floor);
-                [p.x as f32, p.y as f32, p.z as f32]
-            })
-            .collect();
-        let map = Pointmap::new(w as u32, h as u32, points, vec![10.0; w * h]).unwrap();
+        let map = view_of(|ray| 4.0f64.min(depth_to(ray.y, 1.2)));
         let geometry = NetworkGeometry::for_image(512, 288).unwrap();
         let boxes = [DetectionBox {
             rect_px: [0.0, 0.0, 512.0, 288.0],

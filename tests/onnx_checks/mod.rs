@@ -442,7 +442,8 @@ pub fn wrong_models_are_refused(runtime: RuntimeChoice) {
 
 /// The detector's heads are decoded into the boxes the test model encodes (feature pixels
 /// × 4 × photo width / 640), and its boxes, not the pointmaps alone, make the regions:
-/// the back and left walls and the floor, no ceiling and no right wall.
+/// the back and left walls and the floor, and no right wall; the ceiling, which no box
+/// took and no other box gave, comes from the pointmap as a plane no box took.
 pub fn detector_drives_the_regions(runtime: RuntimeChoice) {
     use roomlayout::infer::onnx::detector::OnnxDetector;
     let detector = OnnxDetector::load(&model("detector.onnx"), &options(runtime)).unwrap();
@@ -470,11 +471,28 @@ pub fn detector_drives_the_regions(runtime: RuntimeChoice) {
     let output = run_onnx(&room, Some(model("detector.onnx")), runtime);
     assert_eq!(
         output.layout.counts(),
-        (2, 1, 0),
+        (2, 1, 1),
         "{:?}",
         output.layout.counts()
     );
-    assert!(output.detections.iter().all(|d| d.regions.len() == 3));
+    let mut unboxed_ceilings = 0;
+    for (index, view) in output.detections.iter().enumerate() {
+        let boxed = view.regions.iter().filter(|r| !r.outside_boxes).count();
+        assert_eq!(boxed, 3, "view {index}: {} regions", view.regions.len());
+        let unboxed: Vec<PlaneKind> = view
+            .regions
+            .iter()
+            .filter(|r| r.outside_boxes)
+            .map(|r| r.kind)
+            .collect();
+        // Only the ceiling is outside every box; a view that sees little of it may lack it.
+        assert!(
+            unboxed.iter().all(|kind| *kind == PlaneKind::Ceiling),
+            "view {index}: {unboxed:?}"
+        );
+        unboxed_ceilings += unboxed.len();
+    }
+    assert!(unboxed_ceilings >= 1);
     // A pointmap model given as the detector is refused with the detector's signature.
     let error = match OnnxDetector::load(&model("pointmap_pair.onnx"), &options(runtime)) {
         Ok(_) => panic!("accepted"),
